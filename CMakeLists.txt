@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.18)
+project(psdtrace VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# SKBUILD is "2" under scikit-build-core: test it directly, never through option().
+if(SKBUILD)
+  set(_psdtrace_python_default ON)
+  set(_psdtrace_tests_default OFF)
+else()
+  set(_psdtrace_python_default OFF)
+  set(_psdtrace_tests_default ON)
+endif()
+option(PSDTRACE_BUILD_PYTHON "Build the psdtrace._core extension" ${_psdtrace_python_default})
+option(PSDTRACE_BUILD_TESTS "Build the GoogleTest suite" ${_psdtrace_tests_default})
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+
+add_subdirectory(cpp)
+
+if(PSDTRACE_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests/cpp)
+endif()
+
+if(PSDTRACE_BUILD_PYTHON)
+  find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 2.12 CONFIG REQUIRED)
+  file(GLOB PSDTRACE_BINDING_SOURCES CONFIGURE_DEPENDS python/bindings/*.cpp)
+  pybind11_add_module(_core MODULE ${PSDTRACE_BINDING_SOURCES})
+  target_link_libraries(_core PRIVATE psdtrace::core)
+  target_compile_definitions(_core PRIVATE PSDTRACE_VERSION="${PROJECT_VERSION}")
+  install(TARGETS _core LIBRARY DESTINATION psdtrace)
+endif()

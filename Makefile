@@ -1,0 +1,69 @@
+# psdtrace: `make demo` and `make test` on a fresh Debian machine. Each target installs
+# what is missing (Debian packages only when absent, a .venv, Python deps), then builds.
+
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+PIP := $(PY) -m pip
+BUILD := build
+APT_PACKAGES := libeigen3-dev libceres-dev libgtest-dev
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+BUILD_DEPS := "scikit-build-core>=0.10" "pybind11>=2.12" ninja cmake
+CPP_SOURCES := $(shell find cpp python/bindings tests/cpp -name '*.cpp' -o -name '*.hpp' -o -name CMakeLists.txt 2>/dev/null)
+PY_SOURCES := $(shell find python/psdtrace -name '*.py' -o -name '*.pyi' 2>/dev/null)
+
+.PHONY: all setup system-deps install demo test ctest pytest bench clean
+all: test
+
+system-deps:
+	@missing=""; for pkg in $(APT_PACKAGES); do \
+	  dpkg-query -W -f='$${db:Status-Status}' $$pkg 2>/dev/null | grep -qx installed || missing="$$missing $$pkg"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  echo "[setup] installing Debian packages:$$missing"; \
+	  $(SUDO) apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends$$missing >/dev/null; \
+	fi
+
+$(VENV)/.stamp-deps: pyproject.toml | system-deps
+	@echo "[setup] Python environment in $(VENV)"
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	@$(PIP) install -q --disable-pip-version-check --upgrade pip
+	@$(PIP) install -q --disable-pip-version-check $(BUILD_DEPS)
+	@$(PY) -c 'import tomllib, subprocess, sys; p = tomllib.load(open("pyproject.toml", "rb"))["project"]; \
+	  deps = p["dependencies"] + p["optional-dependencies"]["test"]; \
+	  subprocess.check_call([sys.executable, "-m", "pip", "install", "-q", "--disable-pip-version-check", *deps])'
+	@touch $@
+
+# The package, installed (not editable) from a kept build directory: incremental rebuilds.
+$(VENV)/.stamp-install: $(VENV)/.stamp-deps $(CPP_SOURCES) $(PY_SOURCES) pyproject.toml
+	@echo "[build] psdtrace (C++ core + extension)"
+	@$(PIP) install -q --disable-pip-version-check --no-build-isolation --no-deps \
+	  -Cbuild-dir=$(BUILD)/py .
+	@touch $@
+
+setup: $(VENV)/.stamp-deps
+install: $(VENV)/.stamp-install
+
+ctest: $(VENV)/.stamp-deps
+	@echo "[ctest] C++ tests"
+	@$(VENV)/bin/cmake -S . -B $(BUILD)/cpp -G Ninja -DCMAKE_BUILD_TYPE=Release \
+	  -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV)/bin/ninja) -DPSDTRACE_BUILD_TESTS=ON >/dev/null
+	@$(VENV)/bin/cmake --build $(BUILD)/cpp -j $(JOBS)
+	@cd $(BUILD)/cpp && ../../$(VENV)/bin/ctest --output-on-failure -j $(JOBS)
+
+pytest: $(VENV)/.stamp-install
+	@echo "[pytest] Python tests"
+	@$(PY) -m pytest -q
+
+test: ctest pytest
+
+demo: $(VENV)/.stamp-install
+	@$(VENV)/bin/psdtrace demo
+
+bench: $(VENV)/.stamp-install
+	@$(VENV)/bin/psdtrace bench --json bench.json
+
+clean:
+	rm -rf $(BUILD) $(VENV) demo-output bench.json

@@ -1,0 +1,5 @@
+#include "psdtrace/version.hpp"
+
+namespace psdtrace {
+const char* version() noexcept { return PSDTRACE_VERSION_STRING; }
+}  // namespace psdtrace

@@ -1,0 +1,14 @@
+"""psdtrace: recover an unknown 2D contour by touch, with encoders and an optical PSD.
+
+The algorithms live in the C++ core (``psdtrace._core``); this package wraps them and adds
+orchestration, files, plots, the serial link and the command line.
+"""
+
+from psdtrace._core import __version__
+from psdtrace.psd import measure_dark_offsets, position_from_currents
+
+__all__ = [
+    "__version__",
+    "measure_dark_offsets",
+    "position_from_currents",
+]

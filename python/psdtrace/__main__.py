@@ -1,0 +1,3 @@
+from psdtrace.cli import main
+
+raise SystemExit(main())

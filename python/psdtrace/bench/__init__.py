@@ -1,0 +1,39 @@
+"""``psdtrace bench``: each benchmark runs the C++ core and the NumPy/SciPy baseline side by side
+in one process and returns the dict stored under its own key of the JSON report."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from typing import Callable, Dict
+
+
+
+# name on the command line -> (JSON key, function(quick) -> dict)
+BENCHMARKS: Dict[str, tuple[str, Callable[[bool], dict]]] = {
+
+}
+
+
+def run(args: argparse.Namespace) -> int:
+    names = args.names or list(BENCHMARKS)
+    unknown = [name for name in names if name not in BENCHMARKS]
+    if unknown:
+        raise ValueError(f"unknown benchmark {unknown[0]!r}; choose from {', '.join(BENCHMARKS)}")
+    results = {}
+    for name in names:
+        key, function = BENCHMARKS[name]
+        print(f"[bench] {name} ...", flush=True)
+        results[key] = function(args.quick)
+        print(f"[bench] {name}: {json.dumps(results[key])}", flush=True)
+    if args.json:
+        merged = {}
+        if os.path.exists(args.json):
+            with open(args.json, encoding="utf-8") as handle:
+                merged = json.load(handle)
+        merged.update(results)
+        with open(args.json, "w", encoding="utf-8") as handle:
+            json.dump(merged, handle, indent=2)
+            handle.write("\n")
+    return 0

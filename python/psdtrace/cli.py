@@ -1,0 +1,77 @@
+"""The ``psdtrace`` command line. Each subcommand is a ``register(subparsers)`` in its module."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Callable, Sequence
+
+from psdtrace import __version__
+
+
+class UsageError(Exception):
+    """A bad argument, config or input file: one line on stderr, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, no usage block, status 2
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def _demo(args: argparse.Namespace) -> int:
+    from psdtrace import demo
+
+    return demo.run(args)
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from psdtrace import bench
+
+    return bench.run(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="psdtrace",
+        description="Recover an unknown 2D contour by touch with encoders and an optical PSD.",
+    )
+    parser.add_argument("--version", action="version", version=f"psdtrace {__version__}")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    demo = commands.add_parser("demo", help="run the main job on the embedded simulator")
+    demo.add_argument("--output", default="demo-output", help="output directory (default: %(default)s)")
+    demo.add_argument("--seed", type=int, default=1, help="random seed (default: %(default)s)")
+    demo.set_defaults(handler=_demo)
+
+    from psdtrace.bench import BENCHMARKS
+
+    bench = commands.add_parser("bench", help="benchmarks: C++ core against the NumPy/SciPy way")
+    bench.add_argument("names", nargs="*", metavar="NAME", help=f"one of {', '.join(BENCHMARKS)} (default: all)")
+    bench.add_argument("--json", metavar="FILE", help="write (merge) results into this JSON file")
+    bench.add_argument("--quick", action="store_true", help="smaller problem sizes, for a smoke run")
+    bench.set_defaults(handler=_bench)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        handler: Callable[[argparse.Namespace], int] | None = getattr(args, "handler", None)
+        if handler is None:
+            parser.print_help()
+            return 2
+        return int(handler(args) or 0)
+    except UsageError as error:
+        print(error, file=sys.stderr)
+        return 2
+    except (ValueError, TypeError, FileNotFoundError, KeyError) as error:
+        print(f"psdtrace: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("psdtrace: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,38 @@
+"""The command line: version, help, and one-line errors with exit status 2."""
+
+import subprocess
+import sys
+
+import psdtrace
+from psdtrace.cli import main
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "psdtrace", *args], capture_output=True, text=True)
+
+
+def test_version_matches_the_core():
+    result = run("--version")
+    assert result.returncode == 0
+    assert result.stdout.strip() == f"psdtrace {psdtrace.__version__}"
+
+
+def test_help_lists_subcommands():
+    result = run("--help")
+    assert result.returncode == 0
+    for command in ("demo", "bench"):
+        assert command in result.stdout
+
+
+def test_bad_argument_is_one_line_and_status_2():
+    result = run("no-such-command")
+    assert result.returncode == 2
+    assert "Traceback" not in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+    assert "invalid choice" in result.stderr
+
+
+def test_unknown_benchmark_is_a_clear_error(capsys):
+    assert main(["bench", "nonexistent"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown benchmark 'nonexistent'" in err and len(err.strip().splitlines()) == 1
