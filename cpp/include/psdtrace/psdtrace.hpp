@@ -3,5 +3,9 @@
 
 #include "psdtrace/error.hpp"
 #include "psdtrace/psd.hpp"
+#include "psdtrace/sim/contact.hpp"
+#include "psdtrace/sim/contour.hpp"
+#include "psdtrace/sim/force_sensor.hpp"
+#include "psdtrace/sim/psd_camera.hpp"
 #include "psdtrace/types.hpp"
 #include "psdtrace/version.hpp"

@@ -1,0 +1,218 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "psdtrace/error.hpp"
+#include "psdtrace/sim/contour.hpp"
+
+using psdtrace::Contour;
+using psdtrace::ContourQuery;
+using psdtrace::RowMatrixX2d;
+
+namespace {
+
+// Brute force over every segment: closest point, distance and arc length (independent of the
+// grid). Returns the index of the best segment and its foot parameter.
+struct Brute {
+  Eigen::Vector2d point;
+  double distance;
+  double arc_length;
+};
+
+Brute brute_force(const RowMatrixX2d& points, const Eigen::Vector2d& p) {
+  Brute best{{0, 0}, std::numeric_limits<double>::infinity(), 0};
+  double arc = 0.0;
+  for (Eigen::Index i = 0; i + 1 < points.rows(); ++i) {
+    const Eigen::Vector2d a = points.row(i).transpose(), b = points.row(i + 1).transpose();
+    const double length = (b - a).norm();
+    const double t = std::clamp((p - a).dot(b - a) / (length * length), 0.0, 1.0);
+    const Eigen::Vector2d foot = a + t * (b - a);
+    const double d = (p - foot).norm();
+    if (d < best.distance) best = {foot, d, arc + t * length};
+    arc += length;
+  }
+  return best;
+}
+
+// Inside/outside of a height profile z(y) given as a polyline monotone in y: below = material.
+double height_at(const RowMatrixX2d& points, double y) {
+  for (Eigen::Index i = 0; i + 1 < points.rows(); ++i) {
+    const double y0 = points(i, 0), y1 = points(i + 1, 0);
+    if ((y - y0) * (y - y1) <= 0.0 && y0 != y1) {
+      return points(i, 1) + (y - y0) / (y1 - y0) * (points(i + 1, 1) - points(i, 1));
+    }
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+RowMatrixX2d points_of(const Contour& contour) {
+  RowMatrixX2d points(static_cast<Eigen::Index>(contour.point_count()), 2);
+  contour.copy_points(points);
+  return points;
+}
+
+}  // namespace
+
+TEST(SimContour, SinusoidClosestPointMatchesBruteForce) {
+  const Contour contour = Contour::sinusoid();
+  const RowMatrixX2d points = points_of(contour);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> ys(-0.1, 0.1), zs(-0.06, 0.06);
+  for (int trial = 0; trial < 3000; ++trial) {
+    const Eigen::Vector2d p(ys(rng), zs(rng));
+    const ContourQuery q = contour.closest(p);
+    const Brute ref = brute_force(points, p);
+    ASSERT_NEAR(std::abs(q.signed_distance), ref.distance, 1e-12) << p.transpose();
+    ASSERT_NEAR((q.closest_point - ref.point).norm(), 0.0, 1e-9) << p.transpose();
+    ASSERT_NEAR(q.arc_length, ref.arc_length, 1e-9);
+    // Sign: + above the profile (free space), - below (material).
+    const double h = height_at(points, p.x());
+    if (std::abs(p.y() - h) > 1e-9) EXPECT_EQ(q.signed_distance > 0, p.y() > h) << p.transpose();
+    // Normal: unit, along (p - closest) with the sign of the distance, tangent perpendicular.
+    EXPECT_NEAR(q.normal.norm(), 1.0, 1e-12);
+    EXPECT_NEAR(q.normal.dot(q.tangent), 0.0, 1e-12);
+    if (ref.distance > 1e-6) {
+      const Eigen::Vector2d expected = (p - ref.point) / ref.distance * (q.signed_distance > 0 ? 1.0 : -1.0);
+      EXPECT_NEAR((q.normal - expected).norm(), 0.0, 1e-6);
+    }
+    // Tangent points along the contour's direction of travel (-y for the built-ins).
+    EXPECT_LT(q.tangent.x(), 0.0);
+  }
+}
+
+TEST(SimContour, SinusoidShapeAndMean) {
+  psdtrace::SinusoidContourOptions options;
+  const Contour contour = Contour::sinusoid(options);
+  const RowMatrixX2d points = points_of(contour);
+  EXPECT_EQ(contour.segment_count(), 2000u);
+  EXPECT_DOUBLE_EQ(points(0, 0), 0.11);
+  EXPECT_DOUBLE_EQ(points(points.rows() - 1, 0), -0.11);
+  EXPECT_NEAR(points.col(1).mean(), 0.0, 1e-12);
+  EXPECT_NEAR(points.col(1).maxCoeff(), 0.02, 1e-6);
+  for (Eigen::Index i = 0; i < points.rows(); ++i)
+    EXPECT_NEAR(points(i, 1), 0.02 * std::sin(2 * M_PI * points(i, 0) / (0.2 / 1.5)), 1e-15);
+  EXPECT_EQ(contour.direction(), -1);
+}
+
+TEST(SimContour, Step90ExactCornersAndMeanHeight) {
+  const Contour contour = Contour::step90();
+  const RowMatrixX2d points = points_of(contour);
+  ASSERT_EQ(points.rows(), 6);
+  const double floor = -0.03 * 0.08 / 0.22;
+  EXPECT_NEAR(points(0, 1), floor, 1e-15);
+  EXPECT_NEAR(points(2, 1) - points(1, 1), 0.03, 1e-15);  // vertical wall
+  EXPECT_DOUBLE_EQ(points(1, 0), points(2, 0));
+  // Mean height over the span (area / width) is 0.
+  double area = 0.0;
+  for (Eigen::Index i = 0; i + 1 < points.rows(); ++i)
+    area += (points(i, 0) - points(i + 1, 0)) * 0.5 * (points(i, 1) + points(i + 1, 1));
+  EXPECT_NEAR(area / 0.22, 0.0, 1e-15);
+  // Inside the workspace.
+  EXPECT_LE(points.col(1).cwiseAbs().maxCoeff(), 0.05);
+  EXPECT_LE(points.col(0).cwiseAbs().maxCoeff(), 0.12);
+}
+
+TEST(SimContour, Step90BruteForceAndCornerNormals) {
+  const Contour contour = Contour::step90();
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> ys(-0.13, 0.13), zs(-0.07, 0.07);
+  for (int trial = 0; trial < 3000; ++trial) {
+    const Eigen::Vector2d p(ys(rng), zs(rng));
+    const ContourQuery q = contour.closest(p);
+    const Brute ref = brute_force(points_of(contour), p);
+    ASSERT_NEAR(std::abs(q.signed_distance), ref.distance, 1e-12);
+    ASSERT_NEAR((q.closest_point - ref.point).norm(), 0.0, 1e-12);
+  }
+  // Convex corner at the top right (y = 0.04, z = top): the point diagonally outside
+  // sees the vertex and a 45 degree normal.
+  const double top = 0.03 - 0.03 * 0.08 / 0.22;
+  const Eigen::Vector2d corner(0.04, top);
+  const ContourQuery q = contour.closest(corner + Eigen::Vector2d(0.003, 0.003));
+  EXPECT_TRUE(q.at_vertex);
+  EXPECT_NEAR((q.closest_point - corner).norm(), 0.0, 1e-15);
+  EXPECT_NEAR(q.signed_distance, 0.003 * std::sqrt(2.0), 1e-15);
+  EXPECT_NEAR(q.normal.x(), std::sqrt(0.5), 1e-12);
+  EXPECT_NEAR(q.normal.y(), std::sqrt(0.5), 1e-12);
+  // Inside the block near that corner: negative.
+  EXPECT_LT(contour.signed_distance(corner + Eigen::Vector2d(-0.002, -0.001)), 0.0);
+  // Beside the wall, in free space: positive, normal +y.
+  const ContourQuery wall = contour.closest(Eigen::Vector2d(0.045, 0.0));
+  EXPECT_NEAR(wall.signed_distance, 0.005, 1e-15);
+  EXPECT_NEAR(wall.normal.x(), 1.0, 1e-15);
+}
+
+TEST(SimContour, ClosestWithinAndTouching) {
+  const Contour contour = Contour::step90();
+  ContourQuery q;
+  EXPECT_FALSE(contour.closest_within(Eigen::Vector2d(0.0, 0.05), 0.01, q));
+  EXPECT_TRUE(contour.closest_within(Eigen::Vector2d(0.0, 0.05), 0.04, q));
+  // In the concave corner at the foot of the right wall a disc touches floor and wall.
+  const double floor = -0.03 * 0.08 / 0.22;
+  std::array<ContourQuery, 4> touches;
+  const std::size_t n = contour.touching(Eigen::Vector2d(0.044, floor + 0.0045), 0.005, touches.data(), 4);
+  ASSERT_EQ(n, 2u);
+  EXPECT_NEAR(touches[0].signed_distance, 0.004, 1e-15);  // the wall is deeper
+  EXPECT_NEAR(touches[0].normal.x(), 1.0, 1e-15);
+  EXPECT_NEAR(touches[1].signed_distance, 0.0045, 1e-15);
+  EXPECT_NEAR(touches[1].normal.y(), 1.0, 1e-15);
+  // On a smooth stretch of the sinusoid: exactly one, equal to the closest point.
+  const Contour sinusoid = Contour::sinusoid();
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> ys(-0.1, 0.1), dz(0.0, 0.0049);
+  for (int trial = 0; trial < 500; ++trial) {
+    const double y = ys(rng);
+    const Eigen::Vector2d p(y, 0.02 * std::sin(2 * M_PI * y / (0.2 / 1.5)) + dz(rng));
+    const std::size_t count = sinusoid.touching(p, 0.005, touches.data(), 4);
+    ASSERT_EQ(count, 1u) << p.transpose();
+    EXPECT_NEAR(touches[0].signed_distance, sinusoid.signed_distance(p), 1e-15);
+  }
+  // Below the surface near a crest both flanks are local minima; only the way out counts.
+  const Eigen::Vector2d inside(0.028241889611241716, 0.015573388408930858);
+  ASSERT_EQ(sinusoid.touching(inside, 0.005, touches.data(), 4), 1u);
+  EXPECT_LT(touches[0].signed_distance, 0.0);
+  EXPECT_NEAR(touches[0].signed_distance, sinusoid.signed_distance(inside), 1e-15);
+}
+
+TEST(SimContour, PointAtFollowsArcLength) {
+  const Contour contour = Contour::sinusoid();
+  for (double s : {0.0, 0.01, 0.1, contour.length() * 0.5, contour.length()}) {
+    const Eigen::Vector2d p = contour.point_at(s);
+    EXPECT_NEAR(contour.closest(p).arc_length, s, 1e-9);
+    EXPECT_NEAR(contour.signed_distance(p), 0.0, 1e-12);
+  }
+}
+
+TEST(SimContour, RunningTowardsPlusYKeepsFreeSpaceAbove) {
+  RowMatrixX2d points(3, 2);
+  points << -0.1, 0.0, 0.0, 0.01, 0.1, 0.0;
+  const Contour contour(points);
+  EXPECT_EQ(contour.direction(), 1);
+  EXPECT_GT(contour.signed_distance(Eigen::Vector2d(0.0, 0.05)), 0.0);
+  EXPECT_LT(contour.signed_distance(Eigen::Vector2d(0.0, -0.05)), 0.0);
+  EXPECT_GT(contour.tangent(Eigen::Vector2d(0.05, 0.05)).x(), 0.0);
+}
+
+TEST(SimContour, BadPointsAreRejected) {
+  RowMatrixX2d one(1, 2);
+  one << 0.0, 0.0;
+  EXPECT_THROW(Contour{one}, psdtrace::InvalidArgument);
+  RowMatrixX2d repeated(3, 2);
+  repeated << 0.1, 0.0, 0.1, 0.0, -0.1, 0.0;
+  try {
+    Contour{repeated};
+    FAIL();
+  } catch (const psdtrace::InvalidArgument& error) {
+    EXPECT_NE(std::string(error.what()).find("rows 0 and 1"), std::string::npos);
+  }
+  RowMatrixX2d vertical(2, 2);
+  vertical << 0.0, 0.0, 0.0, 0.1;
+  EXPECT_THROW(Contour{vertical}, psdtrace::InvalidArgument);
+  psdtrace::SinusoidContourOptions sinusoid;
+  sinusoid.amplitude = 0.06;
+  EXPECT_THROW(Contour::sinusoid(sinusoid), psdtrace::InvalidArgument);
+  psdtrace::Step90ContourOptions step;
+  step.block_width = 0.3;
+  EXPECT_THROW(Contour::step90(step), psdtrace::InvalidArgument);
+}
