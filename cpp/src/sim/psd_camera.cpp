@@ -145,9 +145,10 @@ PsdCameraOptions PsdCameraOptions::preset(const std::string& name) {
     o.ambient_flicker_frequency = 100.0;  // Spain: 50 Hz mains
     o.ambient_flicker_shape = AmbientFlickerShape::rectified;
     o.shot_noise = true;
-    o.current_noise_density = 6.0e-11;  // home-made front end: general-purpose op-amps, long unshielded
-                                        // leads and pick-up: ~35x the `typical` density, chosen so that
-                                        // one 1 ms output has ~1 mm of noise in the plane (Fig. 5, 6)
+    o.current_noise_density = 1.2e-11;  // home-made front end: general-purpose op-amps, long unshielded
+                                        // leads and pick-up: 7x the `typical` density, chosen so that one
+                                        // 1 ms output has 1.6 mm (centre) to 3 mm (edge) of noise in the
+                                        // plane: the visibly noisy PSD path of Fig. 5 and 6
     o.transimpedance_gain = 1.0e6;
     o.adc_bits = 12;                  // a 12-bit data acquisition card of the time
     o.adc_full_scale = 5.0;           // +-5 V
