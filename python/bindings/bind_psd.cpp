@@ -9,6 +9,43 @@
 namespace py = pybind11;
 
 namespace psdtrace::bindings {
+namespace {
+
+// Hands a std::vector to NumPy without copying: the array owns the moved vector.
+template <typename T>
+py::array_t<T> to_numpy(std::vector<T>&& values, std::vector<py::ssize_t> shape) {
+  auto* owner = new std::vector<T>(std::move(values));
+  py::capsule release(owner, [](void* pointer) { delete static_cast<std::vector<T>*>(pointer); });
+  return py::array_t<T>(shape, owner->data(), release);
+}
+
+template <typename Sample>
+py::dict process_frames(PsdChain& chain, const py::array_t<Sample, py::array::c_style>& raw) {
+  if (raw.ndim() != 2 || raw.shape(1) != 4) {
+    throw py::value_error("raw must have shape (N, 4) (got ndim " + std::to_string(raw.ndim()) + ")");
+  }
+  const auto frames = static_cast<std::size_t>(raw.shape(0));
+  PsdSamples out;
+  {
+    py::gil_scoped_release release;
+    out.reserve(chain.max_outputs(frames));
+    chain.process(raw.data(), frames, out);
+  }
+  const auto n = static_cast<py::ssize_t>(out.size());
+  py::dict result;
+  result["time"] = to_numpy(std::move(out.time), {n});
+  result["u"] = to_numpy(std::move(out.u), {n});
+  result["v"] = to_numpy(std::move(out.v), {n});
+  result["intensity"] = to_numpy(std::move(out.intensity), {n});
+  result["valid"] = to_numpy(std::move(out.valid), {n}).attr("astype")("bool");
+  result["status"] = to_numpy(std::move(out.status), {n});
+  result["led"] = to_numpy(std::move(out.led), {n});
+  result["amplitude"] = to_numpy(std::move(out.amplitude), {n, 4});
+  result["phase"] = to_numpy(std::move(out.phase), {n, 4});
+  return result;
+}
+
+}  // namespace
 
 void bind_psd(py::module_& m) {
   py::enum_<PsdFormula>(m, "PsdFormula")
@@ -26,6 +63,48 @@ void bind_psd(py::module_& m) {
       },
       py::arg("currents").noconvert(), py::arg("active_length_u"), py::arg("active_length_v"),
       py::arg("formula"), py::call_guard<py::gil_scoped_release>());
+
+  py::enum_<PsdReference>(m, "PsdReference")
+      .value("square", PsdReference::square)
+      .value("sine", PsdReference::sine);
+  py::enum_<PsdWindow>(m, "PsdWindow").value("boxcar", PsdWindow::boxcar).value("hann", PsdWindow::hann);
+  m.attr("PSD_LOW_INTENSITY") = static_cast<int>(psd_low_intensity);
+  m.attr("PSD_SATURATED") = static_cast<int>(psd_saturated);
+  m.attr("PSD_NO_POSITION") = static_cast<int>(psd_no_position);
+
+  py::class_<PsdChainOptions>(m, "PsdChainOptions")
+      .def(py::init<>())
+      .def_readwrite("sample_rate", &PsdChainOptions::sample_rate)
+      .def_readwrite("modulation_frequency", &PsdChainOptions::modulation_frequency)
+      .def_readwrite("reference", &PsdChainOptions::reference)
+      .def_readwrite("reference_phase", &PsdChainOptions::reference_phase)
+      .def_readwrite("window", &PsdChainOptions::window)
+      .def_readwrite("led_count", &PsdChainOptions::led_count)
+      .def_readwrite("samples_per_slot", &PsdChainOptions::samples_per_slot)
+      .def_readwrite("settle_samples", &PsdChainOptions::settle_samples)
+      .def_readwrite("formula", &PsdChainOptions::formula)
+      .def_readwrite("active_length_u", &PsdChainOptions::active_length_u)
+      .def_readwrite("active_length_v", &PsdChainOptions::active_length_v)
+      .def_readwrite("dark_offset", &PsdChainOptions::dark_offset)
+      .def_readwrite("channel_gain", &PsdChainOptions::channel_gain)
+      .def_readwrite("min_intensity", &PsdChainOptions::min_intensity)
+      .def_readwrite("adc_full_scale", &PsdChainOptions::adc_full_scale)
+      .def_readwrite("start_time", &PsdChainOptions::start_time);
+
+  py::class_<PsdChain>(m, "PsdChain")
+      .def(py::init<const PsdChainOptions&>(), py::arg("options"))
+      .def_property_readonly("options", &PsdChain::options)
+      .def_property_readonly("samples_seen", &PsdChain::samples_seen)
+      .def("reset", &PsdChain::reset)
+      .def("max_outputs", &PsdChain::max_outputs, py::arg("frames"))
+      .def("process", &process_frames<std::int16_t>, py::arg("raw").noconvert())
+      .def("process", &process_frames<float>, py::arg("raw").noconvert())
+      .def("process", &process_frames<double>, py::arg("raw").noconvert());
+
+  m.def("square_wave", py::vectorize(&square_wave), py::arg("cycles"),
+        "The LED modulation at a number of cycles: +1 on [-1/4, 1/4) mod 1, else -1.");
+  m.def("modulation_cycles", py::vectorize(&modulation_cycles), py::arg("modulation_frequency"),
+        py::arg("sample_rate"), py::arg("phase"), py::arg("sample"));
 
   m.def("measure_dark_offsets", &measure_dark_offsets, py::arg("dark_frames").noconvert(),
         "Per-channel mean of raw frames (N, 4) taken with every LED off.");

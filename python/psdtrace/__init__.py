@@ -5,10 +5,13 @@ orchestration, files, plots, the serial link and the command line.
 """
 
 from psdtrace._core import __version__
-from psdtrace.psd import measure_dark_offsets, position_from_currents
+from psdtrace.psd import PsdChain, PsdChainOptions, PsdOutput, measure_dark_offsets, position_from_currents
 
 __all__ = [
     "__version__",
+    "PsdChain",
+    "PsdChainOptions",
+    "PsdOutput",
     "measure_dark_offsets",
     "position_from_currents",
 ]

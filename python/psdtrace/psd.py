@@ -46,3 +46,78 @@ def position_from_currents(currents, active_length, formula: str = "duo_lateral"
 def measure_dark_offsets(dark_frames) -> np.ndarray:
     """Per-channel mean of raw frames ``(N, 4)`` taken with every LED off."""
     return np.asarray(_core.measure_dark_offsets(as_rows("dark_frames", dark_frames, 4)))
+
+
+PsdChainOptions = _core.PsdChainOptions
+
+
+class PsdOutput:
+    """Demodulated samples of a PsdChain call, one row per LED slot (NumPy arrays).
+
+    ``time`` [s] (window centre), ``u``, ``v`` [m] on the sensor (0 where invalid),
+    ``intensity`` (sum of the channel amplitudes), ``valid`` (bool), ``status`` (bits
+    ``PSD_LOW_INTENSITY``, ``PSD_SATURATED``, ``PSD_NO_POSITION``), ``led`` (slot index),
+    ``amplitude`` ``(N, 4)`` (peak-to-peak modulation per channel), ``phase`` ``(N, 4)`` [rad] (lag
+    of each channel's modulation behind the reference).
+    """
+
+    __slots__ = ("time", "u", "v", "intensity", "valid", "status", "led", "amplitude", "phase")
+
+    def __init__(self, arrays: dict):
+        for name in self.__slots__:
+            setattr(self, name, arrays[name])
+
+    def __len__(self) -> int:
+        return len(self.time)
+
+    def for_led(self, led: int) -> "PsdOutput":
+        """The stream of one LED of a time-multiplexed run."""
+        keep = self.led == led
+        return PsdOutput({name: getattr(self, name)[keep] for name in self.__slots__})
+
+
+def chain_options(options: PsdChainOptions | None = None, **fields) -> PsdChainOptions:
+    """PsdChainOptions from keywords (enum fields by name: ``reference="sine"``)."""
+    from psdtrace._options import build
+
+    base = None
+    if options is not None:
+        base = build(PsdChainOptions, {})
+        for name in fields_of_chain():
+            setattr(base, name, getattr(options, name))
+    return build(PsdChainOptions, fields, where="psd", base=base)
+
+
+def fields_of_chain() -> list[str]:
+    from psdtrace._options import field_names
+
+    return field_names(PsdChainOptions)
+
+
+class PsdChain:
+    """Streaming PSD chain: raw electrode frames ``(N, 4)`` (int16 ADC counts, float32 or float64,
+    C-contiguous, not copied) in, one demodulated sample per LED slot out.
+
+    ``PsdChain(sample_rate=1e6, modulation_frequency=1e4, samples_per_slot=1000, ...)``; every
+    field of :class:`PsdChainOptions` is a keyword. Blocks fed one after another give the same
+    output as one call on their concatenation.
+    """
+
+    def __init__(self, options: PsdChainOptions | None = None, **fields):
+        self._chain = _core.PsdChain(chain_options(options, **fields))
+
+    @property
+    def options(self) -> PsdChainOptions:
+        return self._chain.options
+
+    @property
+    def samples_seen(self) -> int:
+        return self._chain.samples_seen
+
+    def process(self, raw) -> PsdOutput:
+        if isinstance(raw, np.ndarray) and (raw.ndim != 2 or raw.shape[1:] != (4,)):
+            raise ValueError(f"raw must have shape (N, 4) (got {raw.shape})")
+        return PsdOutput(self._chain.process(raw))
+
+    def reset(self) -> None:
+        self._chain.reset()

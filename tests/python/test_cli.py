@@ -36,3 +36,16 @@ def test_unknown_benchmark_is_a_clear_error(capsys):
     assert main(["bench", "nonexistent"]) == 2
     err = capsys.readouterr().err
     assert "unknown benchmark 'nonexistent'" in err and len(err.strip().splitlines()) == 1
+
+
+def test_bench_writes_and_merges_its_json_keys(tmp_path):
+    report = tmp_path / "bench.json"
+    report.write_text('{"other": {"kept": 1}}\n')
+    assert main(["bench", "psd", "--quick", "--json", str(report)]) == 0
+    import json
+
+    data = json.loads(report.read_text())
+    assert data["other"] == {"kept": 1}
+    psd = data["psd_chain"]
+    assert psd["frames_per_s"] > 0 and psd["numpy_frames_per_s"] > 0
+    assert abs(psd["ratio"] - psd["frames_per_s"] / psd["numpy_frames_per_s"]) < 1e-9 * psd["ratio"]

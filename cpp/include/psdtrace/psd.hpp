@@ -42,9 +42,20 @@ void position_from_currents(const Eigen::Ref<const RowMatrixX4d>& currents, doub
 //! Per-channel mean of raw frames taken with every LED off: the dark offsets.
 std::array<double, 4> measure_dark_offsets(const Eigen::Ref<const RowMatrixX4d>& dark_frames);
 
+//! Modulation cycles elapsed at raw sample n: modulation_frequency*n/sample_rate +
+//! phase/(2*pi), computed so that whole-sample boundaries are exact.
+double modulation_cycles(double modulation_frequency, double sample_rate, double phase,
+                         std::int64_t sample) noexcept;
+
+//! The LED's square-wave modulation at a number of cycles: +1 (on) for the half cycle centred on
+//! the cosine's peak, [-1/4, 1/4) mod 1, else -1 (off). The simulated camera and the chain's
+//! square reference both use this with modulation_cycles().
+double square_wave(double cycles) noexcept;
+
 enum class PsdReference {
-  square,  //!< +-1 square wave; amplitude = |I| + |Q| (exact for a square-wave signal)
-  sine,    //!< cosine/sine pair; amplitude = sqrt(I^2 + Q^2) (exact for a sinusoid)
+  square,  //!< +-1 square wave; amplitude = 2(|I| + |Q|): the on/off swing of a square wave
+  sine,    //!< cosine/sine pair; amplitude = 2 sqrt(I^2 + Q^2): peak-to-peak of a sinusoid
+           //!< (an on/off square LED of swing A reads 4A/pi)
 };
 
 enum class PsdWindow {
@@ -87,7 +98,8 @@ struct PsdSamples {
   std::vector<std::uint8_t> valid; //!< 1 when status == psd_ok
   std::vector<std::uint8_t> status;//!< PsdStatus bits
   std::vector<std::int32_t> led;   //!< LED slot index in [0, led_count)
-  std::vector<double> amplitude;   //!< 4 per sample, row-major (N, 4)
+  std::vector<double> amplitude;   //!< peak-to-peak modulation per channel, row-major (N, 4)
+  std::vector<double> phase;       //!< lag of each channel's modulation behind the reference [rad], (N, 4)
 
   std::size_t size() const noexcept { return time.size(); }
   void clear() noexcept;
@@ -120,20 +132,24 @@ class PsdChain {
 
  private:
   template <typename Sample, typename Accumulator>
-  std::size_t process_impl(const Sample* raw, std::size_t frames, PsdSamples& out);
+  std::size_t process_impl(const Sample* raw, std::size_t frames, const std::vector<Accumulator>& table_i,
+                           const std::vector<Accumulator>& table_q, std::array<Accumulator, 16>& lanes_i,
+                           std::array<Accumulator, 16>& lanes_q, PsdSamples& out);
   void finish_slot(PsdSamples& out);
 
   PsdChainOptions options_;
   int window_samples_ = 0;               // samples_per_slot - settle_samples
-  // Reference x window weights, expanded to 4 channels per sample (4 * window_samples_).
+  bool modulated_ = true;
+  // Reference x window weight / weight sum, expanded to 4 channels per sample (4 * window).
   std::vector<float> table_i_f_, table_q_f_;
   std::vector<double> table_i_d_, table_q_d_;
-  double weight_sum_ = 0.0;              // sum of window weights over one window
-  // Streaming state.
+  // Streaming state. Sums run in 16 fixed lanes (lane = 4*sample + channel mod 16), so the
+  // result does not depend on how the input was split into blocks.
   std::int64_t sample_index_ = 0;
   std::int64_t slot_index_ = 0;
   int position_in_slot_ = 0;
-  std::array<double, 4> acc_i_{}, acc_q_{};
+  std::array<float, 16> lanes_i_f_{}, lanes_q_f_{};
+  std::array<double, 16> lanes_i_d_{}, lanes_q_d_{};
   std::array<double, 4> max_abs_{};
 };
 
