@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include <Eigen/LU>
 
@@ -169,6 +170,10 @@ PsdCamera::PsdCamera(const PsdCameraOptions& options) : options_(validated(optio
   if (!electrode_currents(options_.ambient_centroid_u, options_.ambient_centroid_v, 1.0, ambient_split_)) {
     ambient_split_ = {{0.25, 0.25, 0.25, 0.25}};
   }
+  // The chain the camera describes must be valid too (whole modulation periods per slot and
+  // per window, ...): its validation names the same fields (samples_per_slot, settle_samples).
+  const PsdChain chain_check(chain_options());
+  (void)chain_check;
 }
 
 PsdChainOptions PsdCamera::chain_options() const {
@@ -281,8 +286,6 @@ bool PsdCamera::generate(const LedPose* leds, std::size_t led_count, std::int64_
     lit[k] = spot(leds[k]).currents;
   }
   const double fs = options_.sample_rate;
-  const double modulation_cycles_per_sample = options_.modulation_frequency / fs;
-  const double phase_cycles = options_.modulation_phase / (2.0 * kPi) + 0.25;  // cos >= 0 <=> frac(x + 1/4) < 1/2
   const bool modulated = options_.modulation_frequency > 0.0;
   const double shot_variance_per_ampere = options_.shot_noise ? kElementaryCharge * fs : 0.0;
   const double amplifier_variance = options_.current_noise_density * options_.current_noise_density * 0.5 * fs;
@@ -297,8 +300,8 @@ bool PsdCamera::generate(const LedPose* leds, std::size_t led_count, std::int64_
     const std::size_t slot = static_cast<std::size_t>((n / per_slot) % static_cast<std::int64_t>(slots));
     bool on = led_count > 0;
     if (on && modulated) {
-      const double x = modulation_cycles_per_sample * static_cast<double>(n) + phase_cycles;
-      on = (x - std::floor(x)) < 0.5;
+      // The chain's own definition of the modulation (psd.hpp), so the two agree exactly.
+      on = square_wave(modulation_cycles(options_.modulation_frequency, fs, options_.modulation_phase, n)) > 0.0;
     }
     double ambient = ambient_mean;
     if (depth > 0.0 && ambient_mean > 0.0) {
@@ -326,38 +329,115 @@ bool PsdCamera::generate_dark(std::int64_t first_sample, std::size_t samples, st
   return generate(nullptr, 0, first_sample, samples, out_frames);
 }
 
+namespace {
+
+// Mean and variance of |X| for X ~ N(mean, sigma^2) (the folded normal).
+void folded_normal(double mean, double sigma, double& folded_mean, double& folded_variance) {
+  if (!(sigma > 0.0)) {
+    folded_mean = std::abs(mean);
+    folded_variance = 0.0;
+    return;
+  }
+  const double ratio = mean / sigma;
+  folded_mean = sigma * std::sqrt(2.0 / kPi) * std::exp(-0.5 * ratio * ratio) + mean * std::erf(ratio / std::sqrt(2.0));
+  folded_variance = std::max(mean * mean + sigma * sigma - folded_mean * folded_mean, 0.0);
+}
+
+}  // namespace
+
 PsdNoiseEstimate PsdCamera::expected_position_noise(const LedPose& led, const PsdChainOptions& chain) const {
-  const int window = chain.samples_per_slot - chain.settle_samples;
-  if (window < 1) check::fail("samples_per_slot", "> settle_samples", chain.samples_per_slot);
+  const PsdChain validated_chain(chain);  // throws on options the chain would refuse
+  (void)validated_chain;
   PsdNoiseEstimate estimate;
   const PsdSpot s = spot(led);
   if (!(s.photocurrent > 0.0)) {
     estimate.sigma_u = estimate.sigma_v = estimate.sigma_y = estimate.sigma_z = HUGE_VAL;
     return estimate;
   }
-  const double fs = options_.sample_rate;
+  // The chain's linear estimator over one window (chain.cpp): periodic Hann or boxcar weights
+  // w_n, references r_n (square_wave or 2 cos / 2 sin of modulation_cycles), minus their
+  // weighted mean, divided by the weight sum. The LED is on where square_wave(...) = +1.
+  const int window = chain.samples_per_slot - chain.settle_samples;
   const bool modulated = chain.modulation_frequency > 0.0;
-  const double duty = modulated ? 0.5 : 1.0;
-  // Sum of squared window weights over the squared sum: 1/N boxcar, 3/(2N) Hann.
-  const double rho = (chain.window == PsdWindow::hann ? 1.5 : 1.0) / window;
-  double scale = 1.0;  // amplitude noise per raw noise, in units of the lit-LED current
-  if (modulated) {
-    scale = chain.reference == PsdReference::square ? 2.0 * std::sqrt(2.0 - 2.0 / kPi) : kPi / std::sqrt(2.0);
+  const bool square = chain.reference == PsdReference::square;
+  const double fs = options_.sample_rate;
+  std::vector<double> weight(static_cast<std::size_t>(window)), ref_i(weight.size()), ref_q(weight.size());
+  std::vector<std::uint8_t> lit(weight.size());
+  double weight_sum = 0.0, mean_i = 0.0, mean_q = 0.0;
+  for (int n = 0; n < window; ++n) {
+    const std::size_t k = static_cast<std::size_t>(n);
+    weight[k] = chain.window == PsdWindow::hann ? 0.5 - 0.5 * std::cos(2.0 * kPi * n / window) : 1.0;
+    const double cycles = modulation_cycles(chain.modulation_frequency, chain.sample_rate, chain.reference_phase,
+                                            chain.settle_samples + n);
+    const double led_cycles = modulation_cycles(options_.modulation_frequency, fs, options_.modulation_phase,
+                                                chain.settle_samples + n);
+    lit[k] = options_.modulation_frequency > 0.0 ? square_wave(led_cycles) > 0.0 : 1;
+    if (!modulated) {
+      ref_i[k] = 1.0;
+      ref_q[k] = 0.0;
+    } else if (square) {
+      ref_i[k] = square_wave(cycles);
+      ref_q[k] = square_wave(cycles - 0.25);
+    } else {
+      ref_i[k] = 2.0 * std::cos(2.0 * kPi * cycles);
+      ref_q[k] = 2.0 * std::sin(2.0 * kPi * cycles);
+    }
+    weight_sum += weight[k];
+    mean_i += weight[k] * ref_i[k];
+    mean_q += weight[k] * ref_q[k];
   }
-  const double lsb = 1.0 / counts_per_ampere_;
+  for (std::size_t k = 0; k < weight.size(); ++k) {
+    if (modulated) {
+      ref_i[k] -= mean_i / weight_sum;
+      ref_q[k] -= mean_q / weight_sum;
+    }
+    ref_i[k] *= weight[k] / weight_sum;
+    ref_q[k] *= weight[k] / weight_sum;
+  }
+  const double lsb = 1.0 / counts_per_ampere_;  // amperes per count
   for (std::size_t c = 0; c < 4; ++c) {
-    const double mean = options_.dark_current + options_.ambient_current * ambient_split_[c] + duty * s.currents[c];
-    const double raw_variance = (options_.shot_noise ? kElementaryCharge * fs * mean : 0.0) +
-                                options_.current_noise_density * options_.current_noise_density * 0.5 * fs +
-                                lsb * lsb / 12.0;
-    estimate.amplitude[c] = s.currents[c];
-    estimate.amplitude_sigma[c] = scale * std::sqrt(raw_variance * rho);
+    const double background = options_.dark_current + options_.ambient_current * ambient_split_[c];
+    double i_mean = 0.0, q_mean = 0.0, i_var = 0.0, q_var = 0.0, iq_cov = 0.0;
+    for (std::size_t k = 0; k < weight.size(); ++k) {
+      const double current = background + (lit[k] ? s.currents[c] : 0.0);
+      const double variance = (options_.shot_noise ? kElementaryCharge * fs * current : 0.0) +
+                              options_.current_noise_density * options_.current_noise_density * 0.5 * fs +
+                              lsb * lsb / 12.0;
+      i_mean += current * ref_i[k];
+      q_mean += current * ref_q[k];
+      i_var += variance * ref_i[k] * ref_i[k];
+      q_var += variance * ref_q[k] * ref_q[k];
+      iq_cov += variance * ref_i[k] * ref_q[k];
+    }
+    double amplitude = 0.0, variance = 0.0;
+    if (!modulated) {
+      amplitude = i_mean - options_.dark_current;  // the chain subtracts the dark level
+      variance = i_var;
+    } else if (square) {
+      // 2 (|I| + |Q|): folded normals (|Q| ~ 0 in phase), their covariance where both are linear.
+      double fi = 0, vi = 0, fq = 0, vq = 0;
+      folded_normal(i_mean, std::sqrt(i_var), fi, vi);
+      folded_normal(q_mean, std::sqrt(q_var), fq, vq);
+      const double si = std::erf(i_mean / std::sqrt(2.0 * i_var + 1e-300));
+      const double sq = std::erf(q_mean / std::sqrt(2.0 * q_var + 1e-300));
+      amplitude = 2.0 * (fi + fq);
+      variance = 4.0 * (vi + vq + 2.0 * si * sq * iq_cov);
+    } else {
+      // 2 sqrt(I^2 + Q^2), to first order.
+      const double magnitude2 = i_mean * i_mean + q_mean * q_mean;
+      amplitude = 2.0 * std::sqrt(magnitude2);
+      variance = 4.0 * (i_mean * i_mean * i_var + q_mean * q_mean * q_var + 2.0 * i_mean * q_mean * iq_cov) /
+                 (magnitude2 + 1e-300);
+    }
+    estimate.amplitude[c] = amplitude * chain.channel_gain[c] * counts_per_ampere_;
+    estimate.amplitude_sigma[c] = std::sqrt(variance) * chain.channel_gain[c] * counts_per_ampere_;
   }
   // Gradient of the chain's formula in the amplitudes, numerically.
   Eigen::Matrix<double, 2, 4> gradient;
-  const double step = 1e-6 * (s.currents[0] + s.currents[1] + s.currents[2] + s.currents[3]);
+  const std::array<double, 4>& amplitude = estimate.amplitude;
+  const double step = 1e-6 * (std::abs(amplitude[0]) + std::abs(amplitude[1]) + std::abs(amplitude[2]) + std::abs(amplitude[3]));
   for (std::size_t c = 0; c < 4; ++c) {
-    std::array<double, 4> plus = s.currents, minus = s.currents;
+    std::array<double, 4> plus = amplitude, minus = amplitude;
     plus[c] += step;
     minus[c] -= step;
     double up = 0, vp = 0, um = 0, vm = 0;

@@ -43,9 +43,12 @@
 //!
 //! Timing, matching PsdChainOptions exactly: raw sample n is at t = start_time + n / fs;
 //! LED k is lit only in its slot, k = (n / samples_per_slot) % led_count; within it, when
-//! modulation_frequency > 0, it is on while cos(2 pi f n / fs + modulation_phase) >= 0 (a
-//! square wave, 50 % duty, in phase with the chain's reference at reference_phase =
-//! modulation_phase), and on all the time when modulation_frequency = 0.
+//! modulation_frequency > 0, it is on while square_wave(modulation_cycles(f, fs,
+//! modulation_phase, n)) = +1 (psd.hpp: the half cycle centred on the peak of
+//! cos(2 pi f n / fs + modulation_phase); 50 % duty, in phase with the chain's reference at
+//! reference_phase = modulation_phase), and on all the time when modulation_frequency = 0.
+//! As the chain requires, a slot (and its window after settle_samples) must hold a whole
+//! number of modulation periods (at least 2 for the Hann window).
 //!
 //! Noise at the raw rate, per electrode and sample, white over the Nyquist band B = fs/2:
 //! shot noise variance 2 q I B = q I fs (I = the electrode's instantaneous mean current),
@@ -143,8 +146,10 @@ struct PsdSpot {
 
 //! Predicted noise of one chain output sample (1 sigma) for a steady LED.
 struct PsdNoiseEstimate {
-  std::array<double, 4> amplitude{};        //!< expected channel amplitudes, in lit-LED current [A]
-  std::array<double, 4> amplitude_sigma{};  //!< their standard deviations [A]
+  //! Expected channel amplitudes as the chain reports them (with its channel_gain; amperes
+  //! with chain_options()): about the lit LED's electrode currents for the square reference.
+  std::array<double, 4> amplitude{};
+  std::array<double, 4> amplitude_sigma{};  //!< their standard deviations, same scale [A]
   double sigma_u = 0.0, sigma_v = 0.0;      //!< on the sensor [m]
   double correlation_uv = 0.0;              //!< correlation of the u and v errors [1]
   double sigma_y = 0.0, sigma_z = 0.0;      //!< in the plane, through the forward map's Jacobian [m]
@@ -184,10 +189,13 @@ class PsdCamera {
   PsdSpot spot(const LedPose& led) const noexcept;
 
   //! Predicted 1-sigma noise of a chain output (options from chain_options(), possibly with
-  //! another reference or window) for a steady LED `led` in slot 0: first order in the noise.
-  //! Square reference: amplitude = |I| + |Q| with Q ~ 0 adds the |Q| noise (variance
-  //! (1 - 2/pi) sigma^2). Ignores the ambient flicker (rejected by the lock-in) and the
-  //! ADC's quantisation correlation.
+  //! another reference or window) for a steady LED `led` in slot 0. It runs the chain's linear
+  //! estimator (window x reference, as in psd chain.cpp) over the camera's mean electrode
+  //! currents and per-sample variances (shot noise of the lit/unlit current, amplifier,
+  //! quantisation), folds |I| and |Q| of the square reference as normal variables, and
+  //! propagates to (u, v) through the formula's gradient and to (y, z) through the inverse
+  //! Jacobian of the noise-free forward map. First order; ignores the ambient flicker (the
+  //! lock-in rejects it; unmodulated, it adds a slowly varying bias, not white noise).
   PsdNoiseEstimate expected_position_noise(const LedPose& led, const PsdChainOptions& chain) const;
 
   //! The LED axis for angles (yaw about z towards +y, pitch towards +z) from +x:
