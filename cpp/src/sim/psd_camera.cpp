@@ -170,6 +170,16 @@ PsdCamera::PsdCamera(const PsdCameraOptions& options) : options_(validated(optio
   if (!electrode_currents(options_.ambient_centroid_u, options_.ambient_centroid_v, 1.0, ambient_split_)) {
     ambient_split_ = {{0.25, 0.25, 0.25, 0.25}};
   }
+  // LED state at each position of a slot: square_wave(modulation_cycles(...)) of the
+  // position, exactly as the chain builds its reference (a slot is whole periods).
+  lit_pattern_.assign(static_cast<std::size_t>(options_.samples_per_slot), 1);
+  if (options_.modulation_frequency > 0.0) {
+    for (int n = 0; n < options_.samples_per_slot; ++n) {
+      lit_pattern_[static_cast<std::size_t>(n)] =
+          square_wave(modulation_cycles(options_.modulation_frequency, options_.sample_rate,
+                                        options_.modulation_phase, n)) > 0.0;
+    }
+  }
   // The chain the camera describes must be valid too (whole modulation periods per slot and
   // per window, ...): its validation names the same fields (samples_per_slot, settle_samples).
   const PsdChain chain_check(chain_options());
@@ -286,40 +296,66 @@ bool PsdCamera::generate(const LedPose* leds, std::size_t led_count, std::int64_
     lit[k] = spot(leds[k]).currents;
   }
   const double fs = options_.sample_rate;
-  const bool modulated = options_.modulation_frequency > 0.0;
   const double shot_variance_per_ampere = options_.shot_noise ? kElementaryCharge * fs : 0.0;
   const double amplifier_variance = options_.current_noise_density * options_.current_noise_density * 0.5 * fs;
   const double ambient_mean = options_.ambient_current;
   const double depth = options_.ambient_flicker_depth;
+  const bool flicker = depth > 0.0 && ambient_mean > 0.0;
   const bool rectified = options_.ambient_flicker_shape == AmbientFlickerShape::rectified;
-  const double flicker_omega = rectified ? kPi * options_.ambient_flicker_frequency : 2.0 * kPi * options_.ambient_flicker_frequency;
+  const double flicker_omega =
+      (rectified ? kPi : 2.0 * kPi) * options_.ambient_flicker_frequency;  // of the sine inside the shape
+  const double step_cos = std::cos(flicker_omega / fs), step_sin = std::sin(flicker_omega / fs);
+  // The flicker's sine runs by rotation from exact anchors at every multiple of 256 samples,
+  // so a sample's value depends on its index only (any split of the range gives the same).
+  constexpr std::int64_t kAnchor = 256;
+  double flicker_sin = 0.0, flicker_cos = 1.0;
+  auto anchor = [&](std::int64_t n) {
+    const double angle = flicker_omega * (options_.start_time + static_cast<double>(n) / fs) + options_.ambient_flicker_phase;
+    flicker_sin = std::sin(angle);
+    flicker_cos = std::cos(angle);
+  };
+  auto rotate = [&]() {
+    const double next_sin = flicker_sin * step_cos + flicker_cos * step_sin;
+    flicker_cos = flicker_cos * step_cos - flicker_sin * step_sin;
+    flicker_sin = next_sin;
+  };
+  if (flicker) {
+    const std::int64_t base = first_sample - first_sample % kAnchor;
+    anchor(base);
+    for (std::int64_t n = base; n < first_sample; ++n) rotate();
+  }
+  const std::array<double, 4> background{{options_.dark_current, options_.dark_current, options_.dark_current,
+                                          options_.dark_current}};
   const std::uint64_t key = splitmix64(options_.seed);
   const std::int64_t per_slot = options_.samples_per_slot;
+  std::int64_t position = first_sample % per_slot;
+  std::size_t slot = static_cast<std::size_t>((first_sample / per_slot) % static_cast<std::int64_t>(slots));
+  const std::uint8_t* pattern = lit_pattern_.data();
   for (std::size_t i = 0; i < samples; ++i) {
     const std::int64_t n = first_sample + static_cast<std::int64_t>(i);
-    const std::size_t slot = static_cast<std::size_t>((n / per_slot) % static_cast<std::int64_t>(slots));
-    bool on = led_count > 0;
-    if (on && modulated) {
-      // The chain's own definition of the modulation (psd.hpp), so the two agree exactly.
-      on = square_wave(modulation_cycles(options_.modulation_frequency, fs, options_.modulation_phase, n)) > 0.0;
-    }
+    if (flicker && n % kAnchor == 0) anchor(n);
+    // The chain's own definition of the modulation (psd.hpp), tabulated per slot position.
+    const bool on = led_count > 0 && pattern[position] != 0;
     double ambient = ambient_mean;
-    if (depth > 0.0 && ambient_mean > 0.0) {
-      const double t = options_.start_time + static_cast<double>(n) / fs;
-      const double angle = flicker_omega * t + options_.ambient_flicker_phase;
-      const double shape = rectified ? 0.5 * kPi * std::abs(std::sin(angle)) - 1.0 : std::sin(angle);
+    if (flicker) {
+      const double shape = rectified ? 0.5 * kPi * std::abs(flicker_sin) - 1.0 : flicker_sin;
       ambient = ambient_mean * (1.0 + depth * shape);
+      rotate();
     }
     std::int16_t* frame = out_frames + 4 * i;
     const std::uint64_t counter = key + 4ULL * static_cast<std::uint64_t>(n);
-    for (int ch = 0; ch < 4; ++ch) {
-      const std::size_t c = static_cast<std::size_t>(ch);
-      const double mean = options_.dark_current + ambient * ambient_split_[c] + (on ? lit[slot][c] : 0.0);
+    const double* lit_currents = lit[slot].data();
+    for (std::size_t c = 0; c < 4; ++c) {
+      const double mean = background[c] + ambient * ambient_split_[c] + (on ? lit_currents[c] : 0.0);
       const double sigma = std::sqrt(shot_variance_per_ampere * std::max(mean, 0.0) + amplifier_variance);
       const double current = mean + sigma * normal_from_hash(splitmix64(counter + c));
       double code = std::nearbyint(current * counts_per_ampere_);
       code = std::min(std::max(code, code_min_), code_max_);
-      frame[ch] = static_cast<std::int16_t>(code);
+      frame[c] = static_cast<std::int16_t>(code);
+    }
+    if (++position == per_slot) {
+      position = 0;
+      if (++slot == slots) slot = 0;
     }
   }
   return true;
@@ -369,9 +405,7 @@ PsdNoiseEstimate PsdCamera::expected_position_noise(const LedPose& led, const Ps
     weight[k] = chain.window == PsdWindow::hann ? 0.5 - 0.5 * std::cos(2.0 * kPi * n / window) : 1.0;
     const double cycles = modulation_cycles(chain.modulation_frequency, chain.sample_rate, chain.reference_phase,
                                             chain.settle_samples + n);
-    const double led_cycles = modulation_cycles(options_.modulation_frequency, fs, options_.modulation_phase,
-                                                chain.settle_samples + n);
-    lit[k] = options_.modulation_frequency > 0.0 ? square_wave(led_cycles) > 0.0 : 1;
+    lit[k] = lit_pattern_[static_cast<std::size_t>(chain.settle_samples + n) % lit_pattern_.size()];
     if (!modulated) {
       ref_i[k] = 1.0;
       ref_q[k] = 0.0;

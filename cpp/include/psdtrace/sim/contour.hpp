@@ -47,7 +47,7 @@ struct SinusoidContourOptions {
   double period = 0.2 / 1.5;       //!< [m] (> 0)
   double y_min = -0.11;            //!< start of the span [m] (>= -0.12)
   double y_max = 0.11;             //!< end of the span [m] (<= 0.12, > y_min)
-  int segments = 2000;             //!< polyline segments (>= 8)
+  int segments = 500;              //!< polyline segments (>= 8): 0.44 mm long, chord error < 1.1 um
 };
 
 //! Built-in 90 degree step (paper Fig. 4(b)): a flat floor with a raised block of

@@ -44,7 +44,7 @@
 //! Timing, matching PsdChainOptions exactly: raw sample n is at t = start_time + n / fs;
 //! LED k is lit only in its slot, k = (n / samples_per_slot) % led_count; within it, when
 //! modulation_frequency > 0, it is on while square_wave(modulation_cycles(f, fs,
-//! modulation_phase, n)) = +1 (psd.hpp: the half cycle centred on the peak of
+//! modulation_phase, n % samples_per_slot)) = +1 (= the same with n, a slot being whole periods) (psd.hpp: the half cycle centred on the peak of
 //! cos(2 pi f n / fs + modulation_phase); 50 % duty, in phase with the chain's reference at
 //! reference_phase = modulation_phase), and on all the time when modulation_frequency = 0.
 //! As the chain requires, a slot (and its window after settle_samples) must hold a whole
@@ -64,6 +64,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -212,6 +213,7 @@ class PsdCamera {
   double counts_per_ampere_ = 0.0;    // G * 2^(bits-1) / V_fs
   double code_min_ = 0.0, code_max_ = 0.0;
   std::array<double, 4> ambient_split_{};  // ambient electrode currents per ampere of ambient
+  std::vector<std::uint8_t> lit_pattern_;  // LED on (1) / off (0) at each position of a slot
 };
 
 }  // namespace psdtrace
