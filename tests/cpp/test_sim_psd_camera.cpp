@@ -153,3 +153,66 @@ TEST(SimPsdCamera, PresetsAndBadOptions) {
   options.settle_samples = options.samples_per_slot;
   EXPECT_THROW(PsdCamera{options}, psdtrace::InvalidArgument);
 }
+
+namespace {
+// Mean and standard deviation of the chain's (y, z) = ideal inverse projection of (u, v).
+struct PlaneStats {
+  Eigen::Vector2d mean{0, 0}, std{0, 0};
+  std::size_t count = 0;
+};
+
+PlaneStats run_chain(const PsdCamera& camera, const LedPose& led, int slots) {
+  psdtrace::PsdChain chain(camera.chain_options());
+  const std::size_t samples = static_cast<std::size_t>(slots) * camera.options().samples_per_slot;
+  std::vector<std::int16_t> frames(4 * samples);
+  EXPECT_TRUE(camera.generate(&led, 1, 0, samples, frames.data()));
+  psdtrace::PsdSamples out;
+  chain.process(frames.data(), samples, out);
+  PlaneStats stats;
+  Eigen::Vector2d sum(0, 0), sum2(0, 0);
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    EXPECT_EQ(out.valid[k], 1);
+    const Eigen::Vector2d p = camera.ideal_inverse_projection(Eigen::Vector2d(out.u[k], out.v[k]));
+    sum += p;
+    sum2 += p.cwiseProduct(p);
+  }
+  stats.count = out.size();
+  stats.mean = sum / double(stats.count);
+  stats.std = (sum2 / double(stats.count) - stats.mean.cwiseProduct(stats.mean)).cwiseSqrt();
+  return stats;
+}
+}  // namespace
+
+TEST(SimPsdCamera, ChainGivesTheLedBackWithinThePredictedNoise) {
+  PsdCameraOptions options = PsdCameraOptions::preset("typical");
+  options.nonlinearity_scale = 0.0;
+  options.distortion_k1 = 0.0;
+  options.ambient_current = 1e-6;  // 3x the LED: rejected by the lock-in
+  const PsdCamera camera(options);
+  const LedPose led{{-0.07, 0.03}, {1, 0, 0}};
+  const int slots = 1000;
+  const PlaneStats stats = run_chain(camera, led, slots);
+  ASSERT_EQ(stats.count, static_cast<std::size_t>(slots));
+  const psdtrace::PsdNoiseEstimate predicted = camera.expected_position_noise(led, camera.chain_options());
+  EXPECT_NEAR(stats.mean.x(), -0.07, 4 * predicted.sigma_y / std::sqrt(slots));
+  EXPECT_NEAR(stats.mean.y(), 0.03, 4 * predicted.sigma_z / std::sqrt(slots));
+  EXPECT_NEAR(stats.std.x() / predicted.sigma_y, 1.0, 0.12);
+  EXPECT_NEAR(stats.std.y() / predicted.sigma_z, 1.0, 0.12);
+}
+
+TEST(SimPsdCamera, UnmodulatedAmbientBiasesThePosition) {
+  PsdCameraOptions options = PsdCameraOptions::preset("typical");
+  options.nonlinearity_scale = 0.0;
+  options.distortion_k1 = 0.0;
+  options.modulation_frequency = 0.0;
+  options.ambient_flicker_depth = 0.0;
+  options.ambient_current = 1e-6;
+  const PsdCamera camera(options);
+  const LedPose led{{-0.07, 0.03}, {1, 0, 0}};
+  const PlaneStats stats = run_chain(camera, led, 200);
+  // Centred ambient light pulls a duo-lateral reading towards the centre by I_led / (I_led + I_amb).
+  const double share = camera.spot(led).photocurrent / (camera.spot(led).photocurrent + 1e-6);
+  EXPECT_NEAR(stats.mean.x(), -0.07 * share, 2e-4);
+  EXPECT_NEAR(stats.mean.y(), 0.03 * share, 2e-4);
+  EXPECT_GT(std::abs(stats.mean.x() + 0.07), 0.03);
+}
