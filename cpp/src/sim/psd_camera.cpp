@@ -148,8 +148,8 @@ PsdCameraOptions PsdCameraOptions::preset(const std::string& name) {
     o.shot_noise = true;
     o.current_noise_density = 1.2e-11;  // home-made front end: general-purpose op-amps, long unshielded
                                         // leads and pick-up: 7x the `typical` density, chosen so that one
-                                        // 1 ms output has 1.6 mm (centre) to 3 mm (edge) of noise in the
-                                        // plane: the visibly noisy PSD path of Fig. 5 and 6
+                                        // 1 ms output has 1.8 mm (centre) to 3.2 mm (edge, y = 0.1 m) of
+                                        // noise in the plane: the visibly noisy PSD path of Fig. 5 and 6
     o.transimpedance_gain = 1.0e6;
     o.adc_bits = 12;                  // a 12-bit data acquisition card of the time
     o.adc_full_scale = 5.0;           // +-5 V
