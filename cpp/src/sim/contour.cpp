@@ -85,7 +85,7 @@ void Contour::build_grid() {
     return std::min(std::max(index, 0), cells - 1);
   };
   const std::size_t segments = segment_count();
-  segment_cells_.resize(4 * segments);
+  std::vector<std::int32_t> segment_cells(4 * segments);
   std::vector<std::int32_t> counts(static_cast<std::size_t>(cells_y_) * cells_z_ + 1, 0);
   for (std::size_t s = 0; s < segments; ++s) {
     const Eigen::Vector2d& a = points_[s];
@@ -94,22 +94,23 @@ void Contour::build_grid() {
     const int i1 = cell_of(std::max(a.x(), b.x()), grid_origin_.x(), cells_y_);
     const int j0 = cell_of(std::min(a.y(), b.y()), grid_origin_.y(), cells_z_);
     const int j1 = cell_of(std::max(a.y(), b.y()), grid_origin_.y(), cells_z_);
-    segment_cells_[4 * s + 0] = i0;
-    segment_cells_[4 * s + 1] = i1;
-    segment_cells_[4 * s + 2] = j0;
-    segment_cells_[4 * s + 3] = j1;
+    segment_cells[4 * s + 0] = i0;
+    segment_cells[4 * s + 1] = i1;
+    segment_cells[4 * s + 2] = j0;
+    segment_cells[4 * s + 3] = j1;
     for (int j = j0; j <= j1; ++j)
       for (int i = i0; i <= i1; ++i) ++counts[static_cast<std::size_t>(j) * cells_y_ + i + 1];
   }
   for (std::size_t c = 1; c < counts.size(); ++c) counts[c] += counts[c - 1];
   cell_start_ = counts;
-  cell_segments_.resize(static_cast<std::size_t>(cell_start_.back()));
+  cell_entries_.resize(static_cast<std::size_t>(cell_start_.back()));
   std::vector<std::int32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
   for (std::size_t s = 0; s < segments; ++s) {
-    for (int j = segment_cells_[4 * s + 2]; j <= segment_cells_[4 * s + 3]; ++j)
-      for (int i = segment_cells_[4 * s + 0]; i <= segment_cells_[4 * s + 1]; ++i)
-        cell_segments_[static_cast<std::size_t>(fill[static_cast<std::size_t>(j) * cells_y_ + i]++)] =
-            static_cast<std::int32_t>(s);
+    const GridEntry entry{points_[s].x(), points_[s].y(), directions_[s].x(), directions_[s].y(), lengths_[s],
+                          static_cast<std::int32_t>(s), segment_cells[4 * s + 0], segment_cells[4 * s + 2]};
+    for (int j = segment_cells[4 * s + 2]; j <= segment_cells[4 * s + 3]; ++j)
+      for (int i = segment_cells[4 * s + 0]; i <= segment_cells[4 * s + 1]; ++i)
+        cell_entries_[static_cast<std::size_t>(fill[static_cast<std::size_t>(j) * cells_y_ + i]++)] = entry;
   }
 }
 
@@ -185,7 +186,7 @@ bool Contour::search(const Eigen::Vector2d& p, double max_distance2, Candidate& 
         }
         const std::size_t cell = static_cast<std::size_t>(j) * cells_y_ + i;
         for (std::int32_t k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
-          const Candidate candidate = nearest_on_segment(cell_segments_[static_cast<std::size_t>(k)], p);
+          const Candidate candidate = nearest_on_entry(cell_entries_[static_cast<std::size_t>(k)], p);
           if (candidate.distance2 < best.distance2 ||
               (candidate.distance2 == best.distance2 && best.segment >= 0 && candidate.segment < best.segment)) {
             best = candidate;
@@ -195,6 +196,13 @@ bool Contour::search(const Eigen::Vector2d& p, double max_distance2, Candidate& 
     }
   }
   return best.segment >= 0;
+}
+
+Contour::Candidate Contour::nearest_on_entry(const GridEntry& entry, const Eigen::Vector2d& p) const noexcept {
+  const double wy = p.x() - entry.start_y, wz = p.y() - entry.start_z;
+  const double along = std::min(std::max(wy * entry.direction_y + wz * entry.direction_z, 0.0), entry.length);
+  const double dy = wy - along * entry.direction_y, dz = wz - along * entry.direction_z;
+  return {entry.segment, along, dy * dy + dz * dz};
 }
 
 ContourQuery Contour::make_query(const Candidate& best, const Eigen::Vector2d& p) const noexcept {
@@ -252,7 +260,7 @@ std::size_t Contour::touching(const Eigen::Vector2d& p, double radius, ContourQu
   const int qj1 = cell_of(p.y() + radius, grid_origin_.y(), cells_z_);
   const double radius2 = radius * radius;
   const std::int64_t last = static_cast<std::int64_t>(segment_count()) - 1;
-  constexpr std::size_t kBuffer = 32;
+  constexpr std::size_t kBuffer = 8;  // separate minima of one disc: a few at most
   std::array<ContourQuery, kBuffer> minima;
   std::size_t found = 0;
   bool inside = false;
@@ -260,13 +268,13 @@ std::size_t Contour::touching(const Eigen::Vector2d& p, double radius, ContourQu
     for (int i = qi0; i <= qi1; ++i) {
       const std::size_t cell = static_cast<std::size_t>(j) * cells_y_ + i;
       for (std::int32_t k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
-        const std::int32_t s = cell_segments_[static_cast<std::size_t>(k)];
-        const std::size_t s4 = 4 * static_cast<std::size_t>(s);
+        const GridEntry& entry = cell_entries_[static_cast<std::size_t>(k)];
         // Visit each segment once: in the first cell of (its box) x (the query box).
-        if (i != std::max(qi0, segment_cells_[s4 + 0]) || j != std::max(qj0, segment_cells_[s4 + 2])) continue;
-        const Candidate candidate = nearest_on_segment(s, p);
+        if (i != std::max(qi0, entry.first_i) || j != std::max(qj0, entry.first_j)) continue;
+        const Candidate candidate = nearest_on_entry(entry, p);
         if (!(candidate.distance2 < radius2)) continue;
-        const double length = lengths_[static_cast<std::size_t>(s)];
+        const std::int32_t s = entry.segment;
+        const double length = entry.length;
         bool local_minimum = false;
         if (candidate.along > 0.0 && candidate.along < length) {
           local_minimum = true;  // interior foot: the distance along the segment is convex

@@ -146,9 +146,15 @@ class Contour {
   Eigen::Vector2d grid_origin_{0.0, 0.0};
   double cell_size_ = 1.0;
   int cells_y_ = 1, cells_z_ = 1;
+  // A segment as listed in a cell: its geometry inline (no indirection in the hot loops) and
+  // the lowest cell of its box (to visit it once in a box query).
+  struct GridEntry {
+    double start_y, start_z, direction_y, direction_z, length;
+    std::int32_t segment, first_i, first_j;
+  };
+  Candidate nearest_on_entry(const GridEntry& entry, const Eigen::Vector2d& p) const noexcept;
   std::vector<std::int32_t> cell_start_;
-  std::vector<std::int32_t> cell_segments_;
-  std::vector<std::int32_t> segment_cells_;  // per segment: i0, i1, j0, j1
+  std::vector<GridEntry> cell_entries_;
 };
 
 }  // namespace psdtrace
