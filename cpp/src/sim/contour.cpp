@@ -16,6 +16,18 @@ constexpr double kPi = 3.14159265358979323846;
 Eigen::Vector2d rotate_ccw(const Eigen::Vector2d& v) { return {-v.y(), v.x()}; }
 Eigen::Vector2d rotate_cw(const Eigen::Vector2d& v) { return {v.y(), -v.x()}; }
 
+// Insertion sort of a handful of elements (std::sort on a tiny fixed array trips GCC 12's
+// -Warray-bounds).
+template <typename T, typename Less>
+void sort_few(T* first, std::size_t count, Less less) {
+  for (std::size_t i = 1; i < count; ++i) {
+    T value = first[i];
+    std::size_t j = i;
+    for (; j > 0 && less(value, first[j - 1]); --j) first[j] = first[j - 1];
+    first[j] = value;
+  }
+}
+
 }  // namespace
 
 Contour::Contour(const Eigen::Ref<const RowMatrixX2d>& points) {
@@ -302,8 +314,7 @@ std::size_t Contour::touching(const Eigen::Vector2d& p, double radius, ContourQu
   // Merge minima of one contact patch: consecutive along the contour, joined by vertices
   // that are all inside the disc and none of them a sharp corner (discretisation ripples of
   // a concave stretch). Keep the closer one.
-  std::sort(minima.begin(), minima.begin() + static_cast<std::ptrdiff_t>(found),
-            [](const ContourQuery& a, const ContourQuery& b) { return a.arc_length < b.arc_length; });
+  sort_few(minima.data(), found, [](const ContourQuery& a, const ContourQuery& b) { return a.arc_length < b.arc_length; });
   std::size_t kept = 0;
   for (std::size_t k = 0; k < found; ++k) {
     if (kept > 0) {
@@ -325,8 +336,7 @@ std::size_t Contour::touching(const Eigen::Vector2d& p, double radius, ContourQu
     minima[kept++] = minima[k];
   }
   // Deepest first.
-  std::sort(minima.begin(), minima.begin() + static_cast<std::ptrdiff_t>(kept),
-            [](const ContourQuery& a, const ContourQuery& b) {
+  sort_few(minima.data(), kept, [](const ContourQuery& a, const ContourQuery& b) {
               return a.signed_distance < b.signed_distance ||
                      (a.signed_distance == b.signed_distance && a.arc_length < b.arc_length);
             });
