@@ -10,7 +10,10 @@ target_compile_options(psdtrace_core PRIVATE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
 target_compile_definitions(psdtrace_core PRIVATE PSDTRACE_VERSION_STRING="${PROJECT_VERSION}")
 # Built where it runs (make, pip install from source): use the machine's vector units.
-option(PSDTRACE_NATIVE "Compile the core with -march=native" ON)
+# PUBLIC, so the tests and the extension see the same Eigen alignment as the core (with AVX
+# Eigen aligns Matrix2d/Vector4d to 32 bytes and frees its heap differently: mixing ISAs across
+# the library boundary corrupts memory).
+option(PSDTRACE_NATIVE "Compile the core and its users with -march=native" ON)
 if(PSDTRACE_NATIVE AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(psdtrace_core PRIVATE -march=native)
+  target_compile_options(psdtrace_core PUBLIC -march=native)
 endif()
