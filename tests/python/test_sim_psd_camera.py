@@ -116,8 +116,12 @@ def test_intensity_falls_off_away_from_the_centre():
         assert output.intensity.mean() / centre.intensity.mean() == pytest.approx(cos_theta ** (n + 3), rel=0.01)
     turned, _ = run(camera, [[0.0, 0.0]], axes=[sim.PsdCamera.led_axis(0.25, 0.0)], slots=50)
     assert turned.intensity.mean() / centre.intensity.mean() == pytest.approx(np.cos(0.25) ** n, rel=0.01)
-    away, _ = run(camera, [[0.0, 0.0]], axes=[[-1.0, 0.0, 0.0]], slots=5)  # LED facing away
-    assert not away.valid.any() or np.all(away.intensity < 1e-8)
+    away, _ = run(camera, [[0.0, 0.0]], axes=[[-1.0, 0.0, 0.0]], slots=200)  # LED facing away
+    assert not away.valid.any()
+    assert np.all(away.status & psdtrace._core.PSD_LOW_INTENSITY)
+    # The gate sits far below a lit LED at the workspace edge, turned by 0.3 rad.
+    edge, _ = run(camera, [[0.12, 0.05]], axes=[sim.PsdCamera.led_axis(-0.3, 0.0)], slots=50)
+    assert edge.valid.all() and edge.intensity.min() > 3 * camera.chain_options().min_intensity
 
 
 def test_time_multiplexed_leds_come_back_in_their_slots():

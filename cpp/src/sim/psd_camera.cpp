@@ -205,6 +205,17 @@ PsdChainOptions PsdCamera::chain_options() const {
   chain.channel_gain = {{amperes_per_count, amperes_per_count, amperes_per_count, amperes_per_count}};
   chain.adc_full_scale = code_max_;
   chain.start_time = options_.start_time;
+  // Gate: six standard deviations above the intensity the chain reads with the LED dark (noise
+  // through |I| + |Q|; unmodulated, the ambient light as well), so an LED turned away or out of
+  // view is flagged psd_low_intensity instead of giving a position made of noise.
+  std::array<double, 4> amplitudes{}, sigmas{};
+  amplitude_statistics({{0.0, 0.0, 0.0, 0.0}}, chain, amplitudes, sigmas);
+  double mean = 0.0, variance = 0.0;
+  for (std::size_t c = 0; c < 4; ++c) {
+    mean += amplitudes[c];
+    variance += sigmas[c] * sigmas[c];
+  }
+  chain.min_intensity = std::max(0.0, mean + 6.0 * std::sqrt(variance));
   return chain;
 }
 
@@ -381,15 +392,8 @@ void folded_normal(double mean, double sigma, double& folded_mean, double& folde
 
 }  // namespace
 
-PsdNoiseEstimate PsdCamera::expected_position_noise(const LedPose& led, const PsdChainOptions& chain) const {
-  const PsdChain validated_chain(chain);  // throws on options the chain would refuse
-  (void)validated_chain;
-  PsdNoiseEstimate estimate;
-  const PsdSpot s = spot(led);
-  if (!(s.photocurrent > 0.0)) {
-    estimate.sigma_u = estimate.sigma_v = estimate.sigma_y = estimate.sigma_z = HUGE_VAL;
-    return estimate;
-  }
+void PsdCamera::amplitude_statistics(const std::array<double, 4>& lit_currents, const PsdChainOptions& chain,
+                                     std::array<double, 4>& amplitudes, std::array<double, 4>& sigmas) const {
   // The chain's linear estimator over one window (chain.cpp): periodic Hann or boxcar weights
   // w_n, references r_n (square_wave or 2 cos / 2 sin of modulation_cycles), minus their
   // weighted mean, divided by the weight sum. The LED is on where square_wave(...) = +1.
@@ -433,7 +437,7 @@ PsdNoiseEstimate PsdCamera::expected_position_noise(const LedPose& led, const Ps
     const double background = options_.dark_current + options_.ambient_current * ambient_split_[c];
     double i_mean = 0.0, q_mean = 0.0, i_var = 0.0, q_var = 0.0, iq_cov = 0.0;
     for (std::size_t k = 0; k < weight.size(); ++k) {
-      const double current = background + (lit[k] ? s.currents[c] : 0.0);
+      const double current = background + (lit[k] ? lit_currents[c] : 0.0);
       const double variance = (options_.shot_noise ? kElementaryCharge * fs * current : 0.0) +
                               options_.current_noise_density * options_.current_noise_density * 0.5 * fs +
                               lsb * lsb / 12.0;
@@ -463,9 +467,21 @@ PsdNoiseEstimate PsdCamera::expected_position_noise(const LedPose& led, const Ps
       variance = 4.0 * (i_mean * i_mean * i_var + q_mean * q_mean * q_var + 2.0 * i_mean * q_mean * iq_cov) /
                  (magnitude2 + 1e-300);
     }
-    estimate.amplitude[c] = amplitude * chain.channel_gain[c] * counts_per_ampere_;
-    estimate.amplitude_sigma[c] = std::sqrt(variance) * chain.channel_gain[c] * counts_per_ampere_;
+    amplitudes[c] = amplitude * chain.channel_gain[c] * counts_per_ampere_;
+    sigmas[c] = std::sqrt(variance) * chain.channel_gain[c] * counts_per_ampere_;
   }
+}
+
+PsdNoiseEstimate PsdCamera::expected_position_noise(const LedPose& led, const PsdChainOptions& chain) const {
+  const PsdChain validated_chain(chain);  // throws on options the chain would refuse
+  (void)validated_chain;
+  PsdNoiseEstimate estimate;
+  const PsdSpot s = spot(led);
+  if (!(s.photocurrent > 0.0)) {
+    estimate.sigma_u = estimate.sigma_v = estimate.sigma_y = estimate.sigma_z = HUGE_VAL;
+    return estimate;
+  }
+  amplitude_statistics(s.currents, chain, estimate.amplitude, estimate.amplitude_sigma);
   // Gradient of the chain's formula in the amplitudes, numerically.
   Eigen::Matrix<double, 2, 4> gradient;
   const std::array<double, 4>& amplitude = estimate.amplitude;

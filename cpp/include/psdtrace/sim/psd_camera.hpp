@@ -166,7 +166,9 @@ class PsdCamera {
   //! Chain options that match the camera: rate, modulation and phase, slots, settling, PSD
   //! type and active lengths, ADC saturation code, start time; channel_gain turns counts
   //! into amperes and dark_offset is the dark current's level in counts (what dark frames
-  //! with no ambient light give). Reference square, window hann.
+  //! with no ambient light give). Reference square, window hann. min_intensity is six
+  //! standard deviations above what the chain reads with the LED dark (unmodulated: plus the
+  //! ambient light), so a LED turned away or out of view is flagged psd_low_intensity.
   PsdChainOptions chain_options() const;
 
   //! Raw frames (samples x 4, row-major int16) for samples first_sample ...
@@ -212,6 +214,10 @@ class PsdCamera {
   double alpha_ = 0.0, beta_ = 0.0;   // nonlinearity coefficients of the type x scale
   double counts_per_ampere_ = 0.0;    // G * 2^(bits-1) / V_fs
   double code_min_ = 0.0, code_max_ = 0.0;
+  // Mean and 1-sigma of each channel amplitude of the chain for a steady LED whose lit
+  // electrode currents are `lit_currents` (slot 0), in the chain's units.
+  void amplitude_statistics(const std::array<double, 4>& lit_currents, const PsdChainOptions& chain,
+                            std::array<double, 4>& amplitudes, std::array<double, 4>& sigmas) const;
   std::array<double, 4> ambient_split_{};  // ambient electrode currents per ampere of ambient
   std::vector<std::uint8_t> lit_pattern_;  // LED on (1) / off (0) at each position of a slot
 };
