@@ -8,12 +8,13 @@ import json
 import os
 from typing import Callable, Dict
 
-from psdtrace.bench import psd_chain
+from psdtrace.bench import psd_chain, sim_world
 
 
 # name on the command line -> (JSON key, function(quick) -> dict)
 BENCHMARKS: Dict[str, tuple[str, Callable[[bool], dict]]] = {
     "psd": ("psd_chain", psd_chain.run),
+    "world": ("sim_world", sim_world.run),
 }
 
 
