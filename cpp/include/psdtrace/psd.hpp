@@ -106,6 +106,19 @@ struct PsdSamples {
   void reserve(std::size_t n);
 };
 
+//! The chain's last stage for one slot: channel amplitudes (already times channel_gain) ->
+//! intensity, validity gates and position with `options`' formula. Returns the PsdStatus bits
+//! (without psd_saturated, which needs the raw samples); u and v are 0 unless valid.
+std::uint8_t position_from_amplitudes(const PsdChainOptions& options, const std::array<double, 4>& amplitude,
+                                      double& u, double& v, double& intensity) noexcept;
+
+//! Time of slot `slot`'s output: the centre of its averaging window [s].
+double slot_time(const PsdChainOptions& options, std::int64_t slot) noexcept;
+
+//! Appends one demodulated sample to `out` (what PsdChain does at the end of each slot).
+void append_sample(PsdSamples& out, double time, double u, double v, double intensity, std::uint8_t status,
+                   std::int32_t led, const std::array<double, 4>& amplitude, const std::array<double, 4>& phase);
+
 //! Streaming PSD chain. Blocks of any length may be fed one after the other: the output is
 //! the same as one call on their concatenation.
 class PsdChain {

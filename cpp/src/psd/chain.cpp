@@ -134,6 +134,42 @@ double square_wave(double cycles) noexcept {
   return from_peak < 0.5 ? 1.0 : -1.0;
 }
 
+std::uint8_t position_from_amplitudes(const PsdChainOptions& options, const std::array<double, 4>& amplitude,
+                                      double& u, double& v, double& intensity) noexcept {
+  intensity = amplitude[0] + amplitude[1] + amplitude[2] + amplitude[3];
+  std::uint8_t status = psd_ok;
+  if (!(intensity >= options.min_intensity) || !(intensity > 0.0)) status |= psd_low_intensity;
+  u = v = 0.0;
+  if (!position_from_currents(amplitude, options.active_length_u, options.active_length_v, options.formula, u,
+                              v)) {
+    status |= psd_no_position;
+  }
+  if (status != psd_ok) u = v = 0.0;
+  return status;
+}
+
+double slot_time(const PsdChainOptions& options, std::int64_t slot) noexcept {
+  const double window = options.samples_per_slot - options.settle_samples;
+  return options.start_time +
+         (static_cast<double>(slot * options.samples_per_slot + options.settle_samples) + 0.5 * (window - 1.0)) /
+             options.sample_rate;
+}
+
+void append_sample(PsdSamples& out, double time, double u, double v, double intensity, std::uint8_t status,
+                   std::int32_t led, const std::array<double, 4>& amplitude, const std::array<double, 4>& phase) {
+  out.time.push_back(time);
+  out.u.push_back(u);
+  out.v.push_back(v);
+  out.intensity.push_back(intensity);
+  out.status.push_back(status);
+  out.valid.push_back(status == psd_ok ? 1 : 0);
+  out.led.push_back(led);
+  for (int c = 0; c < 4; ++c) {
+    out.amplitude.push_back(amplitude[c]);
+    out.phase.push_back(phase[c]);
+  }
+}
+
 void PsdSamples::clear() noexcept {
   time.clear();
   u.clear();
@@ -282,7 +318,6 @@ void PsdChain::finish_slot(PsdSamples& out) {
     sum_q[l & 3] += static_cast<double>(lanes_q_f_[l]) + lanes_q_d_[l];
   }
   std::array<double, 4> amplitude{}, lag{};
-  double intensity = 0.0;
   for (int c = 0; c < 4; ++c) {
     double value;
     const double in_phase = sum_i[c], quadrature = sum_q[c];
@@ -312,36 +347,15 @@ void PsdChain::finish_slot(PsdSamples& out) {
       }
     }
     amplitude[c] = value * options_.channel_gain[c];
-    intensity += amplitude[c];
   }
-  std::uint8_t status = psd_ok;
-  if (!(intensity >= options_.min_intensity) || !(intensity > 0.0)) status |= psd_low_intensity;
+  double u = 0.0, v = 0.0, intensity = 0.0;
+  std::uint8_t status = position_from_amplitudes(options_, amplitude, u, v, intensity);
   for (int c = 0; c < 4; ++c) {
     if (max_abs_[c] >= options_.adc_full_scale) status |= psd_saturated;
   }
-  double u = 0.0, v = 0.0;
-  if (!position_from_currents(amplitude, options_.active_length_u, options_.active_length_v,
-                              options_.formula, u, v)) {
-    status |= psd_no_position;
-    u = v = 0.0;
-  }
   if (status != psd_ok) u = v = 0.0;
-
-  const std::int64_t slot_start = slot_index_ * options_.samples_per_slot;
-  out.time.push_back(options_.start_time +
-                     (static_cast<double>(slot_start + options_.settle_samples) +
-                      0.5 * static_cast<double>(window_samples_ - 1)) /
-                         options_.sample_rate);
-  out.u.push_back(u);
-  out.v.push_back(v);
-  out.intensity.push_back(intensity);
-  out.status.push_back(status);
-  out.valid.push_back(status == psd_ok ? 1 : 0);
-  out.led.push_back(static_cast<std::int32_t>(slot_index_ % options_.led_count));
-  for (int c = 0; c < 4; ++c) {
-    out.amplitude.push_back(amplitude[c]);
-    out.phase.push_back(lag[c]);
-  }
+  append_sample(out, slot_time(options_, slot_index_), u, v, intensity, status, static_cast<std::int32_t>(slot_index_ % options_.led_count),
+                amplitude, lag);
 
   ++slot_index_;
   position_in_slot_ = 0;

@@ -1,0 +1,144 @@
+#pragma once
+//! The simulated plant: the paper's arm (pan/tilt kinematics, two geared drives with backlash
+//! and motor-shaft encoders), the contour and the tool's contact with it, the 2-axis force
+//! sensor and the PSD camera watching the LED on the end effector.
+//!
+//! It is stepped one control tick at a time with joint-rate commands (what a device's motor
+//! controllers take) and returns what a device would send back — device time, encoder counts,
+//! force-sensor ADC counts and the tick's block of PSD electrode samples — plus the truth
+//! (tool centre, joint angles, contact force and point, LED position) that only a simulator
+//! knows. Inside a tick the physics runs `physics_rate / control_rate` substeps with the
+//! command held; the camera produces `camera.sample_rate / control_rate` raw frames per tick,
+//! each substep's frames with the LED where it is during that substep.
+//!
+//! Fast PSD mode (`fast_psd`): instead of raw frames the camera delivers, for each LED slot
+//! that ends in the tick, the demodulated channel amplitudes a lock-in would produce: the
+//! noise-free electrode currents of the spot (same optics, radiometry and nonlinearity) plus
+//! Gaussian noise of the standard deviation the lock-in's output has (PsdCamera::
+//! expected_position_noise). The chain's formula and gates then turn them into positions.
+
+#include <array>
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "psdtrace/kinematics.hpp"
+#include "psdtrace/psd.hpp"
+#include "psdtrace/sim/contact.hpp"
+#include "psdtrace/sim/contour.hpp"
+#include "psdtrace/sim/drive.hpp"
+#include "psdtrace/sim/force_sensor.hpp"
+#include "psdtrace/sim/psd_camera.hpp"
+
+namespace psdtrace {
+
+struct PlantOptions {
+  PanTiltArmOptions arm;              //!< the paper's arm
+  DriveOptions pan;                   //!< joint 0 (pan theta)
+  DriveOptions tilt;                  //!< joint 1 (tilt phi)
+  ContactOptions contact;             //!< tool disc and surface
+  ForceSensorOptions force_sensor;    //!< 2-axis sensor on the end effector
+  PsdCameraOptions camera;            //!< the PSD camera
+  double led_offset_y = 0.0;          //!< LED offset from the tool centre in the tool frame, along y [m]
+  double led_offset_z = 0.012;        //!< ... along z [m]: the LED sits above the tool disc
+  double physics_rate = 1.0e4;        //!< physics substeps per second [Hz] (multiple of control_rate)
+  double control_rate = 1.0e3;        //!< control ticks per second [Hz] (> 0)
+  bool fast_psd = false;              //!< PSD simulated at the chain's output rate (see file comment)
+  std::uint64_t seed = 1;             //!< seeds the force sensor and the camera (their own seeds are derived)
+
+  //! "paper" or "typical" (documented in plant.cpp and the README); throws on another name.
+  static PlantOptions preset(const std::string& name);
+};
+
+//! Throws InvalidArgument naming a bad field (the parts validate their own options too).
+void validate(const PlantOptions& options);
+
+//! What a device sends per control tick.
+struct PlantFrame {
+  double time = 0.0;                             //!< device time at the end of the tick [s]
+  std::array<std::int64_t, 2> encoder_counts{};  //!< pan, tilt (motor shaft, quadrature counts)
+  std::array<std::int32_t, 2> force_counts{};    //!< force sensor ADC, sensor axes
+  //! Full mode: raw electrode frames of the tick, (raw_frames_per_tick x 4) row-major int16.
+  std::vector<std::int16_t> psd_raw;
+  //! Fast mode: demodulated amplitudes [A] of the slots that ended in the tick, (k x 4).
+  std::vector<double> psd_amplitude;
+  std::vector<std::int32_t> psd_led;             //!< fast mode: LED of each slot
+  std::vector<double> psd_time;                  //!< fast mode: window centre of each slot [s]
+};
+
+//! What only the simulator knows, at the end of a tick.
+struct PlantTruth {
+  Eigen::Vector2d tool_centre{0.0, 0.0};   //!< [m]
+  Eigen::Vector2d joints{0.0, 0.0};        //!< true joint angles [rad]
+  Eigen::Vector2d motor_joint_angles{0.0, 0.0};  //!< motor angle / N [rad] (what encoders measure)
+  Eigen::Vector2d contact_force{0.0, 0.0}; //!< force of the surface on the tool, robot axes [N]
+  Eigen::Vector2d contact_point{0.0, 0.0}; //!< deepest contact point (tool centre when free) [m]
+  Eigen::Vector2d contact_normal{0.0, 1.0};//!< outward normal there
+  double penetration = 0.0;                //!< [m]
+  bool in_contact = false;
+  Eigen::Vector2d led_position{0.0, 0.0};  //!< LED (y, z) [m]
+  double tool_angle = 0.0;                 //!< [rad]
+};
+
+class Plant {
+ public:
+  Plant(const PlantOptions& options, const Contour& contour);
+
+  const PlantOptions& options() const noexcept { return options_; }
+  const PanTiltArm& arm() const noexcept { return arm_; }
+  const Contour& contour() const noexcept { return contact_.contour(); }
+  const PsdCamera& camera() const noexcept { return camera_; }
+  const ForceSensor& force_sensor() const noexcept { return force_sensor_; }
+  //! Chain options matching the camera (one source of truth for rates, slots and lengths).
+  PsdChainOptions chain_options() const { return camera_.chain_options(); }
+
+  int substeps_per_tick() const noexcept { return substeps_; }
+  int raw_frames_per_tick() const noexcept { return raw_per_tick_; }
+  double control_period() const noexcept { return 1.0 / options_.control_rate; }
+
+  //! Puts the arm at rest at `joints` with each gear's gap at `gap_position` [rad] (clamped to
+  //! the deadbands), time and sample counters back to 0, sensors and noise reseeded.
+  void reset(const Eigen::Vector2d& joints, const Eigen::Vector2d& gap_position = Eigen::Vector2d::Zero());
+  //! The same at the tool centre `tool_centre`; throws InvalidArgument when unreachable.
+  void reset_at(const Eigen::Vector2d& tool_centre,
+                const Eigen::Vector2d& gap_position = Eigen::Vector2d::Zero());
+
+  //! One control tick with the joint-rate command [rad/s] held; fills frame and truth.
+  //! frame's buffers are resized once (first call) and reused.
+  void step(const Eigen::Vector2d& joint_rate_command, PlantFrame& frame, PlantTruth& truth);
+
+  double time() const noexcept { return time_; }
+  //! Encoder-based joint angles of the last frame [rad] (what a controller computes).
+  Eigen::Vector2d encoder_joint_angles(const std::array<std::int64_t, 2>& counts) const noexcept;
+  //! Force-sensor counts -> force in robot axes, through the sensor axes at `joints` [N].
+  Eigen::Vector2d force_in_robot_axes(const std::array<std::int32_t, 2>& counts,
+                                      const Eigen::Vector2d& joints) const noexcept;
+
+ private:
+  LedPose led_pose(const Eigen::Vector2d& joints) const noexcept;
+  void fast_psd_slot(std::int64_t slot, const LedPose& led, PlantFrame& frame);
+
+  PlantOptions options_;
+  PanTiltArm arm_;
+  Drive pan_, tilt_;
+  ContactModel contact_;
+  ForceSensor force_sensor_;
+  PsdCamera camera_;
+  PsdChainOptions chain_;
+  int substeps_ = 10;
+  int raw_per_tick_ = 100;
+  int raw_per_substep_ = 10;
+  double time_ = 0.0;
+  std::int64_t tick_ = 0;
+  std::int64_t raw_sample_ = 0;
+  Eigen::Vector2d previous_centre_{0.0, 0.0};
+  ContactResult last_contact_;
+  std::array<std::int32_t, 2> last_force_counts_{};
+  std::mt19937_64 fast_rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+};
+
+}  // namespace psdtrace

@@ -1,0 +1,258 @@
+#include "psdtrace/sim/plant.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "psdtrace/error.hpp"
+
+namespace psdtrace {
+namespace {
+
+std::uint64_t splitmix64(std::uint64_t x) noexcept {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+// n = a / b when it is a whole number >= 1, else throws naming `field`.
+int whole_ratio(const char* field, double a, double b, const char* what) {
+  const double ratio = a / b;
+  if (!(std::isfinite(ratio) && ratio >= 1.0 - 1e-9 && std::abs(ratio - std::round(ratio)) < 1e-9 * ratio)) {
+    check::fail(field, std::string("a whole multiple (>= 1) of ") + what, a);
+  }
+  return static_cast<int>(std::round(ratio));
+}
+
+PlantOptions with_seeds(PlantOptions options) {
+  options.force_sensor.seed = splitmix64(options.seed ^ 0x666f726365ull);  // "force"
+  options.camera.seed = splitmix64(options.seed ^ 0x63616d657261ull);      // "camera"
+  options.camera.start_time = 0.0;
+  return options;
+}
+
+}  // namespace
+
+PlantOptions PlantOptions::preset(const std::string& name) {
+  PlantOptions o;
+  // Arm (both presets): the paper's modified SCARA, link 0.35 m from the pan/tilt pivot to
+  // the tool centre, pivot at the workspace's mean height: the workspace y in [-0.12, 0.12] m
+  // needs |pan| <= 20 deg, z in [-0.05, 0.05] m needs |tilt| <= 8.2 deg.
+  o.arm.link_length = 0.35;
+  o.arm.pivot_height = 0.0;
+  o.arm.plane_x = 0.35;
+  o.contact.tool_radius = 0.005;  // a 10 mm tool disc (paper Fig. 1(b): a small round tip)
+  o.physics_rate = 1.0e4;
+  o.control_rate = 1.0e3;
+  if (name == "paper") {
+    // Home-made DC gear motors with a planetary gearbox and a magnetic encoder on the motor
+    // shaft (paper section II): 66:1 gearbox, 512 quadrature counts per motor revolution.
+    // Backlash: the paper reports the encoder contour ~25 mm off in y after a run in -y
+    // (section IV, Fig. 5). Moving one way the joint lags the motor by one deadband, so
+    // 25 mm at l = 0.35 m is a pan deadband of 0.025 / 0.35 = 0.071 rad (4.1 deg; a gap of
+    // 8.2 deg, a worn cheap gear train). The tilt joint carries little reversal in the
+    // paper's figures (the shape is right): 0.5 deg each way.
+    for (DriveOptions* drive : {&o.pan, &o.tilt}) {
+      drive->gear_ratio = 66.0;
+      drive->encoder_counts_per_revolution = 512;
+      drive->max_motor_speed = 600.0;  // ~5700 rpm no-load of a small DC motor
+      drive->max_motor_acceleration = 2.0e4;
+    }
+    o.pan.deadband_plus = 0.0714;
+    o.pan.deadband_minus = -0.0714;
+    o.tilt.deadband_plus = 0.0087;
+    o.tilt.deadband_minus = -0.0087;
+    // A strain-gauge 2-axis sensor with a simple bridge amplifier: 50 mN noise, 12-bit ADC
+    // over +-20 N (9.8 mN per count), 100 Hz bandwidth.
+    o.force_sensor.noise_std = 0.05;
+    o.force_sensor.bandwidth = 100.0;
+    o.force_sensor.adc_bits = 12;
+    o.force_sensor.full_scale = 20.0;
+    o.force_sensor.bias = {{0.3, -0.2}};  // removed by the follower's tare
+    o.contact.stiffness = 2.0e4;  // a wooden/plastic part through a compliant tip: 1 N per 50 um
+    o.contact.damping = 30.0;
+    o.contact.friction_coefficient = 0.25;
+    o.camera = PsdCameraOptions::preset("paper");
+  } else if (name == "typical") {
+    // Catalogue parts: a planetary gearhead of 100:1 with 0.4 deg backlash (e.g. maxon GP 32,
+    // 0.3-0.5 deg typical no-load backlash: a deadband of 0.2 deg = 0.0035 rad each way) and
+    // a 2048-count encoder on the motor.
+    for (DriveOptions* drive : {&o.pan, &o.tilt}) {
+      drive->gear_ratio = 100.0;
+      drive->encoder_counts_per_revolution = 2048;
+      drive->max_motor_speed = 800.0;
+      drive->max_motor_acceleration = 3.0e4;
+      drive->deadband_plus = 0.0035;
+      drive->deadband_minus = -0.0035;
+    }
+    // An industrial 2-axis strain-gauge sensor: 10 mN noise, 16-bit over +-20 N, 500 Hz.
+    o.force_sensor.noise_std = 0.01;
+    o.force_sensor.bandwidth = 500.0;
+    o.force_sensor.adc_bits = 16;
+    o.force_sensor.full_scale = 20.0;
+    o.force_sensor.bias = {{0.1, -0.05}};
+    o.contact.stiffness = 5.0e4;
+    o.contact.damping = 50.0;
+    o.contact.friction_coefficient = 0.15;
+    o.camera = PsdCameraOptions::preset("typical");
+  } else {
+    throw InvalidArgument("preset must be \"paper\" or \"typical\" (got \"" + name + "\")");
+  }
+  return o;
+}
+
+void validate(const PlantOptions& o) {
+  check::positive("control_rate", o.control_rate);
+  check::positive("physics_rate", o.physics_rate);
+  whole_ratio("physics_rate", o.physics_rate, o.control_rate, "control_rate");
+  check::finite("led_offset_y", o.led_offset_y);
+  check::finite("led_offset_z", o.led_offset_z);
+  if (o.camera.led_count != 1) {
+    check::fail("camera.led_count", "1 in the plant (one LED on the end effector)", o.camera.led_count);
+  }
+  whole_ratio("camera.sample_rate", o.camera.sample_rate, o.physics_rate, "physics_rate");
+  if (o.fast_psd && !(o.camera.modulation_frequency > 0.0)) {
+    check::fail("camera.modulation_frequency", "> 0 with fast_psd (the lock-in's noise model)",
+                o.camera.modulation_frequency);
+  }
+}
+
+Plant::Plant(const PlantOptions& options, const Contour& contour)
+    : options_((validate(options), with_seeds(options))),
+      arm_(options_.arm),
+      pan_(options_.pan),
+      tilt_(options_.tilt),
+      contact_(contour, options_.contact),
+      force_sensor_(options_.force_sensor),
+      camera_(options_.camera),
+      chain_(camera_.chain_options()),
+      fast_rng_(splitmix64(options_.seed ^ 0x66617374ull)) {
+  substeps_ = whole_ratio("physics_rate", options_.physics_rate, options_.control_rate, "control_rate");
+  raw_per_substep_ = whole_ratio("camera.sample_rate", options_.camera.sample_rate, options_.physics_rate,
+                                 "physics_rate");
+  raw_per_tick_ = raw_per_substep_ * substeps_;
+  reset(Eigen::Vector2d(options_.pan.initial_joint_angle, options_.tilt.initial_joint_angle),
+        Eigen::Vector2d(options_.pan.initial_gap_position, options_.tilt.initial_gap_position));
+}
+
+void Plant::reset(const Eigen::Vector2d& joints, const Eigen::Vector2d& gap_position) {
+  DriveOptions pan = options_.pan, tilt = options_.tilt;
+  pan.initial_joint_angle = joints[0];
+  tilt.initial_joint_angle = joints[1];
+  pan.initial_gap_position = std::clamp(gap_position[0], pan.deadband_minus, pan.deadband_plus);
+  tilt.initial_gap_position = std::clamp(gap_position[1], tilt.deadband_minus, tilt.deadband_plus);
+  pan.initial_motor_speed = tilt.initial_motor_speed = 0.0;
+  pan_ = Drive(pan);
+  tilt_ = Drive(tilt);
+  force_sensor_.reset();
+  fast_rng_.seed(splitmix64(options_.seed ^ 0x66617374ull));
+  normal_.reset();
+  time_ = 0.0;
+  tick_ = 0;
+  raw_sample_ = 0;
+  previous_centre_ = arm_.forward(joints);
+  last_contact_ = contact_.evaluate(previous_centre_, Eigen::Vector2d::Zero());
+}
+
+void Plant::reset_at(const Eigen::Vector2d& tool_centre, const Eigen::Vector2d& gap_position) {
+  Eigen::Vector2d joints;
+  if (!arm_.inverse(tool_centre, joints)) {
+    throw InvalidArgument("start position (" + std::to_string(tool_centre[0]) + ", " +
+                          std::to_string(tool_centre[1]) + ") m is outside the arm's reach");
+  }
+  reset(joints, gap_position);
+}
+
+LedPose Plant::led_pose(const Eigen::Vector2d& joints) const noexcept {
+  const double angle = arm_.tool_angle(joints);
+  const double c = std::cos(angle), s = std::sin(angle);
+  LedPose led;
+  led.position = arm_.forward(joints) +
+                 Eigen::Vector2d(c * options_.led_offset_y - s * options_.led_offset_z,
+                                 s * options_.led_offset_y + c * options_.led_offset_z);
+  led.axis = arm_.tool_axis(joints);
+  return led;
+}
+
+Eigen::Vector2d Plant::encoder_joint_angles(const std::array<std::int64_t, 2>& counts) const noexcept {
+  return Eigen::Vector2d(
+      encoder_counts_to_joint_angle(static_cast<double>(counts[0]), options_.pan.encoder_counts_per_revolution,
+                                    options_.pan.gear_ratio),
+      encoder_counts_to_joint_angle(static_cast<double>(counts[1]), options_.tilt.encoder_counts_per_revolution,
+                                    options_.tilt.gear_ratio));
+}
+
+Eigen::Vector2d Plant::force_in_robot_axes(const std::array<std::int32_t, 2>& counts,
+                                           const Eigen::Vector2d& joints) const noexcept {
+  // F_sensor = A^T F  =>  F = A^-T F_sensor.
+  const Eigen::Matrix2d axes = arm_.sensor_axes(joints);
+  return axes.transpose().inverse() * force_sensor_.counts_to_force(counts);
+}
+
+void Plant::fast_psd_slot(std::int64_t slot, const LedPose& led, PlantFrame& frame) {
+  const PsdSpot spot = camera_.spot(led);
+  const PsdNoiseEstimate noise = camera_.expected_position_noise(led, chain_);
+  for (int c = 0; c < 4; ++c) {
+    frame.psd_amplitude.push_back(spot.currents[c] + noise.amplitude_sigma[c] * normal_(fast_rng_));
+  }
+  frame.psd_led.push_back(static_cast<std::int32_t>(slot % chain_.led_count));
+  frame.psd_time.push_back(slot_time(chain_, slot));
+}
+
+void Plant::step(const Eigen::Vector2d& joint_rate_command, PlantFrame& frame, PlantTruth& truth) {
+  const double dt = 1.0 / options_.physics_rate;
+  if (!options_.fast_psd && frame.psd_raw.size() != 4 * static_cast<std::size_t>(raw_per_tick_)) {
+    frame.psd_raw.assign(4 * static_cast<std::size_t>(raw_per_tick_), 0);
+  }
+  frame.psd_amplitude.clear();
+  frame.psd_led.clear();
+  frame.psd_time.clear();
+
+  Eigen::Vector2d joints(pan_.joint_angle(), tilt_.joint_angle());
+  for (int substep = 0; substep < substeps_; ++substep) {
+    // Contact torques of the last substep push the joints (dynamic gap option): tau = J^T F.
+    const Eigen::Vector2d torque = arm_.jacobian(joints).transpose() * last_contact_.force;
+    pan_.step(joint_rate_command[0], dt, torque[0]);
+    tilt_.step(joint_rate_command[1], dt, torque[1]);
+    joints = Eigen::Vector2d(pan_.joint_angle(), tilt_.joint_angle());
+    const Eigen::Vector2d centre = arm_.forward(joints);
+    const Eigen::Vector2d velocity = (centre - previous_centre_) / dt;
+    previous_centre_ = centre;
+    last_contact_ = contact_.evaluate(centre, velocity);
+    force_sensor_.measure_with_axes(last_contact_.force, arm_.sensor_axes(joints), dt, last_force_counts_);
+
+    const LedPose led = led_pose(joints);
+    const std::int64_t first = raw_sample_;
+    raw_sample_ += raw_per_substep_;
+    if (options_.fast_psd) {
+      const std::int64_t slot_length = chain_.samples_per_slot;
+      for (std::int64_t slot = first / slot_length; (slot + 1) * slot_length <= raw_sample_; ++slot) {
+        if ((slot + 1) * slot_length > first) fast_psd_slot(slot, led, frame);
+      }
+    } else {
+      camera_.generate(&led, 1, first, static_cast<std::size_t>(raw_per_substep_),
+                       frame.psd_raw.data() + 4 * static_cast<std::size_t>(substep * raw_per_substep_));
+    }
+  }
+  ++tick_;
+  time_ = static_cast<double>(tick_) / options_.control_rate;
+
+  frame.time = time_;
+  frame.encoder_counts = {pan_.encoder_counts(), tilt_.encoder_counts()};
+  frame.force_counts = last_force_counts_;
+
+  truth.joints = joints;
+  truth.motor_joint_angles = Eigen::Vector2d(pan_.motor_angle() / options_.pan.gear_ratio,
+                                             tilt_.motor_angle() / options_.tilt.gear_ratio);
+  truth.tool_centre = previous_centre_;
+  truth.contact_force = last_contact_.force;
+  truth.in_contact = last_contact_.in_contact;
+  truth.contact_point = last_contact_.in_contact ? last_contact_.deepest().point : previous_centre_;
+  truth.contact_normal = last_contact_.in_contact ? last_contact_.deepest().normal : Eigen::Vector2d(0.0, 1.0);
+  truth.penetration = last_contact_.in_contact ? last_contact_.deepest().penetration : 0.0;
+  truth.tool_angle = arm_.tool_angle(joints);
+  truth.led_position = led_pose(joints).position;
+}
+
+}  // namespace psdtrace
