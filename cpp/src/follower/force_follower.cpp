@@ -1,0 +1,261 @@
+// The follower's tick: tare, approach, the laws of eq. 4-6 and the swapped-axis wall cases,
+// transitions with hysteresis and a minimum dwell, safety stops. No allocation, no throw.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "follower/detail/validate.hpp"
+#include "psdtrace/follower.hpp"
+
+namespace psdtrace {
+namespace {
+
+double clamp_abs(double value, double limit) noexcept {
+  return std::min(std::max(value, -limit), limit);
+}
+
+}  // namespace
+
+ForceFollower::ForceFollower(const FollowerOptions& options) : options_(options) {
+  detail::validate(options_);
+  direction_ = static_cast<double>(options_.travel_direction);
+  zeroing_samples_ =
+      options_.zeroing_duration > 0.0
+          ? std::max(1LL, std::llround(options_.zeroing_duration / options_.control_period))
+          : 0LL;
+  reset();
+}
+
+void ForceFollower::reset() noexcept {
+  state_ = zeroing_samples_ > 0 ? FollowerState::zeroing : FollowerState::approach;
+  stop_reason_ = StopReason::none;
+  state_entry_time_ = 0.0;
+  entry_time_pending_ = true;
+  last_time_ = std::numeric_limits<double>::quiet_NaN();
+  ticks_ = 0;
+  tare_count_ = 0;
+  tare_sum_y_ = tare_sum_z_ = 0.0;
+  tare_y_ = tare_z_ = 0.0;
+  in_contact_ = false;
+  lost_pending_ = false;
+  lost_since_ = 0.0;
+  rate_primed_ = false;
+  previous_force_back_ = 0.0;
+  previous_time_ = 0.0;
+  force_back_rate_ = 0.0;
+  stop_message_[0] = '\0';
+}
+
+double ForceFollower::time_in_state() const noexcept {
+  if (entry_time_pending_) return 0.0;
+  return last_time_ - state_entry_time_;
+}
+
+void ForceFollower::enter(FollowerState next, double time) noexcept {
+  state_ = next;
+  state_entry_time_ = time;
+  lost_pending_ = false;
+}
+
+void ForceFollower::stop(FollowerState terminal, StopReason reason, double time) noexcept {
+  enter(terminal, time);
+  stop_reason_ = reason;
+}
+
+FollowerState ForceFollower::classify(double force_back, double force_z, double rate) const noexcept {
+  const FollowerOptions& o = options_;
+  const bool wall = force_back >= o.wall_force_threshold ||
+                    (o.wall_rate_threshold > 0.0 && rate >= o.wall_rate_threshold &&
+                     force_back >= o.uphill_threshold);
+  switch (state_) {
+    case FollowerState::follow:
+      if (wall) return FollowerState::wall_rising;
+      if (force_back >= o.uphill_threshold) return FollowerState::uphill;
+      if (force_z <= o.edge_force_threshold) return FollowerState::edge_falling;
+      if (force_back <= -o.downhill_threshold) return FollowerState::downhill;
+      return FollowerState::follow;
+    case FollowerState::uphill:
+      if (wall) return FollowerState::wall_rising;
+      if (force_back < o.uphill_threshold - o.uphill_hysteresis) return FollowerState::follow;
+      return FollowerState::uphill;
+    case FollowerState::downhill:
+      if (force_z <= o.edge_force_threshold) return FollowerState::edge_falling;
+      if (force_back > -(o.downhill_threshold - o.downhill_hysteresis)) return FollowerState::follow;
+      return FollowerState::downhill;
+    case FollowerState::wall_rising:
+      if (force_back < o.wall_force_threshold - o.wall_hysteresis) return FollowerState::follow;
+      return FollowerState::wall_rising;
+    case FollowerState::edge_falling:
+      if (force_z > o.edge_force_threshold + o.edge_hysteresis) return FollowerState::follow;
+      return FollowerState::edge_falling;
+    default:
+      return state_;
+  }
+}
+
+void ForceFollower::command_for_state(double force_back, double force_z,
+                                      FollowerCommand& out) const noexcept {
+  const FollowerOptions& o = options_;
+  const double s = direction_;
+  const double normal = o.gain_normal * (force_z - o.force_setpoint);  // K1z (Fz - Th1Fz)
+  double vy = 0.0, vz = 0.0;
+  switch (state_) {
+    case FollowerState::approach:
+      vz = std::max(normal, -o.approach_speed);
+      break;
+    case FollowerState::follow:  // eq. 4
+      vz = normal;
+      vy = s * o.travel_speed;
+      break;
+    case FollowerState::uphill:  // eq. 5
+      vz = normal + o.gain_uphill_lift * force_back;
+      vy = s * (o.travel_speed - o.gain_uphill_brake * force_back);
+      break;
+    case FollowerState::downhill:  // eq. 6
+      vz = normal;
+      vy = -s * o.gain_downhill_advance * force_back;
+      break;
+    case FollowerState::wall_rising:  // eq. 4 with y and z swapped: press along s, move up
+      vz = o.travel_speed;
+      vy = -s * o.gain_normal * (force_back - o.force_setpoint);
+      break;
+    case FollowerState::edge_falling:  // eq. 4 with y and z swapped: press back (-s), move down
+      vz = -o.travel_speed;
+      vy = -s * o.gain_normal * (force_back + o.force_setpoint);
+      break;
+    default:  // zeroing and terminal states: at rest
+      break;
+  }
+  out.velocity_y = clamp_abs(vy, o.max_velocity_y);
+  out.velocity_z = clamp_abs(vz, o.max_velocity_z);
+}
+
+FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& out) noexcept {
+  const FollowerOptions& o = options_;
+  const double time = input.time;
+  ++ticks_;
+  out = FollowerCommand{};
+  if (entry_time_pending_) {
+    state_entry_time_ = time;
+    entry_time_pending_ = false;
+  }
+  if (is_terminal(state_)) {
+    last_time_ = time;
+    out.state = state_;
+    return state_;
+  }
+  if (!(std::isfinite(time) && std::isfinite(input.force_y) && std::isfinite(input.force_z) &&
+        std::isfinite(input.tip_y) && std::isfinite(input.tip_z))) {
+    if (std::isfinite(time)) last_time_ = time;
+    stop(FollowerState::stopped_invalid_input, StopReason::invalid_input,
+         std::isfinite(time) ? time : last_time_);
+    std::snprintf(stop_message_, sizeof stop_message_,
+                  "non-finite input at tick %lld (time %g, force %g %g, tip %g %g)",
+                  static_cast<long long>(ticks_), input.time, input.force_y, input.force_z,
+                  input.tip_y, input.tip_z);
+    out.state = state_;
+    return state_;
+  }
+  last_time_ = time;
+
+  // Tare: average the readings at rest; the tick that completes it already uses the offsets.
+  if (state_ == FollowerState::zeroing) {
+    tare_sum_y_ += input.force_y;
+    tare_sum_z_ += input.force_z;
+    ++tare_count_;
+    if (tare_count_ >= zeroing_samples_) {
+      tare_y_ = tare_sum_y_ / static_cast<double>(tare_count_);
+      tare_z_ = tare_sum_z_ / static_cast<double>(tare_count_);
+      rate_primed_ = false;
+      enter(FollowerState::approach, time);
+    }
+  }
+
+  const double force_y = input.force_y - tare_y_;
+  const double force_z = input.force_z - tare_z_;
+  const double force_back = -direction_ * force_y;
+  const double magnitude = std::hypot(force_y, force_z);
+
+  // Filtered rate of F_back.
+  if (rate_primed_) {
+    double dt = time - previous_time_;
+    if (!(dt > 0.0)) dt = o.control_period;
+    const double raw_rate = (force_back - previous_force_back_) / dt;
+    const double alpha =
+        o.rate_filter_time_constant > 0.0 ? dt / (o.rate_filter_time_constant + dt) : 1.0;
+    force_back_rate_ += alpha * (raw_rate - force_back_rate_);
+  } else {
+    force_back_rate_ = 0.0;
+    rate_primed_ = true;
+  }
+  previous_force_back_ = force_back;
+  previous_time_ = time;
+
+  // Contact flag with hysteresis.
+  if (magnitude >= o.contact_threshold) {
+    in_contact_ = true;
+  } else if (magnitude < o.contact_threshold - o.contact_hysteresis) {
+    in_contact_ = false;
+  }
+
+  out.force_y = force_y;
+  out.force_z = force_z;
+  out.force_back = force_back;
+  out.force_back_rate = force_back_rate_;
+  out.in_contact = in_contact_;
+
+  if (magnitude > o.force_limit) {
+    stop(FollowerState::stopped_force_limit, StopReason::force_limit, time);
+    std::snprintf(stop_message_, sizeof stop_message_,
+                  "force magnitude %.4g N over force_limit %.4g N at time %.6g s (Fy %.4g, Fz %.4g)",
+                  magnitude, o.force_limit, time, force_y, force_z);
+  } else if (direction_ * (input.tip_y - o.end_y) >= 0.0) {
+    stop(FollowerState::done, StopReason::end_of_travel, time);
+    std::snprintf(stop_message_, sizeof stop_message_,
+                  "end of travel: tip_y %.6g m reached end_y %.6g m at time %.6g s", input.tip_y,
+                  o.end_y, time);
+  } else if (state_ == FollowerState::approach) {
+    if (in_contact_ && o.gain_normal * (force_z - o.force_setpoint) >= -o.approach_speed) {
+      enter(FollowerState::follow, time);
+    } else if (time - state_entry_time_ >= o.approach_timeout) {
+      stop(FollowerState::stopped_approach_timeout, StopReason::approach_timeout, time);
+      std::snprintf(stop_message_, sizeof stop_message_,
+                    "no contact within approach_timeout %.4g s (|F| %.4g N at time %.6g s)",
+                    o.approach_timeout, magnitude, time);
+    }
+  } else if (is_following(state_)) {
+    bool stopped = false;
+    if (!in_contact_) {
+      if (!lost_pending_) {
+        lost_pending_ = true;
+        lost_since_ = time;
+      } else if (time - lost_since_ > o.contact_lost_timeout) {
+        const double lost_for = time - lost_since_;
+        stop(FollowerState::stopped_contact_lost, StopReason::contact_lost, time);
+        std::snprintf(stop_message_, sizeof stop_message_,
+                      "contact lost for %.4g s (> contact_lost_timeout %.4g s) at time %.6g s",
+                      lost_for, o.contact_lost_timeout, time);
+        stopped = true;
+      }
+    } else {
+      lost_pending_ = false;
+    }
+    if (!stopped && time - state_entry_time_ >= o.min_state_time) {
+      const FollowerState next = classify(force_back, force_z, force_back_rate_);
+      if (next != state_) {
+        const bool keep_lost = lost_pending_;
+        const double lost_since = lost_since_;
+        enter(next, time);
+        lost_pending_ = keep_lost;  // the contact-lost clock runs across following states
+        lost_since_ = lost_since;
+      }
+    }
+  }
+
+  command_for_state(force_back, force_z, out);
+  out.state = state_;
+  return state_;
+}
+
+}  // namespace psdtrace
