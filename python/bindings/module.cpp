@@ -10,6 +10,7 @@ void bind_psd(py::module_& m);
 void bind_backlash(py::module_& m);
 void bind_kinematics(py::module_& m);
 void bind_drive(py::module_& m);
+void bind_follower(py::module_& m);
 }  // namespace psdtrace::bindings
 
 PYBIND11_MODULE(_core, m) {
@@ -19,4 +20,5 @@ PYBIND11_MODULE(_core, m) {
   psdtrace::bindings::bind_backlash(m);
   psdtrace::bindings::bind_kinematics(m);
   psdtrace::bindings::bind_drive(m);
+  psdtrace::bindings::bind_follower(m);
 }

@@ -4,6 +4,7 @@
 #include "psdtrace/backlash.hpp"
 #include "psdtrace/error.hpp"
 #include "psdtrace/kinematics.hpp"
+#include "psdtrace/follower.hpp"
 #include "psdtrace/psd.hpp"
 #include "psdtrace/sim/drive.hpp"
 #include "psdtrace/types.hpp"
