@@ -264,7 +264,9 @@ TEST(Follower, EachTransitionFromConstructedForces) {
   EXPECT_EQ(d.tick(0.0, edge + eps), S::follow);
   EXPECT_EQ(d.tick(-0.3, edge), S::edge_falling);
   EXPECT_EQ(d.tick(-1.5, edge_exit), S::edge_falling);
-  EXPECT_EQ(d.tick(-1.5, edge_exit + eps), S::follow);
+  EXPECT_EQ(d.tick(-1.5, edge_exit + eps), S::edge_falling);  // on the top corner: Fz < -F_back
+  EXPECT_EQ(d.tick(-1.5, 1.5 - eps), S::edge_falling);
+  EXPECT_EQ(d.tick(-0.5, edge_exit + eps), S::follow);  // landed on the floor below
   // downhill -> edge_falling
   EXPECT_EQ(d.tick(-1.0, fz), S::downhill);
   EXPECT_EQ(d.tick(-1.0, edge), S::edge_falling);

@@ -64,7 +64,7 @@ struct FollowerOptions {
   double wall_rate_threshold = 50.0;     //!< ... or dF_back/dt >= this with F_back >= uphill_threshold [N/s]; 0 = off
   double wall_hysteresis = 1.5;          //!< leave wall_rising when F_back < wall_force_threshold - this [N]
   double edge_force_threshold = 0.3;     //!< enter edge_falling when Fz <= this (from follow/downhill) [N]
-  double edge_hysteresis = 0.6;          //!< leave edge_falling when Fz > edge_force_threshold + this [N]
+  double edge_hysteresis = 0.6;          //!< leave edge_falling when Fz > edge_force_threshold + this and Fz >= -F_back [N]
   double rate_filter_time_constant = 0.02; //!< first-order low-pass on dF_back/dt [s]; 0 = raw difference
   double min_state_time = 0.01;          //!< dwell in a following state before the next change [s]
   double max_velocity_y = 0.02;          //!< |ydot| limit on every command [m/s]

@@ -87,7 +87,11 @@ FollowerState ForceFollower::classify(double force_back, double force_z, double 
       if (force_back < o.wall_force_threshold - o.wall_hysteresis) return FollowerState::follow;
       return FollowerState::wall_rising;
     case FollowerState::edge_falling:
-      if (force_z > o.edge_force_threshold + o.edge_hysteresis) return FollowerState::follow;
+      // Landed: Fz back over the exit level and the contact more floor than face (rounding
+      // the top corner while pressing back gives Fz > exit level but Fz < -F_back).
+      if (force_z > o.edge_force_threshold + o.edge_hysteresis && force_z >= -force_back) {
+        return FollowerState::follow;
+      }
       return FollowerState::edge_falling;
     default:
       return state_;
