@@ -122,8 +122,11 @@ struct LoopResult {
   std::string message;
 };
 
+// sensor_lag: first-order low-pass of the force sensor [s]; drive_lag: first-order lag of the
+// robot's velocity behind the command [s] (0, 0 = the ideal robot and sensor).
 LoopResult run_loop(std::vector<Point> contour, int direction, double stiffness,
-                    std::uint64_t seed, const std::string& trace_path = "") {
+                    std::uint64_t seed, const std::string& trace_path = "",
+                    double sensor_lag = 0.0, double drive_lag = 0.0) {
   std::FILE* trace = trace_path.empty() ? nullptr : std::fopen(trace_path.c_str(), "w");
   if (trace) std::fprintf(trace, "time,tip_y,tip_z,force_y,force_z,force_back,rate,state,velocity_y,velocity_z\n");
   FollowerOptions options;
@@ -148,12 +151,15 @@ LoopResult run_loop(std::vector<Point> contour, int direction, double stiffness,
   long following = 0, in_contact = 0;
   double error_sq = 0.0;
   FollowerState previous = follower.state();
-  double vy = 0.0, vz = 0.0;
+  double vy = 0.0, vz = 0.0, sensed_y = 0.0, sensed_z = 0.0;
   for (long tick = 0; tick < 200000; ++tick) {
     double fy, fz, penetration;
     plant.force(vy, vz, fy, fz, penetration);
-    const FollowerInput input{tick * dt, fy + bias_y + noise(rng), fz + bias_z + noise(rng),
-                              plant.tip.y, plant.tip.z};
+    const double sensor_alpha = dt / (sensor_lag + dt);
+    sensed_y += sensor_alpha * (fy - sensed_y);
+    sensed_z += sensor_alpha * (fz - sensed_z);
+    const FollowerInput input{tick * dt, sensed_y + bias_y + noise(rng),
+                              sensed_z + bias_z + noise(rng), plant.tip.y, plant.tip.z};
     const FollowerState state = follower.step(input, command);
     if (trace && tick % 10 == 0) {
       std::fprintf(trace, "%.4f,%.7f,%.7f,%.5f,%.5f,%.5f,%.3f,%d,%.6f,%.6f\n", input.time,
@@ -176,8 +182,9 @@ LoopResult run_loop(std::vector<Point> contour, int direction, double stiffness,
       result.duration = tick * dt;
       break;
     }
-    vy = command.velocity_y;
-    vz = command.velocity_z;
+    const double drive_alpha = dt / (drive_lag + dt);
+    vy += drive_alpha * (command.velocity_y - vy);
+    vz += drive_alpha * (command.velocity_z - vz);
     plant.tip.y += vy * dt;  // ideal robot: moves at the commanded velocity
     plant.tip.z += vz * dt;
   }
@@ -242,6 +249,27 @@ TEST_P(ClosedLoop, FollowsToTheEndWithContactKept) {
   if (scenario_index == 1 || scenario_index == 3) {
     EXPECT_GE(r.entries[static_cast<int>(FollowerState::uphill)], 1);
     EXPECT_GE(r.entries[static_cast<int>(FollowerState::downhill)], 1);
+  }
+}
+
+// Before the real plant: a force sensor with a 2 ms low-pass (~80 Hz) and drives lagging the
+// command by 10 ms, on the stiff contact where lags matter most. Same defaults, same criteria.
+TEST(ClosedLoopWithLags, DefaultsStillFollowEveryContour) {
+  std::vector<Point> (*const contours[])() = {flat, slope30, step90, sinusoid};
+  const char* names[] = {"flat", "slope30", "step90", "sinusoid"};
+  for (int i = 0; i < 4; ++i) {
+    for (double stiffness : {2.0e3, 2.0e4}) {
+      const LoopResult r = run_loop(contours[i](), -1, stiffness, 23, "", 0.002, 0.010);
+      std::printf("[closed loop, lags] %-8s k=%-6.0f: %s after %.2f s, contact %.4f, force RMS "
+                  "error %.3f N, max %.2f N, %d state changes\n",
+                  names[i], stiffness, to_string(r.final_state), r.duration, r.contact_fraction,
+                  r.force_rms_error, r.force_max, r.changes);
+      EXPECT_EQ(r.final_state, FollowerState::done) << names[i] << " " << r.message;
+      EXPECT_GE(r.contact_fraction, 0.99) << names[i];
+      EXPECT_LT(r.force_max, 6.0) << names[i];
+      EXPECT_LT(r.force_rms_error, i == 0 ? 0.05 : 0.25) << names[i];
+      EXPECT_LE(r.changes, 20) << names[i];
+    }
   }
 }
 
