@@ -213,10 +213,10 @@ TEST(Follower, LawsMatchEquations4To6Numerically) {
 TEST(Follower, ThePapersOwnFormForTravelTowardMinusY) {
   // s = -1: ydot = Speed_y + Ky Fy (eq. 5), ydot = Ky Fy (eq. 6), zdot = K1z(Fz-Th1) + K2z Fy.
   FollowerOptions o = quick_options(-1);
-  o.gain_uphill_brake = o.gain_downhill_advance = 0.004;  // one Ky, as in the paper
+  o.gain_uphill_brake = o.gain_downhill_advance = 0.0035;  // one Ky, as in the paper
   o.min_state_time = 0.0;
   o.wall_rate_threshold = 0.0;
-  const double Speed_y = -o.travel_speed, Ky = 0.004, K1z = o.gain_normal, K2z = o.gain_uphill_lift;
+  const double Speed_y = -o.travel_speed, Ky = 0.0035, K1z = o.gain_normal, K2z = o.gain_uphill_lift;
   Driver d(o);
   d.to_follow();
   d.tick(1.2, 1.7);  // Fy = +1.2: a rising slope pushes back
@@ -471,6 +471,78 @@ TEST(Follower, TravelTowardPlusYMirrorsMinusY) {
   EXPECT_GE(distinct, 5) << minus.follower.stop_message();  // the script visited most states
 }
 
+// The transition graph of the state machine: which state may follow which.
+bool allowed(S from, S to) {
+  if (from == to) return true;
+  if (is_terminal(from)) return false;  // absorbing until reset()
+  if (to == S::done || to == S::stopped_force_limit || to == S::stopped_invalid_input) return true;
+  switch (from) {
+    case S::zeroing: return to == S::approach;
+    case S::approach: return to == S::follow || to == S::stopped_approach_timeout;
+    case S::follow:
+      return to == S::uphill || to == S::downhill || to == S::wall_rising ||
+             to == S::edge_falling || to == S::stopped_contact_lost;
+    case S::uphill: return to == S::follow || to == S::wall_rising || to == S::stopped_contact_lost;
+    case S::downhill: return to == S::follow || to == S::edge_falling || to == S::stopped_contact_lost;
+    case S::wall_rising:
+    case S::edge_falling: return to == S::follow || to == S::stopped_contact_lost;
+    default: return false;
+  }
+}
+
+TEST(Follower, InvariantsOverSeededRandomRuns) {
+  // Random valid options, random piecewise-constant noisy forces, random tip motion: only graph
+  // edges are taken, every command is within the speed limits, terminal states command zero,
+  // a contact-lost stop comes only after contact_lost_timeout without contact.
+  std::mt19937_64 rng(2024);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int terminal_runs = 0;
+  for (int run = 0; run < 300; ++run) {
+    FollowerOptions o;
+    o.travel_direction = unit(rng) < 0.5 ? -1 : 1;
+    o.end_y = o.travel_direction * 0.1;
+    o.force_setpoint = 1.0 + unit(rng);
+    o.min_state_time = 0.02 * unit(rng);
+    o.uphill_hysteresis = 0.4 * o.uphill_threshold * unit(rng);
+    o.max_velocity_y = 0.01 + 0.02 * unit(rng);
+    o.contact_lost_timeout = 0.05 + 0.3 * unit(rng);
+    o.approach_timeout = 0.5 + unit(rng);
+    ForceFollower follower(o);
+    FollowerCommand out;
+    S previous = follower.state();
+    double tip_y = -o.end_y, time = 0.0, lost_for = 0.0;
+    std::uniform_real_distribution<double> fb(-3.0, 4.0), fz(-0.5, 4.0);
+    std::normal_distribution<double> noise(0.0, 0.05);
+    std::uniform_int_distribution<int> hold(1, 200);
+    for (int block = 0; block < 60; ++block) {
+      const double force_back = fb(rng), force_z = fz(rng);
+      const bool nan = unit(rng) < 0.002;
+      for (int i = hold(rng); i > 0; --i) {
+        const double s = o.travel_direction;
+        FollowerInput in{time, -s * (force_back + noise(rng)), force_z + noise(rng), tip_y, 0.0};
+        if (nan && i == 1) in.force_z = NAN;
+        const S state = follower.step(in, out);
+        ASSERT_TRUE(allowed(previous, state)) << to_string(previous) << " -> " << to_string(state);
+        ASSERT_LE(std::abs(out.velocity_y), o.max_velocity_y);
+        ASSERT_LE(std::abs(out.velocity_z), o.max_velocity_z);
+        if (is_terminal(state)) {
+          ASSERT_EQ(out.velocity_y, 0.0);
+          ASSERT_EQ(out.velocity_z, 0.0);
+        }
+        if (state == S::stopped_contact_lost && previous != state) {
+          ASSERT_GE(lost_for + 1.5 * o.control_period, o.contact_lost_timeout);
+        }
+        lost_for = out.in_contact || !is_following(state) ? 0.0 : lost_for + o.control_period;
+        previous = state;
+        tip_y += out.velocity_y * o.control_period;
+        time += o.control_period;
+      }
+    }
+    terminal_runs += is_terminal(previous);
+  }
+  EXPECT_GT(terminal_runs, 100);  // the sweep reached the stops too
+}
+
 TEST(Follower, StepDoesNotAllocate) {
   Driver d(quick_options());
   d.states.reserve(20000);
@@ -504,6 +576,8 @@ TEST(Follower, BadOptionsNameTheField) {
       {"gain_uphill_lift", [](FollowerOptions& o) { o.gain_uphill_lift = -0.1; }},
       {"gain_uphill_brake", [](FollowerOptions& o) { o.gain_uphill_brake = INFINITY; }},
       {"gain_downhill_advance", [](FollowerOptions& o) { o.gain_downhill_advance = 0.0; }},
+      // The paper's single Ky at these magnitudes (0.0087): V / Ky = 0.86 N < the wall threshold.
+      {"gain_uphill_brake", [](FollowerOptions& o) { o.gain_uphill_brake = 0.0087; }},
       {"uphill_threshold", [](FollowerOptions& o) { o.uphill_threshold = 0.0; }},
       {"uphill_hysteresis", [](FollowerOptions& o) { o.uphill_hysteresis = 0.5; }},
       {"downhill_threshold", [](FollowerOptions& o) { o.downhill_threshold = -0.4; }},

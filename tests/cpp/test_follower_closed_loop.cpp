@@ -126,10 +126,11 @@ struct LoopResult {
 // robot's velocity behind the command [s] (0, 0 = the ideal robot and sensor).
 LoopResult run_loop(std::vector<Point> contour, int direction, double stiffness,
                     std::uint64_t seed, const std::string& trace_path = "",
-                    double sensor_lag = 0.0, double drive_lag = 0.0) {
+                    double sensor_lag = 0.0, double drive_lag = 0.0,
+                    const FollowerOptions& base = FollowerOptions{}) {
   std::FILE* trace = trace_path.empty() ? nullptr : std::fopen(trace_path.c_str(), "w");
   if (trace) std::fprintf(trace, "time,tip_y,tip_z,force_y,force_z,force_back,rate,state,velocity_y,velocity_z\n");
-  FollowerOptions options;
+  FollowerOptions options = base;
   options.travel_direction = direction;
   options.end_y = direction * 0.1;
   if (direction > 0) {
@@ -277,6 +278,43 @@ INSTANTIATE_TEST_SUITE_P(Contours, ClosedLoop,
                          ::testing::Combine(::testing::Values(0, 1, 2, 3),
                                             ::testing::Values(2.0e3, 2.0e4),
                                             ::testing::Values(-1, +1)));
+
+}  // namespace
+}  // namespace psdtrace
+
+namespace psdtrace {
+namespace {
+
+// Margin sweep for tuning (not run by default: --gtest_also_run_disabled_tests): the step and
+// the sinusoid over contact stiffness and drive lag with the default options.
+TEST(ClosedLoopMargins, DISABLED_SweepStiffnessAndLag) {
+  for (double stiffness : {2.0e3, 2.0e4, 5.0e4, 1.0e5, 2.0e5}) {
+    for (double lag : {0.0, 0.01, 0.03}) {
+      for (int which = 0; which < 2; ++which) {
+        const LoopResult r =
+            run_loop(which ? sinusoid() : step90(), -1, stiffness, 29, "", 0.002, lag);
+        std::printf("[margin] %-8s k=%-7.0f drive lag %.3f s: %-20s contact %.4f, RMS %.3f N, "
+                    "max %.2f N, %d changes\n",
+                    which ? "sinusoid" : "step90", stiffness, lag, to_string(r.final_state),
+                    r.contact_fraction, r.force_rms_error, r.force_max, r.changes);
+      }
+    }
+  }
+  // The paper's single Ky for eq. 5 and eq. 6.
+  for (double ky : {0.003}) {  // 0.0087 stalls at the foot of walls: rejected by validation
+    FollowerOptions paper;
+    paper.gain_uphill_brake = paper.gain_downhill_advance = ky;
+    for (int which = 0; which < 3; ++which) {
+      const LoopResult r = run_loop(which == 0 ? step90() : which == 1 ? sinusoid() : slope30(), -1,
+                                    2.0e4, 29, "", 0.002, 0.01, paper);
+      std::printf("[single Ky %.4f] %-8s: %-20s after %.2f s, contact %.4f, RMS %.3f N, max %.2f N, "
+                  "%d changes\n",
+                  ky, which == 0 ? "step90" : which == 1 ? "sinusoid" : "slope30",
+                  to_string(r.final_state), r.duration, r.contact_fraction, r.force_rms_error,
+                  r.force_max, r.changes);
+    }
+  }
+}
 
 }  // namespace
 }  // namespace psdtrace

@@ -163,7 +163,9 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
   }
   last_time_ = time;
 
-  // Tare: average the readings at rest; the tick that completes it already uses the offsets.
+  // Tare: average the readings at rest; the tick that completes it already uses the offsets
+  // (and commands the approach, without judging contact before the next reading).
+  bool tare_completed = false;
   if (state_ == FollowerState::zeroing) {
     tare_sum_y_ += input.force_y;
     tare_sum_z_ += input.force_z;
@@ -172,6 +174,7 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
       tare_y_ = tare_sum_y_ / static_cast<double>(tare_count_);
       tare_z_ = tare_sum_z_ / static_cast<double>(tare_count_);
       rate_primed_ = false;
+      tare_completed = true;
       enter(FollowerState::approach, time);
     }
   }
@@ -219,7 +222,7 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
     std::snprintf(stop_message_, sizeof stop_message_,
                   "end of travel: tip_y %.6g m reached end_y %.6g m at time %.6g s", input.tip_y,
                   o.end_y, time);
-  } else if (state_ == FollowerState::approach) {
+  } else if (state_ == FollowerState::approach && !tare_completed) {
     if (in_contact_ && o.gain_normal * (force_z - o.force_setpoint) >= -o.approach_speed) {
       enter(FollowerState::follow, time);
     } else if (time - state_entry_time_ >= o.approach_timeout) {

@@ -109,6 +109,15 @@ void validate(const FollowerOptions& o) {
   check::non_negative("wall_rate_threshold", o.wall_rate_threshold);
   in_half_open("wall_hysteresis", o.wall_hysteresis, 0.0, o.wall_force_threshold,
                "wall_force_threshold");
+  // Eq. 5 stops the travel where F_back = travel_speed / gain_uphill_brake: that must lie above
+  // the wall threshold, or the tool stalls at the foot of a wall without entering wall_rising.
+  if (!(o.gain_uphill_brake * o.wall_force_threshold < o.travel_speed)) {
+    check::fail("gain_uphill_brake",
+                "< travel_speed / wall_force_threshold = " +
+                    number(o.travel_speed / o.wall_force_threshold) +
+                    " (eq. 5 would stop the travel before the wall state is reached)",
+                o.gain_uphill_brake);
+  }
   in_half_open("edge_force_threshold", o.edge_force_threshold, 0.0, o.force_setpoint, "force_setpoint");
   check::non_negative("edge_hysteresis", o.edge_hysteresis);
   at_most("edge_hysteresis", o.edge_hysteresis, o.force_setpoint - o.edge_force_threshold,
