@@ -68,11 +68,14 @@ FollowerState ForceFollower::classify(double force_back, double force_z, double 
   const bool wall = force_back >= o.wall_force_threshold ||
                     (o.wall_rate_threshold > 0.0 && rate >= o.wall_rate_threshold &&
                      force_back >= o.uphill_threshold);
+  // A falling edge: the support below is gone (Fz ~ 0) and nothing pushes back. Rounding the
+  // top corner of a rising wall also gives Fz ~ 0, but with the corner pushing back (F_back > 0).
+  const bool edge = force_z <= o.edge_force_threshold && force_back < o.edge_force_threshold;
   switch (state_) {
     case FollowerState::follow:
       if (wall) return FollowerState::wall_rising;
       if (force_back >= o.uphill_threshold) return FollowerState::uphill;
-      if (force_z <= o.edge_force_threshold) return FollowerState::edge_falling;
+      if (edge) return FollowerState::edge_falling;
       if (force_back <= -o.downhill_threshold) return FollowerState::downhill;
       return FollowerState::follow;
     case FollowerState::uphill:
@@ -80,7 +83,7 @@ FollowerState ForceFollower::classify(double force_back, double force_z, double 
       if (force_back < o.uphill_threshold - o.uphill_hysteresis) return FollowerState::follow;
       return FollowerState::uphill;
     case FollowerState::downhill:
-      if (force_z <= o.edge_force_threshold) return FollowerState::edge_falling;
+      if (edge) return FollowerState::edge_falling;
       if (force_back > -(o.downhill_threshold - o.downhill_hysteresis)) return FollowerState::follow;
       return FollowerState::downhill;
     case FollowerState::wall_rising:

@@ -16,10 +16,9 @@ void push_pair(std::vector<T>& values, const V& pair) {
 
 // Highest contour point under the tool's footprint at y (|y_point - y| <= radius).
 double highest_under(const Contour& contour, double y, double radius) {
-  const RowMatrixX2d& points = contour.points();
   double highest = -INFINITY;
-  for (Eigen::Index i = 0; i < points.rows(); ++i) {
-    if (std::abs(points(i, 0) - y) <= radius) highest = std::max(highest, points(i, 1));
+  for (const Eigen::Vector2d& point : contour.points()) {
+    if (std::abs(point[0] - y) <= radius) highest = std::max(highest, point[1]);
   }
   if (!std::isfinite(highest)) {  // no vertex under the footprint: the segment's height there
     highest = contour.closest(Eigen::Vector2d(y, 1.0)).closest_point[1];

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <string>
 
+#include <Eigen/LU>
+
 #include "psdtrace/error.hpp"
 
 namespace psdtrace {
@@ -220,7 +222,8 @@ void Plant::step(const Eigen::Vector2d& joint_rate_command, PlantFrame& frame, P
     const Eigen::Vector2d velocity = (centre - previous_centre_) / dt;
     previous_centre_ = centre;
     last_contact_ = contact_.evaluate(centre, velocity);
-    force_sensor_.measure_with_axes(last_contact_.force, arm_.sensor_axes(joints), dt, last_force_counts_);
+    const Eigen::Matrix2d axes = arm_.sensor_axes(joints);
+    force_sensor_.measure_with_axes(last_contact_.force, axes.col(0), axes.col(1), dt, last_force_counts_);
 
     const LedPose led = led_pose(joints);
     const std::int64_t first = raw_sample_;

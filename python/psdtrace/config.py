@@ -1,0 +1,236 @@
+"""Run configuration: a TOML file mapped onto the C++ option structs.
+
+The structs are the single source of truth for names, units and defaults (see the README's
+configuration table, generated from them by ``psdtrace config --defaults``); this module only
+maps sections onto them and reports unknown keys, wrong types and out-of-range values as one
+clear line naming ``[section] key``.
+
+Sections::
+
+    [run]           seed, control_rate, physics_rate, start_y, start_clearance, end_y,
+                    max_duration, psd_mode ("full" | "fast"), record_raw_psd, calibrate,
+                    gap_position_pan, gap_position_tilt
+    [contour]       builtin = "sinusoid" | "step90"  or  file = "contour.csv";  tip_radius
+    [contour.sinusoid], [contour.step90]   shape of the built-ins
+    [robot]         preset = "paper" | "typical", led_offset_y, led_offset_z
+    [robot.arm] [robot.pan] [robot.tilt] [robot.contact]   overrides of the preset
+    [force_sensor]  the force sensor model
+    [psd]           the PSD camera model (optics, PSD, LED, ambient light, electronics)
+    [follower]      the force follower's gains and thresholds
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import sys
+from dataclasses import dataclass, field
+from typing import Any, Dict
+
+from psdtrace import _core
+from psdtrace._options import build, field_names
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+RUN_KEYS = {
+    # key: (type, default, meaning); plant/loop/follower keys are forwarded to their structs
+    "seed": (int, None, "seed of every random source"),
+    "control_rate": (float, None, "control ticks per second [Hz]"),
+    "physics_rate": (float, None, "physics substeps per second [Hz]"),
+    "start_y": (float, None, "start of the tool centre [m]"),
+    "start_clearance": (float, None, "start height above the contour's highest point under the tool [m]"),
+    "end_y": (float, None, "end of travel [m] (follower.end_y)"),
+    "max_duration": (float, None, "stop after this much simulated time [s]"),
+    "psd_mode": (str, "full", "\"full\": raw electrode samples through the chain; \"fast\": at the chain's output rate"),
+    "record_raw_psd": (bool, None, "keep the raw electrode frames in the recording"),
+    "calibrate": (bool, True, "calibrate the simulated PSD camera before the run"),
+    "gap_position_pan": (float, None, "initial gap position of the pan gear [rad]"),
+    "gap_position_tilt": (float, None, "initial gap position of the tilt gear [rad]"),
+}
+_PLANT_RUN_KEYS = {"seed", "control_rate", "physics_rate"}
+_LOOP_RUN_KEYS = {"start_y", "start_clearance", "max_duration", "record_raw_psd", "gap_position_pan", "gap_position_tilt"}
+SECTIONS = ("run", "contour", "robot", "force_sensor", "psd", "follower")
+
+
+@dataclass
+class Config:
+    """Everything a simulated run needs, as C++ option structs."""
+
+    plant: Any
+    loop: Any
+    follower: Any
+    contour_points: Any  # (N, 2) array, metres
+    contour_name: str
+    calibrate: bool = True
+    text: str = ""
+    source: str = "<defaults>"
+    raw: Dict[str, Any] = field(default_factory=dict)
+
+    def contour(self):
+        return _core.Contour(self.contour_points)
+
+
+class ConfigError(ValueError):
+    """A bad configuration: the message names the file, the section and the key."""
+
+
+def _table(data: dict, key: str, where: str) -> dict:
+    value = data.get(key, {})
+    if not isinstance(value, dict):
+        raise ConfigError(f"{where}: [{key}] must be a table")
+    return value
+
+
+def _apply(options_type, base, values: dict, where: str):
+    try:
+        return build(options_type, values, where=where, base=base)
+    except ValueError as error:
+        raise ConfigError(str(error)) from None
+
+
+def _check(what: str, construct) -> None:
+    try:
+        construct()
+    except ValueError as error:
+        raise ConfigError(f"{what}: {error}") from None
+
+
+def _contour(section: dict, where: str, base_dir: str):
+    from psdtrace.contour_io import read_contour_csv
+
+    allowed = {"builtin", "file", "tip_radius", "sinusoid", "step90"}
+    for key in section:
+        if key not in allowed:
+            raise ConfigError(f"{where} unknown key {key!r}; allowed keys: {', '.join(sorted(allowed))}")
+    if "builtin" in section and "file" in section:
+        raise ConfigError(f"{where} give either builtin or file, not both")
+    if "file" in section:
+        path = section["file"]
+        if not isinstance(path, str):
+            raise ConfigError(f"{where} file must be a string path")
+        path = path if os.path.isabs(path) else os.path.join(base_dir, path)
+        try:
+            points = read_contour_csv(path)
+        except (OSError, ValueError) as error:
+            raise ConfigError(f"{where} file: {error}") from None
+        return points, os.path.basename(path)
+    name = section.get("builtin", "sinusoid")
+    if name == "sinusoid":
+        options = _apply(_core.SinusoidContourOptions, None, _table(section, "sinusoid", where), "contour.sinusoid")
+        factory = _core.Contour.sinusoid
+    elif name == "step90":
+        options = _apply(_core.Step90ContourOptions, None, _table(section, "step90", where), "contour.step90")
+        factory = _core.Contour.step90
+    else:
+        raise ConfigError(f"{where} builtin must be \"sinusoid\" or \"step90\" (got {name!r})")
+    try:
+        contour = factory(options)
+    except ValueError as error:
+        raise ConfigError(f"[contour.{name}] {error}") from None
+    return contour.points(), name
+
+
+def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base_dir: str = ".") -> Config:
+    """A Config from parsed TOML data; raises ConfigError with a one-line message."""
+    for key in data:
+        if key not in SECTIONS:
+            raise ConfigError(f"{source}: unknown section [{key}]; sections: {', '.join(SECTIONS)}")
+
+    robot = dict(_table(data, "robot", source))
+    preset = robot.pop("preset", "paper")
+    try:
+        plant = _core.PlantOptions.preset(preset)
+    except ValueError as error:
+        raise ConfigError(f"{source}: [robot] {error}") from None
+    for part in ("arm", "pan", "tilt", "contact"):
+        values = robot.pop(part, {})
+        if not isinstance(values, dict):
+            raise ConfigError(f"{source}: [robot.{part}] must be a table")
+        _apply(type(getattr(plant, part)), getattr(plant, part), values, f"robot.{part}")
+    _apply(_core.PlantOptions, plant, {k: v for k, v in robot.items() if k in ("led_offset_y", "led_offset_z")},
+           "robot")
+    for key in robot:
+        if key not in ("led_offset_y", "led_offset_z"):
+            raise ConfigError(
+                f"unknown key robot.{key}; allowed keys: preset, led_offset_y, led_offset_z, arm, pan, tilt, contact"
+            )
+    _apply(_core.ForceSensorOptions, plant.force_sensor, _table(data, "force_sensor", source), "force_sensor")
+    _apply(_core.PsdCameraOptions, plant.camera, _table(data, "psd", source), "psd")
+
+    run = _table(data, "run", source)
+    for key, value in run.items():
+        if key not in RUN_KEYS:
+            raise ConfigError(f"unknown key run.{key}; allowed keys: {', '.join(RUN_KEYS)}")
+        expected = RUN_KEYS[key][0]
+        if expected is float and isinstance(value, int) and not isinstance(value, bool):
+            continue
+        if not isinstance(value, expected) or (expected is int and isinstance(value, bool)):
+            raise ConfigError(f"run.{key} must be {expected.__name__} (got {type(value).__name__} {value!r})")
+    _apply(_core.PlantOptions, plant, {k: run[k] for k in _PLANT_RUN_KEYS if k in run}, "run")
+    psd_mode = run.get("psd_mode", "full")
+    if psd_mode not in ("full", "fast"):
+        raise ConfigError(f"run.psd_mode must be \"full\" or \"fast\" (got {psd_mode!r})")
+    plant.fast_psd = psd_mode == "fast"
+    loop = _apply(_core.ClosedLoopOptions, None, {k: run[k] for k in _LOOP_RUN_KEYS if k in run}, "run")
+
+    contour_section = _table(data, "contour", source)
+    points, contour_name = _contour(contour_section, f"{source}: [contour]", base_dir)
+    if "tip_radius" in contour_section:
+        _apply(_core.ContactOptions, plant.contact, {"tool_radius": contour_section["tip_radius"]}, "contour")
+
+    follower_values = dict(_table(data, "follower", source))
+    follower = _apply(_core.FollowerOptions, None, follower_values, "follower")
+    follower.control_period = 1.0 / plant.control_rate
+    if "end_y" in run:
+        follower.end_y = float(run["end_y"])
+
+    # Range checks by the C++ constructors, reported with their section.
+    _check("[robot.arm]", lambda: _core.PanTiltArm(plant.arm))
+    _check("[robot.pan]", lambda: _core.Drive(plant.pan))
+    _check("[robot.tilt]", lambda: _core.Drive(plant.tilt))
+    _check("[force_sensor]", lambda: _core.ForceSensor(plant.force_sensor))
+    _check("[psd]", lambda: _core.PsdCamera(plant.camera))
+    _check("[follower]", lambda: _core.ForceFollower(follower))
+    contour = _core.Contour(points)
+    _check("[robot.contact]", lambda: _core.ContactModel(contour, plant.contact))
+    _check("[run]", lambda: _core.ClosedLoop(plant, contour, follower, loop))
+    return Config(plant=plant, loop=loop, follower=follower, contour_points=points, contour_name=contour_name,
+                  calibrate=bool(run.get("calibrate", True)), text=text, source=source, raw=copy.deepcopy(data))
+
+
+def load(path: str | os.PathLike) -> Config:
+    """Read a TOML config file (see the module docstring and the README)."""
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"{path}: no such config file")
+    with open(path, "rb") as handle:
+        raw = handle.read()
+    try:
+        data = tomllib.loads(raw.decode("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+        raise ConfigError(f"{path}: not valid TOML ({error})") from None
+    return from_dict(data, source=path, text=raw.decode("utf-8"), base_dir=os.path.dirname(os.path.abspath(path)))
+
+
+def defaults_table() -> list[tuple[str, str, Any]]:
+    """(section, key, default) for every key, read from the structs (for the README)."""
+    plant = _core.PlantOptions.preset("paper")
+    rows = []
+    for key, (kind, default, meaning) in RUN_KEYS.items():
+        if key in _PLANT_RUN_KEYS:
+            default = getattr(plant, key)
+        elif key in _LOOP_RUN_KEYS:
+            default = getattr(_core.ClosedLoopOptions(), key)
+        elif key == "end_y":
+            default = _core.FollowerOptions().end_y
+        rows.append(("run", key, default))
+    for section, options in (("force_sensor", plant.force_sensor), ("psd", plant.camera),
+                             ("follower", _core.FollowerOptions())):
+        rows += [(section, name, getattr(options, name)) for name in field_names(type(options))]
+    for part in ("arm", "pan", "tilt", "contact"):
+        options = getattr(plant, part)
+        rows += [(f"robot.{part}", name, getattr(options, name)) for name in field_names(type(options))]
+    return rows

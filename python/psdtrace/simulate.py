@@ -1,0 +1,112 @@
+"""``psdtrace.simulate(config)``: the closed loop of the paper's experiments on the simulated
+plant (all in C++), returned as a Recording."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from typing import Callable, Optional
+
+import numpy as np
+
+from psdtrace import _core, config as config_module
+from psdtrace.recording import Recording
+
+CHUNK_TICKS = 2000
+
+
+class Progress:
+    """A one-line progress bar on stderr, shown only once a job has run for a second."""
+
+    def __init__(self, label: str, stream=None, delay: float = 1.0):
+        self.label, self.stream, self.delay = label, stream or sys.stderr, delay
+        self.start = time.perf_counter()
+        self.shown = False
+
+    def __call__(self, fraction: float, detail: str = "") -> None:
+        elapsed = time.perf_counter() - self.start
+        if elapsed < self.delay:
+            return
+        self.shown = True
+        width = 30
+        filled = int(round(width * min(max(fraction, 0.0), 1.0)))
+        self.stream.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f} % "
+                          f"{elapsed:5.1f} s {detail}")
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.shown:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _config(config) -> config_module.Config:
+    if isinstance(config, config_module.Config):
+        return config
+    if isinstance(config, dict):
+        return config_module.from_dict(config)
+    return config_module.load(config)
+
+
+def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
+             calibration=None) -> Recording:
+    """Run the configured experiment; ``config`` is a Config, a TOML path or a dict of sections.
+
+    Returns a Recording with groups ``telemetry``, ``psd``, ``follower``, ``truth``, ``contour``
+    and the config text; ``calibration`` (a calibration map) is stored with it when given.
+    """
+    cfg = _config(config)
+    contour = cfg.contour()
+    loop = _core.ClosedLoop(cfg.plant, contour, cfg.follower, cfg.loop)
+    started = time.perf_counter()
+    while not loop.finished:
+        loop.advance(CHUNK_TICKS)
+        if progress is not None:
+            progress(min(1.0, loop.time / cfg.loop.max_duration), f"t = {loop.time:6.2f} s")
+    wall = time.perf_counter() - started
+    groups = loop.record()
+    groups["contour"] = {"points": np.asarray(contour.points())}
+    states = [state.name for state in _core.FollowerState.__members__.values()]
+    attrs = {
+        "seed": int(cfg.plant.seed),
+        "contour": cfg.contour_name,
+        "end_reason": loop.end_reason,
+        "control_rate": float(cfg.plant.control_rate),
+        "psd_mode": "fast" if cfg.plant.fast_psd else "full",
+        "follower_states": ",".join(states),
+        "simulated_seconds": float(loop.time),
+        "wall_seconds": float(wall),
+        "start_y": float(loop.start_position[0]),
+        "start_z": float(loop.start_position[1]),
+        "tool_radius": float(cfg.plant.contact.tool_radius),
+        "end_y": float(cfg.follower.end_y),
+    }
+    texts = {"config": cfg.text}
+    if calibration is not None:
+        texts["calibration"] = calibration.to_json()
+    return Recording(groups=groups, attrs=attrs, texts=texts)
+
+
+def run_cli(args) -> int:
+    """``psdtrace simulate CONFIG.toml --output run.h5``."""
+    from psdtrace import recording
+
+    cfg = config_module.load(args.config)
+    bar = Progress(f"simulate {os.path.basename(args.config)}")
+    try:
+        result = simulate(cfg, progress=bar)
+    finally:
+        bar.close()
+    recording.save(args.output, result)
+    attrs = result.attrs
+    truth, follower = result["truth"], result["follower"]
+    following = np.isin(follower["state"], [int(_core.FollowerState.__members__[name])
+                                            for name in ("follow", "uphill", "downhill", "wall_rising",
+                                                         "edge_falling")])
+    contact_fraction = float(truth["in_contact"][following].mean()) if following.any() else 0.0
+    print(f"simulated {attrs['simulated_seconds']:.2f} s in {attrs['wall_seconds']:.2f} s "
+          f"({attrs['simulated_seconds'] / max(attrs['wall_seconds'], 1e-9):.0f}x real time); "
+          f"end: {attrs['end_reason']}; in contact {100 * contact_fraction:.1f} % of the following time")
+    print(f"wrote {args.output}")
+    return 0
