@@ -11,6 +11,8 @@ void bind_backlash(py::module_& m);
 void bind_kinematics(py::module_& m);
 void bind_drive(py::module_& m);
 void bind_follower(py::module_& m);
+void bind_plant(py::module_& m);
+void bind_sim(py::module_& m);
 }  // namespace psdtrace::bindings
 
 PYBIND11_MODULE(_core, m) {
@@ -21,4 +23,6 @@ PYBIND11_MODULE(_core, m) {
   psdtrace::bindings::bind_kinematics(m);
   psdtrace::bindings::bind_drive(m);
   psdtrace::bindings::bind_follower(m);
+  psdtrace::bindings::bind_sim(m);
+  psdtrace::bindings::bind_plant(m);  // after sim, kinematics, follower: it uses their types
 }
