@@ -24,6 +24,12 @@ def _demo(args: argparse.Namespace) -> int:
     return demo.run(args)
 
 
+def _simulate(args: argparse.Namespace) -> int:
+    from psdtrace import simulate
+
+    return simulate.run_cli(args)
+
+
 def _bench(args: argparse.Namespace) -> int:
     from psdtrace import bench
 
@@ -42,6 +48,11 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--output", default="demo-output", help="output directory (default: %(default)s)")
     demo.add_argument("--seed", type=int, default=1, help="random seed (default: %(default)s)")
     demo.set_defaults(handler=_demo)
+
+    sim = commands.add_parser("simulate", help="run an experiment on the simulated plant, record it (HDF5)")
+    sim.add_argument("config", metavar="CONFIG.toml", help="run configuration (see the README)")
+    sim.add_argument("--output", required=True, metavar="RUN.h5", help="recording to write")
+    sim.set_defaults(handler=_simulate)
 
     from psdtrace.bench import BENCHMARKS
 

@@ -22,6 +22,8 @@ Sections::
 from __future__ import annotations
 
 import copy
+
+import numpy as np
 import os
 import sys
 from dataclasses import dataclass, field
@@ -130,7 +132,7 @@ def _contour(section: dict, where: str, base_dir: str):
         contour = factory(options)
     except ValueError as error:
         raise ConfigError(f"[contour.{name}] {error}") from None
-    return contour.points(), name
+    return np.asarray(contour.points), name
 
 
 def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base_dir: str = ".") -> Config:

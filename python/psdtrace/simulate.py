@@ -66,7 +66,7 @@ def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
             progress(min(1.0, loop.time / cfg.loop.max_duration), f"t = {loop.time:6.2f} s")
     wall = time.perf_counter() - started
     groups = loop.record()
-    groups["contour"] = {"points": np.asarray(contour.points())}
+    groups["contour"] = {"points": np.asarray(contour.points)}
     states = [state.name for state in _core.FollowerState.__members__.values()]
     attrs = {
         "seed": int(cfg.plant.seed),

@@ -88,7 +88,7 @@ struct Reference {
       case S::follow: vz = K1z * (fz - Th1); vy = s * V; break;                        // (4)
       case S::uphill: vz = K1z * (fz - Th1) + K2z * fb; vy = s * V + o.gain_uphill_brake * (-s) * fb; break;  // (5)
       case S::downhill: vz = K1z * (fz - Th1); vy = o.gain_downhill_advance * fy; break;  // (6)
-      case S::wall_rising: vz = V; vy = s * K1z * (Th1 - fb); break;
+      case S::wall_rising: vz = V; vy = s * std::max(0.0, K1z * (Th1 - fb)); break;  // press only
       case S::edge_falling: vz = -V; vy = -s * K1z * (Th1 + fb); break;
       default: vy = vz = 0.0;
     }

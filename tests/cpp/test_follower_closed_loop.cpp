@@ -268,7 +268,9 @@ TEST(ClosedLoopWithLags, DefaultsStillFollowEveryContour) {
       EXPECT_EQ(r.final_state, FollowerState::done) << names[i] << " " << r.message;
       EXPECT_GE(r.contact_fraction, 0.99) << names[i];
       EXPECT_LT(r.force_max, 6.0) << names[i];
-      EXPECT_LT(r.force_rms_error, i == 0 ? 0.05 : 0.25) << names[i];
+      // On the wall the follower presses but never retreats (a retreat would reverse the pan
+      // joint across its gear's backlash gap), so a stiff wall overshoots the setpoint more.
+      EXPECT_LT(r.force_rms_error, i == 0 ? 0.05 : (i == 2 ? 0.45 : 0.25)) << names[i];
       EXPECT_LE(r.changes, 20) << names[i];
     }
   }

@@ -53,7 +53,7 @@ def reference_law(state, fy, fz, o):
     elif state == "downhill":
         vy, vz = o.gain_downhill_advance * fy, K1z * (fz - Th1)
     elif state == "wall_rising":
-        vy, vz = s * K1z * (Th1 - fb), V
+        vy, vz = s * np.maximum(0.0, K1z * (Th1 - fb)), V  # press only, never retreat
     elif state == "edge_falling":
         vy, vz = -s * K1z * (Th1 + fb), -V
     vy, vz = np.broadcast_arrays(vy, vz)
@@ -64,10 +64,10 @@ def test_options_come_from_the_cpp_struct():
     defaults = fl.default_options()
     assert defaults["force_setpoint"] == fl.FollowerOptions().force_setpoint
     assert defaults["travel_direction"] == -1
-    assert fl.make_options({"force_setpoint": 2}, travel_speed=0.005).force_setpoint == 2.0
+    assert fl.make_options({"force_setpoint": 2}, travel_speed=0.008).force_setpoint == 2.0
     base = fl.make_options()
-    follower = fl.ForceFollower(base, travel_speed=0.005)
-    assert follower.options.travel_speed == 0.005
+    follower = fl.ForceFollower(base, travel_speed=0.008)
+    assert follower.options.travel_speed == 0.008
     assert base.travel_speed == defaults["travel_speed"]  # the caller's struct is untouched
 
 

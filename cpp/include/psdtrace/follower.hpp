@@ -13,7 +13,8 @@
 //!   follow       (eq. 4)  zdot = K1z (Fz - Th1Fz)                 ydot = s V
 //!   uphill       (eq. 5)  zdot = K1z (Fz - Th1Fz) + K2z F_back     ydot = s (V - Ky_up F_back)
 //!   downhill     (eq. 6)  zdot = K1z (Fz - Th1Fz)                 ydot = -s Ky_down F_back
-//!   wall_rising  (eq. 4, axes swapped) zdot = +V                   ydot = -s K1z (F_back - Th1Fz)
+//!   wall_rising  (eq. 4, axes swapped) zdot = +V                   ydot = s max(0, K1z (Th1Fz - F_back))
+//!                (press only: a retreat would reverse the joint across its gear's backlash gap)
 //!   edge_falling (eq. 4, axes swapped) zdot = -V                   ydot = -s K1z (F_back + Th1Fz)
 //! For s = -1 these are exactly eq. 4-6 with Speed_y = -V and Ky = Ky_up = Ky_down
 //! (ydot = Speed_y + Ky Fy and ydot = Ky Fy). Every command is then clamped to

@@ -124,8 +124,10 @@ void ForceFollower::command_for_state(double force_back, double force_z,
       vy = -s * o.gain_downhill_advance * force_back;
       break;
     case FollowerState::wall_rising:  // eq. 4 with y and z swapped: press along s, move up
+      // Press, never retreat: a retreat reverses the pan joint, whose gear then crosses its
+      // backlash gap twice before the tool moves; too much force only stops the advance.
       vz = o.travel_speed;
-      vy = -s * o.gain_normal * (force_back - o.force_setpoint);
+      vy = s * std::max(0.0, o.gain_normal * (o.force_setpoint - force_back));
       break;
     case FollowerState::edge_falling:  // eq. 4 with y and z swapped: press back (-s), move down
       vz = -o.travel_speed;

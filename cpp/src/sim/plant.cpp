@@ -74,7 +74,7 @@ PlantOptions PlantOptions::preset(const std::string& name) {
     o.force_sensor.bias = {{0.3, -0.2}};  // removed by the follower's tare
     o.contact.stiffness = 2.0e4;  // a wooden/plastic part through a compliant tip: 1 N per 50 um
     o.contact.damping = 30.0;
-    o.contact.friction_coefficient = 0.25;
+    o.contact.friction_coefficient = 0.15;
     o.camera = PsdCameraOptions::preset("paper");
   } else if (name == "typical") {
     // Catalogue parts: a planetary gearhead of 100:1 with 0.4 deg backlash (e.g. maxon GP 32,

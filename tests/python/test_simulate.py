@@ -1,0 +1,144 @@
+"""The simulated plant stepped from Python, the TOML configuration and psdtrace.simulate."""
+
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+import psdtrace
+from psdtrace import _core, config, recording
+from psdtrace.simulate import simulate
+
+FAST = {"run": {"psd_mode": "fast"}}
+
+
+def test_plant_without_backlash_encoders_match_the_truth_within_quantisation():
+    options = _core.PlantOptions.preset("typical")
+    for drive in (options.pan, options.tilt):
+        drive.deadband_plus = drive.deadband_minus = 0.0
+    options.fast_psd = True
+    plant = _core.Plant(options, _core.Contour.sinusoid())
+    plant.reset_at(np.array([0.05, 0.04]))
+    rng = np.random.default_rng(4)
+    quantum = 2 * np.pi / (options.pan.encoder_counts_per_revolution * options.pan.gear_ratio)
+    for _ in range(300):
+        frame = plant.step(rng.uniform(-0.05, 0.05, 2))
+        joints = plant.encoder_joint_angles(frame["encoder_counts"])
+        np.testing.assert_array_less(np.abs(joints - frame["truth"]["joints"]), quantum + 1e-12)
+
+
+def test_plant_with_backlash_encoder_leads_the_joint_by_the_deadband():
+    options = _core.PlantOptions.preset("paper")
+    options.fast_psd = True
+    plant = _core.Plant(options, _core.Contour.sinusoid())
+    plant.reset_at(np.array([0.05, 0.04]))
+    for _ in range(2000):  # pan turning down for 2 s
+        frame = plant.step(np.array([-0.1, 0.0]))
+    truth = frame["truth"]
+    lead = truth["motor_joint_angles"][0] - truth["joints"][0]
+    assert lead == pytest.approx(options.pan.deadband_minus, abs=1e-9)
+    assert len(frame["psd_amplitude"]) == 1 and len(frame["psd_raw"]) == 0
+
+
+def test_same_seed_same_frames_full_psd():
+    def frames(seed):
+        options = _core.PlantOptions.preset("paper")
+        options.seed = seed
+        plant = _core.Plant(options, _core.Contour.step90())
+        plant.reset_at(np.array([0.08, 0.04]))
+        return [plant.step(np.array([-0.01, -0.005])) for _ in range(5)]
+
+    a, b, c = frames(3), frames(3), frames(4)
+    assert all(np.array_equal(x["psd_raw"], y["psd_raw"]) for x, y in zip(a, b))
+    assert a[-1]["force_counts"] == b[-1]["force_counts"]
+    assert not np.array_equal(a[-1]["psd_raw"], c[-1]["psd_raw"])
+    assert a[0]["psd_raw"].shape == (100, 4) and a[0]["psd_raw"].dtype == np.int16
+
+
+@pytest.mark.parametrize("shape", ["sinusoid", "step90"])
+def test_simulated_experiments_reach_the_end_of_travel(shape):
+    result = simulate({"contour": {"builtin": shape}, **FAST})
+    assert result.attrs["end_reason"] == "end of travel"
+    follower, truth = result["follower"], result["truth"]
+    following = np.isin(follower["state"], [int(_core.FollowerState.__members__[n])
+                                            for n in ("follow", "uphill", "downhill", "wall_rising", "edge_falling")])
+    assert truth["in_contact"][following].mean() > 0.97
+    shift = (result["telemetry"]["encoder_tip"] - truth["tip"])[following].mean(axis=0)
+    assert -0.035 < shift[0] < -0.015  # paper preset: the encoder path runs ~25 mm ahead in -y
+    if shape == "step90":
+        states = follower["state"]
+        wall = int(_core.FollowerState.wall_rising)
+        edge = int(_core.FollowerState.edge_falling)
+        assert (np.diff((states == wall).astype(int)) == -1).sum() >= 1  # entered and left
+        assert (np.diff((states == edge).astype(int)) == -1).sum() >= 1
+
+
+def test_contour_from_csv_is_followed(tmp_path):
+    y = np.linspace(0.11, -0.11, 200)
+    z = np.where(y > 0, 0.0, -0.3 * y)  # flat, then a 17 degree ramp up
+    (tmp_path / "ramp.csv").write_text("y,z\n" + "\n".join(f"{a},{b}" for a, b in zip(y, z)))
+    (tmp_path / "run.toml").write_text('[run]\npsd_mode = "fast"\n[contour]\nfile = "ramp.csv"\n')
+    result = simulate(tmp_path / "run.toml")
+    assert result.attrs["end_reason"] == "end of travel"
+    assert result.attrs["contour"] == "ramp.csv"
+    np.testing.assert_allclose(result["contour"]["points"], np.column_stack([y, z]))
+
+
+def test_same_seed_same_recording():
+    a = simulate({"run": {"seed": 5, "max_duration": 3.0}})
+    b = simulate({"run": {"seed": 5, "max_duration": 3.0}})
+    c = simulate({"run": {"seed": 6, "max_duration": 3.0}})
+    for group in ("telemetry", "psd", "truth"):
+        assert recording.groups_equal(a[group], b[group])
+    assert not np.array_equal(a["psd"]["u"], c["psd"]["u"])
+    assert a.attrs["end_reason"] == "max_duration reached"
+
+
+@pytest.mark.parametrize(
+    "data, message",
+    [
+        ({"rnu": {}}, r"unknown section \[rnu\]"),
+        ({"run": {"sed": 1}}, "unknown key run.sed"),
+        ({"run": {"seed": "one"}}, "run.seed must be int"),
+        ({"run": {"psd_mode": "slow"}}, "run.psd_mode must be"),
+        ({"follower": {"force_setpoint": -1.0}}, r"\[follower\]: force_setpoint"),
+        ({"follower": {"gain": 1.0}}, "unknown key follower.gain"),
+        ({"robot": {"preset": "cheap"}}, "preset must be"),
+        ({"robot": {"pan": {"gear_ratio": 0.0}}}, r"\[robot.pan\]: gear_ratio"),
+        ({"psd": {"focal_length": "long"}}, "psd.focal_length must be float"),
+        ({"contour": {"builtin": "circle"}}, "builtin must be"),
+        ({"contour": {"tip_radius": -0.001}}, "tool_radius"),
+        ({"run": {"control_rate": 1000.0, "physics_rate": 1500.0}}, "physics_rate"),
+    ],
+)
+def test_config_errors_name_the_key(data, message):
+    with pytest.raises(ValueError, match=message):
+        config.from_dict(data)
+
+
+def test_simulate_cli_writes_a_readable_recording(tmp_path):
+    (tmp_path / "run.toml").write_text('[run]\nmax_duration = 2.0\n[contour]\nbuiltin = "step90"\n')
+    out = tmp_path / "run.h5"
+    result = subprocess.run([sys.executable, "-m", "psdtrace", "simulate", str(tmp_path / "run.toml"),
+                             "--output", str(out)], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert "wrote" in result.stdout
+    with h5py.File(out) as handle:
+        assert handle.attrs["format"] == "psdtrace-recording"
+        assert handle["telemetry/encoder_counts"].shape[1] == 2
+        assert handle["psd/u"].shape == handle["psd/time"].shape
+        assert "builtin" in handle["config"][()].decode()
+        assert handle["truth/tip"].shape == handle["telemetry/encoder_tip"].shape
+
+
+def test_simulate_cli_bad_config_is_one_line_exit_2(tmp_path):
+    (tmp_path / "bad.toml").write_text("[follower]\nforce_setpoint = -1.0\n")
+    result = subprocess.run([sys.executable, "-m", "psdtrace", "simulate", str(tmp_path / "bad.toml"),
+                             "--output", str(tmp_path / "x.h5")], capture_output=True, text=True)
+    assert result.returncode == 2
+    assert len(result.stderr.strip().splitlines()) == 1 and "force_setpoint" in result.stderr
+    missing = subprocess.run([sys.executable, "-m", "psdtrace", "simulate", str(tmp_path / "nope.toml"),
+                              "--output", "x.h5"], capture_output=True, text=True)
+    assert missing.returncode == 2 and "no such config file" in missing.stderr
