@@ -5,13 +5,28 @@ orchestration, files, plots, the serial link and the command line.
 """
 
 from psdtrace._core import __version__
+from psdtrace.backlash import Backlash, BacklashCompensator
+from psdtrace.drive import Drive
+from psdtrace.kinematics import (
+    PanTiltArm,
+    Planar2RArm,
+    encoder_counts_to_joint_angle,
+    joint_rates_from_velocity,
+)
 from psdtrace.psd import PsdChain, PsdChainOptions, PsdOutput, measure_dark_offsets, position_from_currents
 
 __all__ = [
     "__version__",
+    "Backlash",
+    "BacklashCompensator",
+    "Drive",
+    "PanTiltArm",
+    "Planar2RArm",
     "PsdChain",
     "PsdChainOptions",
     "PsdOutput",
+    "encoder_counts_to_joint_angle",
+    "joint_rates_from_velocity",
     "measure_dark_offsets",
     "position_from_currents",
 ]

@@ -49,3 +49,15 @@ def build(options_type, values: Mapping[str, Any] | None = None, where: str | No
                 f"{prefix}{key} must be {type(current).__name__} (got {type(value).__name__} {value!r})"
             ) from None
     return instance
+
+
+def from_keywords(options_type, options=None, fields: Mapping[str, Any] | None = None, where: str | None = None):
+    """The options struct for a wrapper's ``__init__(options=None, **fields)``: ``options`` as
+    given, or the defaults with ``fields`` set (not both)."""
+    if options is not None:
+        if fields:
+            raise ValueError(f"{where or options_type.__name__}: pass an options struct or keywords, not both")
+        if not isinstance(options, options_type):
+            raise TypeError(f"options must be {options_type.__name__} (got {type(options).__name__})")
+        return options
+    return build(options_type, fields, where)

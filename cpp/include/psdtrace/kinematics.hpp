@@ -1,0 +1,166 @@
+#pragma once
+//! Planar arm kinematics: joints (q0, q1) [rad] <-> tool centre (y, z) [m] in the robot's YZ
+//! plane (robot frame: x along the linear axis, y horizontal in the plane, z up).
+//!
+//! Angles in the YZ plane are counter-clockwise as seen with y to the right and z up.
+//! tool_angle(q) is the rotation of the tool's frame in that plane: the force sensor's two
+//! transversal axes measure F_sensor = R(-tool_angle) * F_robot, and the LED turns with it.
+//! tool_angle = 0 means the sensor axes are the robot's y and z axes (for an arm whose tool
+//! hangs in the plane, the tool pointing straight down, -z).
+
+#include <Eigen/Core>
+
+#include "psdtrace/types.hpp"
+
+namespace psdtrace {
+
+//! The interface every arm implements, so the plant, the follower and the recovery work with
+//! any of them.
+class Arm {
+ public:
+  virtual ~Arm();
+
+  //! Joints -> tool centre (y, z) [m].
+  virtual Eigen::Vector2d forward(const Eigen::Vector2d& joints) const noexcept = 0;
+
+  //! d(y, z) / d(q0, q1) [m/rad], row = output, column = joint.
+  virtual Eigen::Matrix2d jacobian(const Eigen::Vector2d& joints) const noexcept = 0;
+
+  //! Tool centre -> joints within the joint limits; false (joints untouched) when unreachable.
+  virtual bool inverse(const Eigen::Vector2d& tool_centre, Eigen::Vector2d& joints) const noexcept = 0;
+
+  //! Rotation of the tool frame in the YZ plane [rad] (see the file comment).
+  virtual double tool_angle(const Eigen::Vector2d& joints) const noexcept = 0;
+
+  //! Columns: the force sensor's two transversal measuring axes projected on the YZ plane,
+  //! so a force F = (Fy, Fz) in the plane reads F_sensor = sensor_axes(q)^T F. A rotation
+  //! R(tool_angle) for an arm whose tool lies in the plane; close to one near the centre
+  //! for the pan/tilt arm.
+  virtual Eigen::Matrix2d sensor_axes(const Eigen::Vector2d& joints) const noexcept = 0;
+
+  //! Unit direction (x, y, z) of the end effector axis in the robot frame, the way the LED
+  //! points.
+  virtual Eigen::Vector3d tool_axis(const Eigen::Vector2d& joints) const noexcept = 0;
+
+  //! True when both joints are within their limits (inclusive).
+  virtual bool within_limits(const Eigen::Vector2d& joints) const noexcept = 0;
+};
+
+// ---------------------------------------------------------------------------------------------
+//! The paper's modified SCARA (section II, Fig. 1): a linear axis moves the pan/tilt pivot
+//! along x at height pivot_height; pan theta turns the link about the vertical (z) axis, tilt
+//! phi raises it; the link of length l from the pivot to the tool centre points along
+//! (cos(phi)cos(theta), cos(phi)sin(theta), sin(phi)), i.e. along +x at theta = phi = 0, so the
+//! end effector looks at the YZ plane (and the PSD camera) and its force sensor's two
+//! transversal axes lie along y and z. The linear axis keeps the tool centre in the plane
+//! x = plane_x:
+//!   y = l cos(phi) sin(theta),   z = pivot_height + l sin(phi),
+//!   linear_axis = plane_x - l cos(phi) cos(theta).
+//! Joints are (pan theta, tilt phi). Singular at phi = +-pi/2 (link vertical).
+//! The force sensor's axes are the pan direction (-sin theta, cos theta, 0) and the tilt
+//! direction (-sin phi cos theta, -sin phi sin theta, cos phi); sensor_axes holds their YZ
+//! projections [[cos theta, -sin phi sin theta], [0, cos phi]] (exact for a force in the
+//! plane), and tool_angle is the rotation part (2x2 polar decomposition) of that matrix,
+//! atan2(sin phi sin theta, cos theta + cos phi): 0 at the centre, small near it.
+struct PanTiltArmOptions {
+  double link_length = 0.3;     //!< l, pan/tilt pivot to tool centre [m] (> 0)
+  double pivot_height = 0.0;    //!< z of the pan/tilt pivot [m]
+  double plane_x = 0.3;         //!< x of the YZ plane the tool centre is kept in [m]
+  double pan_min = -1.2;        //!< lowest pan angle theta [rad] (> -pi/2)
+  double pan_max = 1.2;         //!< highest pan angle [rad] (< pi/2, > pan_min)
+  double tilt_min = -1.2;       //!< lowest tilt angle phi [rad] (> -pi/2)
+  double tilt_max = 1.2;        //!< highest tilt angle [rad] (< pi/2, > tilt_min)
+  double linear_axis_min = -1.0;  //!< lowest linear axis position [m]
+  double linear_axis_max = 1.0;   //!< highest linear axis position [m] (> linear_axis_min)
+};
+
+class PanTiltArm final : public Arm {
+ public:
+  explicit PanTiltArm(const PanTiltArmOptions& options);
+
+  const PanTiltArmOptions& options() const noexcept { return options_; }
+
+  Eigen::Vector2d forward(const Eigen::Vector2d& joints) const noexcept override;
+  Eigen::Matrix2d jacobian(const Eigen::Vector2d& joints) const noexcept override;
+  //! The branch with the link towards +x (|theta| < pi/2, |phi| <= pi/2); false also when
+  //! the linear axis would leave its range.
+  bool inverse(const Eigen::Vector2d& tool_centre, Eigen::Vector2d& joints) const noexcept override;
+  double tool_angle(const Eigen::Vector2d& joints) const noexcept override;
+  Eigen::Matrix2d sensor_axes(const Eigen::Vector2d& joints) const noexcept override;
+  Eigen::Vector3d tool_axis(const Eigen::Vector2d& joints) const noexcept override;
+  bool within_limits(const Eigen::Vector2d& joints) const noexcept override;
+
+  //! Position of the linear x axis [m] that keeps the tool centre at x = plane_x.
+  double linear_axis(const Eigen::Vector2d& joints) const noexcept;
+
+ private:
+  PanTiltArmOptions options_;
+};
+
+// ---------------------------------------------------------------------------------------------
+//! A planar two-link (2R) arm in the YZ plane, to prove the interface. Joint angles are
+//! counter-clockwise, measured from straight down (-z): shoulder q0 is the first link's angle,
+//! elbow q1 the second link's angle relative to the first.
+//!   (y, z) = base + l1 (sin q0, -cos q0) + l2 (sin(q0+q1), -cos(q0+q1)),  tool_angle = q0 + q1.
+struct Planar2RArmOptions {
+  double base_y = 0.0;          //!< shoulder position y [m]
+  double base_z = 0.5;          //!< shoulder position z [m]
+  double upper_length = 0.3;    //!< l1, shoulder to elbow [m] (> 0)
+  double lower_length = 0.25;   //!< l2, elbow to tool centre [m] (> 0)
+  double shoulder_min = -3.141592653589793;  //!< lowest shoulder angle q0 [rad]
+  double shoulder_max = 3.141592653589793;   //!< highest shoulder angle [rad] (> shoulder_min)
+  double elbow_min = -3.141592653589793;     //!< lowest elbow angle q1 [rad]
+  double elbow_max = 3.141592653589793;      //!< highest elbow angle [rad] (> elbow_min)
+  bool elbow_positive = true;   //!< inverse picks the solution with elbow q1 >= 0 (else <= 0)
+};
+
+class Planar2RArm final : public Arm {
+ public:
+  explicit Planar2RArm(const Planar2RArmOptions& options);
+
+  const Planar2RArmOptions& options() const noexcept { return options_; }
+
+  Eigen::Vector2d forward(const Eigen::Vector2d& joints) const noexcept override;
+  Eigen::Matrix2d jacobian(const Eigen::Vector2d& joints) const noexcept override;
+  bool inverse(const Eigen::Vector2d& tool_centre, Eigen::Vector2d& joints) const noexcept override;
+  double tool_angle(const Eigen::Vector2d& joints) const noexcept override;
+  Eigen::Matrix2d sensor_axes(const Eigen::Vector2d& joints) const noexcept override;
+  Eigen::Vector3d tool_axis(const Eigen::Vector2d& joints) const noexcept override;
+  bool within_limits(const Eigen::Vector2d& joints) const noexcept override;
+
+ private:
+  Planar2RArmOptions options_;
+};
+
+// ---------------------------------------------------------------------------------------------
+//! Solves J(joints) * joint_rates = tip_velocity. False (joint_rates untouched) when J is
+//! near singular: smallest / largest singular value below min_conditioning, or not finite.
+bool joint_rates_from_velocity(const Arm& arm, const Eigen::Vector2d& joints,
+                               const Eigen::Vector2d& tip_velocity, Eigen::Vector2d& joint_rates,
+                               double min_conditioning = 1e-6) noexcept;
+
+//! Incremental encoder on the MOTOR shaft: joint angle [rad] = 2 pi counts /
+//! (counts_per_revolution * gear_ratio). counts are quadrature-decoded counts (edges).
+//! Preconditions (not checked here): counts_per_revolution > 0, gear_ratio > 0.
+inline double encoder_counts_to_joint_angle(double counts, double counts_per_revolution,
+                                            double gear_ratio) noexcept {
+  return 6.283185307179586476925 * counts / (counts_per_revolution * gear_ratio);
+}
+
+//! Batch forms over row-major (N, 2) arrays; they throw InvalidArgument on a size mismatch.
+void forward_batch(const Arm& arm, const Eigen::Ref<const RowMatrixX2d>& joints,
+                   Eigen::Ref<RowMatrixX2d> tool_centres);
+//! Throws InvalidArgument naming the first unreachable row.
+void inverse_batch(const Arm& arm, const Eigen::Ref<const RowMatrixX2d>& tool_centres,
+                   Eigen::Ref<RowMatrixX2d> joints);
+//! Row i = (J00, J01, J10, J11) of joints row i.
+void jacobian_batch(const Arm& arm, const Eigen::Ref<const RowMatrixX2d>& joints,
+                    Eigen::Ref<RowMatrixX4d> jacobians);
+void tool_angle_batch(const Arm& arm, const Eigen::Ref<const RowMatrixX2d>& joints,
+                      Eigen::Ref<Eigen::VectorXd> angles);
+//! Validates counts_per_revolution > 0 and gear_ratio > 0 (InvalidArgument naming them).
+void encoder_counts_to_joint_angle_batch(const Eigen::Ref<const Eigen::VectorXd>& counts,
+                                         double counts_per_revolution, double gear_ratio,
+                                         Eigen::Ref<Eigen::VectorXd> joint_angles);
+
+}  // namespace psdtrace
