@@ -115,3 +115,13 @@ def test_bad_input_shapes():
         backlash.apply(np.zeros((3, 2)))
     with pytest.raises(ValueError, match="not both"):
         psdtrace.Backlash(psdtrace.backlash.BacklashOptions(), slope=2.0)
+
+
+def test_benchmark_smoke_reports_its_keys():
+    from psdtrace.bench import BENCHMARKS
+
+    key, function = BENCHMARKS["backlash"]
+    result = function(True)
+    assert key == "backlash"
+    assert set(result) == {"samples", "cpp_samples_per_s", "python_samples_per_s", "speedup", "drive_steps_per_s"}
+    assert all(value > 0 for value in result.values())

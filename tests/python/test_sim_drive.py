@@ -104,6 +104,8 @@ def test_dynamic_gap_is_pulled_across_by_an_external_torque():
     assert out["joint_angle"][-1] > 0.3
     with pytest.raises(ValueError, match="external_torques"):
         drive.run(np.zeros(5), 1e-4, external_torques=np.zeros(4))
+    with pytest.raises(ValueError, match="dt must be > 0"):
+        drive.run(np.zeros(5), 0.0)
 
 
 @pytest.mark.parametrize(

@@ -103,7 +103,8 @@ void Drive::step(double joint_rate_command, double dt, double external_torque) n
 
 void Drive::run(const double* joint_rate_commands, const double* external_torques, std::size_t n,
                 double dt, double* joint_angles, double* motor_angles,
-                std::int64_t* encoder_counts_out) noexcept {
+                std::int64_t* encoder_counts_out) {
+  check::positive("dt", dt);
   for (std::size_t i = 0; i < n; ++i) {
     step(joint_rate_commands[i], dt, external_torques ? external_torques[i] : 0.0);
     if (joint_angles) joint_angles[i] = joint_angle_;

@@ -9,11 +9,13 @@ import os
 from typing import Callable, Dict
 
 from psdtrace.bench import psd_chain
+from psdtrace.bench import backlash
 
 
 # name on the command line -> (JSON key, function(quick) -> dict)
 BENCHMARKS: Dict[str, tuple[str, Callable[[bool], dict]]] = {
     "psd": ("psd_chain", psd_chain.run),
+    "backlash": ("backlash", backlash.run),
 }
 
 

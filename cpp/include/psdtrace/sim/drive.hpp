@@ -52,10 +52,9 @@ class Drive {
   void step(double joint_rate_command, double dt, double external_torque = 0.0) noexcept;
 
   //! n steps; external_torques may be null (zero torque). Outputs are written after each
-  //! step; any output pointer may be null.
+  //! step; any output pointer may be null. Throws InvalidArgument unless dt > 0 and finite.
   void run(const double* joint_rate_commands, const double* external_torques, std::size_t n,
-           double dt, double* joint_angles, double* motor_angles,
-           std::int64_t* encoder_counts) noexcept;
+           double dt, double* joint_angles, double* motor_angles, std::int64_t* encoder_counts);
 
   double motor_angle() const noexcept { return motor_angle_; }   //!< [rad, motor shaft]
   double motor_speed() const noexcept { return motor_speed_; }   //!< [rad/s, motor shaft]
