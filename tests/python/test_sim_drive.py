@@ -125,3 +125,38 @@ def test_dynamic_gap_is_pulled_across_by_an_external_torque():
 def test_bad_options_raise_value_error_naming_the_field(fields, name):
     with pytest.raises(ValueError, match=name):
         psdtrace.Drive(**fields)
+
+
+def _follow_line(deadband, steps=6000, dt=1e-3, speed=-0.02):
+    """Two drives (pan, tilt) on the paper's arm moving the tip along -y at constant z, steered
+    from the ENCODER angles as a controller would; returns the true and the encoder tip paths."""
+    arm = psdtrace.PanTiltArm(link_length=0.3, pivot_height=0.0, plane_x=0.3)
+    start = arm.inverse([0.1, 0.02])
+    drives = [
+        psdtrace.Drive(**dict(OPTIONS, deadband_plus=deadband, deadband_minus=-deadband,
+                              initial_joint_angle=float(q))) for q in start
+    ]
+    true_path, encoder_path = [], []
+    for _ in range(steps):
+        encoder_joints = np.array([d.encoder_joint_angle for d in drives])
+        rates = psdtrace.joint_rates_from_velocity(arm, encoder_joints, [speed, 0.0])
+        for drive, rate in zip(drives, rates):
+            drive.step(rate, dt)
+        true_path.append(arm.forward([d.joint_angle for d in drives]))
+        encoder_path.append(arm.forward([d.encoder_joint_angle for d in drives]))
+    return arm, np.array(true_path), np.array(encoder_path)
+
+
+def test_encoder_path_is_the_true_path_without_backlash_and_shifted_with_it():
+    arm, true_path, encoder_path = _follow_line(0.0)
+    quantum = 2 * np.pi / (1024 * 66.0)
+    assert np.max(np.linalg.norm(true_path - encoder_path, axis=1)) < 2 * 0.3 * quantum
+    # With backlash the joint lags the motor by d- moving down in pan: the encoder path runs
+    # ahead of the true one along the travel (-y) by about l cos(phi) cos(theta) |d-| (eq. 1).
+    deadband = np.radians(2.0)
+    arm, true_path, encoder_path = _follow_line(deadband)
+    shift = encoder_path[-1000:, 0] - true_path[-1000:, 0]
+    joints = arm.inverse(true_path[-1])
+    predicted = -arm.jacobian(joints)[0, 0] * deadband
+    np.testing.assert_allclose(shift, predicted, rtol=0.02)
+    assert abs(predicted) > 0.008  # ~10 mm at l = 0.3 m for a 2 degree half gap
