@@ -52,12 +52,12 @@ def build(options_type, values: Mapping[str, Any] | None = None, where: str | No
 
 
 def from_keywords(options_type, options=None, fields: Mapping[str, Any] | None = None, where: str | None = None):
-    """The options struct for a wrapper's ``__init__(options=None, **fields)``: ``options`` as
-    given, or the defaults with ``fields`` set (not both)."""
+    """The options struct for a wrapper's ``__init__(options=None, **fields)``: a copy of
+    ``options`` (or the defaults) with ``fields`` set on top; ``options`` is never modified."""
+    base = options_type()
     if options is not None:
-        if fields:
-            raise ValueError(f"{where or options_type.__name__}: pass an options struct or keywords, not both")
         if not isinstance(options, options_type):
             raise TypeError(f"options must be {options_type.__name__} (got {type(options).__name__})")
-        return options
-    return build(options_type, fields, where)
+        for name in field_names(options_type):
+            setattr(base, name, getattr(options, name))
+    return build(options_type, fields, where, base=base)

@@ -113,8 +113,16 @@ def test_bad_input_shapes():
     backlash = psdtrace.Backlash(deadband_plus=0.1)
     with pytest.raises(ValueError, match="inputs must be a 1-D array"):
         backlash.apply(np.zeros((3, 2)))
-    with pytest.raises(ValueError, match="not both"):
-        psdtrace.Backlash(psdtrace.backlash.BacklashOptions(), slope=2.0)
+    with pytest.raises(TypeError, match="options must be BacklashOptions"):
+        psdtrace.Backlash(psdtrace.kinematics.PanTiltArmOptions())
+
+
+def test_keywords_override_a_copy_of_the_options_struct():
+    options = psdtrace.backlash.BacklashOptions()
+    options.deadband_plus = 0.5
+    backlash = psdtrace.Backlash(options, slope=2.0)
+    assert (backlash.options.slope, backlash.options.deadband_plus) == (2.0, 0.5)
+    assert options.slope == 1.0  # the caller's struct is untouched
 
 
 def test_benchmark_smoke_reports_its_keys():
