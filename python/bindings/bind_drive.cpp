@@ -26,9 +26,11 @@ void bind_drive(py::module_& m) {
       .def_readwrite("initial_joint_angle", &DriveOptions::initial_joint_angle)
       .def_readwrite("initial_gap_position", &DriveOptions::initial_gap_position)
       .def_readwrite("initial_motor_speed", &DriveOptions::initial_motor_speed)
+      .def_readwrite("velocity_time_constant", &DriveOptions::velocity_time_constant)
       .def_readwrite("dynamic_gap", &DriveOptions::dynamic_gap)
       .def_readwrite("joint_inertia", &DriveOptions::joint_inertia)
-      .def_readwrite("joint_viscous_friction", &DriveOptions::joint_viscous_friction);
+      .def_readwrite("joint_viscous_friction", &DriveOptions::joint_viscous_friction)
+      .def_readwrite("joint_coulomb_friction", &DriveOptions::joint_coulomb_friction);
 
   py::class_<Drive>(m, "Drive", "Velocity-controlled motor -> gearbox with backlash -> joint; encoder on the motor.")
       .def(py::init<const DriveOptions&>(), py::arg("options"))

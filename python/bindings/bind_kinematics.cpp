@@ -166,6 +166,17 @@ void bind_kinematics(py::module_& m) {
       "Joint rates [rad/s] solving J(joints) q' = tip_velocity [m/s].");
 
   m.def(
+      "joint_torques_from_tip_force",
+      [](const Arm& arm, const DoubleArray& joints, const DoubleArray& force) {
+        if (is_batch(joints, "joints") || is_batch(force, "force")) {
+          throw py::value_error("joint_torques_from_tip_force takes (2,) joints and a (2,) force");
+        }
+        return joint_torques_from_tip_force(arm, single(joints), single(force));
+      },
+      py::arg("arm"), py::arg("joints"), py::arg("force"),
+      "Joint torques [N m] balancing a force (Fy, Fz) [N] at the tool centre: J^T F.");
+
+  m.def(
       "encoder_counts_to_joint_angle",
       [](const DoubleArray& counts, double counts_per_revolution, double gear_ratio) -> py::object {
         Eigen::Map<const Eigen::VectorXd> flat(counts.data(), counts.size());

@@ -16,6 +16,7 @@ Arm = _core.Arm
 PanTiltArmOptions = _core.PanTiltArmOptions
 Planar2RArmOptions = _core.Planar2RArmOptions
 joint_rates_from_velocity = _core.joint_rates_from_velocity
+joint_torques_from_tip_force = _core.joint_torques_from_tip_force
 encoder_counts_to_joint_angle = _core.encoder_counts_to_joint_angle
 
 

@@ -152,6 +152,37 @@ TEST(Drive, DynamicGapFloatsUnderTorqueAndIsKinematicWhenHeavilyDamped) {
   EXPECT_EQ(d.motor_angle(), 0.0);  // the gear never moved: the joint floated in the gap
 }
 
+TEST(Drive, VelocityLoopTimeConstantIsFirstOrder) {
+  auto o = geared(0.0, 0.0);
+  o.max_motor_acceleration = 1e9;  // not the limit here
+  o.velocity_time_constant = 0.01;
+  Drive drive(o);
+  for (int k = 0; k < 100; ++k) drive.step(2.0, 1e-4);  // t = tau
+  EXPECT_NEAR(drive.motor_speed(), 2.0 * o.gear_ratio * (1.0 - std::exp(-1.0)), 1e-9);
+  for (int k = 0; k < 900; ++k) drive.step(2.0, 1e-4);  // t = 10 tau
+  EXPECT_NEAR(drive.motor_speed(), 2.0 * o.gear_ratio * (1.0 - std::exp(-10.0)), 1e-9);
+  o.max_motor_acceleration = 1e3;  // now the limit is tighter than the loop
+  Drive limited(o);
+  limited.step(2.0, 1e-3);
+  EXPECT_NEAR(limited.motor_speed(), 1.0, 1e-12);
+}
+
+TEST(Drive, CoulombFrictionHoldsTheJointInTheGapUntilTheTorqueExceedsIt) {
+  auto o = geared(0.02, -0.02);
+  o.dynamic_gap = true;
+  o.joint_inertia = 1e-3;
+  o.joint_viscous_friction = 0.0;
+  o.joint_coulomb_friction = 0.05;
+  Drive held(o), pushed(o);
+  for (int k = 0; k < 1000; ++k) held.step(0.0, 1e-4, 0.049);
+  EXPECT_EQ(held.joint_angle(), 0.0);
+  EXPECT_EQ(held.joint_rate(), 0.0);
+  for (int k = 0; k < 100; ++k) pushed.step(0.0, 1e-4, 0.06);  // net 0.01 N m for 10 ms
+  EXPECT_NEAR(pushed.joint_rate(), 0.01 / 1e-3 * 0.01, 1e-9);
+  // x = a t^2 / 2 (semi-implicit Euler: a dt^2 n(n+1)/2)
+  EXPECT_NEAR(pushed.joint_angle(), 10.0 * 1e-8 * 100 * 101 / 2, 1e-12);
+}
+
 TEST(Drive, BadOptionsNameTheField) {
   auto expect_field = [](DriveOptions o, const std::string& field) {
     try {
@@ -183,4 +214,11 @@ TEST(Drive, BadOptionsNameTheField) {
   o.dynamic_gap = true;
   o.joint_inertia = 0;
   expect_field(o, "joint_inertia");
+  o = DriveOptions{};
+  o.dynamic_gap = true;
+  o.joint_coulomb_friction = -1;
+  expect_field(o, "joint_coulomb_friction");
+  o = DriveOptions{};
+  o.velocity_time_constant = -0.1;
+  expect_field(o, "velocity_time_constant");
 }

@@ -95,6 +95,18 @@ def test_joint_rates_from_velocity_and_singularity():
         psdtrace.joint_rates_from_velocity(ARMS["planar_2r"](), [0.4, 0.0], v)  # stretched out
 
 
+@pytest.mark.parametrize("name", sorted(ARMS))
+def test_joint_torques_from_tip_force_do_the_same_virtual_work(name):
+    arm = ARMS[name]()
+    rng = np.random.default_rng(14)
+    for q in rng.uniform(-1.0, 1.0, size=(50, 2)):
+        force = rng.normal(size=2)
+        torques = psdtrace.kinematics.joint_torques_from_tip_force(arm, q, force)
+        dq = rng.normal(size=2) * 1e-7
+        work_at_tip = force @ (arm.forward(q + dq) - arm.forward(q - dq)) / 2
+        assert torques @ dq == pytest.approx(work_at_tip, rel=1e-6, abs=1e-18)
+
+
 def test_encoder_counts_to_joint_angle_uses_the_motor_side_gear_ratio():
     counts = np.array([0, 1024, -4096, 409600])
     expected = 2 * np.pi * counts / (4096 * 66.0)

@@ -139,6 +139,13 @@ bool joint_rates_from_velocity(const Arm& arm, const Eigen::Vector2d& joints,
                                const Eigen::Vector2d& tip_velocity, Eigen::Vector2d& joint_rates,
                                double min_conditioning = 1e-6) noexcept;
 
+//! Joint torques [N m] balancing a force (Fy, Fz) [N] at the tool centre: J(joints)^T F
+//! (virtual work; the linear axis takes the x component).
+inline Eigen::Vector2d joint_torques_from_tip_force(const Arm& arm, const Eigen::Vector2d& joints,
+                                                    const Eigen::Vector2d& force) noexcept {
+  return arm.jacobian(joints).transpose() * force;
+}
+
 //! Incremental encoder on the MOTOR shaft: joint angle [rad] = 2 pi counts /
 //! (counts_per_revolution * gear_ratio). counts are quadrature-decoded counts (edges).
 //! Preconditions (not checked here): counts_per_revolution > 0, gear_ratio > 0.

@@ -42,9 +42,11 @@ void validate(const DriveOptions& options) {
                    options.deadband_plus);
   check::in_closed("initial_motor_speed", options.initial_motor_speed, -options.max_motor_speed,
                    options.max_motor_speed);
+  check::non_negative("velocity_time_constant", options.velocity_time_constant);
   if (options.dynamic_gap) {
     check::positive("joint_inertia", options.joint_inertia);
     check::non_negative("joint_viscous_friction", options.joint_viscous_friction);
+    check::non_negative("joint_coulomb_friction", options.joint_coulomb_friction);
   }
 }
 
@@ -70,7 +72,11 @@ void Drive::step(double joint_rate_command, double dt, double external_torque) n
   const double wanted = std::clamp(n * joint_rate_command, -options_.max_motor_speed,
                                    options_.max_motor_speed);
   const double max_change = options_.max_motor_acceleration * dt;
-  const double speed = motor_speed_ + std::clamp(wanted - motor_speed_, -max_change, max_change);
+  double change = wanted - motor_speed_;
+  if (options_.velocity_time_constant > 0.0) {
+    change *= -std::expm1(-dt / options_.velocity_time_constant);  // 1 - exp(-dt / tau)
+  }
+  const double speed = motor_speed_ + std::clamp(change, -max_change, max_change);
   motor_angle_ += 0.5 * (motor_speed_ + speed) * dt;
   motor_speed_ = speed;
 
@@ -84,8 +90,15 @@ void Drive::step(double joint_rate_command, double dt, double external_torque) n
   // Dynamic gap: free motion (semi-implicit Euler, implicit damping), then the gap edges as
   // inelastic stops that carry the joint along with the gear.
   const double inertia = options_.joint_inertia;
-  const double free_rate = (joint_rate_ + dt * external_torque / inertia) /
-                           (1.0 + dt * options_.joint_viscous_friction / inertia);
+  const double damping = 1.0 + dt * options_.joint_viscous_friction / inertia;
+  const double driven = joint_rate_ + dt * external_torque / inertia;
+  const double dry = dt * options_.joint_coulomb_friction / inertia;  // rate dry friction can stop
+  double free_rate = 0.0;  // sticks when dry friction can hold it
+  if (driven > dry) {
+    free_rate = (driven - dry) / damping;
+  } else if (driven < -dry) {
+    free_rate = (driven + dry) / damping;
+  }
   const double free_angle = joint_angle_ + free_rate * dt;
   const double lower = u - options_.deadband_plus, upper = u - options_.deadband_minus;
   if (free_angle < lower) {

@@ -27,12 +27,16 @@ struct DriveOptions {
   double initial_joint_angle = 0.0;          //!< joint angle at start [rad]
   double initial_gap_position = 0.0;         //!< u - joint at start [rad], in [deadband_minus, deadband_plus]
   double initial_motor_speed = 0.0;          //!< motor speed at start [rad/s] (|.| <= max_motor_speed)
+  //! First-order response of the velocity loop [s] (>= 0); 0 = reaches the wanted speed as
+  //! fast as max_motor_acceleration allows.
+  double velocity_time_constant = 0.0;
   //! false: kinematic backlash (eq. 1, the joint moves only when pushed).
   //! true: the joint is an inertia floating in the gap, driven by the external torque passed to
   //! step() (contact, gravity) and viscous friction, caught inelastically by the gap edges.
   bool dynamic_gap = false;
   double joint_inertia = 1.0e-3;             //!< joint-side inertia [kg m^2] (> 0), dynamic_gap only
   double joint_viscous_friction = 1.0e-2;    //!< joint-side damping [N m s/rad] (>= 0), dynamic_gap only
+  double joint_coulomb_friction = 0.0;       //!< joint-side dry friction [N m] (>= 0), dynamic_gap only
 };
 
 //! Throws InvalidArgument naming the field.
@@ -46,8 +50,9 @@ class Drive {
 
   //! Advances by dt [s] (> 0; otherwise nothing happens) with the wanted joint rate
   //! [rad/s at the joint = motor rate / N] (non-finite means 0). The motor speed moves toward
-  //! N * command within the acceleration limit and stays within the speed limit; the motor
-  //! angle integrates it exactly (trapezoid). external_torque [N m, joint side, + pushes the
+  //! N * command (first order with velocity_time_constant, exact discretisation) within the
+  //! acceleration limit and stays within the speed limit; the motor angle integrates it
+  //! exactly (trapezoid). external_torque [N m, joint side, + pushes the
   //! joint toward larger angles] acts only with dynamic_gap.
   void step(double joint_rate_command, double dt, double external_torque = 0.0) noexcept;
 
