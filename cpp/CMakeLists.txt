@@ -10,7 +10,9 @@ target_compile_options(psdtrace_core PRIVATE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
 target_compile_definitions(psdtrace_core PRIVATE PSDTRACE_VERSION_STRING="${PROJECT_VERSION}")
 # Built where it runs (make, pip install from source): use the machine's vector units.
+# PUBLIC: everything that includes Eigen and links the core (tests, the extension) must use the
+# same ISA, or Eigen's aligned allocation differs across the boundary (double free).
 option(PSDTRACE_NATIVE "Compile the core with -march=native" ON)
 if(PSDTRACE_NATIVE AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(psdtrace_core PRIVATE -march=native)
+  target_compile_options(psdtrace_core PUBLIC -march=native)
 endif()

@@ -1,0 +1,229 @@
+// Metrics against the true contour: point-to-curve, Hausdorff, discrete Fréchet, corners.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "metrics/detail/polyline_check.hpp"
+#include "psdtrace/error.hpp"
+#include "psdtrace/metrics.hpp"
+#include "psdtrace/recovery.hpp"
+
+namespace psdtrace {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kMaxFrechetCells = 4.0e9;
+constexpr double kPi = 3.14159265358979323846;
+
+// max over the vertices of `points` (and, with densify, points along its segments) of the
+// distance to `curve`.
+double oriented_hausdorff(const Eigen::Ref<const RowMatrixX2d>& points, const PolylineIndex& curve,
+                          double densify) {
+  double worst = 0.0;
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    worst = std::max(worst, curve.closest(points(i, 0), points(i, 1)).distance);
+  }
+  if (densify > 0.0) {
+    const long long parts = std::max(1LL, static_cast<long long>(std::floor(1.0 / densify + 0.5)));
+    for (Eigen::Index i = 1; i < points.rows(); ++i) {
+      const double step_y = (points(i, 0) - points(i - 1, 0)) / static_cast<double>(parts);
+      const double step_z = (points(i, 1) - points(i - 1, 1)) / static_cast<double>(parts);
+      for (long long k = 1; k < parts; ++k) {
+        const double y = points(i - 1, 0) + static_cast<double>(k) * step_y;
+        const double z = points(i - 1, 1) + static_cast<double>(k) * step_z;
+        worst = std::max(worst, curve.closest(y, z).distance);
+      }
+    }
+  }
+  return worst;
+}
+
+void check_densify(double densify) {
+  if (!(std::isfinite(densify) && densify >= 0.0 && densify <= 1.0)) {
+    check::fail("hausdorff_densify", "0 (vertices only) or in (0, 1]", densify);
+  }
+}
+
+// Points resample_by_spacing() gives for this length (the bound used before resampling).
+double spacing_count(double length, double spacing) { return std::ceil(length / spacing) + 1.0; }
+
+}  // namespace
+
+void closest_points(const Eigen::Ref<const RowMatrixX2d>& points, const PolylineIndex& curve,
+                    Eigen::Ref<Eigen::VectorXd> distance, Eigen::Ref<RowMatrixX2d> closest) {
+  if (distance.size() != points.rows() || closest.rows() != points.rows()) {
+    throw InvalidArgument("distance and closest must have as many rows as points (" +
+                          std::to_string(points.rows()) + ")");
+  }
+  if (!points.allFinite()) throw InvalidArgument("points must be finite (found NaN or inf)");
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    const ClosestPoint nearest = curve.closest(points(i, 0), points(i, 1));
+    distance[i] = nearest.distance;
+    closest(i, 0) = nearest.y;
+    closest(i, 1) = nearest.z;
+  }
+}
+
+double hausdorff_distance(const Eigen::Ref<const RowMatrixX2d>& a,
+                          const Eigen::Ref<const RowMatrixX2d>& b, double densify) {
+  if (!(std::isfinite(densify) && densify >= 0.0 && densify <= 1.0)) {
+    check::fail("densify", "0 (vertices only) or in (0, 1]", densify);
+  }
+  const PolylineIndex curve_a(a, "a"), curve_b(b, "b");
+  return std::max(oriented_hausdorff(a, curve_b, densify), oriented_hausdorff(b, curve_a, densify));
+}
+
+double discrete_frechet_distance(const Eigen::Ref<const RowMatrixX2d>& a,
+                                 const Eigen::Ref<const RowMatrixX2d>& b) {
+  if (a.rows() < 1) throw InvalidArgument("a must have at least 1 point (got 0)");
+  if (b.rows() < 1) throw InvalidArgument("b must have at least 1 point (got 0)");
+  if (!a.allFinite()) throw InvalidArgument("a must be finite (found NaN or inf)");
+  if (!b.allFinite()) throw InvalidArgument("b must be finite (found NaN or inf)");
+  if (static_cast<double>(a.rows()) * static_cast<double>(b.rows()) > kMaxFrechetCells) {
+    throw InvalidArgument("a and b are too long for the discrete Fréchet distance (" +
+                          std::to_string(a.rows()) + " x " + std::to_string(b.rows()) +
+                          " > 4e9 cells)");
+  }
+  // Rows run over the longer sequence, the dynamic-programming row over the shorter one.
+  const bool a_longer = a.rows() >= b.rows();
+  const auto& rows = a_longer ? a : b;
+  const auto& columns = a_longer ? b : a;
+  const Eigen::Index width = columns.rows();
+  Eigen::VectorXd cy = columns.col(0), cz = columns.col(1);
+  Eigen::VectorXd squared(width), coupling(width);  // squared distances; the DP row
+  auto row_distances = [&](Eigen::Index i) {
+    const double ry = rows(i, 0), rz = rows(i, 1);
+    const double* py = cy.data();
+    const double* pz = cz.data();
+    double* out = squared.data();
+    for (Eigen::Index j = 0; j < width; ++j) {
+      const double dy = ry - py[j], dz = rz - pz[j];
+      out[j] = dy * dy + dz * dz;
+    }
+  };
+  row_distances(0);
+  double* dp = coupling.data();
+  const double* d = squared.data();
+  dp[0] = d[0];
+  for (Eigen::Index j = 1; j < width; ++j) dp[j] = std::max(dp[j - 1], d[j]);
+  for (Eigen::Index i = 1; i < rows.rows(); ++i) {
+    row_distances(i);
+    double diagonal = dp[0];
+    dp[0] = std::max(dp[0], d[0]);
+    double left = dp[0];
+    for (Eigen::Index j = 1; j < width; ++j) {
+      const double up = dp[j];
+      const double reach = std::min(std::min(up, diagonal), left);
+      left = reach > d[j] ? reach : d[j];
+      dp[j] = left;
+      diagonal = up;
+    }
+  }
+  return std::sqrt(dp[width - 1]);
+}
+
+double frechet_distance(const Eigen::Ref<const RowMatrixX2d>& a,
+                        const Eigen::Ref<const RowMatrixX2d>& b, double spacing) {
+  check::positive("spacing", spacing);
+  const PolylineIndex curve_a(a, "a"), curve_b(b, "b");
+  detail::check_positive_length("a", curve_a.length());
+  detail::check_positive_length("b", curve_b.length());
+  const double cells = (spacing_count(curve_a.length(), spacing)) *
+                       (spacing_count(curve_b.length(), spacing));
+  if (!(cells <= kMaxFrechetCells)) check::fail("spacing", "large enough for <= 4e9 Fréchet cells", spacing);
+  return discrete_frechet_distance(resample_by_spacing(a, spacing), resample_by_spacing(b, spacing));
+}
+
+std::vector<Eigen::Index> find_corners(const Eigen::Ref<const RowMatrixX2d>& polyline, double angle) {
+  detail::check_polyline_points("polyline", polyline);
+  check::in_open("corner_angle", angle, 0.0, kPi);
+  std::vector<Eigen::Index> corners;
+  const Eigen::Index count = polyline.rows();
+  // Previous distinct point before i, next distinct point after i.
+  Eigen::Index previous = 0;
+  for (Eigen::Index i = 1; i + 1 < count; ++i) {
+    if (polyline.row(i) == polyline.row(previous)) continue;
+    Eigen::Index next = i + 1;
+    while (next < count && polyline.row(next) == polyline.row(i)) ++next;
+    if (next >= count) break;
+    const double in_y = polyline(i, 0) - polyline(previous, 0), in_z = polyline(i, 1) - polyline(previous, 1);
+    const double out_y = polyline(next, 0) - polyline(i, 0), out_z = polyline(next, 1) - polyline(i, 1);
+    const double turn = std::atan2(std::abs(in_y * out_z - in_z * out_y), in_y * out_y + in_z * out_z);
+    if (turn > angle) corners.push_back(i);
+    previous = i;
+  }
+  return corners;
+}
+
+TruthComparison::TruthComparison(const Eigen::Ref<const RowMatrixX2d>& truth,
+                                 const ContourMetricsOptions& options)
+    : options_(options), truth_(truth, "truth") {
+  check::positive("frechet_spacing", options.frechet_spacing);
+  check_densify(options.hausdorff_densify);
+  check::in_open("corner_angle", options.corner_angle, 0.0, kPi);
+  check::positive("corner_window", options.corner_window);
+  detail::check_positive_length("truth", truth_.length());
+  corners_ = find_corners(truth, options.corner_angle);
+}
+
+ContourMetrics TruthComparison::evaluate(const Eigen::Ref<const RowMatrixX2d>& recovered) const {
+  const PolylineIndex recovered_curve(recovered, "recovered");
+  detail::check_positive_length("recovered", recovered_curve.length());
+  const double cells =
+      (spacing_count(truth_.length(), options_.frechet_spacing)) *
+      (spacing_count(recovered_curve.length(), options_.frechet_spacing));
+  if (!(cells <= kMaxFrechetCells)) {
+    check::fail("frechet_spacing", "large enough for <= 4e9 Fréchet cells", options_.frechet_spacing);
+  }
+
+  ContourMetrics result;
+  const Eigen::Index count = recovered.rows();
+  result.point_count = count;
+  result.corner_index = corners_;
+  std::vector<double> corner_station;
+  for (Eigen::Index corner : corners_) corner_station.push_back(truth_.cumulative_length()[corner]);
+  result.corner_excursion.assign(corners_.size(), kNaN);
+
+  double sum_squared = 0.0, sum_y = 0.0, sum_z = 0.0, worst = 0.0;
+  for (Eigen::Index i = 0; i < count; ++i) {
+    const double y = recovered(i, 0), z = recovered(i, 1);
+    const ClosestPoint nearest = truth_.closest(y, z);
+    sum_squared += nearest.distance * nearest.distance;
+    sum_y += y - nearest.y;
+    sum_z += z - nearest.z;
+    worst = std::max(worst, nearest.distance);
+    if (!corner_station.empty()) {
+      const double s = truth_.arc_length_at(nearest);
+      auto first = std::lower_bound(corner_station.begin(), corner_station.end(), s - options_.corner_window);
+      for (auto it = first; it != corner_station.end() && *it <= s + options_.corner_window; ++it) {
+        double& excursion = result.corner_excursion[static_cast<std::size_t>(it - corner_station.begin())];
+        if (!(excursion >= nearest.distance)) excursion = nearest.distance;  // NaN-aware max
+      }
+    }
+  }
+  const double n = static_cast<double>(count);
+  result.rms = std::sqrt(sum_squared / n);
+  result.max = worst;
+  result.mean_offset_y = sum_y / n;
+  result.mean_offset_z = sum_z / n;
+  result.corner_overshoot = kNaN;
+  for (double excursion : result.corner_excursion) {
+    if (std::isfinite(excursion) && !(result.corner_overshoot >= excursion)) result.corner_overshoot = excursion;
+  }
+  result.hausdorff =
+      std::max(oriented_hausdorff(recovered, truth_, options_.hausdorff_densify),
+               oriented_hausdorff(truth_.points(), recovered_curve, options_.hausdorff_densify));
+  result.frechet = discrete_frechet_distance(resample_by_spacing(recovered, options_.frechet_spacing),
+                                             resample_by_spacing(truth_.points(), options_.frechet_spacing));
+  return result;
+}
+
+ContourMetrics contour_metrics(const Eigen::Ref<const RowMatrixX2d>& recovered,
+                               const Eigen::Ref<const RowMatrixX2d>& truth,
+                               const ContourMetricsOptions& options) {
+  return TruthComparison(truth, options).evaluate(recovered);
+}
+
+}  // namespace psdtrace
