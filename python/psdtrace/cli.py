@@ -30,6 +30,18 @@ def _bench(args: argparse.Namespace) -> int:
     return bench.run(args)
 
 
+def _metrics(args: argparse.Namespace) -> int:
+    from psdtrace import metrics_report
+
+    return metrics_report.run_metrics(args)
+
+
+def _compare(args: argparse.Namespace) -> int:
+    from psdtrace import metrics_report
+
+    return metrics_report.run_compare(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="psdtrace",
@@ -50,6 +62,23 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--json", metavar="FILE", help="write (merge) results into this JSON file")
     bench.add_argument("--quick", action="store_true", help="smaller problem sizes, for a smoke run")
     bench.set_defaults(handler=_bench)
+
+    metrics = commands.add_parser("metrics", help="metrics of a recovered contour against the true one")
+    metrics.add_argument("contour", help="recovered contour CSV (header y,z, metres)")
+    metrics.add_argument("--truth", required=True, help="true contour CSV (header y,z, metres)")
+    metrics.add_argument("--json", action="store_true", help="print JSON in metres instead of a table in mm")
+    metrics.set_defaults(handler=_metrics)
+
+    compare = commands.add_parser("compare", help="signed deviation of a recovered contour along a target")
+    compare.add_argument("contour", help="recovered contour CSV (header y,z, metres)")
+    compare.add_argument("--target", required=True, help="target contour CSV (header y,z, metres)")
+    from psdtrace import _core
+
+    default_tolerance = _core.TargetDeviationOptions().tolerance
+    compare.add_argument("--tolerance", type=float, help=f"allowed |deviation| [m] (default {default_tolerance:g})")
+    compare.add_argument("--plot", metavar="PNG", help="write the comparison figure to this file")
+    compare.add_argument("--json", action="store_true", help="print JSON in metres instead of text in mm")
+    compare.set_defaults(handler=_compare)
     return parser
 
 
