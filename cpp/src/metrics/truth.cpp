@@ -86,42 +86,48 @@ double discrete_frechet_distance(const Eigen::Ref<const RowMatrixX2d>& a,
                           std::to_string(a.rows()) + " x " + std::to_string(b.rows()) +
                           " > 4e9 cells)");
   }
-  // Rows run over the longer sequence, the dynamic-programming row over the shorter one.
+  // Anti-diagonal wavefront: the cells (i, j) with i + j = k depend only on diagonals k - 1
+  // and k - 2, so each diagonal is one vectorisable loop over j. Three diagonals of the
+  // shorter length are kept (O(min(n, m)) memory); squared distances throughout.
   const bool a_longer = a.rows() >= b.rows();
   const auto& rows = a_longer ? a : b;
   const auto& columns = a_longer ? b : a;
-  const Eigen::Index width = columns.rows();
-  Eigen::VectorXd cy = columns.col(0), cz = columns.col(1);
-  Eigen::VectorXd squared(width), coupling(width);  // squared distances; the DP row
-  auto row_distances = [&](Eigen::Index i) {
-    const double ry = rows(i, 0), rz = rows(i, 1);
-    const double* py = cy.data();
-    const double* pz = cz.data();
-    double* out = squared.data();
-    for (Eigen::Index j = 0; j < width; ++j) {
-      const double dy = ry - py[j], dz = rz - pz[j];
-      out[j] = dy * dy + dz * dz;
-    }
-  };
-  row_distances(0);
-  double* dp = coupling.data();
-  const double* d = squared.data();
-  dp[0] = d[0];
-  for (Eigen::Index j = 1; j < width; ++j) dp[j] = std::max(dp[j - 1], d[j]);
-  for (Eigen::Index i = 1; i < rows.rows(); ++i) {
-    row_distances(i);
-    double diagonal = dp[0];
-    dp[0] = std::max(dp[0], d[0]);
-    double left = dp[0];
-    for (Eigen::Index j = 1; j < width; ++j) {
-      const double up = dp[j];
-      const double reach = std::min(std::min(up, diagonal), left);
-      left = reach > d[j] ? reach : d[j];
-      dp[j] = left;
-      diagonal = up;
-    }
+  const Eigen::Index n = rows.rows(), m = columns.rows();
+  const Eigen::VectorXd column_y = columns.col(0), column_z = columns.col(1);
+  const Eigen::VectorXd row_y = rows.col(0).reverse(), row_z = rows.col(1).reverse();  // i -> n-1-i
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  // diagonal[j + 1] = coupling of cell (k - j, j); index 0 is a +inf sentinel for j = -1.
+  std::vector<double> storage(3 * static_cast<std::size_t>(m + 1), inf);
+  double* current = storage.data();
+  double* previous = current + (m + 1);
+  double* before = previous + (m + 1);
+  {
+    const double dy = rows(0, 0) - columns(0, 0), dz = rows(0, 1) - columns(0, 1);
+    current[1] = dy * dy + dz * dz;  // k = 0
   }
-  return std::sqrt(dp[width - 1]);
+  for (Eigen::Index k = 1; k <= n + m - 2; ++k) {
+    std::swap(before, previous);  // before <- k - 2, previous <- k - 1
+    std::swap(previous, current);
+    const Eigen::Index first = std::max<Eigen::Index>(0, k - n + 1), last = std::min<Eigen::Index>(k, m - 1);
+    // Cell (k - j, j): reversed row index n - 1 - (k - j) = (n - 1 - k) + j.
+    const double* ry = row_y.data() + (n - 1 - k);
+    const double* rz = row_z.data() + (n - 1 - k);
+    const double* cy = column_y.data();
+    const double* cz = column_z.data();
+    const double* up = previous + 1;        // (i - 1, j)      at previous[j + 1]
+    const double* left = previous;          // (i, j - 1)      at previous[j]
+    const double* diagonal = before;        // (i - 1, j - 1)  at before[j]
+    double* out = current + 1;
+    for (Eigen::Index j = first; j <= last; ++j) {
+      const double dy = ry[j] - cy[j], dz = rz[j] - cz[j];
+      const double squared = dy * dy + dz * dz;
+      const double reach = std::min(std::min(up[j], left[j]), diagonal[j]);
+      out[j] = std::max(squared, reach);
+    }
+    // Keep the cells just outside this diagonal's range at +inf for the next two diagonals.
+    if (last + 1 <= m - 1) out[last + 1] = inf;
+  }
+  return std::sqrt(current[m]);
 }
 
 double frechet_distance(const Eigen::Ref<const RowMatrixX2d>& a,

@@ -8,12 +8,14 @@ import json
 import os
 from typing import Callable, Dict
 
+from psdtrace.bench import metrics as metrics_bench
 from psdtrace.bench import psd_chain
 
 
 # name on the command line -> (JSON key, function(quick) -> dict)
 BENCHMARKS: Dict[str, tuple[str, Callable[[bool], dict]]] = {
     "psd": ("psd_chain", psd_chain.run),
+    "metrics": ("metrics", metrics_bench.run),
 }
 
 
