@@ -80,6 +80,7 @@ void bind_metrics(py::module_& m) {
       .def_readwrite("station_spacing", &TargetDeviationOptions::station_spacing)
       .def_readwrite("tolerance", &TargetDeviationOptions::tolerance)
       .def_readwrite("max_normal_distance", &TargetDeviationOptions::max_normal_distance)
+      .def_readwrite("merge_gap", &TargetDeviationOptions::merge_gap)
       .def_readwrite("material_side", &TargetDeviationOptions::material_side);
 
   py::class_<DeviationInterval>(m, "DeviationInterval")
@@ -99,7 +100,7 @@ void bind_metrics(py::module_& m) {
         py::arg("target").noconvert(), py::arg("options") = TargetDeviationOptions(),
         py::call_guard<py::gil_scoped_release>());
   m.def("deviation_intervals", &deviation_intervals, py::arg("station").noconvert(),
-        py::arg("deviation").noconvert(), py::arg("tolerance"));
+        py::arg("deviation").noconvert(), py::arg("tolerance"), py::arg("merge_gap") = 0.0);
 }
 
 }  // namespace psdtrace::bindings

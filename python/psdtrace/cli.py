@@ -76,6 +76,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     default_tolerance = _core.TargetDeviationOptions().tolerance
     compare.add_argument("--tolerance", type=float, help=f"allowed |deviation| [m] (default {default_tolerance:g})")
+    compare.add_argument("--merge-gap", type=float, help="merge same-kind intervals closer than this [m] (default 0)")
     compare.add_argument("--plot", metavar="PNG", help="write the comparison figure to this file")
     compare.add_argument("--json", action="store_true", help="print JSON in metres instead of text in mm")
     compare.set_defaults(handler=_compare)

@@ -102,10 +102,13 @@ def _interval_dict(interval) -> dict:
     }
 
 
-def deviation_intervals(station, deviation, tolerance: float) -> list[dict]:
+def deviation_intervals(station, deviation, tolerance: float, merge_gap: float = 0.0) -> list[dict]:
     """Runs where ``deviation`` [m] exceeds ``+tolerance`` or is below ``-tolerance`` along
-    ``station`` [m]: dicts with ``kind``, ``start``, ``end``, ``peak``, ``peak_station``."""
-    intervals = _core.deviation_intervals(_vector("station", station), _vector("deviation", deviation), float(tolerance))
+    ``station`` [m]: dicts with ``kind``, ``start``, ``end``, ``peak``, ``peak_station``.
+    Same-kind runs less than ``merge_gap`` [m] apart are merged."""
+    intervals = _core.deviation_intervals(
+        _vector("station", station), _vector("deviation", deviation), float(tolerance), float(merge_gap)
+    )
     return [_interval_dict(interval) for interval in intervals]
 
 
@@ -113,7 +116,7 @@ def deviation_along_target(recovered, target, **options) -> dict:
     """Signed normal deviation of ``recovered`` along ``target`` (positive = material left).
 
     Options (C++ ``TargetDeviationOptions``): ``station_spacing`` [m], ``tolerance`` [m],
-    ``max_normal_distance`` [m], ``material_side`` (``"below"``, ``"right"``, ``"left"``).
+    ``max_normal_distance`` [m], ``merge_gap`` [m], ``material_side`` (``"below"``, ``"right"``, ``"left"``).
     Returns ``station`` (N,) [m] along the target, ``point`` (N, 2), ``normal`` (N, 2) towards
     free space, ``deviation`` (N,) [m] (NaN where the normal misses the recovered contour),
     ``intervals`` (see deviation_intervals) and ``tolerance``.

@@ -143,7 +143,11 @@ def plot_comparison(recovered, target, result: dict, path: str, title: str | Non
 def run_compare(args: argparse.Namespace) -> int:
     recovered = read_contour_csv(args.contour)
     target = read_contour_csv(args.target)
-    options = {} if args.tolerance is None else {"tolerance": args.tolerance}
+    options = {}
+    if args.tolerance is not None:
+        options["tolerance"] = args.tolerance
+    if args.merge_gap is not None:
+        options["merge_gap"] = args.merge_gap
     result = metrics.deviation_along_target(recovered, target, **options)
     summary = _summary(result)
     if args.plot:

@@ -261,6 +261,18 @@ def test_deviation_intervals_interpolate_the_crossings():
     assert intervals[2]["start"] == 6.0 and intervals[2]["end"] == 6.0
 
 
+def test_merge_gap_joins_chattering_runs():
+    station = np.arange(8.0)
+    deviation = np.array([0.0, 2.0, 0.5, 2.0, 0.0, 0.0, 0.0, 2.0])
+    assert len(metrics.deviation_intervals(station, deviation, 1.0)) == 3
+    merged = metrics.deviation_intervals(station, deviation, 1.0, merge_gap=1.5)
+    assert len(merged) == 2
+    assert merged[0]["start"] == pytest.approx(0.5) and merged[0]["end"] == pytest.approx(3.5)
+    assert len(metrics.deviation_intervals(station, deviation, 1.0, merge_gap=10.0)) == 1
+    with pytest.raises(ValueError, match="merge_gap must be >= 0"):
+        metrics.deviation_intervals(station, deviation, 1.0, merge_gap=-1.0)
+
+
 LINE = np.array([[0.0, 0.0], [1.0, 0.0]])
 
 

@@ -163,6 +163,7 @@ struct TargetDeviationOptions {
   double station_spacing = 1.0e-4;     //!< arc-length spacing of the target stations [m]
   double tolerance = 5.0e-4;           //!< |deviation| above this is reported as an interval [m]
   double max_normal_distance = 0.05;   //!< search range along the normal, each side [m]
+  double merge_gap = 0.0;              //!< same-sign intervals less than this apart are merged [m]
   MaterialSide material_side = MaterialSide::below;
 };
 
@@ -196,8 +197,10 @@ TargetDeviation deviation_along_target(const Eigen::Ref<const RowMatrixX2d>& rec
 
 //! Runs of `deviation` beyond +tolerance or below -tolerance over increasing `station`; the
 //! ends are interpolated linearly to where the deviation crosses the tolerance, NaN breaks a run.
+//! Consecutive runs of the same sign whose gap (next start - previous end) is below
+//! `merge_gap` [m] are merged into one (noise chattering around the tolerance).
 std::vector<DeviationInterval> deviation_intervals(const Eigen::Ref<const Eigen::VectorXd>& station,
                                                    const Eigen::Ref<const Eigen::VectorXd>& deviation,
-                                                   double tolerance);
+                                                   double tolerance, double merge_gap = 0.0);
 
 }  // namespace psdtrace

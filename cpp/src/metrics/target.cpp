@@ -26,8 +26,9 @@ double crossing(double s0, double d0, double s1, double d1, double level) {
 
 std::vector<DeviationInterval> deviation_intervals(const Eigen::Ref<const Eigen::VectorXd>& station,
                                                    const Eigen::Ref<const Eigen::VectorXd>& deviation,
-                                                   double tolerance) {
+                                                   double tolerance, double merge_gap) {
   check::positive("tolerance", tolerance);
+  check::non_negative("merge_gap", merge_gap);
   if (station.size() != deviation.size()) {
     throw InvalidArgument("station and deviation must have the same length (" +
                           std::to_string(station.size()) + " and " + std::to_string(deviation.size()) + ")");
@@ -70,7 +71,17 @@ std::vector<DeviationInterval> deviation_intervals(const Eigen::Ref<const Eigen:
     if (last + 1 < count && std::isfinite(deviation[last + 1])) {
       interval.end = crossing(station[last], deviation[last], station[last + 1], deviation[last + 1], level);
     }
-    intervals.push_back(interval);
+    if (!intervals.empty() && (intervals.back().peak > 0.0) == (sign > 0) &&
+        interval.start - intervals.back().end < merge_gap) {
+      DeviationInterval& merged = intervals.back();
+      merged.end = interval.end;
+      if (std::abs(interval.peak) > std::abs(merged.peak)) {
+        merged.peak = interval.peak;
+        merged.peak_station = interval.peak_station;
+      }
+    } else {
+      intervals.push_back(interval);
+    }
   }
   return intervals;
 }
@@ -81,6 +92,7 @@ TargetDeviation deviation_along_target(const Eigen::Ref<const RowMatrixX2d>& rec
   check::positive("station_spacing", options.station_spacing);
   check::positive("tolerance", options.tolerance);
   check::positive("max_normal_distance", options.max_normal_distance);
+  check::non_negative("merge_gap", options.merge_gap);
   detail::check_polyline_points("target", target);
   const PolylineIndex recovered_curve(recovered, "recovered");
   detail::check_positive_length("recovered", recovered_curve.length());
@@ -149,7 +161,7 @@ TargetDeviation deviation_along_target(const Eigen::Ref<const RowMatrixX2d>& rec
       result.deviation[k] = outward <= inward ? outward : -inward;
     }
   }
-  result.intervals = deviation_intervals(result.station, result.deviation, options.tolerance);
+  result.intervals = deviation_intervals(result.station, result.deviation, options.tolerance, options.merge_gap);
   return result;
 }
 
