@@ -165,3 +165,12 @@ TEST(Metrics, BadOptionsNameTheField) {
     EXPECT_NE(std::string(error.what()).find("recovered must have at least 2 points"), std::string::npos);
   }
 }
+
+TEST(MetricsIndex, NonFiniteQueriesAreHarmless) {
+  RowMatrixX2d line(2, 2);
+  line << 0.0, 0.0, 1.0, 0.0;
+  const psdtrace::PolylineIndex index(line);
+  EXPECT_TRUE(std::isnan(index.closest(std::nan(""), 0.0).distance));
+  EXPECT_EQ(index.closest(INFINITY, 0.0).segment, -1);
+  EXPECT_EQ(index.first_crossing(0.5, std::nan(""), 0.0, 1.0, 1.0), INFINITY);
+}

@@ -319,3 +319,29 @@ def test_truth_comparison_reuses_the_index():
     again = metrics.contour_metrics(shifted, truth, corner_window=0.002)
     assert metrics.json_ready(first) == metrics.json_ready(again)
     assert 0.0 < first["mean_offset_z"] <= 0.001  # the perpendicular offset's z part
+
+
+def test_long_calls_release_the_gil():
+    import threading
+
+    rng = np.random.default_rng(5)
+    a = np.cumsum(rng.normal(0, 1e-3, (12_000, 2)), axis=0)
+    b = np.cumsum(rng.normal(0, 1e-3, (12_000, 2)), axis=0)
+    count = 0
+    running = True
+
+    def spin():
+        nonlocal count
+        while running:
+            count += 1
+
+    thread = threading.Thread(target=spin)
+    thread.start()
+    try:
+        before = count
+        metrics.discrete_frechet_distance(a, b)  # ~10^8 cells
+        during = count - before
+    finally:
+        running = False
+        thread.join()
+    assert during > 1000

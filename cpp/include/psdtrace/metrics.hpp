@@ -49,12 +49,13 @@ class PolylineIndex {
   //! Throws InvalidArgument naming `field` unless `polyline` has >= 2 finite points.
   explicit PolylineIndex(const Eigen::Ref<const RowMatrixX2d>& polyline, const char* field = "polyline");
 
-  //! Closest point of the polyline to (y, z).
+  //! Closest point of the polyline to (y, z) (distance NaN, segment -1 for a non-finite query).
   ClosestPoint closest(double y, double z) const noexcept;
 
   //! The crossing of the half-line (y, z) + lambda (dir_y, dir_z), 0 <= lambda <= max_distance,
   //! with the polyline that has the smallest lambda; returns lambda [m], or +inf when there is
-  //! none. (dir_y, dir_z) must be a unit vector. Segments parallel to the line are ignored.
+  //! none (also for non-finite arguments). (dir_y, dir_z) must be a unit vector. Segments
+  //! parallel to the line are ignored.
   double first_crossing(double y, double z, double dir_y, double dir_z,
                         double max_distance) const noexcept;
 

@@ -111,6 +111,10 @@ void PolylineIndex::test_segment(std::int32_t segment, double y, double z, Close
 
 ClosestPoint PolylineIndex::closest(double y, double z) const noexcept {
   ClosestPoint best;
+  if (!(std::isfinite(y) && std::isfinite(z))) {
+    best.distance = std::numeric_limits<double>::quiet_NaN();
+    return best;
+  }
   double best_squared = kInfinity;
   const long long cx = floor_to_cell(y - origin_y_, cell_);
   const long long cz = floor_to_cell(z - origin_z_, cell_);
@@ -150,6 +154,10 @@ ClosestPoint PolylineIndex::closest(double y, double z) const noexcept {
 
 double PolylineIndex::first_crossing(double y, double z, double dir_y, double dir_z,
                                      double max_distance) const noexcept {
+  if (!(std::isfinite(y) && std::isfinite(z) && std::isfinite(dir_y) && std::isfinite(dir_z) &&
+        max_distance >= 0.0)) {
+    return kInfinity;
+  }
   // Clip the half-line to the grid box (slabs).
   double low = 0.0, high = max_distance;
   const double box[2][2] = {{origin_y_, origin_y_ + static_cast<double>(cells_y_) * cell_},
