@@ -87,47 +87,50 @@ double discrete_frechet_distance(const Eigen::Ref<const RowMatrixX2d>& a,
                           " > 4e9 cells)");
   }
   // Anti-diagonal wavefront: the cells (i, j) with i + j = k depend only on diagonals k - 1
-  // and k - 2, so each diagonal is one vectorisable loop over j. Three diagonals of the
-  // shorter length are kept (O(min(n, m)) memory); squared distances throughout.
+  // and k - 2, so each diagonal is one vectorisable loop. Rows run over the longer sequence
+  // (read in place, row-major), the diagonals are indexed by the reversed column r = m-1-j of
+  // the shorter one (copied reversed): along a diagonal i = k - m + 1 + r increases with r.
+  // Memory: three diagonals and the reversed copy, O(min(n, m)); squared distances throughout.
   const bool a_longer = a.rows() >= b.rows();
   const auto& rows = a_longer ? a : b;
   const auto& columns = a_longer ? b : a;
   const Eigen::Index n = rows.rows(), m = columns.rows();
-  const Eigen::VectorXd column_y = columns.col(0), column_z = columns.col(1);
-  const Eigen::VectorXd row_y = rows.col(0).reverse(), row_z = rows.col(1).reverse();  // i -> n-1-i
+  const Eigen::VectorXd column_y = columns.col(0).reverse(), column_z = columns.col(1).reverse();
+  const Eigen::Index row_stride = rows.outerStride();
   constexpr double inf = std::numeric_limits<double>::infinity();
-  // diagonal[j + 1] = coupling of cell (k - j, j); index 0 is a +inf sentinel for j = -1.
+  // diagonal[r] = coupling of cell (k - m + 1 + r, m - 1 - r); index m is a +inf sentinel (j = -1).
   std::vector<double> storage(3 * static_cast<std::size_t>(m + 1), inf);
   double* current = storage.data();
   double* previous = current + (m + 1);
   double* before = previous + (m + 1);
   {
     const double dy = rows(0, 0) - columns(0, 0), dz = rows(0, 1) - columns(0, 1);
-    current[1] = dy * dy + dz * dz;  // k = 0
+    current[m - 1] = dy * dy + dz * dz;  // k = 0: cell (0, 0)
   }
   for (Eigen::Index k = 1; k <= n + m - 2; ++k) {
     std::swap(before, previous);  // before <- k - 2, previous <- k - 1
     std::swap(previous, current);
-    const Eigen::Index first = std::max<Eigen::Index>(0, k - n + 1), last = std::min<Eigen::Index>(k, m - 1);
-    // Cell (k - j, j): reversed row index n - 1 - (k - j) = (n - 1 - k) + j.
-    const double* ry = row_y.data() + (n - 1 - k);
-    const double* rz = row_z.data() + (n - 1 - k);
+    const Eigen::Index first_j = std::max<Eigen::Index>(0, k - n + 1), last_j = std::min<Eigen::Index>(k, m - 1);
+    const Eigen::Index first = m - 1 - last_j, last = m - 1 - first_j;  // range of r
+    // Row i = offset + r, read in place with the row stride.
+    const Eigen::Index offset = k - m + 1;
+    const double* ry = rows.data() + offset * row_stride;
     const double* cy = column_y.data();
     const double* cz = column_z.data();
-    const double* up = previous + 1;        // (i - 1, j)      at previous[j + 1]
-    const double* left = previous;          // (i, j - 1)      at previous[j]
-    const double* diagonal = before;        // (i - 1, j - 1)  at before[j]
-    double* out = current + 1;
-    for (Eigen::Index j = first; j <= last; ++j) {
-      const double dy = ry[j] - cy[j], dz = rz[j] - cz[j];
+    const double* up = previous;            // (i - 1, j)      at previous[r]
+    const double* left = previous + 1;      // (i, j - 1)      at previous[r + 1]
+    const double* diagonal = before + 1;    // (i - 1, j - 1)  at before[r + 1]
+    double* out = current;
+    for (Eigen::Index r = first; r <= last; ++r) {
+      const double dy = ry[r * row_stride] - cy[r], dz = ry[r * row_stride + 1] - cz[r];
       const double squared = dy * dy + dz * dz;
-      const double reach = std::min(std::min(up[j], left[j]), diagonal[j]);
-      out[j] = std::max(squared, reach);
+      const double reach = std::min(std::min(up[r], left[r]), diagonal[r]);
+      out[r] = std::max(squared, reach);
     }
-    // Keep the cells just outside this diagonal's range at +inf for the next two diagonals.
-    if (last + 1 <= m - 1) out[last + 1] = inf;
+    // Keep the cell just below this diagonal's range at +inf for the next two diagonals.
+    if (first >= 1) out[first - 1] = inf;
   }
-  return std::sqrt(current[m]);
+  return std::sqrt(current[0]);  // cell (n - 1, m - 1): r = 0
 }
 
 double frechet_distance(const Eigen::Ref<const RowMatrixX2d>& a,
