@@ -73,6 +73,7 @@ def test_offset_along_a_sloped_line_is_perpendicular():
 def test_closest_points_match_brute_force(seed):
     rng = np.random.default_rng(seed)
     curve = random_walk(rng, int(rng.integers(2, 300)))
+    curve = np.insert(curve, len(curve) // 2, curve[len(curve) // 2], axis=0)  # a zero-length segment
     points = rng.uniform(curve.min(axis=0) - 0.1, curve.max(axis=0) + 0.1, size=(2000, 2))
     points[:10] *= 1000.0  # far outside the grid
     distance, closest = metrics.closest_points(points, curve)
@@ -200,6 +201,22 @@ def test_deviation_matches_brute_force_normal_intersections():
     # Normals: unit, perpendicular to the target, pointing up (free space above, material below).
     np.testing.assert_allclose(np.linalg.norm(result["normal"], axis=1), 1.0, rtol=1e-12)
     assert np.all(result["normal"][:, 1] > 0)
+
+
+def test_deviation_on_a_step_matches_brute_force():
+    # Vertical and horizontal normals, the bisectors at the two corners, repeated target points.
+    rng = np.random.default_rng(22)
+    target = np.array([[0.1, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, -0.02], [-0.1, -0.02]])
+    recovered = resample(target, spacing=2e-4) + rng.normal(0, 1e-4, (1101, 2))
+    result = metrics.deviation_along_target(recovered, target, station_spacing=2.5e-4, max_normal_distance=0.005)
+    expected = brute_normal_deviation(recovered, result["point"], result["normal"], 0.005)
+    np.testing.assert_array_equal(np.isnan(result["deviation"]), np.isnan(expected))
+    ok = np.isfinite(expected)
+    np.testing.assert_allclose(result["deviation"][ok], expected[ok], atol=1e-12)
+    corner = np.argmin(np.abs(result["station"] - 0.1))
+    np.testing.assert_allclose(result["normal"][corner], [-np.sqrt(0.5), np.sqrt(0.5)], atol=1e-12)
+    wall = np.abs(result["station"] - 0.11) < 0.009
+    np.testing.assert_allclose(result["normal"][wall], np.tile([-1.0, 0.0], (wall.sum(), 1)), atol=1e-12)
 
 
 def bump_contour(center=0.02, width=0.01, height=0.001):
