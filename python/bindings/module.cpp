@@ -13,6 +13,8 @@ void bind_drive(py::module_& m);
 void bind_follower(py::module_& m);
 void bind_plant(py::module_& m);
 void bind_sim(py::module_& m);
+void bind_recovery(py::module_& m);
+void bind_metrics(py::module_& m);
 }  // namespace psdtrace::bindings
 
 PYBIND11_MODULE(_core, m) {
@@ -25,4 +27,6 @@ PYBIND11_MODULE(_core, m) {
   psdtrace::bindings::bind_follower(m);
   psdtrace::bindings::bind_sim(m);
   psdtrace::bindings::bind_plant(m);  // after sim, kinematics, follower: it uses their types
+  psdtrace::bindings::bind_recovery(m);
+  psdtrace::bindings::bind_metrics(m);
 }

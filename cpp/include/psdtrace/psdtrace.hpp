@@ -11,5 +11,7 @@
 #include "psdtrace/sim/contour.hpp"
 #include "psdtrace/sim/force_sensor.hpp"
 #include "psdtrace/sim/psd_camera.hpp"
+#include "psdtrace/metrics.hpp"
+#include "psdtrace/recovery.hpp"
 #include "psdtrace/types.hpp"
 #include "psdtrace/version.hpp"

@@ -8,6 +8,7 @@ import json
 import os
 from typing import Callable, Dict
 
+from psdtrace.bench import metrics as metrics_bench
 from psdtrace.bench import psd_chain
 from psdtrace.bench import backlash
 
@@ -16,6 +17,7 @@ from psdtrace.bench import backlash
 BENCHMARKS: Dict[str, tuple[str, Callable[[bool], dict]]] = {
     "psd": ("psd_chain", psd_chain.run),
     "backlash": ("backlash", backlash.run),
+    "metrics": ("metrics", metrics_bench.run),
 }
 
 
