@@ -98,6 +98,23 @@ void bind_plant(py::module_& m) {
       .def("reset", &Plant::reset, py::arg("joints"), py::arg("gap_position") = Eigen::Vector2d::Zero())
       .def("reset_at", &Plant::reset_at, py::arg("tool_centre"), py::arg("gap_position") = Eigen::Vector2d::Zero())
       .def("encoder_joint_angles", &Plant::encoder_joint_angles, py::arg("counts"))
+      .def(
+          "replay",
+          [](Plant& plant, const Eigen::Ref<const RowMatrixX2d>& commands) {
+            PlantReplay out;
+            {
+              py::gil_scoped_release release;
+              out = plant.replay(commands);
+            }
+            py::dict d;
+            d["encoder_counts"] = copy_rows(out.encoder_counts, 2);
+            d["force_counts"] = copy_rows(out.force_counts, 2);
+            d["tool_centre"] = copy_rows(out.tool_centre, 2);
+            d["psd_raw"] = copy_rows(out.psd_raw, 4);
+            d["psd_amplitude"] = copy_rows(out.psd_amplitude, 4);
+            return d;
+          },
+          py::arg("joint_rate_commands"), "Open loop: one control tick per row of joint-rate commands (N, 2).")
       .def("force_in_robot_axes", &Plant::force_in_robot_axes, py::arg("counts"), py::arg("joints"))
       .def(
           "step",

@@ -86,7 +86,7 @@ TEST(SimContour, SinusoidShapeAndMean) {
   psdtrace::SinusoidContourOptions options;
   const Contour contour = Contour::sinusoid(options);
   const RowMatrixX2d points = points_of(contour);
-  EXPECT_EQ(contour.segment_count(), 2000u);
+  EXPECT_EQ(contour.segment_count(), 400u);
   EXPECT_DOUBLE_EQ(points(0, 0), 0.11);
   EXPECT_DOUBLE_EQ(points(points.rows() - 1, 0), -0.11);
   EXPECT_NEAR(points.col(1).mean(), 0.0, 1e-12);

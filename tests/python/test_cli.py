@@ -49,3 +49,13 @@ def test_bench_writes_and_merges_its_json_keys(tmp_path):
     psd = data["psd_chain"]
     assert psd["frames_per_s"] > 0 and psd["numpy_frames_per_s"] > 0
     assert abs(psd["ratio"] - psd["frames_per_s"] / psd["numpy_frames_per_s"]) < 1e-9 * psd["ratio"]
+
+
+def test_plant_and_simulation_benchmarks_report_their_keys(tmp_path):
+    import json
+
+    report = tmp_path / "bench.json"
+    assert main(["bench", "plant", "simulation", "--quick", "--json", str(report)]) == 0
+    data = json.loads(report.read_text())
+    assert data["plant"]["realtime_factor"] > 0 and data["plant"]["raw_psd_frames"] > 0
+    assert data["simulation"]["realtime_factor_fast"] > 0 and data["simulation"]["realtime_factor_full"] > 0

@@ -258,4 +258,26 @@ void Plant::step(const Eigen::Vector2d& joint_rate_command, PlantFrame& frame, P
   truth.led_position = led_pose(joints).position;
 }
 
+PlantReplay Plant::replay(const Eigen::Ref<const RowMatrixX2d>& joint_rate_commands) {
+  PlantReplay out;
+  const auto ticks = static_cast<std::size_t>(joint_rate_commands.rows());
+  out.encoder_counts.reserve(2 * ticks);
+  out.force_counts.reserve(2 * ticks);
+  out.tool_centre.reserve(2 * ticks);
+  if (!options_.fast_psd) out.psd_raw.reserve(4 * ticks * static_cast<std::size_t>(raw_per_tick_));
+  PlantFrame frame;
+  PlantTruth truth;
+  for (std::size_t k = 0; k < ticks; ++k) {
+    step(joint_rate_commands.row(static_cast<Eigen::Index>(k)).transpose(), frame, truth);
+    for (int j = 0; j < 2; ++j) {
+      out.encoder_counts.push_back(frame.encoder_counts[j]);
+      out.force_counts.push_back(frame.force_counts[j]);
+      out.tool_centre.push_back(truth.tool_centre[j]);
+    }
+    out.psd_raw.insert(out.psd_raw.end(), frame.psd_raw.begin(), frame.psd_raw.end());
+    out.psd_amplitude.insert(out.psd_amplitude.end(), frame.psd_amplitude.begin(), frame.psd_amplitude.end());
+  }
+  return out;
+}
+
 }  // namespace psdtrace

@@ -9,6 +9,7 @@ import os
 from typing import Callable, Dict
 
 from psdtrace.bench import metrics as metrics_bench
+from psdtrace.bench import plant as plant_bench
 from psdtrace.bench import psd_chain
 from psdtrace.bench import backlash
 
@@ -18,6 +19,8 @@ BENCHMARKS: Dict[str, tuple[str, Callable[[bool], dict]]] = {
     "psd": ("psd_chain", psd_chain.run),
     "backlash": ("backlash", backlash.run),
     "metrics": ("metrics", metrics_bench.run),
+    "plant": ("plant", plant_bench.run_plant),
+    "simulation": ("simulation", plant_bench.run_simulation),
 }
 
 

@@ -41,13 +41,14 @@ struct ContourQuery {
 //! `segments` straight segments from y_max down to y_min. Defaults: 1.5 periods over the
 //! paper's 0.2 m run, 0.02 m amplitude (peak slope 43 deg, smallest radius of curvature
 //! 22.5 mm, so a tool disc of radius < 22 mm touches the valleys at one point).
-//! The mean height over a span symmetric about y = 0 is exactly 0.
+//! The mean height over a span symmetric about y = 0 is exactly 0. The default 400 segments
+//! are 0.55 mm long: their chords stray at most L^2 / (8 R) = 1.7 um from the curve.
 struct SinusoidContourOptions {
   double amplitude = 0.02;         //!< [m] (>= 0, <= 0.05)
   double period = 0.2 / 1.5;       //!< [m] (> 0)
   double y_min = -0.11;            //!< start of the span [m] (>= -0.12)
   double y_max = 0.11;             //!< end of the span [m] (<= 0.12, > y_min)
-  int segments = 2000;             //!< polyline segments (>= 8)
+  int segments = 400;              //!< polyline segments (>= 8)
 };
 
 //! Built-in 90 degree step (paper Fig. 4(b)): a flat floor with a raised block of

@@ -83,6 +83,15 @@ struct PlantTruth {
   double tool_angle = 0.0;                 //!< [rad]
 };
 
+//! Outputs of an open-loop replay (row-major pairs).
+struct PlantReplay {
+  std::vector<std::int64_t> encoder_counts;  //!< (N, 2)
+  std::vector<std::int32_t> force_counts;    //!< (N, 2)
+  std::vector<double> tool_centre;           //!< (N, 2) truth [m]
+  std::vector<std::int16_t> psd_raw;         //!< (N * raw_frames_per_tick, 4), full PSD mode
+  std::vector<double> psd_amplitude;         //!< (M, 4), fast PSD mode
+};
+
 class Plant {
  public:
   Plant(const PlantOptions& options, const Contour& contour);
@@ -109,6 +118,9 @@ class Plant {
   //! One control tick with the joint-rate command [rad/s] held; fills frame and truth.
   //! frame's buffers are resized once (first call) and reused.
   void step(const Eigen::Vector2d& joint_rate_command, PlantFrame& frame, PlantTruth& truth);
+
+  //! Open loop: one tick per row of joint-rate commands (N, 2) [rad/s], from the current state.
+  PlantReplay replay(const Eigen::Ref<const RowMatrixX2d>& joint_rate_commands);
 
   double time() const noexcept { return time_; }
   //! Encoder-based joint angles of the last frame [rad] (what a controller computes).
