@@ -30,6 +30,17 @@ def _simulate(args: argparse.Namespace) -> int:
     return simulate.run_cli(args)
 
 
+def _config(args: argparse.Namespace) -> int:
+    from psdtrace import config
+
+    if args.check:
+        config.load(args.check)
+        print(f"{args.check}: ok")
+        return 0
+    print(config.defaults_toml(args.preset), end="")
+    return 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     from psdtrace import bench
 
@@ -65,6 +76,11 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("config", metavar="CONFIG.toml", help="run configuration (see the README)")
     sim.add_argument("--output", required=True, metavar="RUN.h5", help="recording to write")
     sim.set_defaults(handler=_simulate)
+
+    cfg = commands.add_parser("config", help="print every config key at its default, or check a config file")
+    cfg.add_argument("--preset", default="paper", choices=["paper", "typical"], help="robot preset (default: %(default)s)")
+    cfg.add_argument("--check", metavar="CONFIG.toml", help="validate a config file instead")
+    cfg.set_defaults(handler=_config)
 
     from psdtrace.bench import BENCHMARKS
 

@@ -217,9 +217,37 @@ def load(path: str | os.PathLike) -> Config:
     return from_dict(data, source=path, text=raw.decode("utf-8"), base_dir=os.path.dirname(os.path.abspath(path)))
 
 
-def defaults_table() -> list[tuple[str, str, Any]]:
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if hasattr(value, "name"):  # a bound enum
+        return f'"{value.name}"'
+    return f'"{value}"'
+
+
+def defaults_toml(preset: str = "paper") -> str:
+    """A complete config with every key at its default for ``preset`` (``psdtrace config``)."""
+    sections: Dict[str, list] = {}
+    for name, key, value in defaults_table(preset):
+        sections.setdefault(name, []).append((key, value))
+    sections["contour"].insert(0, ("builtin", "sinusoid"))
+    sections["robot"].insert(0, ("preset", preset))
+    order = ["run", "contour", "contour.sinusoid", "contour.step90", "robot", "robot.arm", "robot.pan",
+             "robot.tilt", "robot.contact", "force_sensor", "psd", "follower"]
+    lines = [f"# psdtrace run configuration: every key at its default for preset {preset!r}; SI units.",
+             "# [contour] takes builtin = \"sinusoid\" | \"step90\" or file = \"contour.csv\" (header y,z, metres)."]
+    for name in order:
+        lines += ["", f"[{name}]"] + [f"{key} = {_toml_value(value)}" for key, value in sections[name]]
+    return "\n".join(lines) + "\n"
+
+
+def defaults_table(preset: str = "paper") -> list[tuple[str, str, Any]]:
     """(section, key, default) for every key, read from the structs (for the README)."""
-    plant = _core.PlantOptions.preset("paper")
+    plant = _core.PlantOptions.preset(preset)
     rows = []
     for key, (kind, default, meaning) in RUN_KEYS.items():
         if key in _PLANT_RUN_KEYS:
@@ -229,10 +257,17 @@ def defaults_table() -> list[tuple[str, str, Any]]:
         elif key == "end_y":
             default = _core.FollowerOptions().end_y
         rows.append(("run", key, default))
+    rows.append(("contour", "tip_radius", plant.contact.tool_radius))
+    rows += [("robot", key, getattr(plant, key)) for key in ("led_offset_y", "led_offset_z")]
     for section, options in (("force_sensor", plant.force_sensor), ("psd", plant.camera),
                              ("follower", _core.FollowerOptions())):
         rows += [(section, name, getattr(options, name)) for name in field_names(type(options))]
     for part in ("arm", "pan", "tilt", "contact"):
         options = getattr(plant, part)
-        rows += [(f"robot.{part}", name, getattr(options, name)) for name in field_names(type(options))]
+        rows += [(f"robot.{part}", name, getattr(options, name)) for name in field_names(type(options))
+                 if not (part == "contact" and name == "tool_radius")]
+    for builtin in ("sinusoid", "step90"):
+        options = getattr(_core, f"{builtin.capitalize()}ContourOptions" if builtin == "sinusoid"
+                          else "Step90ContourOptions")()
+        rows += [(f"contour.{builtin}", name, getattr(options, name)) for name in field_names(type(options))]
     return rows

@@ -142,3 +142,15 @@ def test_simulate_cli_bad_config_is_one_line_exit_2(tmp_path):
     missing = subprocess.run([sys.executable, "-m", "psdtrace", "simulate", str(tmp_path / "nope.toml"),
                               "--output", "x.h5"], capture_output=True, text=True)
     assert missing.returncode == 2 and "no such config file" in missing.stderr
+
+
+def test_every_config_key_is_documented_in_the_readme_and_defaults_round_trip(tmp_path):
+    import pathlib
+
+    readme = (pathlib.Path(__file__).resolve().parents[2] / "README.md").read_text()
+    for section, key, _ in config.defaults_table():
+        assert f"| `{key}` |" in readme, f"[{section}] {key} missing from the README"
+    path = tmp_path / "defaults.toml"
+    path.write_text(config.defaults_toml("typical"))
+    cfg = config.load(path)
+    assert cfg.plant.pan.gear_ratio == _core.PlantOptions.preset("typical").pan.gear_ratio

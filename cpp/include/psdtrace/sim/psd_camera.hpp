@@ -104,7 +104,7 @@ struct PsdCameraOptions {
   double ambient_flicker_depth = 0.0;  //!< flicker amplitude relative to the mean [1] (0..1)
   double ambient_flicker_frequency = 100.0;  //!< flicker fundamental [Hz] (> 0): 100 (50 Hz mains) or 120
   double ambient_flicker_phase = 0.0;  //!< [rad]
-  AmbientFlickerShape ambient_flicker_shape = AmbientFlickerShape::rectified;
+  AmbientFlickerShape ambient_flicker_shape = AmbientFlickerShape::rectified;  //!< "rectified" (mains lamps) or "sine"
   double ambient_centroid_u = 0.0;     //!< where the ambient light's centroid falls on the PSD [m]
   double ambient_centroid_v = 0.0;     //!< [m]
   // Electronics.

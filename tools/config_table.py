@@ -1,0 +1,63 @@
+#!/usr/bin/env python3
+"""Print the README's configuration tables: every key, its default and the `//!` comment of its
+C++ field (unit and meaning). Run after changing an options struct:
+    .venv/bin/python tools/config_table.py > /tmp/table.md   (then paste into README.md)"""
+
+import pathlib
+import re
+
+from psdtrace import config
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+FIELD = re.compile(r"^\s*[\w:<>, ]+?\s+(\w+)(?:\{.*\}|\s*=\s*[^;]+)?;\s*(?://!<?\s*(.*))?$")
+
+
+def comments() -> dict:
+    found = {}
+    for header in (ROOT / "cpp" / "include").rglob("*.hpp"):
+        above = []  # //! lines just before a field document it when it has none of its own
+        struct = None
+        for line in header.read_text().splitlines():
+            stripped = line.strip()
+            opened = re.match(r"^struct (\w+)", stripped)
+            if opened:
+                struct = opened.group(1)
+            if stripped.startswith("//!"):
+                above.append(stripped[3:].strip())
+                continue
+            match = FIELD.match(line)
+            if match:
+                note = (match.group(2) or " ".join(above)).strip()
+                if note:
+                    found.setdefault((struct, match.group(1)), note)
+            above = []
+    return found
+
+
+STRUCTS = {
+    "robot": "PlantOptions", "robot.arm": "PanTiltArmOptions", "robot.pan": "DriveOptions",
+    "robot.tilt": "DriveOptions", "robot.contact": "ContactOptions", "force_sensor": "ForceSensorOptions",
+    "psd": "PsdCameraOptions", "follower": "FollowerOptions", "contour.sinusoid": "SinusoidContourOptions",
+    "contour.step90": "Step90ContourOptions",
+}
+
+
+def main() -> None:
+    found = comments()
+    notes = {("run", key): meaning for key, (_, _, meaning) in config.RUN_KEYS.items()}
+    notes[("contour", "tip_radius")] = "radius of the tool disc [m] (robot.contact.tool_radius)"
+    for (struct, key), note in found.items():
+        for section, name in STRUCTS.items():
+            if name == struct:
+                notes[(section, key)] = note
+    section = None
+    for name, key, value in config.defaults_table("paper"):
+        if name != section:
+            section = name
+            print(f"\n**[{name}]**\n\n| key | default (paper) | unit, meaning |\n|---|---|---|")
+        shown = config._toml_value(value)
+        print(f"| `{key}` | `{shown}` | {notes.get((name, key), '').replace('|', '/')} |")
+
+
+if __name__ == "__main__":
+    main()
