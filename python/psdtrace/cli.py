@@ -24,10 +24,39 @@ def _demo(args: argparse.Namespace) -> int:
     return demo.run(args)
 
 
+def _simulate(args: argparse.Namespace) -> int:
+    from psdtrace import simulate
+
+    return simulate.run_cli(args)
+
+
+def _config(args: argparse.Namespace) -> int:
+    from psdtrace import config
+
+    if args.check:
+        config.load(args.check)
+        print(f"{args.check}: ok")
+        return 0
+    print(config.defaults_toml(args.preset), end="")
+    return 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     from psdtrace import bench
 
     return bench.run(args)
+
+
+def _metrics(args: argparse.Namespace) -> int:
+    from psdtrace import metrics_report
+
+    return metrics_report.run_metrics(args)
+
+
+def _compare(args: argparse.Namespace) -> int:
+    from psdtrace import metrics_report
+
+    return metrics_report.run_compare(args)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -43,6 +72,16 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--seed", type=int, default=1, help="random seed (default: %(default)s)")
     demo.set_defaults(handler=_demo)
 
+    sim = commands.add_parser("simulate", help="run an experiment on the simulated plant, record it (HDF5)")
+    sim.add_argument("config", metavar="CONFIG.toml", help="run configuration (see the README)")
+    sim.add_argument("--output", required=True, metavar="RUN.h5", help="recording to write")
+    sim.set_defaults(handler=_simulate)
+
+    cfg = commands.add_parser("config", help="print every config key at its default, or check a config file")
+    cfg.add_argument("--preset", default="paper", choices=["paper", "typical"], help="robot preset (default: %(default)s)")
+    cfg.add_argument("--check", metavar="CONFIG.toml", help="validate a config file instead")
+    cfg.set_defaults(handler=_config)
+
     from psdtrace.bench import BENCHMARKS
 
     bench = commands.add_parser("bench", help="benchmarks: C++ core against the NumPy/SciPy way")
@@ -50,6 +89,24 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--json", metavar="FILE", help="write (merge) results into this JSON file")
     bench.add_argument("--quick", action="store_true", help="smaller problem sizes, for a smoke run")
     bench.set_defaults(handler=_bench)
+
+    metrics = commands.add_parser("metrics", help="metrics of a recovered contour against the true one")
+    metrics.add_argument("contour", help="recovered contour CSV (header y,z, metres)")
+    metrics.add_argument("--truth", required=True, help="true contour CSV (header y,z, metres)")
+    metrics.add_argument("--json", action="store_true", help="print JSON in metres instead of a table in mm")
+    metrics.set_defaults(handler=_metrics)
+
+    compare = commands.add_parser("compare", help="signed deviation of a recovered contour along a target")
+    compare.add_argument("contour", help="recovered contour CSV (header y,z, metres)")
+    compare.add_argument("--target", required=True, help="target contour CSV (header y,z, metres)")
+    from psdtrace import _core
+
+    default_tolerance = _core.TargetDeviationOptions().tolerance
+    compare.add_argument("--tolerance", type=float, help=f"allowed |deviation| [m] (default {default_tolerance:g})")
+    compare.add_argument("--merge-gap", type=float, help="merge same-kind intervals closer than this [m] (default 0)")
+    compare.add_argument("--plot", metavar="PNG", help="write the comparison figure to this file")
+    compare.add_argument("--json", action="store_true", help="print JSON in metres instead of text in mm")
+    compare.set_defaults(handler=_compare)
     return parser
 
 
