@@ -1,0 +1,34 @@
+"""psdtrace against a real device: the wire protocol (``protocol``, see ``docs/protocol.md``),
+the serial link (``link``), the crash-safe raw log (``psdlog``)."""
+
+from psdtrace.hardware.link import (
+    DeviceError,
+    LinkError,
+    LinkLost,
+    LinkTimeout,
+    PortNotFoundError,
+    ProtocolMismatchError,
+    SerialLink,
+)
+from psdtrace.hardware.protocol import (
+    PROTOCOL_VERSION,
+    Command,
+    Error,
+    Frame,
+    FrameDecoder,
+    Heartbeat,
+    Hello,
+    Info,
+    Stop,
+    Telemetry,
+    decode,
+    encode,
+)
+from psdtrace.hardware.psdlog import PsdLogReader, PsdLogWriter, read_psdlog
+
+__all__ = [
+    "PROTOCOL_VERSION", "Command", "DeviceError", "Error", "Frame", "FrameDecoder", "Heartbeat",
+    "Hello", "Info", "LinkError", "LinkLost", "LinkTimeout", "PortNotFoundError",
+    "ProtocolMismatchError", "PsdLogReader", "PsdLogWriter", "SerialLink", "Stop", "Telemetry",
+    "decode", "encode", "read_psdlog",
+]
