@@ -455,6 +455,13 @@ def encode_payload(message: Message) -> bytes:
     return _CODECS[kind][1](message)  # type: ignore[operator]
 
 
+def _type_of(message) -> int:
+    kind = getattr(type(message), "TYPE", None)
+    if kind not in _CODECS:
+        raise TypeError(f"not a protocol message: {type(message).__name__}")
+    return int(kind)
+
+
 def frame_bytes(message_type: int, sequence: int, payload: bytes, version: int = PROTOCOL_VERSION) -> bytes:
     """``header || payload || crc32`` before COBS: the bytes the CRC protects, plus the CRC."""
     if len(payload) > MAX_PAYLOAD:
@@ -466,7 +473,7 @@ def frame_bytes(message_type: int, sequence: int, payload: bytes, version: int =
 
 def encode(message: Message, sequence: int) -> bytes:
     """The wire bytes of ``message``: COBS-encoded frame followed by the 0x00 delimiter."""
-    return cobs.encode(frame_bytes(int(message.TYPE), sequence, encode_payload(message))) + DELIMITER
+    return cobs.encode(frame_bytes(_type_of(message), sequence, encode_payload(message))) + DELIMITER
 
 
 # ---------------------------------------------------------------------------------------------
