@@ -106,3 +106,71 @@ class Pty:
 
     def __exit__(self, *exc):
         self.close()
+
+
+class DeviceSide:
+    """The device end of a :class:`Pty` in a thread: decodes what the host sends into
+    ``received`` and answers through ``handler(frame) -> [messages]`` (if given)."""
+
+    def __init__(self, fd: int, handler=None):
+        import threading
+
+        self.fd = fd
+        self.handler = handler
+        self.decoder = p.FrameDecoder()
+        self.received: List[p.Frame] = []
+        self.sequence = 0
+        self._stop = threading.Event()
+        self._lock = threading.Lock()
+        self._thread = threading.Thread(target=self._loop, daemon=True)
+        self._thread.start()
+
+    def _loop(self):
+        import select
+
+        while not self._stop.is_set():
+            ready, _, _ = select.select([self.fd], [], [], 0.02)
+            if not ready:
+                continue
+            try:
+                data = os.read(self.fd, 65536)
+            except OSError:
+                return
+            for frame in self.decoder.feed(data):
+                self.received.append(frame)
+                if self.handler is not None:
+                    for message in self.handler(frame) or ():
+                        self.send(message)
+
+    def send(self, message, sequence=None):
+        with self._lock:
+            if sequence is None:
+                sequence, self.sequence = self.sequence, self.sequence + 1
+            self.write(p.encode(message, sequence))
+
+    def write(self, data: bytes):
+        view = memoryview(data)
+        while view:
+            written = os.write(self.fd, view)
+            view = view[written:]
+
+    def stop(self):
+        self._stop.set()
+        self._thread.join(2.0)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
+
+
+def wait_until(condition, timeout: float = 10.0) -> bool:
+    import time
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        time.sleep(0.005)
+    return condition()

@@ -174,7 +174,8 @@ def test_faults_every_corrupted_frame_is_rejected_and_counted(rate):
     for frame in frames[:-2]:
         assert frame.message == messages[frame.sequence]  # no corrupted frame accepted
     assert delivered == set(range(len(wires))) - touched  # exactly the touched frames are lost
-    assert decoder.stats.sequence_gaps == len(touched)
+    # gaps are counted from the first frame received on
+    assert decoder.stats.sequence_gaps == len({i for i in touched if i > min(delivered)})
     runs = sum(1 for i in touched if i - 1 not in touched)
     assert decoder.stats.errors >= runs  # every corruption is counted
     assert decoder.stats.cobs_errors + decoder.stats.crc_errors + decoder.stats.length_errors == decoder.stats.errors

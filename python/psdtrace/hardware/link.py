@@ -178,6 +178,7 @@ class SerialLink:
                         self._queue.popleft()
                         self.queue_drops += 1
                     else:
+                        self._condition.notify_all()  # wake the consumer before waiting for room
                         while len(self._queue) >= self.queue_size and not self._closing.is_set():
                             self._condition.wait(0.1)
                         if self._closing.is_set():
