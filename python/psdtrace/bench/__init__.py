@@ -8,11 +8,12 @@ import json
 import os
 from typing import Callable, Dict
 
+from psdtrace.bench import serial
 
 
 # name on the command line -> (JSON key, function(quick) -> dict)
 BENCHMARKS: Dict[str, tuple[str, Callable[[bool], dict]]] = {
-
+    "serial": ("serial", serial.run),
 }
 
 
