@@ -1,6 +1,8 @@
 """psdtrace against a real device: the wire protocol (``protocol``, see ``docs/protocol.md``),
-the serial link (``link``), the crash-safe raw log (``psdlog``)."""
+the serial link (``link``), the crash-safe raw log (``psdlog``), the device emulator in front
+of a plant (``emulator``)."""
 
+from psdtrace.hardware.emulator import DeviceEmulator, EmulatorOptions, Plant, serve_pty
 from psdtrace.hardware.link import (
     DeviceError,
     LinkError,
@@ -27,7 +29,7 @@ from psdtrace.hardware.protocol import (
 from psdtrace.hardware.psdlog import PsdLogReader, PsdLogWriter, read_psdlog
 
 __all__ = [
-    "PROTOCOL_VERSION", "Command", "DeviceError", "Error", "Frame", "FrameDecoder", "Heartbeat",
+    "PROTOCOL_VERSION", "Command", "DeviceEmulator", "DeviceError", "EmulatorOptions", "Plant", "serve_pty", "Error", "Frame", "FrameDecoder", "Heartbeat",
     "Hello", "Info", "LinkError", "LinkLost", "LinkTimeout", "PortNotFoundError",
     "ProtocolMismatchError", "PsdLogReader", "PsdLogWriter", "SerialLink", "Stop", "Telemetry",
     "decode", "encode", "read_psdlog",

@@ -22,7 +22,7 @@ import errno
 import os
 import threading
 import time
-from typing import Callable, Deque, Optional, Type
+from typing import Callable, Deque, Optional
 
 import serial
 
@@ -245,15 +245,17 @@ class SerialLink:
                 self._condition.notify_all()
         return frame
 
-    def expect(self, message_type: Type[Message], timeout: float) -> Frame:
-        """The next frame holding a ``message_type``, skipping others; raises on an Error message,
+    def expect(self, message_type, timeout: float) -> Frame:
+        """The next frame holding a ``message_type`` (a class or a tuple of them), skipping others; raises on an Error message,
         on a foreign protocol version, or :class:`LinkTimeout`."""
         deadline = time.monotonic() + timeout
         while True:
             frame = self.receive(max(0.0, deadline - time.monotonic()))
             if frame is None:
                 self._raise_mismatch()
-                raise LinkTimeout(f"no {message_type.__name__} from {self.port_name} within {timeout:g} s")
+                kinds = message_type if isinstance(message_type, tuple) else (message_type,)
+                names = " or ".join(kind.__name__ for kind in kinds)
+                raise LinkTimeout(f"no {names} from {self.port_name} within {timeout:g} s")
             if isinstance(frame.message, message_type):
                 return frame
             if isinstance(frame.message, protocol.Error):

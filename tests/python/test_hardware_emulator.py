@@ -1,0 +1,206 @@
+"""The device emulator over a pty, in front of a fake plant defined here (the real plant is the
+C++ ``sim`` area): hello, telemetry, commands, the watchdog, the force hard limit, host stop."""
+
+from __future__ import annotations
+
+import io
+import threading
+
+import numpy as np
+import pytest
+from cobs import cobs
+
+from hardware_helpers import wait_until
+from psdtrace.hardware import protocol as p
+from psdtrace.hardware.emulator import DeviceEmulator, EmulatorOptions, FdTransport, Plant, PtyEndpoint, serve_pty
+from psdtrace.hardware.link import DeviceError, SerialLink
+from psdtrace.hardware.protocol import TelemetryStatus
+
+CONTROL_RATE = 200.0  # Hz: slow enough for a loaded test machine, the logic is the same
+
+
+class RecordingPlant(Plant):
+    """Integrates the joint rates into encoder counts; force ADC from ``force(step)``; records
+    every step's rates."""
+
+    def __init__(self, force=lambda step: 0):
+        self.rates = []
+        self.leds = []
+        self.force = force
+        self.counts = np.zeros(3)
+
+    def info(self):
+        return p.Info(device_id="fake-plant", firmware_version="test", encoder_counts_per_revolution=[1000, 1000, 1000],
+                      force_channel_count=2, psd_samples_per_telemetry=4, control_rate=CONTROL_RATE, psd_sample_rate=800.0)
+
+    def step(self, joint_rate_commands):
+        self.rates.append(np.array(joint_rate_commands, np.float32))
+        self.counts += np.asarray(joint_rate_commands, float) / CONTROL_RATE * 1000 / (2 * np.pi)
+        step = len(self.rates) - 1
+        return p.Telemetry(device_time_us=int(step * 1e6 / CONTROL_RATE), encoder_counts=self.counts.astype(np.int32),
+                           force_adc=[self.force(step), -self.force(step)], psd=np.full((4, 4), step % 100, np.int16))
+
+    def set_led_enable_mask(self, mask):
+        self.leds.append(mask)
+
+
+class Running:
+    """An emulator serving ``plant`` on a pty in a thread, and a SerialLink to it."""
+
+    def __init__(self, plant, **options):
+        self.endpoint = PtyEndpoint()
+        self.emulator = DeviceEmulator(plant, FdTransport(self.endpoint.master_fd), EmulatorOptions(**options))
+        self.thread = threading.Thread(target=self.emulator.serve, daemon=True)
+        self.thread.start()
+        self.link = SerialLink(self.endpoint.path)
+
+    def stop(self):
+        self.link.close()
+        self.emulator.stop()
+        self.thread.join(5.0)
+        self.endpoint.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
+
+
+def next_message(link, kind, timeout=10.0):
+    return link.expect(kind, timeout).message
+
+
+def test_hello_then_telemetry_and_commands_reach_the_plant():
+    plant = RecordingPlant()
+    with Running(plant) as run:
+        assert run.link.receive(timeout=0.1) is None  # silent until a host says hello
+        assert run.link.hello(timeout=5.0) == plant.info()
+        command = np.array([0.5, -0.25, 1.0], np.float32)
+        times = []
+        for _ in range(10):
+            frame = run.link.expect(p.Telemetry, 10.0)
+            times.append(frame.message.device_time_us)
+            run.link.send(p.Command(command, led_enable_mask=3, reference_sequence=frame.sequence))
+        assert wait_until(lambda: run.emulator.commands_received == 10)
+        telemetry = next_message(run.link, p.Telemetry)
+        assert telemetry.status & TelemetryStatus.MOTORS_ENABLED
+    applied = [r for r in plant.rates if np.any(r)]
+    assert applied and all(np.array_equal(r, command) for r in applied)
+    assert np.all(plant.rates[0] == 0)  # no motion before the first command
+    assert plant.leds and set(plant.leds) == {3}
+    assert np.all(np.diff(times) > 0) and np.all(np.diff(times) % int(1e6 / CONTROL_RATE) == 0)
+
+
+def test_watchdog_stops_the_motors_within_two_control_periods_of_the_last_command():
+    plant = RecordingPlant()
+    with Running(plant, watchdog_periods=2) as run:
+        run.link.hello(timeout=5.0)
+        command = np.array([1.0, 2.0, 3.0], np.float32)
+        for _ in range(20):
+            frame = run.link.expect(p.Telemetry, 10.0)
+            run.link.send(p.Command(command, reference_sequence=frame.sequence))
+        # the host goes silent: the device must stop on its own and say so
+        assert next_message(run.link, p.Stop).reason == p.StopReason.WATCHDOG
+        telemetry = next_message(run.link, p.Telemetry)
+        assert telemetry.status & TelemetryStatus.WATCHDOG_STOPPED and not telemetry.status & TelemetryStatus.MOTORS_ENABLED
+        for _ in range(5):
+            next_message(run.link, p.Telemetry)
+        run.emulator.stop()
+        run.thread.join(5.0)
+        last = run.emulator.last_command_step
+    assert last is not None and np.array_equal(plant.rates[last], command)
+    after = plant.rates[last:]
+    assert len(after) >= 7
+    moving = [bool(np.any(r)) for r in after]
+    assert moving[:2] == [True, True] and not any(moving[2:])  # two periods, then stopped
+
+
+def test_a_command_after_a_watchdog_stop_restarts_the_motors():
+    plant = RecordingPlant()
+    with Running(plant, watchdog_periods=2) as run:
+        run.link.hello(timeout=5.0)
+        run.link.send(p.Command([0.1, 0.1, 0.1]))
+        assert next_message(run.link, p.Stop).reason == p.StopReason.WATCHDOG
+        run.link.send(p.Command([0.2, 0.2, 0.2]))
+        assert wait_until(lambda: any(np.allclose(r, 0.2) for r in plant.rates))
+        while True:
+            telemetry = next_message(run.link, p.Telemetry)
+            if telemetry.status & TelemetryStatus.MOTORS_ENABLED:
+                break
+        assert not telemetry.status & TelemetryStatus.WATCHDOG_STOPPED
+
+
+def test_force_hard_limit_stops_the_motors_and_latches_until_a_new_hello():
+    plant = RecordingPlant(force=lambda step: 100 * step)
+    with Running(plant, force_limit_adc=1000, watchdog_periods=50) as run:
+        run.link.hello(timeout=5.0)
+        command = np.array([0.3, 0.3, 0.3], np.float32)
+        stop = None
+        for _ in range(40):  # keep commanding, also after the stop: the limit must hold
+            frame = run.link.expect((p.Telemetry, p.Stop), 10.0)
+            if isinstance(frame.message, p.Stop):
+                stop = frame.message
+                continue
+            run.link.send(p.Command(command, reference_sequence=frame.sequence))
+        assert stop is not None and stop.reason == p.StopReason.FORCE_LIMIT
+        telemetry = next_message(run.link, p.Telemetry)
+        assert telemetry.status & TelemetryStatus.FORCE_LIMIT_STOPPED and not telemetry.status & TelemetryStatus.MOTORS_ENABLED
+        run.emulator.stop()
+        run.thread.join(5.0)
+    first_over = 11  # force 1100 > 1000 at step 11
+    assert not any(np.any(r) for r in plant.rates[first_over + 1:])
+    assert any(np.any(r) for r in plant.rates[:first_over + 1])
+
+
+def test_host_stop_is_confirmed_and_ends_the_session():
+    plant = RecordingPlant()
+    with Running(plant) as run:
+        run.link.hello(timeout=5.0)
+        run.link.send(p.Command([0.1, 0.1, 0.1]))
+        next_message(run.link, p.Telemetry)
+        run.link.send(p.Stop(p.StopReason.USER_INTERRUPT))
+        assert next_message(run.link, p.Stop).reason == p.StopReason.HOST_REQUEST
+        steps = run.emulator.steps
+        while run.link.receive(timeout=0.2) is not None:  # telemetry already on its way
+            pass
+        assert run.emulator.steps == steps and not run.emulator.session
+        assert not run.emulator.motors_enabled
+
+
+def test_bad_version_and_bad_command_are_answered_with_errors():
+    plant = RecordingPlant()
+    with Running(plant) as run:
+        raw = p.frame_bytes(int(p.MessageType.HELLO), 0, p.encode_payload(p.Hello("v2 host")), version=2)
+        run.link._serial.write(cobs.encode(raw) + b"\x00")
+        error = next_message(run.link, p.Error)
+        assert error.code == p.ErrorCode.BAD_VERSION and "speaks protocol version 1 (got 2)" in error.text
+        run.link.hello(timeout=5.0)
+        run.link.send(p.Command([0.1, 0.1]))  # two joints for a three-joint device
+        with pytest.raises(DeviceError, match="BAD_COMMAND: command has 2 joints, device has 3"):
+            run.link.expect(p.Info, 10.0)
+        assert run.emulator.rejected_commands == 1
+
+
+def test_serve_pty_prints_the_pty_path_first_and_serves_it():
+    out = io.StringIO()
+    started, emulators = threading.Event(), []
+    thread = threading.Thread(target=serve_pty, args=(RecordingPlant(),), kwargs=dict(out=out, started=started, emulators=emulators), daemon=True)
+    thread.start()
+    assert started.wait(5.0)
+    path = out.getvalue().splitlines()[0]
+    assert path.startswith("/dev/pts/")
+    try:
+        with SerialLink(path) as link:
+            assert link.hello(timeout=5.0).device_id == "fake-plant"
+    finally:
+        emulators[0].stop()
+        thread.join(5.0)
+    assert not thread.is_alive()
+
+
+def test_bad_emulator_options_name_the_field():
+    with pytest.raises(ValueError, match="watchdog_periods must be >= 1"):
+        EmulatorOptions(watchdog_periods=0)
+    with pytest.raises(ValueError, match="force_limit_adc must be >= 0"):
+        EmulatorOptions(force_limit_adc=-1)
