@@ -136,3 +136,46 @@ def test_bad_files_and_options_give_clear_errors(tmp_path):
     with pytest.raises(ValueError, match="direction must be"):
         PsdLogWriter(tmp_path / "d.psdlog", direction=5)
     assert not os.path.exists(tmp_path / "d.psdlog")
+
+
+class ListWriter:
+    """A recording writer that keeps what it was given (the HDF5 writer has the same calls)."""
+
+    def __init__(self):
+        self.info, self.frames, self.summary = None, [], None
+
+    def begin(self, info, header):
+        self.info, self.header = info, header
+
+    def append(self, frame):
+        self.frames.append(frame)
+
+    def finish(self, summary):
+        self.summary = summary
+
+
+def test_convert_replays_info_then_every_frame_and_tolerates_a_truncated_tail(tmp_path):
+    messages = sample_messages(np.random.default_rng(24))
+    info = messages[1]
+    stream = [p.Heartbeat(7), info] + [telemetry(np.random.default_rng(i)) for i in range(10)] + [p.Stop()]
+    path = tmp_path / "run.psdlog"
+    write_log(path, stream)
+    data = path.read_bytes()
+    path.write_bytes(data[:-5])  # the process died while writing the stop frame
+    writer = ListWriter()
+    from psdtrace.hardware.psdlog import convert
+
+    summary = convert(path, writer)
+    assert writer.info == info and writer.header.direction == FROM_DEVICE
+    assert [f.message for f in writer.frames] == stream[2:-1]
+    assert writer.summary == summary == {"frames": 11, "frames_before_info": 1, "sequence_gaps": 0, "rejected": 0,
+                                         "truncated_tail_bytes": len(p.encode(p.Stop(), 12)) - 5}
+
+
+def test_convert_without_info_is_a_clear_error(tmp_path):
+    path = tmp_path / "noinfo.psdlog"
+    write_log(path, [telemetry(np.random.default_rng(1))])
+    from psdtrace.hardware.psdlog import convert
+
+    with pytest.raises(ValueError, match="has no Info frame"):
+        convert(path, ListWriter())

@@ -131,3 +131,36 @@ class PsdLogReader:
 def read_psdlog(path) -> Iterator[Frame]:
     """The valid frames of a ``.psdlog`` (see :class:`PsdLogReader` for the counters)."""
     return iter(PsdLogReader(path))
+
+
+def convert(path, writer) -> dict:
+    """Replay a ``.psdlog`` into a recording writer (``psdtrace convert run.psdlog --output run.h5``).
+
+    ``writer`` is duck-typed, so the HDF5 recording module plugs in without this module
+    importing it: ``writer.begin(info, header)`` once with the device's :class:`Info` (the first
+    Info frame of the log), then ``writer.append(frame)`` for every later valid frame in order
+    (telemetry, stops, errors, heartbeats), then ``writer.finish(summary)``. Returns the summary:
+    frames read, sequence gaps, rejected chunks, truncated tail bytes. A log without an Info
+    frame is a ValueError (telemetry cannot be interpreted without the channel counts).
+    """
+    reader = PsdLogReader(path)
+    frames = iter(reader)
+    skipped = 0
+    for frame in frames:
+        if isinstance(frame.message, protocol.Info):
+            writer.begin(frame.message, reader.header)
+            break
+        skipped += 1
+    else:
+        raise ValueError(f"{reader.path} has no Info frame (the device's answer to hello): cannot convert")
+    count = 1
+    for frame in frames:
+        writer.append(frame)
+        count += 1
+    stats = reader.stats
+    summary = {
+        "frames": count, "frames_before_info": skipped, "sequence_gaps": stats.sequence_gaps,
+        "rejected": stats.errors, "truncated_tail_bytes": reader.truncated_tail_bytes,
+    }
+    writer.finish(summary)
+    return summary
