@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import threading
 import tty
 from typing import List, Set, Tuple
 
@@ -174,3 +175,123 @@ def wait_until(condition, timeout: float = 10.0) -> bool:
             return True
         time.sleep(0.005)
     return condition()
+
+
+# ---------------------------------------------------------------------------------------------
+# a fake plant (for the emulator's tests only; the product's plant is the C++ sim area)
+
+from psdtrace.hardware.emulator import DeviceEmulator, EmulatorOptions, FdTransport, Plant, PtyEndpoint  # noqa: E402
+from psdtrace.hardware.link import SerialLink  # noqa: E402
+
+CONTROL_RATE = 200.0  # Hz: slow enough for a loaded test machine, the logic is the same
+
+
+class RecordingPlant(Plant):
+    """Integrates the joint rates into encoder counts; force ADC from ``force(step)``; records
+    every step's rates."""
+
+    def __init__(self, force=lambda step: 0):
+        self.rates = []
+        self.leds = []
+        self.force = force
+        self.counts = np.zeros(3)
+
+    def info(self):
+        return p.Info(device_id="fake-plant", firmware_version="test", encoder_counts_per_revolution=[1000, 1000, 1000],
+                      force_channel_count=2, psd_samples_per_telemetry=4, control_rate=CONTROL_RATE, psd_sample_rate=800.0)
+
+    def step(self, joint_rate_commands):
+        self.rates.append(np.array(joint_rate_commands, np.float32))
+        self.counts += np.asarray(joint_rate_commands, float) / CONTROL_RATE * 1000 / (2 * np.pi)
+        step = len(self.rates) - 1
+        return p.Telemetry(device_time_us=int(step * 1e6 / CONTROL_RATE), encoder_counts=self.counts.astype(np.int32),
+                           force_adc=[self.force(step), -self.force(step)], psd=np.full((4, 4), step % 100, np.int16))
+
+    def set_led_enable_mask(self, mask):
+        self.leds.append(mask)
+
+
+class Running:
+    """An emulator serving ``plant`` on a pty in a thread, and a SerialLink to it."""
+
+    def __init__(self, plant, link_options=None, **options):
+        link_options = link_options or {}
+        self.endpoint = PtyEndpoint()
+        self.emulator = DeviceEmulator(plant, FdTransport(self.endpoint.master_fd), EmulatorOptions(**options))
+        self.thread = threading.Thread(target=self.emulator.serve, daemon=True)
+        self.thread.start()
+        self.link = SerialLink(self.endpoint.path, **link_options)
+
+    def stop(self):
+        self.link.close()
+        self.emulator.stop()
+        self.thread.join(5.0)
+        self.endpoint.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
+
+
+
+
+class FaultyRelay:
+    """A noisy cable: relays bytes between the device pty at ``upstream_path`` and a new pty for
+    the host (``path``), flipping, dropping and inserting bytes at ``rate`` per byte each, both
+    ways, once ``enabled``."""
+
+    def __init__(self, upstream_path: str, rate: float, seed: int = 0):
+        import termios
+
+        self.rate = rate
+        self.enabled = False
+        self.faults = 0
+        self.rng = np.random.default_rng(seed)
+        self.upstream = os.open(upstream_path, os.O_RDWR | os.O_NOCTTY)
+        tty.setraw(self.upstream, termios.TCSANOW)
+        self.host = Pty()
+        self.path = self.host.path
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._loop, daemon=True)
+        self._thread.start()
+
+    def _corrupt(self, data: bytes) -> bytes:
+        if not self.enabled:
+            return data
+        out = bytearray()
+        u = self.rng.random((len(data), 3))
+        for byte, (flip, drop, insert) in zip(data, u):
+            if insert < self.rate:
+                out += bytes(self.rng.integers(0, 256, int(self.rng.integers(1, 6)), dtype=np.uint8))
+                self.faults += 1
+            if drop < self.rate:
+                self.faults += 1
+                continue
+            if flip < self.rate:
+                byte ^= int(self.rng.integers(1, 256))
+                self.faults += 1
+            out.append(byte)
+        return bytes(out)
+
+    def _loop(self):
+        import select
+
+        ends = {self.upstream: self.host.device_fd, self.host.device_fd: self.upstream}
+        while not self._stop.is_set():
+            ready, _, _ = select.select(list(ends), [], [], 0.02)
+            for fd in ready:
+                try:
+                    data = os.read(fd, 65536)
+                    view = memoryview(self._corrupt(data))
+                    while view:
+                        view = view[os.write(ends[fd], view):]
+                except OSError:
+                    pass
+
+    def close(self):
+        self._stop.set()
+        self._thread.join(2.0)
+        os.close(self.upstream)
+        self.host.close()

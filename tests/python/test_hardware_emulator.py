@@ -10,62 +10,11 @@ import numpy as np
 import pytest
 from cobs import cobs
 
-from hardware_helpers import wait_until
+from hardware_helpers import CONTROL_RATE, RecordingPlant, Running, wait_until
 from psdtrace.hardware import protocol as p
-from psdtrace.hardware.emulator import DeviceEmulator, EmulatorOptions, FdTransport, Plant, PtyEndpoint, serve_pty
+from psdtrace.hardware.emulator import EmulatorOptions, serve_pty
 from psdtrace.hardware.link import DeviceError, SerialLink
 from psdtrace.hardware.protocol import TelemetryStatus
-
-CONTROL_RATE = 200.0  # Hz: slow enough for a loaded test machine, the logic is the same
-
-
-class RecordingPlant(Plant):
-    """Integrates the joint rates into encoder counts; force ADC from ``force(step)``; records
-    every step's rates."""
-
-    def __init__(self, force=lambda step: 0):
-        self.rates = []
-        self.leds = []
-        self.force = force
-        self.counts = np.zeros(3)
-
-    def info(self):
-        return p.Info(device_id="fake-plant", firmware_version="test", encoder_counts_per_revolution=[1000, 1000, 1000],
-                      force_channel_count=2, psd_samples_per_telemetry=4, control_rate=CONTROL_RATE, psd_sample_rate=800.0)
-
-    def step(self, joint_rate_commands):
-        self.rates.append(np.array(joint_rate_commands, np.float32))
-        self.counts += np.asarray(joint_rate_commands, float) / CONTROL_RATE * 1000 / (2 * np.pi)
-        step = len(self.rates) - 1
-        return p.Telemetry(device_time_us=int(step * 1e6 / CONTROL_RATE), encoder_counts=self.counts.astype(np.int32),
-                           force_adc=[self.force(step), -self.force(step)], psd=np.full((4, 4), step % 100, np.int16))
-
-    def set_led_enable_mask(self, mask):
-        self.leds.append(mask)
-
-
-class Running:
-    """An emulator serving ``plant`` on a pty in a thread, and a SerialLink to it."""
-
-    def __init__(self, plant, **options):
-        self.endpoint = PtyEndpoint()
-        self.emulator = DeviceEmulator(plant, FdTransport(self.endpoint.master_fd), EmulatorOptions(**options))
-        self.thread = threading.Thread(target=self.emulator.serve, daemon=True)
-        self.thread.start()
-        self.link = SerialLink(self.endpoint.path)
-
-    def stop(self):
-        self.link.close()
-        self.emulator.stop()
-        self.thread.join(5.0)
-        self.endpoint.close()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.stop()
-
 
 def next_message(link, kind, timeout=10.0):
     return link.expect(kind, timeout).message

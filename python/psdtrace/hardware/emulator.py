@@ -156,6 +156,7 @@ class DeviceEmulator:
         self.missed_periods = 0
         self.last_command_step: Optional[int] = None  # index of the plant step that first applied the last command
         self.overruns = 0
+        self.max_lateness = 0.0  # [s] the latest a tick ran after its deadline
         self.telemetry_dropped = 0
         self.commands_received = 0
         self.rejected_commands = 0
@@ -263,6 +264,7 @@ class DeviceEmulator:
                 if self.transport.wait_readable(min(remaining, 0.05)):
                     self._read_input()
             self._read_input()
+            self.max_lateness = max(self.max_lateness, time.monotonic() - deadline)
             self.tick()
             deadline += self.period
             if time.monotonic() - deadline > self.period:  # more than a period late: do not burst
