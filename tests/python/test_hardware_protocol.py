@@ -233,8 +233,9 @@ def test_fuzz_valid_crc_frames_with_random_payloads_never_raise(kind, version, p
     decoder = p.FrameDecoder()
     frames = decoder.feed(cobs.encode(p.frame_bytes(kind, sequence, payload, version)) + b"\x00")
     assert len(frames) + decoder.stats.errors == 1
-    if frames:  # whatever parsed must re-encode to the same bytes
-        assert p.encode(frames[0].message, sequence) == frames[0].wire
+    if frames:  # whatever parsed survives a round trip (reserved bytes are ignored, so re-encoding may differ there)
+        again = p.decode(p.encode(frames[0].message, sequence))
+        assert len(again) == 1 and again[0].message == frames[0].message
 
 
 @settings(max_examples=150, deadline=None)

@@ -43,7 +43,9 @@ def test_a_finished_session_stops_the_device_and_logs_every_frame(tmp_path):
         assert result.reason == StopReason.FINISHED and result.stop_confirmed, result
         assert result.commands_sent == 30 and result.telemetry_frames == 31 and result.info == plant.info()
         assert not run.emulator.motors_enabled and not run.emulator.session
-    assert sum(np.array_equal(r, COMMAND) for r in plant.rates) >= 29
+        assert run.emulator.commands_received == 30  # all before the stop: the wire keeps the order
+    moving = [r for r in plant.rates if np.any(r)]
+    assert moving and all(np.array_equal(r, COMMAND) for r in moving)
     logged = [f.message for f in PsdLogReader(path)]
     assert logged[0] == plant.info()
     telemetry = [m for m in logged if isinstance(m, p.Telemetry)]

@@ -202,8 +202,8 @@ class DeviceEmulator:
         elif isinstance(message, p.Heartbeat):
             self._fresh_command = True
         elif isinstance(message, p.Stop):
+            self.session = False  # before the confirmation goes out
             self._stop_motors(TelemetryStatus.HOST_STOPPED, p.StopReason.HOST_REQUEST)
-            self.session = False
 
     def _read_input(self) -> None:
         data = self.transport.read()
