@@ -153,3 +153,35 @@ def test_bad_emulator_options_name_the_field():
         EmulatorOptions(watchdog_periods=0)
     with pytest.raises(ValueError, match="force_limit_adc must be >= 0"):
         EmulatorOptions(force_limit_adc=-1)
+
+
+def test_the_emulator_serves_a_serial_port_too():
+    """``--port DEV``: the emulator on a pyserial port (a pty slave here); the host end is the
+    pty master, read raw."""
+    import os
+    import select
+
+    import serial
+
+    from hardware_helpers import Pty
+    from psdtrace.hardware.emulator import DeviceEmulator, SerialTransport
+
+    with Pty() as pair:
+        port = serial.Serial(pair.path, timeout=0)
+        emulator = DeviceEmulator(RecordingPlant(), SerialTransport(port))
+        thread = threading.Thread(target=emulator.serve, daemon=True)
+        thread.start()
+        try:
+            os.write(pair.device_fd, p.encode(p.Hello("raw host"), 0) + p.encode(p.Command([0.1, 0.2, 0.3]), 1))
+            decoder, frames = p.FrameDecoder(), []
+            while sum(isinstance(f.message, p.Telemetry) for f in frames) < 5:
+                ready, _, _ = select.select([pair.device_fd], [], [], 10.0)
+                assert ready, "the emulator on a serial port sent nothing"
+                frames += decoder.feed(os.read(pair.device_fd, 65536))
+        finally:
+            emulator.stop()
+            thread.join(5.0)
+            port.close()
+    assert frames[0].message == RecordingPlant().info()
+    assert any(f.message.status & TelemetryStatus.MOTORS_ENABLED for f in frames[1:] if isinstance(f.message, p.Telemetry))
+    assert decoder.stats.errors == 0 and emulator.commands_received == 1
