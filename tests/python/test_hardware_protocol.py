@@ -323,3 +323,26 @@ def test_golden_file_is_what_the_generator_writes():
 
 if __name__ == "__main__":  # rewrite the golden file (only when the protocol version changes)
     GOLDEN.write_text(json.dumps(golden_entries(), indent=1) + "\n", encoding="utf-8")
+
+
+def test_the_byte_examples_in_docs_protocol_md_are_golden_vectors():
+    import re
+
+    text = (Path(__file__).resolve().parents[2] / "docs" / "protocol.md").read_text(encoding="utf-8")
+    golden = json.loads(GOLDEN.read_text(encoding="utf-8"))
+    valid = {bytes.fromhex(e["wire_hex"]) for e in golden["valid"]}
+    invalid = {bytes.fromhex(e["wire_hex"]) for e in golden["invalid"]}
+    examples = []
+    for block in re.findall(r"```\n(.*?)```", text, flags=re.S):
+        lines = block.splitlines()
+        for i, line in enumerate(lines):
+            if re.fullmatch(r"wire\s+[0-9a-f ]+", line):
+                hex_text = line[4:]
+                for more in lines[i + 1:]:
+                    if not re.fullmatch(r"\s+[0-9a-f ]+", more):
+                        break
+                    hex_text += more
+                examples.append(bytes.fromhex(hex_text))
+    assert len(examples) == 4 and all(example in valid for example in examples)
+    rejected = [bytes.fromhex(h) for h in re.findall(r"^\| `([0-9a-f ]+)` \|", text, flags=re.M)]
+    assert len(rejected) == 4 and all(example in invalid for example in rejected)
