@@ -156,21 +156,19 @@ def test_bad_emulator_options_name_the_field():
 
 
 def test_the_emulator_serves_a_serial_port_too():
-    """``--port DEV``: the emulator on a pyserial port (a pty slave here); the host end is the
-    pty master, read raw."""
+    """``--port DEV``: serve_port on a serial port (a pty slave here); the host end is the pty
+    master, read raw."""
     import os
     import select
 
-    import serial
-
     from hardware_helpers import Pty
-    from psdtrace.hardware.emulator import DeviceEmulator, SerialTransport
+    from psdtrace.hardware.emulator import serve_port
 
+    emulators = []
     with Pty() as pair:
-        port = serial.Serial(pair.path, timeout=0)
-        emulator = DeviceEmulator(RecordingPlant(), SerialTransport(port))
-        thread = threading.Thread(target=emulator.serve, daemon=True)
+        thread = threading.Thread(target=serve_port, args=(RecordingPlant(), pair.path), kwargs=dict(emulators=emulators), daemon=True)
         thread.start()
+        assert wait_until(lambda: emulators, 5.0)
         try:
             os.write(pair.device_fd, p.encode(p.Hello("raw host"), 0) + p.encode(p.Command([0.1, 0.2, 0.3]), 1))
             decoder, frames = p.FrameDecoder(), []
@@ -179,9 +177,17 @@ def test_the_emulator_serves_a_serial_port_too():
                 assert ready, "the emulator on a serial port sent nothing"
                 frames += decoder.feed(os.read(pair.device_fd, 65536))
         finally:
-            emulator.stop()
+            emulators[0].stop()
             thread.join(5.0)
-            port.close()
+    assert not thread.is_alive()
     assert frames[0].message == RecordingPlant().info()
     assert any(f.message.status & TelemetryStatus.MOTORS_ENABLED for f in frames[1:] if isinstance(f.message, p.Telemetry))
-    assert decoder.stats.errors == 0 and emulator.commands_received == 1
+    assert decoder.stats.errors == 0 and emulators[0].commands_received == 1
+
+
+def test_serve_port_on_a_missing_port_is_one_clear_message():
+    from psdtrace.hardware.emulator import serve_port
+    from psdtrace.hardware.link import PortNotFoundError
+
+    with pytest.raises(PortNotFoundError, match="serial port /dev/psdtrace-missing does not exist"):
+        serve_port(RecordingPlant(), "/dev/psdtrace-missing")

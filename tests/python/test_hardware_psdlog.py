@@ -100,8 +100,13 @@ def test_the_link_sink_logs_every_valid_frame_as_it_arrives(tmp_path):
     rng = np.random.default_rng(23)
     messages = [telemetry(rng) for _ in range(50)]
     path = tmp_path / "run.psdlog"
-    with Pty() as pair, PsdLogWriter(path) as log:
-        with DeviceSide(pair.device_fd) as device, SerialLink(pair.path, frame_sink=log.append) as link:
+    sent_path = tmp_path / "run.sent.psdlog"
+    with Pty() as pair, PsdLogWriter(path) as log, PsdLogWriter(sent_path, direction=TO_DEVICE) as sent:
+        with DeviceSide(pair.device_fd) as device, SerialLink(pair.path, frame_sink=log.append, sent_sink=sent.append) as link:
+            commands = [p.Command([0.1 * i, 0.0, 0.0], reference_sequence=i) for i in range(5)]
+            for command in commands:
+                link.send(command)
+            assert [f.message for f in read_psdlog(sent_path)] == commands  # on disk once sent
             for i, message in enumerate(messages):
                 device.send(message)
                 if i == 20:

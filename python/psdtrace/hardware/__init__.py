@@ -2,7 +2,7 @@
 the serial link (``link``), the crash-safe raw log (``psdlog``), the device emulator in front
 of a plant (``emulator``), the host's experiment loop (``session``)."""
 
-from psdtrace.hardware.emulator import DeviceEmulator, EmulatorOptions, Plant, serve_pty
+from psdtrace.hardware.emulator import DeviceEmulator, EmulatorOptions, Plant, serve_port, serve_pty
 from psdtrace.hardware.link import (
     DeviceError,
     LinkError,
@@ -30,7 +30,7 @@ from psdtrace.hardware.psdlog import PsdLogReader, PsdLogWriter, read_psdlog
 from psdtrace.hardware.session import SessionOptions, SessionResult, run_session
 
 __all__ = [
-    "PROTOCOL_VERSION", "Command", "DeviceEmulator", "DeviceError", "EmulatorOptions", "Plant", "serve_pty", "Error", "Frame", "FrameDecoder", "Heartbeat",
+    "PROTOCOL_VERSION", "Command", "DeviceEmulator", "DeviceError", "EmulatorOptions", "Plant", "serve_port", "serve_pty", "Error", "Frame", "FrameDecoder", "Heartbeat",
     "Hello", "Info", "LinkError", "LinkLost", "LinkTimeout", "PortNotFoundError",
     "ProtocolMismatchError", "PsdLogReader", "PsdLogWriter", "SerialLink", "Stop", "Telemetry",
     "decode", "encode", "read_psdlog", "SessionOptions", "SessionResult", "run_session",

@@ -311,3 +311,21 @@ def serve_pty(plant: Plant, options: Optional[EmulatorOptions] = None, out: Text
             pass
     finally:
         endpoint.close()
+
+
+def serve_port(plant: Plant, port: str, options: Optional[EmulatorOptions] = None, baudrate: int = 1_000_000,
+               emulators: Optional[List[DeviceEmulator]] = None) -> None:
+    """``psdtrace emulate --port DEV``: serve ``plant`` on a serial port until interrupted."""
+    from psdtrace.hardware.link import open_serial
+
+    serial_port = open_serial(port, baudrate=baudrate, timeout=0)
+    try:
+        emulator = DeviceEmulator(plant, SerialTransport(serial_port), options)
+        if emulators is not None:
+            emulators.append(emulator)
+        try:
+            emulator.serve()
+        except KeyboardInterrupt:
+            pass
+    finally:
+        serial_port.close()

@@ -85,7 +85,9 @@ class SerialLink:
 
     ``port`` is a device path (``/dev/ttyACM0``, ``/dev/pts/3``) or an already open
     ``serial.Serial``-like object (``read``, ``write``, ``in_waiting``, ``close``); ``frame_sink``
-    is called from the reader thread with the wire bytes of each valid frame, in arrival order.
+    is called from the reader thread with the wire bytes of each valid frame, in arrival order;
+    ``sent_sink`` with the wire bytes of each frame sent, after it was written (a second
+    ``.psdlog`` opened with ``direction=TO_DEVICE`` records the commands).
     """
 
     def __init__(
@@ -98,6 +100,7 @@ class SerialLink:
         read_timeout: float = 0.02,
         max_read: int = 65536,
         frame_sink: Optional[Callable[[bytes], None]] = None,
+        sent_sink: Optional[Callable[[bytes], None]] = None,
     ):
         if overflow not in OVERFLOW_POLICIES:
             raise ValueError(f"overflow must be one of {OVERFLOW_POLICIES} (got {overflow!r})")
@@ -109,6 +112,7 @@ class SerialLink:
         self.overflow = overflow
         self.max_read = int(max_read)
         self.frame_sink = frame_sink
+        self.sent_sink = sent_sink
         if isinstance(port, str):
             self.port_name = port
             self._serial = open_serial(port, baudrate, read_timeout)
@@ -212,6 +216,11 @@ class SerialLink:
             self._send_sequence = (sequence + 1) & 0xFFFFFFFF
             self.frames_sent += 1
             self.bytes_sent += len(wire)
+            if self.sent_sink is not None:
+                try:
+                    self.sent_sink(wire)
+                except Exception:
+                    self.sink_errors += 1
         return sequence
 
     def receive(self, timeout: Optional[float] = None) -> Optional[Frame]:
