@@ -22,11 +22,12 @@ def sample_messages(rng: np.random.Generator) -> List[p._Message]:
             force_channel_count=2, psd_channel_count=4, led_slot_count=2,
             psd_format=p.PsdFormat.RAW_INT16, psd_adc_bits=16, force_adc_bits=24,
             psd_samples_per_telemetry=10, control_rate=1000.0, psd_sample_rate=float(rng.uniform(1e3, 1e6)),
+            psd_samples_per_slot=int(rng.integers(1, 10000)), led_modulation_frequency=float(rng.uniform(0, 1e5)),
         ),
         p.Telemetry(
             device_time_us=int(rng.integers(0, 2**62)), encoder_counts=rng.integers(-2**31, 2**31, 3, dtype=np.int32),
             force_adc=rng.integers(-2**23, 2**23, 2, dtype=np.int32), psd=rng.integers(-2**15, 2**15, (10, 4), dtype=np.int16),
-            led_slot=int(rng.integers(2)), status=int(rng.integers(16)),
+            led_slot=int(rng.integers(2)), status=int(rng.integers(16)), psd_first_sample=int(rng.integers(0, 2**63)),
         ),
         p.Telemetry(
             device_time_us=int(rng.integers(0, 2**62)), encoder_counts=rng.integers(-2**31, 2**31, 3, dtype=np.int32),

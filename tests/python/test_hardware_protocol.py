@@ -64,8 +64,9 @@ def test_telemetry_layout_matches_the_spec_written_independently():
     message = p.Telemetry(
         device_time_us=0x0102030405060708, encoder_counts=[1, -2, 3], force_adc=[-8388608, 8388607],
         psd=np.array([[1, -1, 32767, -32768], [0, 256, 512, 1024]], np.int16), led_slot=1, status=5,
+        psd_first_sample=2**40 + 7,
     )
-    payload = struct.pack("<QBBBBHBB", 0x0102030405060708, 3, 2, 0, 1, 2, 5, 4)
+    payload = struct.pack("<QQBBBBHBB", 0x0102030405060708, 2**40 + 7, 3, 2, 0, 1, 2, 5, 4)
     payload += struct.pack("<3i", 1, -2, 3) + struct.pack("<2i", -8388608, 8388607)
     payload += struct.pack("<8h", 1, -1, 32767, -32768, 0, 256, 512, 1024)
     assert p.encode(message, 0xDEADBEEF) == reference_frame(1, 0x03, 0xDEADBEEF, payload)
@@ -81,8 +82,9 @@ def test_command_info_and_small_layouts_match_the_spec():
     assert p.encode(p.Hello("ab"), 4) == reference_frame(1, 0x01, 4, b"\x02ab")
     info = p.Info(device_id="dev", firmware_version="fw", encoder_counts_per_revolution=[2000, 4096],
                   force_channel_count=2, psd_channel_count=4, led_slot_count=3, psd_format=p.PsdFormat.AMPLITUDE_FLOAT32,
-                  psd_adc_bits=12, force_adc_bits=24, psd_samples_per_telemetry=100, control_rate=1000.0, psd_sample_rate=1e5)
-    payload = struct.pack("<8BHHdd", 2, 2, 4, 3, 1, 12, 24, 0, 100, 0, 1000.0, 1e5) + struct.pack("<2I", 2000, 4096)
+                  psd_adc_bits=12, force_adc_bits=24, psd_samples_per_telemetry=100, control_rate=1000.0, psd_sample_rate=1e5,
+                  psd_samples_per_slot=250, led_modulation_frequency=1e4)
+    payload = struct.pack("<8BHHIddd", 2, 2, 4, 3, 1, 12, 24, 0, 100, 0, 250, 1000.0, 1e5, 1e4) + struct.pack("<2I", 2000, 4096)
     payload += b"\x03dev\x02fw"
     assert p.encode(info, 0) == reference_frame(1, 0x02, 0, payload)
 
@@ -285,13 +287,13 @@ def golden_entries():
                              "encoder_counts_per_revolution": [2000, 2000, 2000], "force_channel_count": 2,
                              "psd_channel_count": 4, "led_slot_count": 1, "psd_format": 0, "psd_adc_bits": 16,
                              "force_adc_bits": 24, "psd_samples_per_telemetry": 2, "control_rate": 1000.0,
-                             "psd_sample_rate": 2000.0}),
+                             "psd_sample_rate": 2000.0, "psd_samples_per_slot": 0, "led_modulation_frequency": 0.0}),
         ("telemetry_raw", "telemetry", 1, {"device_time_us": 1000000, "encoder_counts": [0, -1234, 56789],
                                            "force_adc": [-8388608, 8388607], "psd": psd_raw, "psd_dtype": "int16",
-                                           "led_slot": 0, "status": 1}),
+                                           "led_slot": 0, "status": 1, "psd_first_sample": 2000}),
         ("telemetry_amplitudes", "telemetry", 2, {"device_time_us": 1001000, "encoder_counts": [1, -1233, 56790],
                                                   "force_adc": [100, -100], "psd": [[0.5, 0.25, -1.0, 2.0]],
-                                                  "psd_dtype": "float32", "led_slot": 1, "status": 1}),
+                                                  "psd_dtype": "float32", "led_slot": 1, "status": 1, "psd_first_sample": 3}),
         ("command", "command", 1, {"joint_velocity": [0.0, -0.5, 1.25], "led_enable_mask": 1, "reference_sequence": 1}),
         ("stop_force_limit", "stop", 3, {"reason": 2}),
         ("heartbeat", "heartbeat", 4, {"sender_time_us": 123456789}),

@@ -148,7 +148,9 @@ class Info(_Message):
     force_adc_bits: int = 24  #: resolution of the force-bridge ADC [bits]
     psd_samples_per_telemetry: int = 0  #: PSD rows per telemetry frame (nominal)
     control_rate: float = 1000.0  #: telemetry / command rate [Hz]
-    psd_sample_rate: float = 0.0  #: electrode sample rate [Hz]
+    psd_sample_rate: float = 0.0  #: raw electrode sample rate [Hz]
+    psd_samples_per_slot: int = 0  #: raw samples per LED slot (LEDs lit one after the other); 0: one LED, always lit
+    led_modulation_frequency: float = 0.0  #: LED modulation [Hz]; 0: unmodulated
     TYPE: ClassVar[MessageType] = MessageType.INFO
 
     def __post_init__(self):
@@ -164,17 +166,21 @@ class Info(_Message):
 class Telemetry(_Message):
     """Device -> host, once per control period.
 
-    ``psd`` holds raw electrode ADC samples (``int16``) or demodulated amplitudes (``float32``),
-    shape ``(n, channels)``, all taken while LED slot ``led_slot`` was lit. Decoded arrays are
-    read-only views into the frame bytes.
+    ``psd`` holds raw electrode ADC samples (``int16``) or demodulated amplitudes (``float32``,
+    one row per LED slot), shape ``(n, channels)``. ``psd_first_sample`` numbers its first row
+    in the device's count since the session started (raw: the raw sample index; amplitudes: the
+    LED slot index), so the host places rows on the LED schedule and sees lost samples;
+    ``led_slot`` is the LED lit for the first row. Decoded arrays are read-only views into the
+    frame bytes.
     """
 
-    device_time_us: int  #: device clock at the start of the period [µs]
+    device_time_us: int  #: device clock at the end of the control period this frame covers [µs]
     encoder_counts: np.ndarray  #: int32 per joint [counts]
     force_adc: np.ndarray  #: int32 per force channel [ADC counts]
     psd: np.ndarray  #: (n, channels) int16 or float32
-    led_slot: int = 0
+    led_slot: int = 0  #: LED slot of the first PSD row
     status: int = 0  #: TelemetryStatus bits
+    psd_first_sample: int = 0  #: index of the first PSD row (raw sample or LED slot count)
     TYPE: ClassVar[MessageType] = MessageType.TELEMETRY
 
     def __post_init__(self):
@@ -261,8 +267,8 @@ class _LengthError(Exception):
 # ---------------------------------------------------------------------------------------------
 # payload layouts
 
-_INFO_FIXED = struct.Struct("<BBBBBBBBHHdd")  # 28 bytes
-_TELEMETRY_FIXED = struct.Struct("<QBBBBHBB")  # 16 bytes
+_INFO_FIXED = struct.Struct("<BBBBBBBBHHIddd")  # 40 bytes
+_TELEMETRY_FIXED = struct.Struct("<QQBBBBHBB")  # 24 bytes
 _COMMAND_FIXED = struct.Struct("<IBBH")  # 8 bytes
 _STOP = struct.Struct("<B3x")  # 4 bytes
 _HEARTBEAT = struct.Struct("<Q")  # 8 bytes
@@ -308,8 +314,10 @@ def _pack_info(message: Info) -> bytes:
         0,
         _count("psd_samples_per_telemetry", message.psd_samples_per_telemetry, 0xFFFF),
         0,
+        _count("psd_samples_per_slot", message.psd_samples_per_slot, 2**32 - 1),
         float(message.control_rate),
         float(message.psd_sample_rate),
+        float(message.led_modulation_frequency),
     )
     counts = message.encoder_counts_per_revolution.astype("<u4").tobytes()
     return fixed + counts + bytes([len(device_id)]) + device_id + bytes([len(firmware)]) + firmware
@@ -319,7 +327,7 @@ def _unpack_info(payload: bytes) -> Info:
     if len(payload) < _INFO_FIXED.size:
         raise _LengthError
     (joints, forces, psd_channels, slots, psd_format, psd_bits, force_bits, _,
-     samples, _, control_rate, psd_rate) = _INFO_FIXED.unpack_from(payload, 0)
+     samples, _, per_slot, control_rate, psd_rate, modulation) = _INFO_FIXED.unpack_from(payload, 0)
     offset = _INFO_FIXED.size
     counts = np.frombuffer(payload, dtype="<u4", count=joints, offset=offset) if joints else np.zeros(0, np.uint32)
     offset += 4 * joints
@@ -340,6 +348,7 @@ def _unpack_info(payload: bytes) -> Info:
         force_channel_count=forces, psd_channel_count=psd_channels, led_slot_count=slots,
         psd_format=psd_format, psd_adc_bits=psd_bits, force_adc_bits=force_bits,
         psd_samples_per_telemetry=samples, control_rate=control_rate, psd_sample_rate=psd_rate,
+        psd_samples_per_slot=per_slot, led_modulation_frequency=modulation,
     )
 
 
@@ -347,6 +356,7 @@ def _pack_telemetry(message: Telemetry) -> bytes:
     psd = message.psd
     fixed = _TELEMETRY_FIXED.pack(
         _count("device_time_us", message.device_time_us, 2**64 - 1),
+        _count("psd_first_sample", message.psd_first_sample, 2**64 - 1),
         _count("joint_count", message.encoder_counts.shape[0], 255),
         _count("force_channel_count", message.force_adc.shape[0], 255),
         int(message.psd_format),
@@ -366,7 +376,7 @@ def _pack_telemetry(message: Telemetry) -> bytes:
 def _unpack_telemetry(payload: bytes) -> Telemetry:
     if len(payload) < _TELEMETRY_FIXED.size:
         raise _LengthError
-    time_us, joints, forces, psd_format, slot, samples, status, channels = _TELEMETRY_FIXED.unpack_from(payload, 0)
+    time_us, first, joints, forces, psd_format, slot, samples, status, channels = _TELEMETRY_FIXED.unpack_from(payload, 0)
     try:
         dtype = PSD_DTYPES[PsdFormat(psd_format)]
     except ValueError:
@@ -379,7 +389,8 @@ def _unpack_telemetry(payload: bytes) -> Telemetry:
     force = np.frombuffer(payload, dtype="<i4", count=forces, offset=offset)
     offset += 4 * forces
     psd = np.frombuffer(payload, dtype=dtype, count=samples * channels, offset=offset).reshape(samples, channels)
-    return Telemetry(device_time_us=time_us, encoder_counts=encoders, force_adc=force, psd=psd, led_slot=slot, status=status)
+    return Telemetry(device_time_us=time_us, encoder_counts=encoders, force_adc=force, psd=psd, led_slot=slot,
+                     status=status, psd_first_sample=first)
 
 
 def _pack_command(message: Command) -> bytes:
