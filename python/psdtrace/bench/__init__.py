@@ -8,11 +8,17 @@ import json
 import os
 from typing import Callable, Dict
 
+from psdtrace.bench import metrics as metrics_bench
+from psdtrace.bench import psd_chain
+from psdtrace.bench import backlash
 from psdtrace.bench import serial
 
 
 # name on the command line -> (JSON key, function(quick) -> dict)
 BENCHMARKS: Dict[str, tuple[str, Callable[[bool], dict]]] = {
+    "psd": ("psd_chain", psd_chain.run),
+    "backlash": ("backlash", backlash.run),
+    "metrics": ("metrics", metrics_bench.run),
     "serial": ("serial", serial.run),
 }
 
