@@ -30,6 +30,12 @@ def _simulate(args: argparse.Namespace) -> int:
     return simulate.run_cli(args)
 
 
+def _emulate(args: argparse.Namespace) -> int:
+    from psdtrace.hardware import emulator
+
+    return emulator.run_cli(args)
+
+
 def _bench(args: argparse.Namespace) -> int:
     from psdtrace import bench
 
@@ -65,6 +71,16 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("config", metavar="CONFIG.toml", help="run configuration (see the README)")
     sim.add_argument("--output", required=True, metavar="RUN.h5", help="recording to write")
     sim.set_defaults(handler=_simulate)
+
+    emulate = commands.add_parser("emulate", help="serve the simulated plant over a pty or a serial port, as a device")
+    emulate.add_argument("config", nargs="?", metavar="CONFIG.toml", help="run configuration (default: the defaults)")
+    where = emulate.add_mutually_exclusive_group()
+    where.add_argument("--pty", action="store_true", help="serve a new pty; its path is the first output line (default)")
+    where.add_argument("--port", metavar="DEV", help="serve this serial port instead")
+    emulate.add_argument("--force-limit", type=float, metavar="N", help="device force hard limit [N] (default: 90%% of the sensor range)")
+    emulate.add_argument("--watchdog-periods", type=int, default=2, metavar="K",
+                         help="stop the motors after K control periods without a command (default: %(default)s)")
+    emulate.set_defaults(handler=_emulate)
 
     from psdtrace.bench import BENCHMARKS
 

@@ -314,11 +314,14 @@ def serve_pty(plant: Plant, options: Optional[EmulatorOptions] = None, out: Text
 
 
 def serve_port(plant: Plant, port: str, options: Optional[EmulatorOptions] = None, baudrate: int = 1_000_000,
-               emulators: Optional[List[DeviceEmulator]] = None) -> None:
-    """``psdtrace emulate --port DEV``: serve ``plant`` on a serial port until interrupted."""
+               emulators: Optional[List[DeviceEmulator]] = None, out: Optional[TextIO] = None) -> None:
+    """``psdtrace emulate --port DEV``: serve ``plant`` on a serial port until interrupted
+    (``out``, if given, gets a line once the port is open)."""
     from psdtrace.hardware.link import open_serial
 
     serial_port = open_serial(port, baudrate=baudrate, timeout=0)
+    if out is not None:
+        print(f"serving {port}", file=out, flush=True)
     try:
         emulator = DeviceEmulator(plant, SerialTransport(serial_port), options)
         if emulators is not None:
@@ -329,3 +332,27 @@ def serve_port(plant: Plant, port: str, options: Optional[EmulatorOptions] = Non
             pass
     finally:
         serial_port.close()
+
+
+def run_cli(args) -> int:
+    """``psdtrace emulate [--pty | --port DEV] [CONFIG.toml]``: the simulated plant of the config
+    behind the protocol, until interrupted. With ``--pty`` (the default) the first output line is
+    the pty path for the host to open."""
+    from psdtrace.hardware.link import LinkError
+    from psdtrace.hardware.sim_plant import SimulatedPlant
+
+    plant = SimulatedPlant(args.config)
+    sensor = plant.config.plant.force_sensor
+    lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)  # [N per count]
+    limit_newtons = args.force_limit if args.force_limit is not None else 0.9 * sensor.full_scale
+    if not limit_newtons > 0:
+        raise ValueError(f"--force-limit must be > 0 N (got {limit_newtons:g})")
+    options = EmulatorOptions(watchdog_periods=args.watchdog_periods, force_limit_adc=int(limit_newtons / lsb))
+    try:
+        if args.port:
+            serve_port(plant, args.port, options, out=sys.stderr)
+        else:
+            serve_pty(plant, options)
+    except LinkError as error:
+        raise ValueError(str(error)) from None
+    return 0
