@@ -80,6 +80,7 @@ def build_parser() -> argparse.ArgumentParser:
     emulate.add_argument("--force-limit", type=float, metavar="N", help="device force hard limit [N] (default: 90%% of the sensor range)")
     emulate.add_argument("--watchdog-periods", type=int, default=2, metavar="K",
                          help="stop the motors after K control periods without a command (default: %(default)s)")
+    emulate.add_argument("--realtime", action="store_true", help="serve under SCHED_FIFO when permitted (steadier periods)")
     emulate.set_defaults(handler=_emulate)
 
     from psdtrace.bench import BENCHMARKS

@@ -19,8 +19,11 @@ USB serial port, logs every frame to a ``.psdlog`` (the real path) and consumes 
   ``latency_ms`` is measured by the device: telemetry sent -> its command back. Both sides run
   under ``SCHED_FIFO`` when the process may (``scheduling`` says which;
   :mod:`psdtrace.hardware.realtime`); ``jitter_ms_default_scheduling`` is the same loop under
-  the ordinary scheduler. (Until the plant emulator exists the device is this simple
-  responder, not the simulated plant.)
+  the ordinary scheduler. The device here is a simple responder process (telemetry of 10 PSD
+  rows), so the figure is the link's and the loop's, not the plant's.
+* ``jitter_ms_emulator``: the same loop against ``psdtrace emulate --pty --realtime`` (the
+  simulated plant of the default config in its own process, paced by the emulator's own clock),
+  the host answering each telemetry frame with a zero command.
 * ``decode_mb_per_s``: the :class:`FrameDecoder` alone on an in-memory stream (no pty, no thread).
 """
 
@@ -247,6 +250,49 @@ def _control(ticks: int, period: float, rows: int, realtime: bool) -> dict:
             "unanswered": result["unanswered"], "errors": stats["errors"] + result["decoder_errors"]}
 
 
+def _control_emulator(ticks: int, realtime: bool) -> dict:
+    """The same 1 kHz loop against ``psdtrace emulate --pty`` (the simulated plant of the default
+    config, in its own process), answering each telemetry frame with a zero command."""
+    import signal
+
+    from psdtrace.hardware.link import SerialLink
+    from psdtrace.hardware.realtime import realtime_scheduling
+
+    process = subprocess.Popen([sys.executable, "-m", "psdtrace", "emulate", "--pty", *(["--realtime"] if realtime else [])],
+                               stdout=subprocess.PIPE, text=True)
+    sends = []
+    try:
+        path = process.stdout.readline().strip()
+        if not path.startswith("/dev/"):
+            raise RuntimeError(f"bench serial: psdtrace emulate did not print a pty path (got {path!r})")
+        with realtime_scheduling(50) if realtime else contextlib.nullcontext(False) as granted, SerialLink(path) as link:
+            info = link.hello(timeout=30.0)
+            command = p.Command(joint_velocity=np.zeros(info.joint_count, np.float32))
+            while len(sends) < ticks + WARMUP_TICKS:
+                frame = link.receive(timeout=5.0)
+                if frame is None:
+                    raise RuntimeError("bench serial: the emulator stopped sending")
+                if isinstance(frame.message, p.Telemetry):
+                    command.reference_sequence = frame.sequence
+                    link.send(command)
+                    sends.append(time.perf_counter())
+            link.send(p.Stop())
+            stats = link.stats()
+    finally:
+        if process.poll() is None:
+            process.send_signal(signal.SIGINT)
+            try:
+                process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+        process.stdout.close()
+    periods = np.diff(np.asarray(sends[WARMUP_TICKS:])) * 1e3
+    return {"jitter_ms": {"p50": float(np.percentile(periods, 50)), "p99": float(np.percentile(periods, 99)),
+                          "max": float(periods.max())},
+            "realtime": bool(granted), "errors": stats["errors"], "gaps": stats["sequence_gaps"]}
+
+
 def _decode_only(rows: int, frames: int) -> float:
     stream = b"".join(p.encode(_telemetry(i % 16, rows), i) for i in range(frames))
     decoder = p.FrameDecoder()
@@ -265,6 +311,7 @@ def run(quick: bool) -> dict:
     paced = _ingest(PACED_SECONDS[level], PACED_BYTES_PER_S / frame_bytes, PSD_ROWS)
     control = _control(JITTER_TICKS[level], 1e-3, 10, realtime=True)
     default = _control(JITTER_TICKS[level], 1e-3, 10, realtime=False)
+    emulated = _control_emulator(JITTER_TICKS[level], realtime=True)
     return {
         "mb_per_s": fast["bytes"] / fast["wall"] / 1e6,
         "frames_per_s": (fast["frames"] - 1) / fast["wall"],
@@ -278,10 +325,11 @@ def run(quick: bool) -> dict:
         "scheduling": "SCHED_FIFO" if control["realtime"] else "SCHED_OTHER",
         "jitter_ms_default_scheduling": default["jitter_ms"],
         "latency_ms_default_scheduling": default["latency_ms"],
+        "jitter_ms_emulator": emulated["jitter_ms"],
         "decode_mb_per_s": _decode_only(PSD_ROWS, 500 if quick else 5000),
         "frame_bytes": frame_bytes,
         "frames_lost": (fast["frames_sent"] - fast["frames"]) + (paced["frames_sent"] - paced["frames"]) + control["unanswered"] + default["unanswered"],
-        "link_errors": fast["errors"] + paced["errors"] + control["errors"] + default["errors"],
+        "link_errors": fast["errors"] + paced["errors"] + control["errors"] + default["errors"] + emulated["errors"],
     }
 
 

@@ -348,11 +348,16 @@ def run_cli(args) -> int:
     if not limit_newtons > 0:
         raise ValueError(f"--force-limit must be > 0 N (got {limit_newtons:g})")
     options = EmulatorOptions(watchdog_periods=args.watchdog_periods, force_limit_adc=int(limit_newtons / lsb))
+    import contextlib
+
+    from psdtrace.hardware.realtime import realtime_scheduling
+
     try:
-        if args.port:
-            serve_port(plant, args.port, options, out=sys.stderr)
-        else:
-            serve_pty(plant, options)
+        with realtime_scheduling(60) if getattr(args, "realtime", False) else contextlib.nullcontext(False):
+            if args.port:
+                serve_port(plant, args.port, options, out=sys.stderr)
+            else:
+                serve_pty(plant, options)
     except LinkError as error:
         raise ValueError(str(error)) from None
     return 0
