@@ -34,7 +34,7 @@ def sample_messages(rng: np.random.Generator) -> List[p._Message]:
             force_adc=rng.integers(-2**23, 2**23, 2, dtype=np.int32), psd=rng.standard_normal((5, 4)).astype(np.float32),
             led_slot=1,
         ),
-        p.Command(joint_velocity=rng.standard_normal(3).astype(np.float32), led_enable_mask=int(rng.integers(4)),
+        p.Command(joint_velocity=rng.standard_normal(3), led_enable_mask=int(rng.integers(4)),
                   reference_sequence=int(rng.integers(2**32))),
         p.Stop(reason=p.StopReason.FORCE_LIMIT),
         p.Heartbeat(sender_time_us=int(rng.integers(0, 2**63))),
@@ -202,7 +202,7 @@ class RecordingPlant(Plant):
                       force_channel_count=2, psd_samples_per_telemetry=4, control_rate=CONTROL_RATE, psd_sample_rate=800.0)
 
     def step(self, joint_rate_commands):
-        self.rates.append(np.array(joint_rate_commands, np.float32))
+        self.rates.append(np.array(joint_rate_commands, np.float64))
         self.counts += np.asarray(joint_rate_commands, float) / CONTROL_RATE * 1000 / (2 * np.pi)
         step = len(self.rates) - 1
         return p.Telemetry(device_time_us=int(step * 1e6 / CONTROL_RATE), encoder_counts=self.counts.astype(np.int32),

@@ -25,7 +25,7 @@ def test_hello_then_telemetry_and_commands_reach_the_plant():
     with Running(plant) as run:
         assert run.link.receive(timeout=0.1) is None  # silent until a host says hello
         assert run.link.hello(timeout=5.0) == plant.info()
-        command = np.array([0.5, -0.25, 1.0], np.float32)
+        command = np.array([0.5, -0.25, 1.0], np.float64)
         times = []
         for _ in range(10):
             frame = run.link.expect(p.Telemetry, 10.0)
@@ -45,7 +45,7 @@ def test_watchdog_stops_the_motors_within_two_control_periods_of_the_last_comman
     plant = RecordingPlant()
     with Running(plant, watchdog_periods=2) as run:
         run.link.hello(timeout=5.0)
-        command = np.array([1.0, 2.0, 3.0], np.float32)
+        command = np.array([1.0, 2.0, 3.0], np.float64)
         for _ in range(20):
             frame = run.link.expect(p.Telemetry, 10.0)
             run.link.send(p.Command(command, reference_sequence=frame.sequence))
@@ -84,7 +84,7 @@ def test_force_hard_limit_stops_the_motors_and_latches_until_a_new_hello():
     plant = RecordingPlant(force=lambda step: 100 * step)
     with Running(plant, force_limit_adc=1000, watchdog_periods=50) as run:
         run.link.hello(timeout=5.0)
-        command = np.array([0.3, 0.3, 0.3], np.float32)
+        command = np.array([0.3, 0.3, 0.3], np.float64)
         stop = None
         for _ in range(40):  # keep commanding, also after the stop: the limit must hold
             frame = run.link.expect((p.Telemetry, p.Stop), 10.0)

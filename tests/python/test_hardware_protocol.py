@@ -74,7 +74,7 @@ def test_telemetry_layout_matches_the_spec_written_independently():
 
 def test_command_info_and_small_layouts_match_the_spec():
     command = p.Command(joint_velocity=[0.5, -0.25, 2.0], led_enable_mask=0x0102, reference_sequence=77)
-    payload = struct.pack("<IBBH3f", 77, 3, 0, 0x0102, 0.5, -0.25, 2.0)
+    payload = struct.pack("<IBBH3d", 77, 3, 0, 0x0102, 0.5, -0.25, 2.0)
     assert p.encode(command, 5) == reference_frame(1, 0x04, 5, payload)
     assert p.encode(p.Stop(p.StopReason.WATCHDOG), 1) == reference_frame(1, 0x05, 1, bytes([4, 0, 0, 0]))
     assert p.encode(p.Heartbeat(42), 2) == reference_frame(1, 0x06, 2, struct.pack("<Q", 42))

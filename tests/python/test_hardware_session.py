@@ -18,7 +18,7 @@ from psdtrace.hardware.session import SessionOptions, run_session
 
 # a loaded test machine stalls the emulator thread for 100+ ms at times: not a lost link here
 SLOW_MACHINE = 5.0
-COMMAND = np.array([0.2, -0.1, 0.05], np.float32)
+COMMAND = np.array([0.2, -0.1, 0.05], np.float64)
 
 
 def constant_controller(frames: int, interrupt_at=None, seen=None):

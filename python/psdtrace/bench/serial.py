@@ -225,7 +225,7 @@ def _control(ticks: int, period: float, rows: int, realtime: bool) -> dict:
     try:
         with realtime_scheduling(50) if realtime else contextlib.nullcontext(False) as granted, SerialLink(device.path) as link:
             device.start()
-            command = p.Command(joint_velocity=np.zeros(3, np.float32), led_enable_mask=1)
+            command = p.Command(joint_velocity=np.zeros(3), led_enable_mask=1)
             while True:
                 frame = link.receive(timeout=10.0)
                 if frame is None:
@@ -267,7 +267,7 @@ def _control_emulator(ticks: int, realtime: bool) -> dict:
             raise RuntimeError(f"bench serial: psdtrace emulate did not print a pty path (got {path!r})")
         with realtime_scheduling(50) if realtime else contextlib.nullcontext(False) as granted, SerialLink(path) as link:
             info = link.hello(timeout=30.0)
-            command = p.Command(joint_velocity=np.zeros(info.joint_count, np.float32))
+            command = p.Command(joint_velocity=np.zeros(info.joint_count))
             while len(sends) < ticks + WARMUP_TICKS:
                 frame = link.receive(timeout=5.0)
                 if frame is None:

@@ -16,7 +16,9 @@ device-side safeties:
 A host ``Stop`` stops the motors, is confirmed with ``Stop(HOST_REQUEST)`` and ends the session
 (no more telemetry until the next hello). Time is counted in control periods (ticks) of the
 emulator's own clock; a tick more than one period late is not made up (``overruns`` counts them),
-so plant time and device time stay one period per tick.
+so plant time and device time stay one period per tick. With ``lockstep`` a period starts only
+when the command answering the previous telemetry has arrived (the clock is not used): a run
+over the link then reproduces the in-process closed loop tick for tick.
 
 The plant is any object with ``info() -> Info`` and ``step(joint_rate_commands) -> Telemetry``
 (optionally ``set_led_enable_mask(mask)``): the C++ simulated plant of the ``sim`` area plugs in
@@ -63,6 +65,10 @@ class EmulatorOptions:
     watchdog_periods: int = 2  #: control periods without a command before the motors stop [periods]
     force_limit_adc: Optional[int] = None  #: |force ADC| above this stops the motors, latched [counts]; None: off
     max_pending_bytes: int = 1 << 16  #: unsent output beyond this: telemetry frames are dropped [bytes]
+    #: Lockstep: the next control period starts when the command answering the last telemetry
+    #: arrives, not on the clock, so a run over the link reproduces the in-process one exactly.
+    lockstep: bool = False
+    lockstep_timeout: float = 1.0  #: lockstep: no answer for this long stops the motors (watchdog) [s]
 
     def __post_init__(self):
         if int(self.watchdog_periods) < 1:
@@ -71,6 +77,8 @@ class EmulatorOptions:
             raise ValueError(f"force_limit_adc must be >= 0 or None (got {self.force_limit_adc})")
         if int(self.max_pending_bytes) < 1:
             raise ValueError(f"max_pending_bytes must be >= 1 (got {self.max_pending_bytes})")
+        if not self.lockstep_timeout > 0:
+            raise ValueError(f"lockstep_timeout must be > 0 s (got {self.lockstep_timeout})")
 
 
 class FdTransport:
@@ -146,8 +154,10 @@ class DeviceEmulator:
         self._stop = threading.Event()
         self._pending = b""
         self._sequence = 0
-        self._rates = np.zeros(self.device_info.joint_count, np.float32)
+        self._rates = np.zeros(self.device_info.joint_count, np.float64)
         self._fresh_command = False
+        self._last_telemetry_sequence: Optional[int] = None  # lockstep: the telemetry awaiting its command
+        self._answered = False  # lockstep: that command arrived
         self.session = False  # a host said hello and has not stopped
         self.motors_enabled = False
         self.status = TelemetryStatus(0)
@@ -185,6 +195,7 @@ class DeviceEmulator:
         message = frame.message
         if isinstance(message, p.Hello):
             self.session = True
+            self._last_telemetry_sequence = None
             self.missed_periods = 0
             self.status &= ~(TelemetryStatus.FORCE_LIMIT_STOPPED | TelemetryStatus.HOST_STOPPED | TelemetryStatus.WATCHDOG_STOPPED)
             self.send(self.device_info)
@@ -194,8 +205,10 @@ class DeviceEmulator:
                 self.send(p.Error(p.ErrorCode.BAD_COMMAND, f"command has {message.joint_velocity.shape[0]} joints, device has {self.device_info.joint_count}"))
                 return
             self.commands_received += 1
-            self._rates = np.array(message.joint_velocity, np.float32)
+            self._rates = np.array(message.joint_velocity, np.float64)
             self._fresh_command = True
+            if message.reference_sequence == self._last_telemetry_sequence:
+                self._answered = True
             setter = getattr(self.plant, "set_led_enable_mask", None)
             if setter is not None:
                 setter(int(message.led_enable_mask))
@@ -250,10 +263,15 @@ class DeviceEmulator:
             if not self.status & TelemetryStatus.FORCE_LIMIT_STOPPED:
                 self._stop_motors(TelemetryStatus.FORCE_LIMIT_STOPPED, p.StopReason.FORCE_LIMIT)
         telemetry.status = int(self.status)
-        self.send(telemetry, droppable=True)
+        self._last_telemetry_sequence = self._sequence
+        self._answered = False
+        self.send(telemetry, droppable=not self.options.lockstep)
 
     def serve(self) -> None:
-        """Run control periods at the plant's control rate until :meth:`stop`."""
+        """Run control periods at the plant's control rate (or in lockstep) until :meth:`stop`."""
+        if self.options.lockstep:
+            self._serve_lockstep()
+            return
         deadline = time.monotonic() + self.period
         while not self._stop.is_set():
             while True:
@@ -270,6 +288,23 @@ class DeviceEmulator:
             if time.monotonic() - deadline > self.period:  # more than a period late: do not burst
                 self.overruns += 1
                 deadline = time.monotonic() + self.period
+
+    def _serve_lockstep(self) -> None:
+        waiting_since = time.monotonic()
+        while not self._stop.is_set():
+            self._flush()
+            if self.transport.wait_readable(0.05):
+                self._read_input()
+            if not self.session:
+                waiting_since = time.monotonic()
+                continue
+            first = self._last_telemetry_sequence is None  # the first period of a session
+            timed_out = time.monotonic() - waiting_since > self.options.lockstep_timeout
+            if first or self._answered or timed_out:
+                if timed_out and not self._answered and self.motors_enabled:
+                    self._stop_motors(TelemetryStatus.WATCHDOG_STOPPED, p.StopReason.WATCHDOG)
+                self.tick()
+                waiting_since = time.monotonic()
 
     def stop(self) -> None:
         self._stop.set()

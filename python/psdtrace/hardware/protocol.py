@@ -206,15 +206,16 @@ class Telemetry(_Message):
 
 @dataclass(eq=False)
 class Command(_Message):
-    """Host -> device: joint-velocity set-points [rad/s] (float32 on the wire) and LED enable bits."""
+    """Host -> device: joint-velocity set-points [rad/s] (float64 on the wire, so a run over the
+    link applies exactly the rates the in-process loop does) and LED enable bits."""
 
-    joint_velocity: np.ndarray  #: float32 per joint [rad/s]
+    joint_velocity: np.ndarray  #: float64 per joint [rad/s]
     led_enable_mask: int = 0  #: bit k lights LED slot k
     reference_sequence: int = 0  #: sequence number of the telemetry this command answers
     TYPE: ClassVar[MessageType] = MessageType.COMMAND
 
     def __post_init__(self):
-        self.joint_velocity = _array("joint_velocity", self.joint_velocity, np.float32, 1)
+        self.joint_velocity = _array("joint_velocity", self.joint_velocity, np.float64, 1)
 
 
 @dataclass(eq=False)
@@ -399,16 +400,16 @@ def _pack_command(message: Command) -> bytes:
         _count("reference_sequence", message.reference_sequence, 2**32 - 1), joints, 0,
         _count("led_enable_mask", message.led_enable_mask, 0xFFFF),
     )
-    return fixed + message.joint_velocity.astype("<f4", copy=False).tobytes()
+    return fixed + message.joint_velocity.astype("<f8", copy=False).tobytes()
 
 
 def _unpack_command(payload: bytes) -> Command:
     if len(payload) < _COMMAND_FIXED.size:
         raise _LengthError
     reference, joints, _, mask = _COMMAND_FIXED.unpack_from(payload, 0)
-    if len(payload) != _COMMAND_FIXED.size + 4 * joints:
+    if len(payload) != _COMMAND_FIXED.size + 8 * joints:
         raise _LengthError
-    velocity = np.frombuffer(payload, dtype="<f4", count=joints, offset=_COMMAND_FIXED.size)
+    velocity = np.frombuffer(payload, dtype="<f8", count=joints, offset=_COMMAND_FIXED.size)
     return Command(joint_velocity=velocity, led_enable_mask=mask, reference_sequence=reference)
 
 
