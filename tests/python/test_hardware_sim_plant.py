@@ -112,3 +112,67 @@ def test_psdtrace_emulate_on_a_missing_port_is_one_line(capsys):
     assert main(["emulate", "--port", "/dev/psdtrace-none"]) == 2
     err = capsys.readouterr().err
     assert err.strip() == "psdtrace: error: serial port /dev/psdtrace-none does not exist"
+
+
+class FollowerOverLink:
+    """The host side of the paper's loop, per telemetry frame, from the same C++ pieces the
+    in-process closed loop uses: encoders -> joint angles -> tip (forward kinematics), force ADC
+    -> force in robot axes, the force follower, joint rates through the Jacobian. A model plant
+    (never stepped) gives the encoder and force conversions of the configured robot."""
+
+    def __init__(self, cfg, start_position):
+        contour = cfg.contour()
+        self.model = _core.Plant(cfg.plant, contour)
+        self.model.reset_at(start_position, np.array([cfg.loop.gap_position_pan, cfg.loop.gap_position_tilt]))
+        self.arm = self.model.arm
+        self.follower = _core.ForceFollower(cfg.follower)
+        self.rates = []
+
+    def __call__(self, frame):
+        telemetry = frame.message
+        joints = np.asarray(self.model.encoder_joint_angles(telemetry.encoder_counts.astype(np.int64)))
+        tip = np.asarray(self.arm.forward(joints))
+        force = np.asarray(self.model.force_in_robot_axes(telemetry.force_adc.astype(np.int32), joints))
+        command = self.follower.step(telemetry.device_time, force[0], force[1], tip[0], tip[1])
+        try:
+            rates = np.asarray(_core.joint_rates_from_velocity(self.arm, joints, np.array([command.velocity_y, command.velocity_z])))
+        except ValueError:  # singular: hold still, as the closed loop does
+            rates = np.zeros(2)
+        self.rates.append(rates)
+        return p.Command(rates, reference_sequence=frame.sequence)
+
+
+def test_a_lockstep_run_over_the_pty_reproduces_the_in_process_closed_loop():
+    from psdtrace.hardware.emulator import EmulatorOptions
+    from psdtrace.hardware.session import SessionOptions, run_session
+
+    # a quick approach, so that these ticks include the impact and contact
+    cfg = config_module.from_dict({"run": {"seed": 4, "max_duration": 5.0, "psd_mode": "fast", "calibrate": False,
+                                           "start_clearance": 0.001},
+                                   "contour": {"builtin": "step90"}, "follower": {"approach_speed": 0.02}})
+    ticks = 3000
+    record = in_process(cfg, ticks)
+    plant = SimulatedPlant(cfg)
+    endpoint = PtyEndpoint()
+    emulator = DeviceEmulator(plant, FdTransport(endpoint.master_fd), EmulatorOptions(lockstep=True))
+    thread = threading.Thread(target=emulator.serve, daemon=True)
+    thread.start()
+    received = []
+    try:
+        controller = FollowerOverLink(cfg, plant.start_position)
+
+        def limited(frame):
+            received.append(frame.message)
+            return controller(frame) if len(received) <= ticks else None
+        with SerialLink(endpoint.path) as link:
+            result = run_session(link, limited, SessionOptions(telemetry_timeout=10.0))
+    finally:
+        emulator.stop()
+        thread.join(5.0)
+        endpoint.close()
+    assert result.reason == p.StopReason.FINISHED and result.stop_confirmed and result.link_stats["errors"] == 0
+    encoders = np.array([t.encoder_counts for t in received[:ticks]])
+    assert np.array_equal(encoders, record["telemetry"]["encoder_counts"])  # tick for tick, bit for bit
+    assert np.array_equal(np.array([t.force_adc for t in received[:ticks]]), record["telemetry"]["force_counts"])
+    assert np.array_equal(np.array(controller.rates[:ticks]), record["follower"]["joint_rate_command"])
+    assert np.ptp(encoders, axis=0).max() > 100 and record["truth"]["in_contact"].any()  # moved, touched
