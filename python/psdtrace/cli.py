@@ -81,6 +81,8 @@ def build_parser() -> argparse.ArgumentParser:
     emulate.add_argument("--watchdog-periods", type=int, default=2, metavar="K",
                          help="stop the motors after K control periods without a command (default: %(default)s)")
     emulate.add_argument("--realtime", action="store_true", help="serve under SCHED_FIFO when permitted (steadier periods)")
+    emulate.add_argument("--lockstep", action="store_true",
+                         help="start each control period when the host's command arrives, not on the clock (reproducible runs)")
     emulate.set_defaults(handler=_emulate)
 
     from psdtrace.bench import BENCHMARKS

@@ -191,3 +191,23 @@ def test_serve_port_on_a_missing_port_is_one_clear_message():
 
     with pytest.raises(PortNotFoundError, match="serial port /dev/psdtrace-missing does not exist"):
         serve_port(RecordingPlant(), "/dev/psdtrace-missing")
+
+
+def test_lockstep_steps_once_per_answer_and_stops_the_motors_when_answers_stop():
+    plant = RecordingPlant()
+    command = np.array([0.1, 0.2, 0.3])
+    with Running(plant, lockstep=True, lockstep_timeout=0.3) as run:
+        run.link.hello(timeout=5.0)
+        for _ in range(10):
+            frame = run.link.expect(p.Telemetry, 10.0)
+            assert run.emulator.steps == frame.message.device_time_us // int(1e6 / CONTROL_RATE) + 1
+            run.link.send(p.Command(command, reference_sequence=frame.sequence))
+        last = run.link.expect(p.Telemetry, 10.0)  # step 11, then silence from the host
+        assert next_message(run.link, p.Stop).reason == p.StopReason.WATCHDOG
+        telemetry = next_message(run.link, p.Telemetry)
+        assert telemetry.status & TelemetryStatus.WATCHDOG_STOPPED
+        assert telemetry.device_time_us > last.message.device_time_us
+        run.emulator.stop()
+        run.thread.join(5.0)
+    assert np.all(plant.rates[0] == 0) and all(np.array_equal(r, command) for r in plant.rates[1:11])
+    assert all(not np.any(r) for r in plant.rates[11:])  # after the timeout: stopped

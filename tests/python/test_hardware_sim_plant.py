@@ -86,7 +86,7 @@ def test_psdtrace_emulate_prints_the_pty_path_first_and_serves_until_interrupted
 
     config = tmp_path / "run.toml"
     config.write_text('[run]\nmax_duration = 2.0\npsd_mode = "fast"\n[contour]\nbuiltin = "step90"\n')
-    process = subprocess.Popen([sys.executable, "-m", "psdtrace", "emulate", "--pty", str(config)],
+    process = subprocess.Popen([sys.executable, "-m", "psdtrace", "emulate", "--pty", "--lockstep", str(config)],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         path = process.stdout.readline().strip()
@@ -94,8 +94,11 @@ def test_psdtrace_emulate_prints_the_pty_path_first_and_serves_until_interrupted
         with SerialLink(path) as link:
             info = link.hello(timeout=10.0)
             assert info.device_id == "psdtrace-emulator" and info.psd_format == p.PsdFormat.AMPLITUDE_FLOAT32
-            link.send(p.Command([0.0, 0.0]))
-            assert link.expect(p.Telemetry, 10.0).message.encoder_counts.shape == (2,)
+            first = link.expect(p.Telemetry, 10.0)
+            assert link.receive(timeout=0.3) is None  # lockstep: nothing more until answered
+            link.send(p.Command([0.0, 0.0], reference_sequence=first.sequence))
+            second = link.expect(p.Telemetry, 10.0).message
+            assert second.encoder_counts.shape == (2,) and second.device_time_us > first.message.device_time_us
         process.send_signal(signal.SIGINT)
         assert process.wait(timeout=20) == 0
     finally:

@@ -382,7 +382,8 @@ def run_cli(args) -> int:
     limit_newtons = args.force_limit if args.force_limit is not None else 0.9 * sensor.full_scale
     if not limit_newtons > 0:
         raise ValueError(f"--force-limit must be > 0 N (got {limit_newtons:g})")
-    options = EmulatorOptions(watchdog_periods=args.watchdog_periods, force_limit_adc=int(limit_newtons / lsb))
+    options = EmulatorOptions(watchdog_periods=args.watchdog_periods, force_limit_adc=int(limit_newtons / lsb),
+                              lockstep=bool(getattr(args, "lockstep", False)))
     import contextlib
 
     from psdtrace.hardware.realtime import realtime_scheduling
