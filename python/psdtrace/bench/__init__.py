@@ -13,6 +13,7 @@ from psdtrace.bench import plant as plant_bench
 from psdtrace.bench import psd_chain
 from psdtrace.bench import backlash
 from psdtrace.bench import sim_world
+from psdtrace.bench import serial
 
 
 # name on the command line -> (JSON key, function(quick) -> dict)
@@ -23,6 +24,7 @@ BENCHMARKS: Dict[str, tuple[str, Callable[[bool], dict]]] = {
     "plant": ("plant", plant_bench.run_plant),
     "simulation": ("simulation", plant_bench.run_simulation),
     "world": ("sim_world", sim_world.run),
+    "serial": ("serial", serial.run),
 }
 
 
