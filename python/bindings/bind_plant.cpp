@@ -4,6 +4,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <optional>
+
 #include "psdtrace/sim/closed_loop.hpp"
 #include "psdtrace/sim/plant.hpp"
 
@@ -37,8 +39,8 @@ py::dict psd_dict(const PsdSamples& psd) {
   return d;
 }
 
-py::dict record_dict(const ClosedLoopRecord& r) {
-  py::dict telemetry, follower, truth;
+py::dict controller_dict(const ControllerRecord& r) {
+  py::dict telemetry, follower;
   telemetry["time"] = copy_rows(r.time, 0);
   telemetry["encoder_counts"] = copy_rows(r.encoder_counts, 2);
   telemetry["force_counts"] = copy_rows(r.force_counts, 2);
@@ -50,20 +52,26 @@ py::dict record_dict(const ClosedLoopRecord& r) {
   follower["joint_rate_command"] = copy_rows(r.joint_rate_command, 2);
   follower["force_tared"] = copy_rows(r.force_tared, 2);
   follower["in_contact"] = copy_rows(r.in_contact, 0).attr("astype")("bool");
-  truth["tip"] = copy_rows(r.true_tip, 2);
-  truth["joints"] = copy_rows(r.true_joints, 2);
-  truth["force"] = copy_rows(r.true_force, 2);
-  truth["contact_point"] = copy_rows(r.true_contact_point, 2);
-  truth["contact_normal"] = copy_rows(r.true_contact_normal, 2);
-  truth["in_contact"] = copy_rows(r.true_in_contact, 0).attr("astype")("bool");
-  truth["led"] = copy_rows(r.true_led, 2);
-  truth["tool_angle"] = copy_rows(r.true_tool_angle, 0);
   py::dict groups;
   groups["telemetry"] = telemetry;
   groups["follower"] = follower;
-  groups["truth"] = truth;
   groups["psd"] = psd_dict(r.psd);
-  if (!r.psd_raw.empty()) groups["psd_raw"] = py::dict(py::arg("frames") = copy_rows(r.psd_raw, 4));
+  return groups;
+}
+
+py::dict record_dict(const ControllerRecord& r, const ClosedLoopTruth& t) {
+  py::dict groups = controller_dict(r);
+  py::dict truth;
+  truth["tip"] = copy_rows(t.tip, 2);
+  truth["joints"] = copy_rows(t.joints, 2);
+  truth["force"] = copy_rows(t.force, 2);
+  truth["contact_point"] = copy_rows(t.contact_point, 2);
+  truth["contact_normal"] = copy_rows(t.contact_normal, 2);
+  truth["in_contact"] = copy_rows(t.in_contact, 0).attr("astype")("bool");
+  truth["led"] = copy_rows(t.led, 2);
+  truth["tool_angle"] = copy_rows(t.tool_angle, 0);
+  groups["truth"] = truth;
+  if (!t.psd_raw.empty()) groups["psd_raw"] = py::dict(py::arg("frames") = copy_rows(t.psd_raw, 4));
   return groups;
 }
 
@@ -150,6 +158,36 @@ void bind_plant(py::module_& m) {
           py::arg("joint_rate_command"),
           "One control tick with the joint-rate command [rad/s]: the device frame and the truth.");
 
+  py::class_<Controller>(m, "Controller")
+      .def(py::init<const PlantOptions&, const FollowerOptions&>(), py::arg("plant"), py::arg("follower"))
+      .def(
+          "step",
+          [](Controller& controller, double time, const std::array<std::int64_t, 2>& encoder_counts,
+             const std::array<std::int32_t, 2>& force_counts, std::optional<py::array_t<std::int16_t, py::array::c_style>> psd_raw,
+             std::optional<py::array_t<double, py::array::c_style>> psd_amplitude,
+             std::optional<py::array_t<std::int32_t, py::array::c_style>> psd_led,
+             std::optional<py::array_t<double, py::array::c_style>> psd_time) {
+            const std::size_t frames = psd_raw ? static_cast<std::size_t>(psd_raw->size() / 4) : 0;
+            const std::size_t slots = psd_amplitude ? static_cast<std::size_t>(psd_amplitude->size() / 4) : 0;
+            if (psd_raw && psd_raw->size() % 4 != 0) throw py::value_error("psd_raw must have shape (N, 4)");
+            if (slots > 0 && (!psd_led || !psd_time || static_cast<std::size_t>(psd_led->size()) != slots ||
+                              static_cast<std::size_t>(psd_time->size()) != slots)) {
+              throw py::value_error("psd_amplitude (K, 4) needs psd_led (K,) and psd_time (K,)");
+            }
+            return controller.step(time, encoder_counts, force_counts, frames ? psd_raw->data() : nullptr, frames,
+                                   slots ? psd_amplitude->data() : nullptr, slots ? psd_led->data() : nullptr,
+                                   slots ? psd_time->data() : nullptr, slots);
+          },
+          py::arg("time"), py::arg("encoder_counts"), py::arg("force_counts"), py::arg("psd_raw") = py::none(),
+          py::arg("psd_amplitude") = py::none(), py::arg("psd_led") = py::none(), py::arg("psd_time") = py::none(),
+          "One control tick from a device frame; returns the joint rates to command [rad/s].")
+      .def_property_readonly("state", &Controller::state)
+      .def_property_readonly("finished", &Controller::finished)
+      .def_property_readonly("stop_message", [](const Controller& c) { return std::string(c.follower().stop_message()); })
+      .def_property_readonly("chain_options", &Controller::chain_options)
+      .def("record", [](const Controller& c) { return controller_dict(c.record()); },
+           "Per-tick record {telemetry, follower, psd} in the recording's layout (copies).");
+
   py::class_<ClosedLoopOptions>(m, "ClosedLoopOptions")
       .def(py::init<>())
       .def_readwrite("start_y", &ClosedLoopOptions::start_y)
@@ -169,7 +207,7 @@ void bind_plant(py::module_& m) {
       .def_property_readonly("end_reason", &ClosedLoop::end_reason)
       .def_property_readonly("start_position", &ClosedLoop::start_position)
       .def_property_readonly("chain_options", [](const ClosedLoop& loop) { return loop.plant().chain_options(); })
-      .def("record", [](const ClosedLoop& loop) { return record_dict(loop.record()); },
+      .def("record", [](const ClosedLoop& loop) { return record_dict(loop.record(), loop.truth()); },
            "Per-tick record as {group: {name: array}} (copies).");
 }
 

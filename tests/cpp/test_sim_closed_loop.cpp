@@ -26,7 +26,8 @@ RunSummary run(const std::string& preset, const Contour& contour, bool fast) {
   FollowerOptions follower;
   ClosedLoop loop(plant, contour, follower, ClosedLoopOptions());
   while (!loop.finished()) loop.advance(1000);
-  const ClosedLoopRecord& r = loop.record();
+  const ControllerRecord& r = loop.record();
+  const ClosedLoopTruth& t = loop.truth();
   RunSummary s;
   s.end_reason = loop.end_reason();
   s.duration = loop.time();
@@ -40,11 +41,11 @@ RunSummary run(const std::string& preset, const Contour& contour, bool fast) {
     previous = state;
     if (!is_following(state)) continue;
     ++following;
-    touching += r.true_in_contact[k];
-    const double force = std::hypot(r.true_force[2 * k], r.true_force[2 * k + 1]);
+    touching += t.in_contact[k];
+    const double force = std::hypot(t.force[2 * k], t.force[2 * k + 1]);
     force_error2 += (force - follower.force_setpoint) * (force - follower.force_setpoint);
-    s.mean_shift_y += r.encoder_tip[2 * k] - r.true_tip[2 * k];
-    s.mean_shift_z += r.encoder_tip[2 * k + 1] - r.true_tip[2 * k + 1];
+    s.mean_shift_y += r.encoder_tip[2 * k] - t.tip[2 * k];
+    s.mean_shift_z += r.encoder_tip[2 * k + 1] - t.tip[2 * k + 1];
   }
   if (following > 0) {
     s.contact_fraction = static_cast<double>(touching) / following;
@@ -105,4 +106,29 @@ TEST(ClosedLoop, BadOptionsNameTheField) {
   plant.physics_rate = 1500.0;
   EXPECT_THROW(Plant(plant, Contour::sinusoid()), InvalidArgument);
   EXPECT_THROW(PlantOptions::preset("cheap"), InvalidArgument);
+}
+
+TEST(ClosedLoop, AControllerFedPlantFramesReproducesTheClosedLoop) {
+  // What `psdtrace run` does over a link: plant frames in, joint rates out, one tick at a time.
+  PlantOptions plant_options = PlantOptions::preset("paper");
+  const Contour contour = Contour::step90();
+  ClosedLoopOptions options;
+  options.max_duration = 3.0;
+  ClosedLoop loop(plant_options, contour, FollowerOptions(), options);
+  while (!loop.finished()) loop.advance(500);
+
+  Plant plant(plant_options, contour);
+  plant.reset_at(loop.start_position());
+  Controller controller(plant_options, FollowerOptions());
+  PlantFrame frame;
+  PlantTruth truth;
+  Eigen::Vector2d rates = Eigen::Vector2d::Zero();
+  for (std::size_t k = 0; k < loop.record().size(); ++k) {
+    plant.step(rates, frame, truth);
+    rates = controller.step(frame);
+  }
+  EXPECT_EQ(controller.record().encoder_counts, loop.record().encoder_counts);
+  EXPECT_EQ(controller.record().joint_rate_command, loop.record().joint_rate_command);
+  EXPECT_EQ(controller.record().psd.u, loop.record().psd.u);
+  EXPECT_GT(loop.record().psd.size(), 2000u);
 }

@@ -40,8 +40,7 @@ ClosedLoop::ClosedLoop(const PlantOptions& plant, const Contour& contour, const 
                        const ClosedLoopOptions& options)
     : options_((validate(options), options)),
       plant_(plant, contour),
-      follower_(follower),
-      chain_(plant_.chain_options()) {
+      controller_(plant, follower) {
   if (std::abs(follower.control_period * plant.control_rate - 1.0) > 1e-9) {
     check::fail("follower.control_period", "1 / control_rate = " + std::to_string(1.0 / plant.control_rate),
                 follower.control_period);
@@ -64,71 +63,24 @@ std::size_t ClosedLoop::advance(std::size_t ticks) {
 
 void ClosedLoop::tick() {
   plant_.step(command_, frame_, truth_);
-
-  // The controller's view: encoders, forward kinematics, force in robot axes.
-  const Eigen::Vector2d joints = plant_.encoder_joint_angles(frame_.encoder_counts);
-  const Eigen::Vector2d tip = plant_.arm().forward(joints);
-  const Eigen::Vector2d force = plant_.force_in_robot_axes(frame_.force_counts, joints);
-
-  // The PSD chain on this tick's samples (or the fast model's demodulated slots).
-  if (plant_.options().fast_psd) {
-    const PsdChainOptions& chain = chain_.options();
-    for (std::size_t k = 0; k < frame_.psd_led.size(); ++k) {
-      const std::array<double, 4> amplitude{{frame_.psd_amplitude[4 * k], frame_.psd_amplitude[4 * k + 1],
-                                             frame_.psd_amplitude[4 * k + 2], frame_.psd_amplitude[4 * k + 3]}};
-      double u = 0.0, v = 0.0, intensity = 0.0;
-      const std::uint8_t status = position_from_amplitudes(chain, amplitude, u, v, intensity);
-      append_sample(record_.psd, frame_.psd_time[k], u, v, intensity, status, frame_.psd_led[k], amplitude,
-                    std::array<double, 4>{});
-    }
-  } else {
-    chain_.process(frame_.psd_raw.data(), frame_.psd_raw.size() / 4, record_.psd);
-    if (options_.record_raw_psd) {
-      record_.psd_raw.insert(record_.psd_raw.end(), frame_.psd_raw.begin(), frame_.psd_raw.end());
-    }
+  command_ = controller_.step(frame_);
+  if (options_.record_raw_psd) {
+    truth_record_.psd_raw.insert(truth_record_.psd_raw.end(), frame_.psd_raw.begin(), frame_.psd_raw.end());
   }
+  push_pair(truth_record_.tip, truth_.tool_centre);
+  push_pair(truth_record_.joints, truth_.joints);
+  push_pair(truth_record_.force, truth_.contact_force);
+  push_pair(truth_record_.contact_point, truth_.contact_point);
+  push_pair(truth_record_.contact_normal, truth_.contact_normal);
+  truth_record_.in_contact.push_back(truth_.in_contact ? 1 : 0);
+  push_pair(truth_record_.led, truth_.led_position);
+  truth_record_.tool_angle.push_back(truth_.tool_angle);
 
-  FollowerInput input;
-  input.time = frame_.time;
-  input.force_y = force[0];
-  input.force_z = force[1];
-  input.tip_y = tip[0];
-  input.tip_z = tip[1];
-  FollowerCommand command;
-  const FollowerState state = follower_.step(input, command);
-  Eigen::Vector2d rates = Eigen::Vector2d::Zero();
-  if (!joint_rates_from_velocity(plant_.arm(), joints, Eigen::Vector2d(command.velocity_y, command.velocity_z),
-                                 rates)) {
-    rates.setZero();  // singular: hold still
-  }
-  command_ = rates;
-
-  record_.time.push_back(frame_.time);
-  push_pair(record_.encoder_counts, frame_.encoder_counts);
-  push_pair(record_.force_counts, frame_.force_counts);
-  push_pair(record_.encoder_joints, joints);
-  push_pair(record_.encoder_tip, tip);
-  push_pair(record_.force, force);
-  record_.state.push_back(static_cast<std::uint8_t>(state));
-  record_.command_velocity.push_back(command.velocity_y);
-  record_.command_velocity.push_back(command.velocity_z);
-  push_pair(record_.joint_rate_command, rates);
-  record_.force_tared.push_back(command.force_y);
-  record_.force_tared.push_back(command.force_z);
-  record_.in_contact.push_back(command.in_contact ? 1 : 0);
-  push_pair(record_.true_tip, truth_.tool_centre);
-  push_pair(record_.true_joints, truth_.joints);
-  push_pair(record_.true_force, truth_.contact_force);
-  push_pair(record_.true_contact_point, truth_.contact_point);
-  push_pair(record_.true_contact_normal, truth_.contact_normal);
-  record_.true_in_contact.push_back(truth_.in_contact ? 1 : 0);
-  push_pair(record_.true_led, truth_.led_position);
-  record_.true_tool_angle.push_back(truth_.tool_angle);
-
+  const FollowerState state = controller_.state();
   if (is_terminal(state)) {
     finished_ = true;
-    end_reason_ = state == FollowerState::done ? "end of travel" : follower_.stop_message();
-  } else if (record_.time.size() >= max_ticks_) {
+    end_reason_ = state == FollowerState::done ? "end of travel" : controller_.follower().stop_message();
+  } else if (controller_.record().size() >= max_ticks_) {
     finished_ = true;
     end_reason_ = "max_duration reached";
   }

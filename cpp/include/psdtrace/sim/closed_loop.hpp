@@ -1,10 +1,8 @@
 #pragma once
 //! The closed loop of the paper's experiments, all in C++: per control tick the plant's frame
-//! goes through the same pipeline a real controller runs — encoder counts -> joint angles ->
-//! forward kinematics (the tip estimate), force ADC -> force in robot axes (through the sensor
-//! axes at the encoder angles), the PSD chain on the tick's electrode samples — then the force
-//! follower's Cartesian command becomes joint rates through the Jacobian at the encoder angles.
-//! Everything is recorded per tick, with the truth beside it.
+//! goes through the Controller (controller.hpp) — the same pipeline `psdtrace run` drives over
+//! a serial link — and its joint rates go back to the plant. The controller's record and the
+//! truth are kept per tick.
 //!
 //! The loop is advanced in chunks (advance(n)) so a caller can show progress and release the
 //! GIL between them.
@@ -17,6 +15,7 @@
 
 #include "psdtrace/follower.hpp"
 #include "psdtrace/psd.hpp"
+#include "psdtrace/sim/controller.hpp"
 #include "psdtrace/sim/plant.hpp"
 
 namespace psdtrace {
@@ -32,32 +31,17 @@ struct ClosedLoopOptions {
 
 void validate(const ClosedLoopOptions& options);
 
-//! Per-tick record (structure of arrays; pairs are row-major (N, 2)).
-struct ClosedLoopRecord {
-  std::vector<double> time;                 //!< [s]
-  std::vector<std::int64_t> encoder_counts; //!< (N, 2)
-  std::vector<std::int32_t> force_counts;   //!< (N, 2) sensor ADC
-  std::vector<double> encoder_joints;       //!< (N, 2) joint angles from the encoders [rad]
-  std::vector<double> encoder_tip;          //!< (N, 2) forward kinematics of encoder_joints [m]
-  std::vector<double> force;                //!< (N, 2) measured force in robot axes (before tare) [N]
-  std::vector<std::uint8_t> state;          //!< FollowerState after the tick
-  std::vector<double> command_velocity;     //!< (N, 2) follower's (ydot, zdot) [m/s]
-  std::vector<double> joint_rate_command;   //!< (N, 2) [rad/s]
-  std::vector<double> force_tared;          //!< (N, 2) the follower's tared force [N]
-  std::vector<std::uint8_t> in_contact;     //!< the follower's contact flag
-  // Truth.
-  std::vector<double> true_tip;             //!< (N, 2) [m]
-  std::vector<double> true_joints;          //!< (N, 2) [rad]
-  std::vector<double> true_force;           //!< (N, 2) [N]
-  std::vector<double> true_contact_point;   //!< (N, 2) [m]
-  std::vector<double> true_contact_normal;  //!< (N, 2)
-  std::vector<std::uint8_t> true_in_contact;
-  std::vector<double> true_led;             //!< (N, 2) [m]
-  std::vector<double> true_tool_angle;      //!< [rad]
-  // The PSD chain's output (one per slot) and, optionally, the raw frames.
-  PsdSamples psd;
-  std::vector<std::int16_t> psd_raw;        //!< (M, 4)
-  std::size_t size() const noexcept { return time.size(); }
+//! Per-tick truth beside the controller's record (pairs are row-major (N, 2)).
+struct ClosedLoopTruth {
+  std::vector<double> tip;             //!< (N, 2) [m]
+  std::vector<double> joints;          //!< (N, 2) [rad]
+  std::vector<double> force;           //!< (N, 2) [N]
+  std::vector<double> contact_point;   //!< (N, 2) [m]
+  std::vector<double> contact_normal;  //!< (N, 2)
+  std::vector<std::uint8_t> in_contact;
+  std::vector<double> led;             //!< (N, 2) [m]
+  std::vector<double> tool_angle;      //!< [rad]
+  std::vector<std::int16_t> psd_raw;   //!< (M, 4) raw electrode frames, with record_raw_psd
 };
 
 class ClosedLoop {
@@ -72,9 +56,11 @@ class ClosedLoop {
   //! Ticks a run of max_duration takes (for progress bars).
   std::size_t max_ticks() const noexcept { return max_ticks_; }
 
-  const ClosedLoopRecord& record() const noexcept { return record_; }
+  const ControllerRecord& record() const noexcept { return controller_.record(); }
+  const ClosedLoopTruth& truth() const noexcept { return truth_record_; }
   const Plant& plant() const noexcept { return plant_; }
-  const ForceFollower& follower() const noexcept { return follower_; }
+  const Controller& controller() const noexcept { return controller_; }
+  const ForceFollower& follower() const noexcept { return controller_.follower(); }
   const ClosedLoopOptions& options() const noexcept { return options_; }
   //! Why the run ended: the follower's stop message, "max_duration reached", or "" (running).
   const std::string& end_reason() const noexcept { return end_reason_; }
@@ -85,9 +71,8 @@ class ClosedLoop {
 
   ClosedLoopOptions options_;
   Plant plant_;
-  ForceFollower follower_;
-  PsdChain chain_;
-  ClosedLoopRecord record_;
+  Controller controller_;
+  ClosedLoopTruth truth_record_;
   PlantFrame frame_;
   PlantTruth truth_;
   Eigen::Vector2d command_{0.0, 0.0};
