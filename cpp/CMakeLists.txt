@@ -10,7 +10,10 @@ target_compile_options(psdtrace_core PRIVATE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
 target_compile_definitions(psdtrace_core PRIVATE PSDTRACE_VERSION_STRING="${PROJECT_VERSION}")
 # Built where it runs (make, pip install from source): use the machine's vector units.
+# PUBLIC: every target that includes the core's headers (bindings, tests) must be compiled
+# with the same flags, or Eigen's inline code differs between objects (alignment of
+# dynamic allocations under AVX-512) and the linker mixes the two: heap corruption.
 option(PSDTRACE_NATIVE "Compile the core with -march=native" ON)
 if(PSDTRACE_NATIVE AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(psdtrace_core PRIVATE -march=native)
+  target_compile_options(psdtrace_core PUBLIC -march=native)
 endif()

@@ -24,6 +24,12 @@ def _demo(args: argparse.Namespace) -> int:
     return demo.run(args)
 
 
+def _calibrate(args: argparse.Namespace) -> int:
+    from psdtrace import calibration
+
+    return calibration.run(args)
+
+
 def _bench(args: argparse.Namespace) -> int:
     from psdtrace import bench
 
@@ -42,6 +48,16 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--output", default="demo-output", help="output directory (default: %(default)s)")
     demo.add_argument("--seed", type=int, default=1, help="random seed (default: %(default)s)")
     demo.set_defaults(handler=_demo)
+
+    calibrate = commands.add_parser("calibrate", help="fit the PSD camera calibration map to u,v,y,z points")
+    calibrate.add_argument("points", metavar="POINTS.csv", help="calibration points, header u,v,y,z [m] (optional weight)")
+    calibrate.add_argument("--output", required=True, metavar="FILE", help="calibration map to write (JSON)")
+    calibrate.add_argument("--loss", help="linear, huber or cauchy (default: huber)")
+    calibrate.add_argument("--loss-scale", type=float, metavar="S", help="robust loss scale [m] (scipy's f_scale)")
+    calibrate.add_argument("--no-prune", action="store_true", help="keep every term (no held-out pruning)")
+    calibrate.add_argument("--holdout-fraction", type=float, metavar="F", help="share of points held out for pruning")
+    calibrate.add_argument("--seed", type=int, help="seed of the held-out split")
+    calibrate.set_defaults(handler=_calibrate)
 
     from psdtrace.bench import BENCHMARKS
 

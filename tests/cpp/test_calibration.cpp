@@ -101,7 +101,7 @@ TEST(Calibration, PruningDropsAbsentTermsAndKeepsHeldOutError) {
   EXPECT_GE(report.pruned.size(), 3u);
   EXPECT_EQ(report.kept_terms, 20 - static_cast<int>(report.pruned.size()));
   EXPECT_LE(report.holdout_error, report.prune_limit);
-  EXPECT_NEAR(report.prune_limit, 1.05 * report.holdout_error_full, 1e-15);
+  EXPECT_NEAR(report.prune_limit, 1.05 * report.holdout_error_full + 1e-9, 1e-15);
   EXPECT_EQ(report.holdout_points, 200);
   EXPECT_EQ(report.training_points, 800);
   for (const PrunedTerm& term : report.pruned) {

@@ -97,7 +97,7 @@ struct FitOptions {
   CubicMask mask_z{{true, true, true, true, true, true, true, true, true, true}};  //!< terms fitted for z
   bool prune = true;               //!< drop least significant terms while the held-out error allows
   double prune_relative_tolerance = 0.05;  //!< allowed held-out error growth, fraction of the full model's [1]
-  double prune_absolute_tolerance = 0.0;   //!< allowed held-out error growth on top of that [m]
+  double prune_absolute_tolerance = 1.0e-9;  //!< allowed held-out error growth on top of that [m] (rounding on exact data)
   double holdout_fraction = 0.2;   //!< share of the points held out when pruning without a held-out set [1]
   std::uint64_t seed = 1;          //!< seed of that random split
   int max_iterations = 100;        //!< Ceres iterations per output fit

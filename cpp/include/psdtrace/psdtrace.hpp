@@ -1,6 +1,7 @@
 #pragma once
 //! Umbrella header: every public area of the psdtrace core.
 
+#include "psdtrace/calibration.hpp"
 #include "psdtrace/error.hpp"
 #include "psdtrace/psd.hpp"
 #include "psdtrace/types.hpp"
