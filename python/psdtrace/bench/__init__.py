@@ -8,11 +8,11 @@ import json
 import os
 from typing import Callable, Dict
 
-
+from psdtrace.bench import calibration
 
 # name on the command line -> (JSON key, function(quick) -> dict)
 BENCHMARKS: Dict[str, tuple[str, Callable[[bool], dict]]] = {
-
+    "calibration": ("calibration", calibration.run),
 }
 
 
