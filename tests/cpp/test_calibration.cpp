@@ -177,3 +177,62 @@ TEST(Calibration, MapConstructorRejectsInconsistentCoefficients) {
 
 }  // namespace
 }  // namespace psdtrace
+
+namespace psdtrace {
+namespace {
+
+TEST(Calibration, BlockSizeAndThreadsGiveTheSameMinimum) {
+  Data data = make_data(700, 3e-5, 21);
+  for (int i = 0; i < 700; i += 50) data.yz(i, 1) -= 0.004;
+  for (FitLoss loss : {FitLoss::linear, FitLoss::huber, FitLoss::cauchy}) {
+    FitOptions options = no_prune(loss);
+    options.loss_scale = 5e-5;
+    const FitResult reference = CubicMapFitter(options).fit(data.uv, data.yz);
+    for (int per_block : {1, 7, 64, 1000}) {
+      options.points_per_block = per_block;
+      options.threads = 1;
+      const FitResult other = CubicMapFitter(options).fit(data.uv, data.yz);
+      // Different paths to the same minimum, stopped by the tolerances: within 1 nm.
+      for (int k = 0; k < cubic_term_count; ++k) {
+        EXPECT_NEAR(other.map.coefficients_y()[k], reference.map.coefficients_y()[k], 1e-9) << per_block;
+        EXPECT_NEAR(other.map.coefficients_z()[k], reference.map.coefficients_z()[k], 1e-9) << per_block;
+      }
+      EXPECT_NEAR(other.report.final_cost, reference.report.final_cost, 1e-9 * reference.report.final_cost);
+      // Solving y and z side by side changes nothing.
+      options.threads = 2;
+      const FitResult threaded = CubicMapFitter(options).fit(data.uv, data.yz);
+      EXPECT_EQ(threaded.map.coefficients_y(), other.map.coefficients_y());
+      EXPECT_EQ(threaded.map.coefficients_z(), other.map.coefficients_z());
+    }
+  }
+}
+
+TEST(Calibration, WeightsActLikeRepeatedPointsForTheLinearLoss) {
+  // Weight 2 on every point of a subset == that subset listed twice (linear loss).
+  const Data data = make_data(300, 2e-5, 22);
+  Eigen::VectorXd weights = Eigen::VectorXd::Ones(300);
+  RowMatrixX2d uv_twice(400, 2), yz_twice(400, 2);
+  uv_twice << data.uv, data.uv.topRows(100);
+  yz_twice << data.yz, data.yz.topRows(100);
+  weights.head(100).setConstant(2.0);
+  const FitOptions options = no_prune(FitLoss::linear);
+  const RowMatrixX2d none(0, 2);
+  const FitResult weighted = CubicMapFitter(options).fit(data.uv, data.yz, weights, none, none);
+  const FitResult repeated = CubicMapFitter(options).fit(uv_twice, yz_twice);
+  RowMatrixX2d a(300, 2), b(300, 2);
+  weighted.map.evaluate(data.uv, a);
+  repeated.map.evaluate(data.uv, b);
+  EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+TEST(Calibration, FitsAreDeterministic) {
+  const Data data = make_data(400, 2e-5, 23);
+  const FitResult first = CubicMapFitter(FitOptions{}).fit(data.uv, data.yz);
+  const FitResult second = CubicMapFitter(FitOptions{}).fit(data.uv, data.yz);
+  EXPECT_EQ(first.map.coefficients_y(), second.map.coefficients_y());
+  EXPECT_EQ(first.map.coefficients_z(), second.map.coefficients_z());
+  EXPECT_EQ(first.report.pruned.size(), second.report.pruned.size());
+}
+
+}  // namespace
+}  // namespace psdtrace

@@ -105,7 +105,7 @@ struct FitOptions {
   double parameter_tolerance = 1.0e-12;  //!< Ceres: relative step size to stop [1]
   double gradient_tolerance = 1.0e-16;   //!< Ceres: max-norm of the gradient to stop [m]
   double max_condition_number = 1.0e8;   //!< column-equilibrated design condition above which the points are degenerate [1]
-  int threads = 1;                 //!< Ceres evaluation threads
+  int threads = 1;                 //!< threads: >= 2 solves y and z side by side (and splits the rest among Ceres)
   //! Points per Ceres residual block: 1 = one block per point with Ceres' own robust loss
   //! function; more = the loss folded into each point's residual (the same cost, far fewer
   //! blocks, faster). Either way the solution is the same.

@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <future>
 #include <limits>
 #include <memory>
 #include <numeric>
@@ -351,8 +352,19 @@ FitResult CubicMapFitter::fit(const Eigen::Ref<const RowMatrixX2d>& uv, const Ei
   const RowMatrixX10d holdout_monomials = monomials_of(holdout_sensor, normalization);
 
   const std::unique_ptr<ceres::LossFunction> loss = make_loss(options);
-  std::array<OutputFit, 2> fits{{fit_output(points, 0, options.mask_y, options, loss.get()),
-                                 fit_output(points, 1, options.mask_z, options, loss.get())}};
+  std::array<OutputFit, 2> fits;
+  if (options.threads >= 2) {
+    // y and z are independent problems: solve them side by side.
+    FitOptions half = options;
+    half.threads = std::max(1, options.threads / 2);
+    auto z_fit = std::async(std::launch::async,
+                            [&] { return fit_output(points, 1, options.mask_z, half, loss.get()); });
+    fits[0] = fit_output(points, 0, options.mask_y, half, loss.get());
+    fits[1] = z_fit.get();
+  } else {
+    fits[0] = fit_output(points, 0, options.mask_y, options, loss.get());
+    fits[1] = fit_output(points, 1, options.mask_z, options, loss.get());
+  }
   std::array<Eigen::VectorXd, 2> holdout_residual{
       {residual_of(holdout_monomials, holdout_robot, 0, fits[0].coefficients),
        residual_of(holdout_monomials, holdout_robot, 1, fits[1].coefficients)}};

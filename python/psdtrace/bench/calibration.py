@@ -76,12 +76,12 @@ def run(quick: bool) -> dict:
     repeats = 2 if quick else 15
     uv, yz = _points(count)
 
-    def ceres(points_per_block=None):
-        options = {} if points_per_block is None else {"points_per_block": points_per_block}
+    def ceres(**options):
         return calibration.fit(uv, yz, loss="huber", loss_scale=LOSS_SCALE, prune=False, **options)
 
     ceres_ms, fitted = _best_ms(ceres, repeats)
     per_point_ms, _ = _best_ms(lambda: ceres(points_per_block=1), max(1, repeats // 3))
+    two_threads_ms, _ = _best_ms(lambda: ceres(threads=2), repeats)
     limit, blas_threads = _single_threaded_blas()
     with limit:
         scipy_ms, (scipy_yz, nfev) = _best_ms(lambda: _scipy_fit(uv, yz), max(1, repeats // 3))
@@ -96,6 +96,7 @@ def run(quick: bool) -> dict:
         "ceres_iterations": fitted.report["iterations"],
         "scipy_nfev": int(nfev),
         "ceres_one_block_per_point_ms": round(per_point_ms, 3),
+        "ceres_two_threads_ms": round(two_threads_ms, 3),
         "max_difference_m": float(np.max(np.abs(fitted.evaluate(uv) - scipy_yz))),
         "evaluate_ns_per_point": round(1e6 * evaluate_ms / len(probe), 2),
         "scipy_blas_threads": blas_threads,
