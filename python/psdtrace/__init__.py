@@ -4,11 +4,13 @@ The algorithms live in the C++ core (``psdtrace._core``); this package wraps the
 orchestration, files, plots, the serial link and the command line.
 """
 
+from psdtrace import calibration
 from psdtrace._core import __version__
 from psdtrace.psd import measure_dark_offsets, position_from_currents
 
 __all__ = [
     "__version__",
+    "calibration",
     "measure_dark_offsets",
     "position_from_currents",
 ]

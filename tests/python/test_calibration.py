@@ -154,6 +154,26 @@ def test_pruning_drops_terms_and_keeps_held_out_error_within_tolerance():
     assert max_error_to_truth(fitted) < 5e-6
 
 
+def test_holdout_without_pruning_is_reported_not_fitted():
+    uv, yz = make_points(300, 1e-5, seed=17)
+    holdout = make_points(50, 1e-5, seed=18, outliers=2)
+    fitted = calibration.fit(uv, yz, loss="huber", loss_scale=3e-5, prune=False, holdout=holdout)
+    report = fitted.report
+    assert report["training_points"] == 300 and report["holdout_points"] == 50 and report["pruned"] == []
+    assert math.isnan(report["prune_limit"]) and math.isnan(report["holdout_error_full"])
+    # The fit ignores the held-out points: the same map as without them.
+    np.testing.assert_array_equal(fitted.evaluate(uv), calibration.fit(uv, yz, loss="huber", loss_scale=3e-5, prune=False).evaluate(uv))
+    residual = fitted.evaluate(holdout[0]) - holdout[1]
+    distance = np.linalg.norm(residual, axis=1)
+    assert report["holdout_rms_residual"] == pytest.approx(np.sqrt(np.mean(distance**2)), rel=1e-9)
+    assert report["holdout_max_residual"] == pytest.approx(distance.max(), rel=1e-12)
+    # Held-out error: the Huber cost of the held-out residuals as an RMS; the 2 outliers count linearly.
+    a = np.abs(residual).ravel()
+    rho = np.where(a <= 3e-5, a**2, 2 * 3e-5 * a - 3e-5**2)
+    assert report["holdout_error"] == pytest.approx(np.sqrt(rho.sum() / 50), rel=1e-9)
+    assert report["holdout_error"] < 0.5 * report["holdout_rms_residual"]
+
+
 def test_pruning_without_holdout_splits_with_the_seed():
     uv, yz = make_points(500, 1e-5, seed=7)
     first = calibration.fit(uv, yz, seed=3)
