@@ -187,6 +187,7 @@ TEST(Calibration, BlockSizeAndThreadsGiveTheSameMinimum) {
   for (FitLoss loss : {FitLoss::linear, FitLoss::huber, FitLoss::cauchy}) {
     FitOptions options = no_prune(loss);
     options.loss_scale = 5e-5;
+    options.function_tolerance = options.parameter_tolerance = 1e-13;
     const FitResult reference = CubicMapFitter(options).fit(data.uv, data.yz);
     for (int per_block : {1, 7, 64, 1000}) {
       options.points_per_block = per_block;
