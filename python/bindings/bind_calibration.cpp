@@ -110,7 +110,8 @@ void bind_calibration(py::module_& m) {
       .def_readonly("holdout_error", &FitReport::holdout_error)
       .def_readonly("holdout_error_full", &FitReport::holdout_error_full)
       .def_readonly("prune_limit", &FitReport::prune_limit)
-      .def_readonly("pruned", &FitReport::pruned);
+      .def_readonly("pruned", &FitReport::pruned)
+      .def_readonly("prune_rejected", &FitReport::prune_rejected);
 
   py::class_<CubicMapFitter>(m, "CubicMapFitter")
       .def(py::init<const FitOptions&>(), py::arg("options"))

@@ -197,20 +197,23 @@ def report_dict(report: _core.FitReport, options: _core.FitOptions | None = None
     result["term_magnitude"] = {
         out: {TERMS[k]: magnitudes[out][k] for k in range(len(TERMS)) if kept[out][k]} for out in _OUTPUTS
     }
-    result["pruned"] = [
-        {
-            "output": _OUTPUTS[term.output],
-            "term": TERMS[term.term],
-            "magnitude": term.magnitude,
-            "holdout_error_before": term.holdout_error_before,
-            "holdout_error_after": term.holdout_error_after,
-            "holdout_rms_after": term.holdout_rms_after,
-        }
-        for term in report.pruned
-    ]
+    result["pruned"] = [_pruned_dict(term) for term in report.pruned]
+    rejected = report.prune_rejected
+    result["prune_rejected"] = _pruned_dict(rejected) if rejected.output >= 0 else None
     if options is not None:
         result["options"] = {name: _plain(getattr(options, name)) for name in field_names(_core.FitOptions)}
     return result
+
+
+def _pruned_dict(term: _core.PrunedTerm) -> dict:
+    return {
+        "output": _OUTPUTS[term.output],
+        "term": TERMS[term.term],
+        "magnitude": term.magnitude,
+        "holdout_error_before": term.holdout_error_before,
+        "holdout_error_after": term.holdout_error_after,
+        "holdout_rms_after": term.holdout_rms_after,
+    }
 
 
 def format_report(calibration: CalibrationMap) -> str:
@@ -246,7 +249,13 @@ def format_report(calibration: CalibrationMap) -> str:
                 f"{mm(term['holdout_error_before'])} -> {mm(term['holdout_error_after'])}"
             )
     elif _finite(report.get("prune_limit")):
-        lines.append(f"  pruned: none (the least significant term would exceed the limit {mm(report['prune_limit'])})")
+        lines.append(f"  pruned: none (limit {mm(report['prune_limit'])})")
+    rejected = report.get("prune_rejected")
+    if rejected:
+        lines.append(
+            f"  kept {rejected['output']}: {rejected['term']} (magnitude {mm(rejected['magnitude'])}): without it the "
+            f"held-out error would be {mm(rejected['holdout_error_after'])} > limit {mm(report['prune_limit'])}"
+        )
     return "\n".join(lines)
 
 

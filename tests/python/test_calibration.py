@@ -144,6 +144,11 @@ def test_pruning_drops_terms_and_keeps_held_out_error_within_tolerance():
         assert step["holdout_error_after"] <= report["prune_limit"]
         assert step["term"] not in report["kept"][step["output"]]
         previous = step["holdout_error_after"]
+    # Pruning stopped at a term of the truth whose removal exceeds the limit.
+    rejected = report["prune_rejected"]
+    assert rejected["term"] in TRUE_TERMS[rejected["output"]] and rejected["term"] in report["kept"][rejected["output"]]
+    assert rejected["holdout_error_after"] > report["prune_limit"]
+    assert rejected["holdout_error_before"] == pytest.approx(report["holdout_error"], rel=1e-12)
     # Only terms absent from the truth are dropped, and their coefficients are exactly 0.
     for out in ("y", "z"):
         assert TRUE_TERMS[out] <= set(report["kept"][out])
@@ -317,7 +322,7 @@ def test_cli_calibrate_writes_the_map_and_prints_the_report(tmp_path, capsys):
     assert main(["calibrate", str(points), "--output", str(output), "--loss", "cauchy", "--loss-scale", "3e-5"]) == 0
     printed = capsys.readouterr().out
     assert "calibration fit: 320 points fitted, 80 held out, loss cauchy" in printed
-    assert "pruned" in printed and "condition number" in printed
+    assert "pruned" in printed and "condition number" in printed and "without it the held-out error" in printed
     loaded = calibration.load(output)
     direct = calibration.fit(uv, yz, loss="cauchy", loss_scale=3e-5)
     np.testing.assert_array_equal(loaded.evaluate(uv), direct.evaluate(uv))

@@ -151,6 +151,9 @@ struct FitReport {
   double holdout_error_full = 0.0;  //!< held-out error before pruning [m] (NaN without pruning)
   double prune_limit = 0.0;         //!< held-out error pruning may not exceed [m] (NaN without pruning)
   std::vector<PrunedTerm> pruned; //!< removed terms, in order
+  //! The term that stopped pruning: removing it would have raised the held-out error past
+  //! prune_limit (its holdout_error_after). output = -1 when pruning did not stop on a term.
+  PrunedTerm prune_rejected{-1, -1, 0.0, 0.0, 0.0, 0.0};
 };
 
 struct FitResult {

@@ -399,7 +399,11 @@ FitResult CubicMapFitter::fit(const Eigen::Ref<const RowMatrixX2d>& uv, const Ei
       const Eigen::VectorXd& residual_y = best_output == 0 ? trial_residual : holdout_residual[0];
       const Eigen::VectorXd& residual_z = best_output == 1 ? trial_residual : holdout_residual[1];
       const double after = loss_rms_of(residual_y, residual_z, loss.get());
-      if (!(after <= report.prune_limit)) break;
+      if (!(after <= report.prune_limit)) {
+        report.prune_rejected =
+            PrunedTerm{best_output, best_term, best_magnitude, current, after, rms_of(residual_y, residual_z)};
+        break;
+      }
       report.pruned.push_back(
           PrunedTerm{best_output, best_term, best_magnitude, current, after, rms_of(residual_y, residual_z)});
       fits[best_output] = std::move(trial);
