@@ -372,4 +372,4 @@ def test_benchmark_smoke():
     assert {"ceres_ms", "scipy_ms", "ratio"} <= set(result)
     assert result["ceres_ms"] > 0 and result["scipy_ms"] > 0
     assert result["ratio"] == pytest.approx(result["scipy_ms"] / result["ceres_ms"], rel=1e-2)
-    assert result["max_difference_m"] < 1e-9
+    assert result["max_difference_m"] < 1e-9 and result["max_difference_default_m"] < 1e-9

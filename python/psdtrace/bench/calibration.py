@@ -25,9 +25,11 @@ def _points(count: int, seed: int = 1):
     return uv, yz
 
 
-def _scipy_fit(uv, yz):
-    """The SciPy way: normalise, build the design, start from linear least squares, then
-    least_squares with the analytic (constant) Jacobian and loss='huber', f_scale=LOSS_SCALE."""
+def _scipy_fit(uv, yz, tuned: bool = True):
+    """The SciPy way: normalise, build the design, then least_squares with loss='huber',
+    f_scale=LOSS_SCALE. tuned: started from linear least squares with the analytic (constant)
+    Jacobian, as Ceres is (the strong baseline); otherwise scipy's defaults (start at 0,
+    2-point finite-difference Jacobian)."""
     from scipy.optimize import least_squares
 
     low, high = uv.min(axis=0), uv.max(axis=0)
@@ -39,10 +41,13 @@ def _scipy_fit(uv, yz):
     jac[:n, :10] = A
     jac[n:, 10:] = A
     target = np.concatenate([yz[:, 0], yz[:, 1]])
-    start = np.linalg.lstsq(jac, target, rcond=None)[0]
-    # least_squares rescales the returned Jacobian in place for the robust loss: hand it a copy.
+    if tuned:
+        start = np.linalg.lstsq(jac, target, rcond=None)[0]
+        jacobian = lambda c: jac.copy()  # noqa: E731 - least_squares rescales it in place
+    else:
+        start, jacobian = np.zeros(20), "2-point"
     solution = least_squares(
-        lambda c: jac @ c - target, start, jac=lambda c: jac.copy(), loss="huber", f_scale=LOSS_SCALE,
+        lambda c: jac @ c - target, start, jac=jacobian, loss="huber", f_scale=LOSS_SCALE,
         method="trf", ftol=1e-12, xtol=1e-12, gtol=1e-12,
     )
     return np.column_stack([A @ solution.x[:10], A @ solution.x[10:]]), solution.nfev
@@ -85,6 +90,7 @@ def run(quick: bool) -> dict:
     limit, blas_threads = _single_threaded_blas()
     with limit:
         scipy_ms, (scipy_yz, nfev) = _best_ms(lambda: _scipy_fit(uv, yz), max(1, repeats // 3))
+        default_ms, (default_yz, default_nfev) = _best_ms(lambda: _scipy_fit(uv, yz, tuned=False), max(1, repeats // 5))
     probe = np.ascontiguousarray(np.tile(uv, (10 if quick else 100, 1)))
     evaluate_ms, _ = _best_ms(lambda: fitted.cubic_map.evaluate(probe), 3)
     return {
@@ -95,10 +101,14 @@ def run(quick: bool) -> dict:
         "loss": "huber",
         "ceres_iterations": fitted.report["iterations"],
         "scipy_nfev": int(nfev),
+        "scipy_default_ms": round(default_ms, 3),
+        "ratio_default": round(default_ms / ceres_ms, 2),
+        "scipy_default_nfev": int(default_nfev),
         "ceres_one_block_per_point_ms": round(per_point_ms, 3),
         "ceres_two_threads_ms": round(two_threads_ms, 3),
         "max_difference_m": float(np.max(np.abs(fitted.evaluate(uv) - scipy_yz))),
+        "max_difference_default_m": float(np.max(np.abs(fitted.evaluate(uv) - default_yz))),
         "evaluate_ns_per_point": round(1e6 * evaluate_ms / len(probe), 2),
         "scipy_blas_threads": blas_threads,
-        "timing": f"best of {repeats} (scipy, one block per point: best of {max(1, repeats // 3)})",
+        "timing": f"best of {repeats} (scipy, one block per point: {max(1, repeats // 3)}; scipy default: {max(1, repeats // 5)})",
     }
