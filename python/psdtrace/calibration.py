@@ -293,7 +293,21 @@ def read_points_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, np
 
 
 def run(args: argparse.Namespace) -> int:
-    """``psdtrace calibrate POINTS.csv --output cal.json``: fit, save, print the report."""
+    """``psdtrace calibrate POINTS.csv --output cal.json``: fit, save, print the report.
+    ``psdtrace calibrate --simulate CONFIG.toml --output cal.json``: the simulated procedure."""
+    if (args.points is None) == (args.simulate is None):
+        raise ValueError("calibrate takes either POINTS.csv or --simulate CONFIG.toml")
+    if args.simulate is not None:
+        from psdtrace import calibration_procedure, config
+
+        calibration, points = calibration_procedure.board(
+            config.load(args.simulate).plant, loss=args.loss or "huber", loss_scale=args.loss_scale,
+            prune=not args.no_prune)
+        calibration.save(args.output)
+        print(format_report(calibration))
+        print(calibration_procedure.summary_line(calibration, points))
+        print(f"wrote {args.output}")
+        return 0
     uv, yz, weights = read_points_csv(args.points)
     options = {}
     if args.holdout_fraction is not None:

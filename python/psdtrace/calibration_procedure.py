@@ -61,7 +61,7 @@ def _board_readings(camera_options, positions: np.ndarray, cycles: int) -> tuple
     return uv, error
 
 
-def board(plant_options, columns: int = 9, rows: int = 7, cycles: int = 40, loss: str = "huber",
+def board(plant_options, columns: int = 9, rows: int = 7, cycles: int = 200, loss: str = "huber",
           loss_scale: float | None = None, prune: bool = True):
     """Calibrate the plant's camera with a simulated LED board; returns (map, points dict)."""
     fit_positions = _grid(columns, rows, WORKSPACE_Y, WORKSPACE_Z)
@@ -91,3 +91,12 @@ def field_of_view(points: dict) -> float:
 def holdout_residuals(result, points: dict) -> np.ndarray:
     """Distances [m] between the map's output and the held-out reference positions."""
     return np.linalg.norm(result.evaluate(points["holdout_uv"]) - points["holdout_yz"], axis=1)
+
+
+def summary_line(result, points: dict) -> str:
+    residuals = holdout_residuals(result, points)
+    fov = field_of_view(points)
+    rms = float(np.sqrt(np.mean(residuals**2)))
+    return (f"simulated board: {len(points['fit_uv'])} LEDs fitted, {len(points['holdout_uv'])} held out; "
+            f"held-out RMS {1e3 * rms:.3f} mm, max {1e3 * residuals.max():.3f} mm = "
+            f"{100 * rms / fov:.3f} % of the {1e3 * fov:.0f} mm field of view")

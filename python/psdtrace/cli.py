@@ -85,7 +85,10 @@ def build_parser() -> argparse.ArgumentParser:
     demo.set_defaults(handler=_demo)
 
     calibrate = commands.add_parser("calibrate", help="fit the PSD camera calibration map to u,v,y,z points")
-    calibrate.add_argument("points", metavar="POINTS.csv", help="calibration points, header u,v,y,z [m] (optional weight)")
+    calibrate.add_argument("points", metavar="POINTS.csv", nargs="?",
+                           help="calibration points, header u,v,y,z [m] (optional weight)")
+    calibrate.add_argument("--simulate", metavar="CONFIG.toml",
+                           help="instead: run the simulated board procedure on this config's camera")
     calibrate.add_argument("--output", required=True, metavar="FILE", help="calibration map to write (JSON)")
     calibrate.add_argument("--loss", help="linear, huber or cauchy (default: huber)")
     calibrate.add_argument("--loss-scale", type=float, metavar="S", help="robust loss scale [m] (scipy's f_scale)")

@@ -54,9 +54,16 @@ def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
     """Run the configured experiment; ``config`` is a Config, a TOML path or a dict of sections.
 
     Returns a Recording with groups ``telemetry``, ``psd``, ``follower``, ``truth``, ``contour``
-    and the config text; ``calibration`` (a calibration map) is stored with it when given.
+    and the config text. The simulated camera is calibrated first with the board procedure
+    (``[run] calibrate = false`` skips it) unless a ``calibration`` map is given; the map is stored
+    as the ``calibration`` text (JSON) and the procedure's points as ``calibration_points``.
     """
     cfg = _config(config)
+    points = None
+    if calibration is None and cfg.calibrate:
+        from psdtrace import calibration_procedure
+
+        calibration, points = calibration_procedure.board(cfg.plant)
     contour = cfg.contour()
     loop = _core.ClosedLoop(cfg.plant, contour, cfg.follower, cfg.loop)
     started = time.perf_counter()
@@ -84,7 +91,11 @@ def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
     }
     texts = {"config": cfg.text}
     if calibration is not None:
-        texts["calibration"] = calibration.to_json()
+        import json
+
+        texts["calibration"] = json.dumps(calibration.to_dict())
+    if points is not None:
+        groups["calibration_points"] = points
     return Recording(groups=groups, attrs=attrs, texts=texts)
 
 
