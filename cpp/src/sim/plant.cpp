@@ -134,6 +134,25 @@ Plant::Plant(const PlantOptions& options, const Contour& contour)
   raw_per_substep_ = whole_ratio("camera.sample_rate", options_.camera.sample_rate, options_.physics_rate,
                                  "physics_rate");
   raw_per_tick_ = raw_per_substep_ * substeps_;
+  if (options_.fast_psd) {
+    // The lock-in's amplitude noise (PsdCamera::expected_position_noise) is linear in the spot's
+    // electrode currents in variance (shot noise): fit var = offset + slope * current from the
+    // model at a full and a half-bright LED at the centre, so a slot costs no model evaluation.
+    LedPose centre;
+    centre.position = Eigen::Vector2d(options_.camera.optical_axis_y, options_.camera.optical_axis_z);
+    PsdCameraOptions dimmer = options_.camera;
+    dimmer.led_radiant_intensity *= 0.5;
+    const PsdCamera half(dimmer);
+    const PsdNoiseEstimate bright = camera_.expected_position_noise(centre, chain_);
+    const PsdNoiseEstimate dim = half.expected_position_noise(centre, half.chain_options());
+    for (int c = 0; c < 4; ++c) {
+      const double i1 = bright.amplitude[c], i2 = dim.amplitude[c];
+      const double v1 = bright.amplitude_sigma[c] * bright.amplitude_sigma[c];
+      const double v2 = dim.amplitude_sigma[c] * dim.amplitude_sigma[c];
+      fast_variance_slope_[c] = std::abs(i1 - i2) > 0.0 ? (v1 - v2) / (i1 - i2) : 0.0;
+      fast_variance_offset_[c] = v1 - fast_variance_slope_[c] * i1;
+    }
+  }
   reset(Eigen::Vector2d(options_.pan.initial_joint_angle, options_.tilt.initial_joint_angle),
         Eigen::Vector2d(options_.pan.initial_gap_position, options_.tilt.initial_gap_position));
 }
@@ -194,9 +213,9 @@ Eigen::Vector2d Plant::force_in_robot_axes(const std::array<std::int32_t, 2>& co
 
 void Plant::fast_psd_slot(std::int64_t slot, const LedPose& led, PlantFrame& frame) {
   const PsdSpot spot = camera_.spot(led);
-  const PsdNoiseEstimate noise = camera_.expected_position_noise(led, chain_);
   for (int c = 0; c < 4; ++c) {
-    frame.psd_amplitude.push_back(spot.currents[c] + noise.amplitude_sigma[c] * normal_(fast_rng_));
+    const double variance = std::max(0.0, fast_variance_offset_[c] + fast_variance_slope_[c] * spot.currents[c]);
+    frame.psd_amplitude.push_back(spot.currents[c] + std::sqrt(variance) * normal_(fast_rng_));
   }
   frame.psd_led.push_back(static_cast<std::int32_t>(slot % chain_.led_count));
   frame.psd_time.push_back(slot_time(chain_, slot));

@@ -15,7 +15,8 @@
 //! that ends in the tick, the demodulated channel amplitudes a lock-in would produce: the
 //! noise-free electrode currents of the spot (same optics, radiometry and nonlinearity) plus
 //! Gaussian noise of the standard deviation the lock-in's output has (PsdCamera::
-//! expected_position_noise). The chain's formula and gates then turn them into positions.
+//! expected_position_noise, linearised in the spot current: variance = a + b * current, fitted
+//! once from the model). The chain's formula and gates then turn them into positions.
 
 #include <array>
 #include <cstdint>
@@ -149,6 +150,7 @@ class Plant {
   Eigen::Vector2d previous_centre_{0.0, 0.0};
   ContactResult last_contact_;
   std::array<std::int32_t, 2> last_force_counts_{};
+  std::array<double, 4> fast_variance_offset_{}, fast_variance_slope_{};  // fast PSD noise model
   std::mt19937_64 fast_rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
 };
