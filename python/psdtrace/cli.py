@@ -36,6 +36,12 @@ def _simulate(args: argparse.Namespace) -> int:
     return simulate.run_cli(args)
 
 
+def _emulate(args: argparse.Namespace) -> int:
+    from psdtrace.hardware import emulator
+
+    return emulator.run_cli(args)
+
+
 def _config(args: argparse.Namespace) -> int:
     from psdtrace import config
 
@@ -97,6 +103,19 @@ def build_parser() -> argparse.ArgumentParser:
     cfg.add_argument("--preset", default="paper", choices=["paper", "typical"], help="robot preset (default: %(default)s)")
     cfg.add_argument("--check", metavar="CONFIG.toml", help="validate a config file instead")
     cfg.set_defaults(handler=_config)
+
+    emulate = commands.add_parser("emulate", help="serve the simulated plant over a pty or a serial port, as a device")
+    emulate.add_argument("config", nargs="?", metavar="CONFIG.toml", help="run configuration (default: the defaults)")
+    where = emulate.add_mutually_exclusive_group()
+    where.add_argument("--pty", action="store_true", help="serve a new pty; its path is the first output line (default)")
+    where.add_argument("--port", metavar="DEV", help="serve this serial port instead")
+    emulate.add_argument("--force-limit", type=float, metavar="N", help="device force hard limit [N] (default: 90%% of the sensor range)")
+    emulate.add_argument("--watchdog-periods", type=int, default=2, metavar="K",
+                         help="stop the motors after K control periods without a command (default: %(default)s)")
+    emulate.add_argument("--realtime", action="store_true", help="serve under SCHED_FIFO when permitted (steadier periods)")
+    emulate.add_argument("--lockstep", action="store_true",
+                         help="start each control period when the host's command arrives, not on the clock (reproducible runs)")
+    emulate.set_defaults(handler=_emulate)
 
     from psdtrace.bench import BENCHMARKS
 

@@ -48,7 +48,7 @@ struct SinusoidContourOptions {
   double period = 0.2 / 1.5;       //!< [m] (> 0)
   double y_min = -0.11;            //!< start of the span [m] (>= -0.12)
   double y_max = 0.11;             //!< end of the span [m] (<= 0.12, > y_min)
-  int segments = 400;              //!< polyline segments (>= 8)
+  int segments = 400;              //!< polyline segments (>= 8): 0.55 mm long, chord error < 1.7 um
 };
 
 //! Built-in 90 degree step (paper Fig. 4(b)): a flat floor with a raised block of
@@ -147,9 +147,15 @@ class Contour {
   Eigen::Vector2d grid_origin_{0.0, 0.0};
   double cell_size_ = 1.0;
   int cells_y_ = 1, cells_z_ = 1;
+  // A segment as listed in a cell: its geometry inline (no indirection in the hot loops) and
+  // the lowest cell of its box (to visit it once in a box query).
+  struct GridEntry {
+    double start_y, start_z, direction_y, direction_z, length;
+    std::int32_t segment, first_i, first_j;
+  };
+  Candidate nearest_on_entry(const GridEntry& entry, const Eigen::Vector2d& p) const noexcept;
   std::vector<std::int32_t> cell_start_;
-  std::vector<std::int32_t> cell_segments_;
-  std::vector<std::int32_t> segment_cells_;  // per segment: i0, i1, j0, j1
+  std::vector<GridEntry> cell_entries_;
 };
 
 }  // namespace psdtrace
