@@ -55,7 +55,11 @@ def _scipy_fit(uv, yz, tuned: bool = True):
 
 def _single_threaded_blas():
     """Ceres runs on one thread: give NumPy/SciPy's BLAS one too (a multi-threaded BLAS on a
-    busy machine is far slower, which would flatter the ratio)."""
+    busy machine is far slower, which would flatter the ratio). SciPy is imported first: the
+    limit applies only to BLAS libraries already loaded, and SciPy brings its own."""
+    import scipy.linalg  # noqa: F401 - loads SciPy's OpenBLAS before the limit is set
+    import scipy.optimize  # noqa: F401
+
     try:
         from threadpoolctl import threadpool_limits
     except ImportError:  # pragma: no cover - threadpoolctl is a test dependency
