@@ -347,6 +347,24 @@ void bind_psd_camera(py::module_& m) {
           },
           py::arg("u"), py::arg("v"), py::arg("photocurrent"))
       .def_static("led_axis", &PsdCamera::led_axis, py::arg("yaw"), py::arg("pitch"));
+
+  py::class_<PsdNoiseModel>(m, "PsdNoiseModel")
+      .def(py::init<const PsdCamera&, const PsdChainOptions&>(), py::arg("camera"), py::arg("chain"))
+      .def_property_readonly("chain_options", &PsdNoiseModel::chain_options)
+      .def(
+          "amplitude_statistics",
+          [](const PsdNoiseModel& self, const std::array<double, 4>& lit_currents) {
+            std::array<double, 4> amplitudes{}, sigmas{};
+            self.amplitude_statistics(lit_currents, amplitudes, sigmas);
+            return py::make_tuple(amplitudes, sigmas);
+          },
+          py::arg("lit_currents"), "(amplitudes, sigmas) of the chain's four channels for lit electrode currents [A].")
+      .def(
+          "estimate",
+          [](const PsdNoiseModel& self, const Eigen::Vector2d& position, const Eigen::Vector3d& axis) {
+            return self.estimate(LedPose{position, axis});
+          },
+          py::arg("position"), py::arg("axis") = Eigen::Vector3d(1.0, 0.0, 0.0));
 }
 
 }  // namespace

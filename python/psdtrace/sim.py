@@ -28,6 +28,7 @@ ForceSensorOptions = _core.ForceSensorOptions
 ForceSensor = _core.ForceSensor
 PsdCameraOptions = _core.PsdCameraOptions
 PsdCamera = _core.PsdCamera
+PsdNoiseModel = _core.PsdNoiseModel
 AmbientFlickerShape = _core.AmbientFlickerShape
 
 BUILTIN_CONTOURS = {"sinusoid": SinusoidContourOptions, "step90": Step90ContourOptions}

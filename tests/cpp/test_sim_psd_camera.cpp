@@ -216,3 +216,22 @@ TEST(SimPsdCamera, UnmodulatedAmbientBiasesThePosition) {
   EXPECT_NEAR(stats.mean.y(), 0.03 * share, 2e-4);
   EXPECT_GT(std::abs(stats.mean.x() + 0.07), 0.03);
 }
+
+TEST(SimPsdCamera, NoiseModelMatchesTheDirectPrediction) {
+  const PsdCamera camera(PsdCameraOptions::preset("paper"));
+  for (auto reference : {psdtrace::PsdReference::square, psdtrace::PsdReference::sine}) {
+    psdtrace::PsdChainOptions chain = camera.chain_options();
+    chain.reference = reference;
+    const psdtrace::PsdNoiseModel model(camera, chain);
+    for (const LedPose& led : {LedPose{{0.0, 0.0}, {1, 0, 0}}, LedPose{{0.1, -0.04}, PsdCamera::led_axis(0.2, 0.1)}}) {
+      const auto a = model.estimate(led), b = camera.expected_position_noise(led, chain);
+      EXPECT_DOUBLE_EQ(a.sigma_y, b.sigma_y);
+      EXPECT_DOUBLE_EQ(a.sigma_z, b.sigma_z);
+      EXPECT_GT(a.sigma_y, 1e-4);
+      for (int c = 0; c < 4; ++c) EXPECT_GT(a.amplitude[c], 3 * a.amplitude_sigma[c]);
+    }
+  }
+  psdtrace::PsdChainOptions bad = camera.chain_options();
+  bad.samples_per_slot = 95;
+  EXPECT_THROW(psdtrace::PsdNoiseModel(camera, bad), psdtrace::InvalidArgument);
+}

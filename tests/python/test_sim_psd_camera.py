@@ -54,6 +54,16 @@ def test_chain_and_inverse_projection_recover_the_led_within_predicted_noise(pre
                                    atol=4 * max(predicted.amplitude_sigma) / np.sqrt(slots))
 
 
+def test_noise_model_is_the_same_prediction_precomputed():
+    camera = sim.psd_camera("paper")
+    model = sim.PsdNoiseModel(camera, camera.chain_options())
+    estimate = model.estimate([0.05, 0.02])
+    assert estimate.sigma_y == camera.expected_position_noise([0.05, 0.02]).sigma_y
+    amplitudes, sigmas = model.amplitude_statistics(camera.spot([0.05, 0.02]).currents)
+    np.testing.assert_allclose(amplitudes, estimate.amplitude)
+    np.testing.assert_allclose(sigmas, estimate.amplitude_sigma)
+
+
 def test_paper_preset_is_far_noisier_than_typical():
     paper = sim.psd_camera("paper").expected_position_noise([0.0, 0.0])
     typical = sim.psd_camera("typical").expected_position_noise([0.0, 0.0])

@@ -209,7 +209,7 @@ PsdChainOptions PsdCamera::chain_options() const {
   // through |I| + |Q|; unmodulated, the ambient light as well), so an LED turned away or out of
   // view is flagged psd_low_intensity instead of giving a position made of noise.
   std::array<double, 4> amplitudes{}, sigmas{};
-  amplitude_statistics({{0.0, 0.0, 0.0, 0.0}}, chain, amplitudes, sigmas);
+  PsdNoiseModel(*this, chain).amplitude_statistics({{0.0, 0.0, 0.0, 0.0}}, amplitudes, sigmas);
   double mean = 0.0, variance = 0.0;
   for (std::size_t c = 0; c < 4; ++c) {
     mean += amplitudes[c];
@@ -392,28 +392,27 @@ void folded_normal(double mean, double sigma, double& folded_mean, double& folde
 
 }  // namespace
 
-void PsdCamera::amplitude_statistics(const std::array<double, 4>& lit_currents, const PsdChainOptions& chain,
-                                     std::array<double, 4>& amplitudes, std::array<double, 4>& sigmas) const {
+PsdNoiseModel::PsdNoiseModel(const PsdCamera& camera, const PsdChainOptions& chain)
+    : camera_(camera), chain_(chain) {
+  const PsdChain validated_chain(chain_);  // throws on options the chain would refuse
+  (void)validated_chain;
   // The chain's linear estimator over one window (chain.cpp): periodic Hann or boxcar weights
   // w_n, references r_n (square_wave or 2 cos / 2 sin of modulation_cycles), minus their
-  // weighted mean, divided by the weight sum. The LED is on where square_wave(...) = +1.
-  const int window = chain.samples_per_slot - chain.settle_samples;
-  const bool modulated = chain.modulation_frequency > 0.0;
-  const bool square = chain.reference == PsdReference::square;
-  const double fs = options_.sample_rate;
+  // weighted mean, divided by the weight sum. The LED is on where the camera's pattern is.
+  const int window = chain_.samples_per_slot - chain_.settle_samples;
+  modulated_ = chain_.modulation_frequency > 0.0;
+  square_ = chain_.reference == PsdReference::square;
   std::vector<double> weight(static_cast<std::size_t>(window)), ref_i(weight.size()), ref_q(weight.size());
-  std::vector<std::uint8_t> lit(weight.size());
   double weight_sum = 0.0, mean_i = 0.0, mean_q = 0.0;
   for (int n = 0; n < window; ++n) {
     const std::size_t k = static_cast<std::size_t>(n);
-    weight[k] = chain.window == PsdWindow::hann ? 0.5 - 0.5 * std::cos(2.0 * kPi * n / window) : 1.0;
-    const double cycles = modulation_cycles(chain.modulation_frequency, chain.sample_rate, chain.reference_phase,
-                                            chain.settle_samples + n);
-    lit[k] = lit_pattern_[static_cast<std::size_t>(chain.settle_samples + n) % lit_pattern_.size()];
-    if (!modulated) {
+    weight[k] = chain_.window == PsdWindow::hann ? 0.5 - 0.5 * std::cos(2.0 * kPi * n / window) : 1.0;
+    const double cycles = modulation_cycles(chain_.modulation_frequency, chain_.sample_rate, chain_.reference_phase,
+                                            chain_.settle_samples + n);
+    if (!modulated_) {
       ref_i[k] = 1.0;
       ref_q[k] = 0.0;
-    } else if (square) {
+    } else if (square_) {
       ref_i[k] = square_wave(cycles);
       ref_q[k] = square_wave(cycles - 0.25);
     } else {
@@ -424,34 +423,51 @@ void PsdCamera::amplitude_statistics(const std::array<double, 4>& lit_currents, 
     mean_i += weight[k] * ref_i[k];
     mean_q += weight[k] * ref_q[k];
   }
+  const std::vector<std::uint8_t>& pattern = camera_.lit_pattern_;
   for (std::size_t k = 0; k < weight.size(); ++k) {
-    if (modulated) {
+    if (modulated_) {
       ref_i[k] -= mean_i / weight_sum;
       ref_q[k] -= mean_q / weight_sum;
     }
-    ref_i[k] *= weight[k] / weight_sum;
-    ref_q[k] *= weight[k] / weight_sum;
-  }
-  const double lsb = 1.0 / counts_per_ampere_;  // amperes per count
-  for (std::size_t c = 0; c < 4; ++c) {
-    const double background = options_.dark_current + options_.ambient_current * ambient_split_[c];
-    double i_mean = 0.0, q_mean = 0.0, i_var = 0.0, q_var = 0.0, iq_cov = 0.0;
-    for (std::size_t k = 0; k < weight.size(); ++k) {
-      const double current = background + (lit[k] ? lit_currents[c] : 0.0);
-      const double variance = (options_.shot_noise ? kElementaryCharge * fs * current : 0.0) +
-                              options_.current_noise_density * options_.current_noise_density * 0.5 * fs +
-                              lsb * lsb / 12.0;
-      i_mean += current * ref_i[k];
-      q_mean += current * ref_q[k];
-      i_var += variance * ref_i[k] * ref_i[k];
-      q_var += variance * ref_q[k] * ref_q[k];
-      iq_cov += variance * ref_i[k] * ref_q[k];
+    const double a = ref_i[k] * weight[k] / weight_sum, b = ref_q[k] * weight[k] / weight_sum;
+    const bool lit = pattern[(static_cast<std::size_t>(chain_.settle_samples) + k) % pattern.size()] != 0;
+    sum_i_ += a;
+    sum_q_ += b;
+    sum_ii_ += a * a;
+    sum_qq_ += b * b;
+    sum_iq_ += a * b;
+    if (lit) {
+      lit_i_ += a;
+      lit_q_ += b;
+      lit_ii_ += a * a;
+      lit_qq_ += b * b;
+      lit_iq_ += a * b;
     }
+  }
+}
+
+void PsdNoiseModel::amplitude_statistics(const std::array<double, 4>& lit_currents, std::array<double, 4>& amplitudes,
+                                         std::array<double, 4>& sigmas) const noexcept {
+  const PsdCameraOptions& o = camera_.options_;
+  const double fs = o.sample_rate;
+  const double shot_per_ampere = o.shot_noise ? kElementaryCharge * fs : 0.0;
+  const double lsb = 1.0 / camera_.counts_per_ampere_;  // amperes per count
+  const double constant_variance = o.current_noise_density * o.current_noise_density * 0.5 * fs + lsb * lsb / 12.0;
+  for (std::size_t c = 0; c < 4; ++c) {
+    const double background = o.dark_current + o.ambient_current * camera_.ambient_split_[c];
+    const double lit = lit_currents[c];
+    // Sums over the window of current x reference and variance x reference products.
+    const double base_variance = shot_per_ampere * background + constant_variance;
+    const double i_mean = background * sum_i_ + lit * lit_i_;
+    const double q_mean = background * sum_q_ + lit * lit_q_;
+    const double i_var = base_variance * sum_ii_ + shot_per_ampere * lit * lit_ii_;
+    const double q_var = base_variance * sum_qq_ + shot_per_ampere * lit * lit_qq_;
+    const double iq_cov = base_variance * sum_iq_ + shot_per_ampere * lit * lit_iq_;
     double amplitude = 0.0, variance = 0.0;
-    if (!modulated) {
-      amplitude = i_mean - options_.dark_current;  // the chain subtracts the dark level
+    if (!modulated_) {
+      amplitude = i_mean - o.dark_current;  // the chain subtracts the dark level
       variance = i_var;
-    } else if (square) {
+    } else if (square_) {
       // 2 (|I| + |Q|): folded normals (|Q| ~ 0 in phase), their covariance where both are linear.
       double fi = 0, vi = 0, fq = 0, vq = 0;
       folded_normal(i_mean, std::sqrt(i_var), fi, vi);
@@ -459,29 +475,28 @@ void PsdCamera::amplitude_statistics(const std::array<double, 4>& lit_currents, 
       const double si = std::erf(i_mean / std::sqrt(2.0 * i_var + 1e-300));
       const double sq = std::erf(q_mean / std::sqrt(2.0 * q_var + 1e-300));
       amplitude = 2.0 * (fi + fq);
-      variance = 4.0 * (vi + vq + 2.0 * si * sq * iq_cov);
+      variance = std::max(4.0 * (vi + vq + 2.0 * si * sq * iq_cov), 0.0);
     } else {
       // 2 sqrt(I^2 + Q^2), to first order.
       const double magnitude2 = i_mean * i_mean + q_mean * q_mean;
       amplitude = 2.0 * std::sqrt(magnitude2);
-      variance = 4.0 * (i_mean * i_mean * i_var + q_mean * q_mean * q_var + 2.0 * i_mean * q_mean * iq_cov) /
-                 (magnitude2 + 1e-300);
+      variance = magnitude2 > 0.0
+                     ? 4.0 * (i_mean * i_mean * i_var + q_mean * q_mean * q_var + 2.0 * i_mean * q_mean * iq_cov) / magnitude2
+                     : 4.0 * (i_var + q_var) * (1.0 - 0.25 * kPi);  // Rayleigh, no signal
     }
-    amplitudes[c] = amplitude * chain.channel_gain[c] * counts_per_ampere_;
-    sigmas[c] = std::sqrt(variance) * chain.channel_gain[c] * counts_per_ampere_;
+    amplitudes[c] = amplitude * chain_.channel_gain[c] * camera_.counts_per_ampere_;
+    sigmas[c] = std::sqrt(variance) * chain_.channel_gain[c] * camera_.counts_per_ampere_;
   }
 }
 
-PsdNoiseEstimate PsdCamera::expected_position_noise(const LedPose& led, const PsdChainOptions& chain) const {
-  const PsdChain validated_chain(chain);  // throws on options the chain would refuse
-  (void)validated_chain;
+PsdNoiseEstimate PsdNoiseModel::estimate(const LedPose& led) const noexcept {
   PsdNoiseEstimate estimate;
-  const PsdSpot s = spot(led);
+  const PsdSpot s = camera_.spot(led);
   if (!(s.photocurrent > 0.0)) {
     estimate.sigma_u = estimate.sigma_v = estimate.sigma_y = estimate.sigma_z = HUGE_VAL;
     return estimate;
   }
-  amplitude_statistics(s.currents, chain, estimate.amplitude, estimate.amplitude_sigma);
+  amplitude_statistics(s.currents, estimate.amplitude, estimate.amplitude_sigma);
   // Gradient of the chain's formula in the amplitudes, numerically.
   Eigen::Matrix<double, 2, 4> gradient;
   const std::array<double, 4>& amplitude = estimate.amplitude;
@@ -491,8 +506,8 @@ PsdNoiseEstimate PsdCamera::expected_position_noise(const LedPose& led, const Ps
     plus[c] += step;
     minus[c] -= step;
     double up = 0, vp = 0, um = 0, vm = 0;
-    position_from_currents(plus, chain.active_length_u, chain.active_length_v, chain.formula, up, vp);
-    position_from_currents(minus, chain.active_length_u, chain.active_length_v, chain.formula, um, vm);
+    position_from_currents(plus, chain_.active_length_u, chain_.active_length_v, chain_.formula, up, vp);
+    position_from_currents(minus, chain_.active_length_u, chain_.active_length_v, chain_.formula, um, vm);
     gradient(0, static_cast<Eigen::Index>(c)) = (up - um) / (2.0 * step);
     gradient(1, static_cast<Eigen::Index>(c)) = (vp - vm) / (2.0 * step);
   }
@@ -510,7 +525,7 @@ PsdNoiseEstimate PsdCamera::expected_position_noise(const LedPose& led, const Ps
     LedPose plus = led, minus = led;
     plus.position[axis] += h;
     minus.position[axis] -= h;
-    const PsdSpot sp = spot(plus), sm = spot(minus);
+    const PsdSpot sp = camera_.spot(plus), sm = camera_.spot(minus);
     jacobian(0, axis) = (sp.u_apparent - sm.u_apparent) / (2.0 * h);
     jacobian(1, axis) = (sp.v_apparent - sm.v_apparent) / (2.0 * h);
   }
@@ -519,6 +534,10 @@ PsdNoiseEstimate PsdCamera::expected_position_noise(const LedPose& led, const Ps
   estimate.sigma_y = std::sqrt(cov_yz(0, 0));
   estimate.sigma_z = std::sqrt(cov_yz(1, 1));
   return estimate;
+}
+
+PsdNoiseEstimate PsdCamera::expected_position_noise(const LedPose& led, const PsdChainOptions& chain) const {
+  return PsdNoiseModel(*this, chain).estimate(led);
 }
 
 }  // namespace psdtrace

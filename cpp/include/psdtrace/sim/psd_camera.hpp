@@ -214,12 +214,37 @@ class PsdCamera {
   double alpha_ = 0.0, beta_ = 0.0;   // nonlinearity coefficients of the type x scale
   double counts_per_ampere_ = 0.0;    // G * 2^(bits-1) / V_fs
   double code_min_ = 0.0, code_max_ = 0.0;
-  // Mean and 1-sigma of each channel amplitude of the chain for a steady LED whose lit
-  // electrode currents are `lit_currents` (slot 0), in the chain's units.
-  void amplitude_statistics(const std::array<double, 4>& lit_currents, const PsdChainOptions& chain,
-                            std::array<double, 4>& amplitudes, std::array<double, 4>& sigmas) const;
+  friend class PsdNoiseModel;
   std::array<double, 4> ambient_split_{};  // ambient electrode currents per ampere of ambient
   std::vector<std::uint8_t> lit_pattern_;  // LED on (1) / off (0) at each position of a slot
+};
+
+//! The noise prediction of PsdCamera::expected_position_noise with the chain's estimator
+//! precomputed for one camera and one chain configuration: each call is O(1) and allocates
+//! nothing (for a plant mode that skips the raw samples, one call per slot).
+class PsdNoiseModel {
+ public:
+  //! Keeps a copy of the camera. Throws InvalidArgument on chain options the chain refuses.
+  PsdNoiseModel(const PsdCamera& camera, const PsdChainOptions& chain);
+
+  //! Mean and 1-sigma of each channel amplitude, as the chain reports them (its units), for a
+  //! steady LED whose lit electrode currents are `lit_currents` [A] (PsdSpot::currents).
+  void amplitude_statistics(const std::array<double, 4>& lit_currents, std::array<double, 4>& amplitudes,
+                            std::array<double, 4>& sigmas) const noexcept;
+
+  //! The full estimate for one LED (see PsdCamera::expected_position_noise).
+  PsdNoiseEstimate estimate(const LedPose& led) const noexcept;
+
+  const PsdChainOptions& chain_options() const noexcept { return chain_; }
+
+ private:
+  PsdCamera camera_;
+  PsdChainOptions chain_;
+  bool modulated_ = true, square_ = true;
+  // Sums over the window of the normalised references a_n (I) and b_n (Q): all samples, and
+  // the samples where the LED is lit.
+  double sum_i_ = 0.0, sum_q_ = 0.0, sum_ii_ = 0.0, sum_qq_ = 0.0, sum_iq_ = 0.0;
+  double lit_i_ = 0.0, lit_q_ = 0.0, lit_ii_ = 0.0, lit_qq_ = 0.0, lit_iq_ = 0.0;
 };
 
 }  // namespace psdtrace
