@@ -129,6 +129,7 @@ Plant::Plant(const PlantOptions& options, const Contour& contour)
       force_sensor_(options_.force_sensor),
       camera_(options_.camera),
       chain_(camera_.chain_options()),
+      noise_model_(camera_, chain_),
       fast_rng_(splitmix64(options_.seed ^ 0x66617374ull)) {
   substeps_ = whole_ratio("physics_rate", options_.physics_rate, options_.control_rate, "control_rate");
   raw_per_substep_ = whole_ratio("camera.sample_rate", options_.camera.sample_rate, options_.physics_rate,
@@ -193,10 +194,11 @@ Eigen::Vector2d Plant::force_in_robot_axes(const std::array<std::int32_t, 2>& co
 }
 
 void Plant::fast_psd_slot(std::int64_t slot, const LedPose& led, PlantFrame& frame) {
-  const PsdSpot spot = camera_.spot(led);
-  const PsdNoiseEstimate noise = camera_.expected_position_noise(led, chain_);
-  for (int c = 0; c < 4; ++c) {
-    frame.psd_amplitude.push_back(spot.currents[c] + noise.amplitude_sigma[c] * normal_(fast_rng_));
+  // What the chain would report for this slot: its expected amplitudes and their noise.
+  std::array<double, 4> mean{}, sigma{};
+  noise_model_.amplitude_statistics(camera_.spot(led).currents, mean, sigma);
+  for (std::size_t c = 0; c < 4; ++c) {
+    frame.psd_amplitude.push_back(mean[c] + sigma[c] * normal_(fast_rng_));
   }
   frame.psd_led.push_back(static_cast<std::int32_t>(slot % chain_.led_count));
   frame.psd_time.push_back(slot_time(chain_, slot));

@@ -140,6 +140,7 @@ class Plant {
   ForceSensor force_sensor_;
   PsdCamera camera_;
   PsdChainOptions chain_;
+  PsdNoiseModel noise_model_;  // the chain's estimator, precomputed (fast PSD mode)
   int substeps_ = 10;
   int raw_per_tick_ = 100;
   int raw_per_substep_ = 10;
