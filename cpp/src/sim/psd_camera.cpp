@@ -316,9 +316,9 @@ bool PsdCamera::generate(const LedPose* leds, std::size_t led_count, std::int64_
   const double flicker_omega =
       (rectified ? kPi : 2.0 * kPi) * options_.ambient_flicker_frequency;  // of the sine inside the shape
   const double step_cos = std::cos(flicker_omega / fs), step_sin = std::sin(flicker_omega / fs);
-  // The flicker's sine runs by rotation from exact anchors at every multiple of 256 samples,
+  // The flicker's sine runs by rotation from exact anchors at every multiple of 16 samples,
   // so a sample's value depends on its index only (any split of the range gives the same).
-  constexpr std::int64_t kAnchor = 256;
+  constexpr std::int64_t kAnchor = 16;  // short: the plant calls with ~10 samples at a time
   double flicker_sin = 0.0, flicker_cos = 1.0;
   auto anchor = [&](std::int64_t n) {
     const double angle = flicker_omega * (options_.start_time + static_cast<double>(n) / fs) + options_.ambient_flicker_phase;
