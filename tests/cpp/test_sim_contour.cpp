@@ -216,3 +216,40 @@ TEST(SimContour, BadPointsAreRejected) {
   step.block_width = 0.3;
   EXPECT_THROW(Contour::step90(step), psdtrace::InvalidArgument);
 }
+
+TEST(SimContour, RandomPolylinesTouchingAgreesWithClosest) {
+  // Random height profiles with coarse and fine segments, points anywhere near them: the
+  // deepest touching contact is the closest point, and nothing is reported beyond the radius.
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int shape = 0; shape < 20; ++shape) {
+    const int n = 5 + static_cast<int>(unit(rng) * 300);
+    RowMatrixX2d points(n, 2);
+    double z = 0.0;
+    for (int i = 0; i < n; ++i) {
+      points(i, 0) = 0.11 - 0.22 * i / (n - 1);
+      z = std::clamp(z + (unit(rng) - 0.5) * 0.02, -0.04, 0.04);
+      points(i, 1) = z;
+    }
+    const Contour contour(points);
+    for (int trial = 0; trial < 300; ++trial) {
+      const Eigen::Vector2d p(-0.12 + 0.24 * unit(rng), -0.06 + 0.12 * unit(rng));
+      const double radius = 0.001 + 0.01 * unit(rng);
+      std::array<ContourQuery, 4> touches;
+      const std::size_t count = contour.touching(p, radius, touches.data(), touches.size());
+      const ContourQuery closest = contour.closest(p);
+      const Brute ref = brute_force(points, p);
+      ASSERT_NEAR(std::abs(closest.signed_distance), ref.distance, 1e-12);
+      if (ref.distance < radius * (1 - 1e-9)) {
+        ASSERT_GE(count, 1u);
+        EXPECT_NEAR(std::abs(touches[0].signed_distance), ref.distance, 1e-12);
+      } else if (ref.distance > radius * (1 + 1e-9)) {
+        EXPECT_EQ(count, 0u);
+      }
+      for (std::size_t k = 0; k < count; ++k) {
+        EXPECT_LT(std::abs(touches[k].signed_distance), radius);
+        EXPECT_NEAR(touches[k].normal.norm(), 1.0, 1e-12);
+      }
+    }
+  }
+}
