@@ -216,7 +216,9 @@ void Plant::step(const Eigen::Vector2d& joint_rate_command, PlantFrame& frame, P
   Eigen::Vector2d joints(pan_.joint_angle(), tilt_.joint_angle());
   for (int substep = 0; substep < substeps_; ++substep) {
     // Contact torques of the last substep push the joints (dynamic gap option): tau = J^T F.
-    const Eigen::Vector2d torque = arm_.jacobian(joints).transpose() * last_contact_.force;
+    const bool dynamic = options_.pan.dynamic_gap || options_.tilt.dynamic_gap;
+    const Eigen::Vector2d torque =
+        dynamic ? Eigen::Vector2d(arm_.jacobian(joints).transpose() * last_contact_.force) : Eigen::Vector2d::Zero();
     pan_.step(joint_rate_command[0], dt, torque[0]);
     tilt_.step(joint_rate_command[1], dt, torque[1]);
     joints = Eigen::Vector2d(pan_.joint_angle(), tilt_.joint_angle());
