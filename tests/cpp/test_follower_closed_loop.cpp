@@ -274,6 +274,34 @@ TEST(ClosedLoopWithLags, DefaultsStillFollowEveryContour) {
   }
 }
 
+// A trapezoid bump 15 mm high with flanks of any angle up to 90 deg is followed to the end; the
+// swapped-axis states take over on the steep flanks only.
+TEST(ClosedLoopSlopes, EveryFlankAngleUpTo90Degrees) {
+  for (double degrees : {20.0, 45.0, 60.0, 75.0, 90.0}) {
+    const double run = 0.015 / std::tan(degrees * M_PI / 180.0);
+    const std::vector<Point> bump = {{0.2, 0.0}, {0.06, 0.0}, {0.06 - run, 0.015},
+                                     {-0.06 + run, 0.015}, {-0.06, 0.0}, {-0.2, 0.0}};
+    const LoopResult r = run_loop(bump, -1, 1.0e4, 31, "", 0.002, 0.01);
+    const int walls = r.entries[static_cast<int>(FollowerState::wall_rising)];
+    const int edges = r.entries[static_cast<int>(FollowerState::edge_falling)];
+    std::printf("[closed loop, bump] flanks %2.0f deg: %s, contact %.4f, force RMS error %.3f N, "
+                "max %.2f N, wall %d, edge %d\n",
+                degrees, to_string(r.final_state), r.contact_fraction, r.force_rms_error,
+                r.force_max, walls, edges);
+    EXPECT_EQ(r.final_state, FollowerState::done) << degrees << " " << r.message;
+    EXPECT_GE(r.contact_fraction, 0.99) << degrees;
+    EXPECT_LT(r.force_rms_error, 0.25) << degrees;
+    EXPECT_LT(r.force_max, 4.0) << degrees;
+    if (degrees <= 45.0) {
+      EXPECT_EQ(walls + edges, 0) << degrees;
+    }
+    if (degrees >= 75.0) {
+      EXPECT_EQ(walls, 1) << degrees;
+      EXPECT_EQ(edges, 1) << degrees;
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Contours, ClosedLoop,
                          ::testing::Combine(::testing::Values(0, 1, 2, 3),
                                             ::testing::Values(2.0e3, 2.0e4),
@@ -298,6 +326,22 @@ TEST(ClosedLoopMargins, DISABLED_SweepStiffnessAndLag) {
                     which ? "sinusoid" : "step90", stiffness, lag, to_string(r.final_state),
                     r.contact_fraction, r.force_rms_error, r.force_max, r.changes);
       }
+    }
+  }
+  // Which slope angles enter the wall states (trapezoid bump 15 mm high).
+  for (double degrees : {30.0, 45.0, 55.0, 60.0, 65.0, 70.0, 75.0, 80.0, 85.0, 90.0}) {
+    for (double stiffness : {2.0e3, 2.0e4}) {
+      const double run = 0.015 / std::tan(degrees * M_PI / 180.0);
+      const std::vector<Point> bump = {{0.2, 0.0}, {0.06, 0.0}, {0.06 - run, 0.015},
+                                       {-0.06 + run, 0.015}, {-0.06, 0.0}, {-0.2, 0.0}};
+      const LoopResult r = run_loop(bump, -1, stiffness, 31, "", 0.002, 0.01);
+      std::printf("[slope %2.0f deg] k=%-6.0f %-12s RMS %.3f N, max %.2f N, uphill %d, downhill %d, "
+                  "wall %d, edge %d\n",
+                  degrees, stiffness, to_string(r.final_state), r.force_rms_error, r.force_max,
+                  r.entries[static_cast<int>(FollowerState::uphill)],
+                  r.entries[static_cast<int>(FollowerState::downhill)],
+                  r.entries[static_cast<int>(FollowerState::wall_rising)],
+                  r.entries[static_cast<int>(FollowerState::edge_falling)]);
     }
   }
   // The paper's single Ky for eq. 5 and eq. 6.
