@@ -38,14 +38,20 @@ def default_options() -> dict[str, Any]:
     return defaults(FollowerOptions)
 
 
-def ForceFollower(options: FollowerOptions | Mapping[str, Any] | None = None, **overrides) -> _core.ForceFollower:
-    """A validated follower; ``options`` is a FollowerOptions or a mapping of its fields."""
-    if options is None or isinstance(options, Mapping):
-        options = make_options(options, **overrides)
-    elif overrides:  # on a copy: the caller's struct is left as it was
-        values = {name: getattr(options, name) for name in field_names(FollowerOptions)}
-        options = make_options(values, **overrides)
-    return _core.ForceFollower(options)
+class ForceFollower(_core.ForceFollower):
+    """A validated follower; ``options`` is a FollowerOptions or a mapping of its fields, and
+    keyword ``overrides`` are applied on top (on a copy: the caller's struct is left as it was).
+
+    ``step(time, force_y, force_z, tip_y, tip_z)`` or ``step(FollowerInput)`` -> FollowerCommand.
+    """
+
+    def __init__(self, options: FollowerOptions | Mapping[str, Any] | None = None, **overrides):
+        if options is None or isinstance(options, Mapping):
+            options = make_options(options, **overrides)
+        elif overrides:
+            values = {name: getattr(options, name) for name in field_names(FollowerOptions)}
+            options = make_options(values, **overrides)
+        super().__init__(options)
 
 
 def is_terminal(state) -> bool:

@@ -69,6 +69,8 @@ def test_options_come_from_the_cpp_struct():
     follower = fl.ForceFollower(base, travel_speed=0.005)
     assert follower.options.travel_speed == 0.005
     assert base.travel_speed == defaults["travel_speed"]  # the caller's struct is untouched
+    assert isinstance(follower, fl.ForceFollower)
+    assert follower.step(fl.FollowerInput(0.0, 0.0, 0.0, 0.0, 0.0)).state == S.zeroing
 
 
 @pytest.mark.parametrize(
