@@ -56,6 +56,7 @@ void bind_follower(py::module_& m) {
       .def_readwrite("edge_force_threshold", &FollowerOptions::edge_force_threshold)
       .def_readwrite("edge_hysteresis", &FollowerOptions::edge_hysteresis)
       .def_readwrite("rate_filter_time_constant", &FollowerOptions::rate_filter_time_constant)
+      .def_readwrite("state_filter_time_constant", &FollowerOptions::state_filter_time_constant)
       .def_readwrite("min_state_time", &FollowerOptions::min_state_time)
       .def_readwrite("max_velocity_y", &FollowerOptions::max_velocity_y)
       .def_readwrite("max_velocity_z", &FollowerOptions::max_velocity_z)
@@ -89,6 +90,8 @@ void bind_follower(py::module_& m) {
       .def_readonly("force_z", &FollowerCommand::force_z)
       .def_readonly("force_back", &FollowerCommand::force_back)
       .def_readonly("force_back_rate", &FollowerCommand::force_back_rate)
+      .def_readonly("force_back_smoothed", &FollowerCommand::force_back_smoothed)
+      .def_readonly("force_z_smoothed", &FollowerCommand::force_z_smoothed)
       .def_readonly("in_contact", &FollowerCommand::in_contact);
 
   py::class_<ForceFollower>(m, "ForceFollower")

@@ -64,7 +64,9 @@ struct Driver {
   void to_follow() {
     run(200, 0.0, 0.0);
     ASSERT_EQ(follower.state(), S::approach);
-    ASSERT_EQ(tick(0.0, options.force_setpoint), S::follow);
+    // One touch at the setpoint (a few ticks when the state filter smooths the contact flag).
+    for (int i = 0; i < 50 && tick(0.0, options.force_setpoint) == S::approach; ++i) {}
+    ASSERT_EQ(follower.state(), S::follow);
   }
 };
 
@@ -73,6 +75,7 @@ FollowerOptions quick_options(int direction = -1) {
   o.travel_direction = direction;
   o.end_y = direction * 0.1;
   o.zeroing_duration = 0.05;
+  o.state_filter_time_constant = 0.0;  // thresholds act on each reading (tested separately)
   return o;
 }
 
@@ -352,6 +355,50 @@ TEST(Follower, HysteresisPreventsChatterUnderNoiseNearAThreshold) {
   }
 }
 
+TEST(Follower, StateFilterDelaysDecisionsByItsTimeConstantOnly) {
+  FollowerOptions o = quick_options();
+  o.min_state_time = 0.0;
+  o.wall_rate_threshold = 0.0;
+  o.state_filter_time_constant = 0.01;
+  Driver d(o);
+  d.to_follow();
+  d.run(50, 0.0, 1.5);
+  // Step of F_back 0 -> 1 N: the smoothed value crosses uphill_threshold (0.5 N) after n ticks,
+  // with 1 - (tau/(tau+dt))^n >= 0.5 (reference written here).
+  const double keep = o.state_filter_time_constant / (o.state_filter_time_constant + o.control_period);
+  int expected = 0;
+  for (double smoothed = 0.0; smoothed < o.uphill_threshold; ++expected) {
+    smoothed = 1.0 - std::pow(keep, expected + 1);
+  }
+  int ticks = 0;
+  while (d.tick(1.0, 1.5) == S::follow) ++ticks;
+  EXPECT_EQ(ticks + 1, expected);
+  EXPECT_EQ(d.follower.state(), S::uphill);
+  // The laws use the reading, not the smoothed value: eq. 5 with F_back = 1 N exactly.
+  EXPECT_NEAR(d.out.velocity_y, -(o.travel_speed - o.gain_uphill_brake * 1.0), 1e-15);
+  EXPECT_LT(d.out.force_back_smoothed, 1.0);
+}
+
+TEST(Follower, StateFilterRemovesChatterUnderHeavyNoise) {
+  // 0.1 N white noise (five times the default test noise) around the uphill threshold.
+  int changes[2] = {0, 0};
+  for (int filtered = 0; filtered < 2; ++filtered) {
+    FollowerOptions o = quick_options();
+    o.min_state_time = 0.0;
+    o.state_filter_time_constant = filtered ? 0.01 : 0.0;
+    Driver d(o);
+    d.to_follow();
+    std::mt19937_64 rng(77);
+    std::normal_distribution<double> noise(0.0, 0.1);
+    const std::size_t start = d.states.size();
+    for (int i = 0; i < 5000; ++i) d.tick(o.uphill_threshold - 0.05 + noise(rng), 1.5 + noise(rng));
+    changes[filtered] =
+        count_changes(std::vector<S>(d.states.begin() + static_cast<long>(start), d.states.end()));
+  }
+  EXPECT_GT(changes[0], 50);
+  EXPECT_LE(changes[1], 1);
+}
+
 TEST(Follower, DwellAloneLimitsTheRateOfChanges) {
   FollowerOptions o = quick_options();
   o.uphill_hysteresis = 0.0;
@@ -588,6 +635,7 @@ TEST(Follower, BadOptionsNameTheField) {
       {"edge_force_threshold", [](FollowerOptions& o) { o.edge_force_threshold = 1.5; }},
       {"edge_hysteresis", [](FollowerOptions& o) { o.edge_hysteresis = 1.3; }},
       {"rate_filter_time_constant", [](FollowerOptions& o) { o.rate_filter_time_constant = -1.0; }},
+      {"state_filter_time_constant", [](FollowerOptions& o) { o.state_filter_time_constant = NAN; }},
       {"min_state_time", [](FollowerOptions& o) { o.min_state_time = -0.01; }},
       {"max_velocity_y", [](FollowerOptions& o) { o.max_velocity_y = 0.0; }},
       {"max_velocity_z", [](FollowerOptions& o) { o.max_velocity_z = -1.0; }},

@@ -127,7 +127,7 @@ struct LoopResult {
 LoopResult run_loop(std::vector<Point> contour, int direction, double stiffness,
                     std::uint64_t seed, const std::string& trace_path = "",
                     double sensor_lag = 0.0, double drive_lag = 0.0,
-                    const FollowerOptions& base = FollowerOptions{}) {
+                    const FollowerOptions& base = FollowerOptions{}, double noise_sigma = 0.02) {
   std::FILE* trace = trace_path.empty() ? nullptr : std::fopen(trace_path.c_str(), "w");
   if (trace) std::fprintf(trace, "time,tip_y,tip_z,force_y,force_z,force_back,rate,state,velocity_y,velocity_z\n");
   FollowerOptions options = base;
@@ -144,7 +144,7 @@ LoopResult run_loop(std::vector<Point> contour, int direction, double stiffness,
   plant.tip = {start_y, surface_height(contour, start_y) + plant.radius + 0.005};
   ForceFollower follower(options);
   std::mt19937_64 rng(seed);
-  std::normal_distribution<double> noise(0.0, 0.02);  // sensor noise [N]
+  std::normal_distribution<double> noise(0.0, noise_sigma);  // sensor noise [N]
   const double bias_y = 0.12, bias_z = -0.25;          // sensor bias, removed by the tare
   const double dt = options.control_period;
   FollowerCommand command;
@@ -342,6 +342,16 @@ TEST(ClosedLoopMargins, DISABLED_SweepStiffnessAndLag) {
                   r.entries[static_cast<int>(FollowerState::downhill)],
                   r.entries[static_cast<int>(FollowerState::wall_rising)],
                   r.entries[static_cast<int>(FollowerState::edge_falling)]);
+    }
+  }
+  // Sensor noise.
+  for (double sigma : {0.02, 0.05, 0.1}) {
+    for (int which = 0; which < 2; ++which) {
+      const LoopResult r = run_loop(which ? sinusoid() : step90(), -1, 2.0e4, 37, "", 0.002, 0.01,
+                                    FollowerOptions{}, sigma);
+      std::printf("[noise %.2f N] %-8s: %-20s contact %.4f, RMS %.3f N, max %.2f N, %d changes\n",
+                  sigma, which ? "sinusoid" : "step90", to_string(r.final_state),
+                  r.contact_fraction, r.force_rms_error, r.force_max, r.changes);
     }
   }
   // The paper's single Ky for eq. 5 and eq. 6.

@@ -17,6 +17,7 @@ class Driver:
 
     def __init__(self, **overrides):
         overrides.setdefault("zeroing_duration", 0.05)
+        overrides.setdefault("state_filter_time_constant", 0.0)  # thresholds act on each reading
         direction = overrides.setdefault("travel_direction", -1)
         overrides.setdefault("end_y", 0.1 * direction)
         self.options = fl.make_options(overrides)
@@ -38,7 +39,10 @@ class Driver:
 
     def to_follow(self):
         assert self.run(100, 0.0, 0.0) == S.approach
-        assert self.tick(0.0, self.options.force_setpoint) == S.follow
+        for _ in range(50):
+            if self.tick(0.0, self.options.force_setpoint) != S.approach:
+                break
+        assert self.follower.state == S.follow
 
 
 def reference_law(state, fy, fz, o):
@@ -165,6 +169,26 @@ def test_noise_near_a_threshold_does_not_chatter():
         counts[hysteresis] = int(np.count_nonzero(np.diff([int(s) for s in states])))
     assert counts[0.2] <= 1
     assert counts[0.0] > 100
+
+
+def test_state_filter_matches_a_first_order_lowpass():
+    from scipy.signal import lfilter
+
+    d = Driver(min_state_time=0.0, wall_rate_threshold=0.0, state_filter_time_constant=0.015)
+    d.to_follow()
+    d.run(50, 0.0, 1.5)
+    rng = np.random.default_rng(12)
+    force_back = np.concatenate([np.zeros(5), rng.uniform(0.6, 1.2, 200)])
+    smoothed, states = [], []
+    for fb in force_back:
+        states.append(d.tick(fb, 1.5))
+        smoothed.append(d.command.force_back_smoothed)
+    alpha = 1e-3 / (0.015 + 1e-3)  # y[n] = y[n-1] + alpha (x[n] - y[n-1]), from y = 0
+    reference = lfilter([alpha], [1.0, alpha - 1.0], force_back)
+    np.testing.assert_allclose(smoothed, reference, atol=1e-12)
+    first_uphill = states.index(S.uphill)
+    assert first_uphill == int(np.argmax(reference >= d.options.uphill_threshold))
+    assert d.command.force_back == force_back[-1]  # the laws see the reading itself
 
 
 def test_safety_stops():

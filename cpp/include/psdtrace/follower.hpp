@@ -66,6 +66,7 @@ struct FollowerOptions {
   double edge_force_threshold = 0.3;     //!< enter edge_falling when Fz <= this (from follow/downhill) [N]
   double edge_hysteresis = 0.6;          //!< leave edge_falling when Fz > edge_force_threshold + this and Fz >= -F_back [N]
   double rate_filter_time_constant = 0.02; //!< first-order low-pass on dF_back/dt [s]; 0 = raw difference
+  double state_filter_time_constant = 0.01; //!< low-pass on the forces that decide transitions and contact (not on the laws) [s]; 0 = off
   double min_state_time = 0.01;          //!< dwell in a following state before the next change [s]
   double max_velocity_y = 0.02;          //!< |ydot| limit on every command [m/s]
   double max_velocity_z = 0.02;          //!< |zdot| limit on every command [m/s]
@@ -96,6 +97,8 @@ struct FollowerCommand {
   double force_z = 0.0;       //!< tared Fz [N]
   double force_back = 0.0;    //!< F_back = -s * Fy [N]
   double force_back_rate = 0.0;  //!< filtered dF_back/dt [N/s]
+  double force_back_smoothed = 0.0;  //!< F_back low-passed by state_filter_time_constant [N]
+  double force_z_smoothed = 0.0;     //!< Fz low-passed by state_filter_time_constant [N]
   bool in_contact = false;    //!< contact flag (with hysteresis)
 };
 
@@ -162,6 +165,8 @@ class ForceFollower {
   double previous_force_back_ = 0.0;
   double previous_time_ = 0.0;
   double force_back_rate_ = 0.0;
+  bool smooth_primed_ = false;
+  double smooth_y_ = 0.0, smooth_z_ = 0.0, smooth_time_ = 0.0;
   char stop_message_[160] = {0};
 };
 

@@ -41,6 +41,8 @@ void ForceFollower::reset() noexcept {
   lost_pending_ = false;
   lost_since_ = 0.0;
   rate_primed_ = false;
+  smooth_primed_ = false;
+  smooth_y_ = smooth_z_ = smooth_time_ = 0.0;
   previous_force_back_ = 0.0;
   previous_time_ = 0.0;
   force_back_rate_ = 0.0;
@@ -174,6 +176,7 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
       tare_y_ = tare_sum_y_ / static_cast<double>(tare_count_);
       tare_z_ = tare_sum_z_ / static_cast<double>(tare_count_);
       rate_primed_ = false;
+      smooth_primed_ = false;
       tare_completed = true;
       enter(FollowerState::approach, time);
     }
@@ -197,12 +200,28 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
     rate_primed_ = true;
   }
   previous_force_back_ = force_back;
+
+  // Smoothed forces for the decisions (transitions, contact); the laws use the readings.
+  if (smooth_primed_ && o.state_filter_time_constant > 0.0) {
+    double dt = time - smooth_time_;
+    if (!(dt > 0.0)) dt = o.control_period;
+    const double alpha = dt / (o.state_filter_time_constant + dt);
+    smooth_y_ += alpha * (force_y - smooth_y_);
+    smooth_z_ += alpha * (force_z - smooth_z_);
+  } else {  // first reading, or no filter: exactly the reading
+    smooth_y_ = force_y;
+    smooth_z_ = force_z;
+    smooth_primed_ = true;
+  }
+  smooth_time_ = time;
   previous_time_ = time;
+  const double smooth_back = -direction_ * smooth_y_;
+  const double smooth_magnitude = std::hypot(smooth_y_, smooth_z_);
 
   // Contact flag with hysteresis.
-  if (magnitude >= o.contact_threshold) {
+  if (smooth_magnitude >= o.contact_threshold) {
     in_contact_ = true;
-  } else if (magnitude < o.contact_threshold - o.contact_hysteresis) {
+  } else if (smooth_magnitude < o.contact_threshold - o.contact_hysteresis) {
     in_contact_ = false;
   }
 
@@ -210,6 +229,8 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
   out.force_z = force_z;
   out.force_back = force_back;
   out.force_back_rate = force_back_rate_;
+  out.force_back_smoothed = smooth_back;
+  out.force_z_smoothed = smooth_z_;
   out.in_contact = in_contact_;
 
   if (magnitude > o.force_limit) {
@@ -249,7 +270,7 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
       lost_pending_ = false;
     }
     if (!stopped && time - state_entry_time_ >= o.min_state_time) {
-      const FollowerState next = classify(force_back, force_z, force_back_rate_);
+      const FollowerState next = classify(smooth_back, smooth_z_, force_back_rate_);
       if (next != state_) {
         const bool keep_lost = lost_pending_;
         const double lost_since = lost_since_;

@@ -123,6 +123,7 @@ void validate(const FollowerOptions& o) {
   at_most("edge_hysteresis", o.edge_hysteresis, o.force_setpoint - o.edge_force_threshold,
           "force_setpoint - edge_force_threshold");
   check::non_negative("rate_filter_time_constant", o.rate_filter_time_constant);
+  check::non_negative("state_filter_time_constant", o.state_filter_time_constant);
   check::non_negative("min_state_time", o.min_state_time);
   check::positive("approach_speed", o.approach_speed);
   at_most("approach_speed", o.approach_speed, o.max_velocity_z, "max_velocity_z");
