@@ -379,6 +379,22 @@ TEST(Follower, StateFilterDelaysDecisionsByItsTimeConstantOnly) {
   EXPECT_LT(d.out.force_back_smoothed, 1.0);
 }
 
+TEST(Follower, ImpactsAreDecidedOnTheReadingsDespiteTheStateFilter) {
+  FollowerOptions o = quick_options();
+  o.min_state_time = 0.0;
+  o.wall_rate_threshold = 0.0;
+  o.state_filter_time_constant = 0.05;  // a long filter: the smoothed F_back would take ~50 ticks
+  Driver d(o);
+  d.to_follow();
+  d.run(100, 0.0, 1.5);
+  EXPECT_EQ(d.tick(o.wall_force_threshold, 1.5), S::wall_rising);  // the wall, at once
+  EXPECT_LT(d.out.force_back_smoothed, o.uphill_threshold);
+  d.run(400, 0.0, 0.0);  // off the wall top: smoothed F_back decays, then follow, then the edge
+  ASSERT_EQ(d.follower.state(), S::edge_falling);
+  EXPECT_EQ(d.tick(-0.5, 1.0), S::follow);  // landing on the floor below, at once
+  EXPECT_LT(d.out.force_z_smoothed, o.edge_force_threshold);
+}
+
 TEST(Follower, StateFilterRemovesChatterUnderHeavyNoise) {
   // 0.1 N white noise (five times the default test noise) around the uphill threshold.
   int changes[2] = {0, 0};

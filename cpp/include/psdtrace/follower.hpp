@@ -66,7 +66,7 @@ struct FollowerOptions {
   double edge_force_threshold = 0.3;     //!< enter edge_falling when Fz <= this (from follow/downhill) [N]
   double edge_hysteresis = 0.6;          //!< leave edge_falling when Fz > edge_force_threshold + this and Fz >= -F_back [N]
   double rate_filter_time_constant = 0.02; //!< first-order low-pass on dF_back/dt [s]; 0 = raw difference
-  double state_filter_time_constant = 0.01; //!< low-pass on the forces that decide transitions and contact (not on the laws) [s]; 0 = off
+  double state_filter_time_constant = 0.01; //!< low-pass on the forces that decide transitions and contact (not on the laws, the force limit, wall entry and edge exit) [s]; 0 = off
   double min_state_time = 0.01;          //!< dwell in a following state before the next change [s]
   double max_velocity_y = 0.02;          //!< |ydot| limit on every command [m/s]
   double max_velocity_z = 0.02;          //!< |zdot| limit on every command [m/s]
@@ -140,7 +140,8 @@ class ForceFollower {
  private:
   void enter(FollowerState next, double time) noexcept;
   void stop(FollowerState terminal, StopReason reason, double time) noexcept;
-  FollowerState classify(double force_back, double force_z, double rate) const noexcept;
+  FollowerState classify(double force_back, double force_z, double rate,
+                         double force_back_reading, double force_z_reading) const noexcept;
   void command_for_state(double force_back, double force_z, FollowerCommand& out) const noexcept;
 
   FollowerOptions options_;

@@ -65,9 +65,13 @@ void ForceFollower::stop(FollowerState terminal, StopReason reason, double time)
   stop_reason_ = reason;
 }
 
-FollowerState ForceFollower::classify(double force_back, double force_z, double rate) const noexcept {
+FollowerState ForceFollower::classify(double force_back, double force_z, double rate,
+                                      double force_back_reading,
+                                      double force_z_reading) const noexcept {
   const FollowerOptions& o = options_;
-  const bool wall = force_back >= o.wall_force_threshold ||
+  // The impacts (a wall ahead, the floor under a falling edge) are decided on the readings:
+  // those thresholds are far above the noise and a smoothing delay would only add overshoot.
+  const bool wall = force_back_reading >= o.wall_force_threshold ||
                     (o.wall_rate_threshold > 0.0 && rate >= o.wall_rate_threshold &&
                      force_back >= o.uphill_threshold);
   switch (state_) {
@@ -91,7 +95,8 @@ FollowerState ForceFollower::classify(double force_back, double force_z, double 
     case FollowerState::edge_falling:
       // Landed: Fz back over the exit level and the contact more floor than face (rounding
       // the top corner while pressing back gives Fz > exit level but Fz < -F_back).
-      if (force_z > o.edge_force_threshold + o.edge_hysteresis && force_z >= -force_back) {
+      if (force_z_reading > o.edge_force_threshold + o.edge_hysteresis &&
+          force_z_reading >= -force_back_reading) {
         return FollowerState::follow;
       }
       return FollowerState::edge_falling;
@@ -270,7 +275,7 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
       lost_pending_ = false;
     }
     if (!stopped && time - state_entry_time_ >= o.min_state_time) {
-      const FollowerState next = classify(smooth_back, smooth_z_, force_back_rate_);
+      const FollowerState next = classify(smooth_back, smooth_z_, force_back_rate_, force_back, force_z);
       if (next != state_) {
         const bool keep_lost = lost_pending_;
         const double lost_since = lost_since_;
