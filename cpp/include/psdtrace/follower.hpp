@@ -4,7 +4,7 @@
 //! default law (eq. 4), the uphill law (eq. 5), the downhill law (eq. 6) and the two ~90 deg
 //! cases with the y and z axes swapped (rising wall, falling edge); safety stops.
 //!
-//! Sign conventions (docs/ARCHITECTURE): forces are those the surface exerts on the tool, in
+//! Sign conventions (ARCHITECTURE.md section 3): forces are those the surface exerts on the tool, in
 //! robot axes: Fz > 0 when the surface below pushes up. The travel direction is
 //! s = travel_direction (+1 toward +y, -1 toward -y as in the paper). The follower works with
 //! the resisting force along the travel
@@ -17,7 +17,9 @@
 //!   edge_falling (eq. 4, axes swapped) zdot = -V                   ydot = -s K1z (F_back + Th1Fz)
 //! For s = -1 these are exactly eq. 4-6 with Speed_y = -V and Ky = Ky_up = Ky_down
 //! (ydot = Speed_y + Ky Fy and ydot = Ky Fy). Every command is then clamped to
-//! |ydot| <= max_velocity_y, |zdot| <= max_velocity_z.
+//! |ydot| <= max_velocity_y, |zdot| <= max_velocity_z. The laws use the tared readings; the
+//! transitions use them low-passed by state_filter_time_constant, with hysteresis and a
+//! minimum dwell, except the impacts (wall entry, edge exit), decided on the readings.
 
 #include <cstdint>
 
