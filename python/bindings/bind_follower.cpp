@@ -53,6 +53,7 @@ void bind_follower(py::module_& m) {
       .def_readwrite("wall_force_threshold", &FollowerOptions::wall_force_threshold)
       .def_readwrite("wall_rate_threshold", &FollowerOptions::wall_rate_threshold)
       .def_readwrite("wall_hysteresis", &FollowerOptions::wall_hysteresis)
+      .def_readwrite("wall_retreat_speed", &FollowerOptions::wall_retreat_speed)
       .def_readwrite("edge_force_threshold", &FollowerOptions::edge_force_threshold)
       .def_readwrite("edge_hysteresis", &FollowerOptions::edge_hysteresis)
       .def_readwrite("rate_filter_time_constant", &FollowerOptions::rate_filter_time_constant)

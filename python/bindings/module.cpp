@@ -7,12 +7,26 @@ namespace py = pybind11;
 
 namespace psdtrace::bindings {
 void bind_psd(py::module_& m);
+void bind_backlash(py::module_& m);
+void bind_kinematics(py::module_& m);
+void bind_drive(py::module_& m);
 void bind_follower(py::module_& m);
+void bind_plant(py::module_& m);
+void bind_sim(py::module_& m);
+void bind_recovery(py::module_& m);
+void bind_metrics(py::module_& m);
 }  // namespace psdtrace::bindings
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "psdtrace C++ core";
   m.attr("__version__") = psdtrace::version();
   psdtrace::bindings::bind_psd(m);
+  psdtrace::bindings::bind_backlash(m);
+  psdtrace::bindings::bind_kinematics(m);
+  psdtrace::bindings::bind_drive(m);
   psdtrace::bindings::bind_follower(m);
+  psdtrace::bindings::bind_sim(m);
+  psdtrace::bindings::bind_plant(m);  // after sim, kinematics, follower: it uses their types
+  psdtrace::bindings::bind_recovery(m);
+  psdtrace::bindings::bind_metrics(m);
 }

@@ -91,7 +91,7 @@ struct Reference {
       case S::follow: vz = K1z * (fz - Th1); vy = s * V; break;                        // (4)
       case S::uphill: vz = K1z * (fz - Th1) + K2z * fb; vy = s * V + o.gain_uphill_brake * (-s) * fb; break;  // (5)
       case S::downhill: vz = K1z * (fz - Th1); vy = o.gain_downhill_advance * fy; break;  // (6)
-      case S::wall_rising: vz = V; vy = s * K1z * (Th1 - fb); break;
+      case S::wall_rising: vz = V; vy = s * std::max(-o.wall_retreat_speed, K1z * (Th1 - fb)); break;
       case S::edge_falling: vz = -V; vy = -s * K1z * (Th1 + fb); break;
       default: vy = vz = 0.0;
     }
@@ -172,8 +172,10 @@ TEST(Follower, ApproachTimeoutStops) {
 }
 
 TEST(Follower, LawsMatchEquations4To6Numerically) {
-  for (int direction : {-1, +1}) {
+  for (int variant = 0; variant < 4; ++variant) {
+    const int direction = variant % 2 ? +1 : -1;
     FollowerOptions o = quick_options(direction);
+    o.wall_retreat_speed = variant >= 2 ? 0.004 : 0.0;  // press only (default), bounded retreat
     o.min_state_time = 0.0;
     o.wall_rate_threshold = 0.0;  // random jumps of F_back: the force thresholds alone
     Reference ref{o};
@@ -401,6 +403,7 @@ TEST(Follower, StateFilterRemovesChatterUnderHeavyNoise) {
   for (int filtered = 0; filtered < 2; ++filtered) {
     FollowerOptions o = quick_options();
     o.min_state_time = 0.0;
+    o.wall_rate_threshold = 0.0;  // the uphill band alone (0.1 N white noise is ~5 sigma of rate)
     o.state_filter_time_constant = filtered ? 0.01 : 0.0;
     Driver d(o);
     d.to_follow();
@@ -648,6 +651,8 @@ TEST(Follower, BadOptionsNameTheField) {
       {"wall_force_threshold", [](FollowerOptions& o) { o.wall_force_threshold = 0.4; }},
       {"wall_rate_threshold", [](FollowerOptions& o) { o.wall_rate_threshold = -1.0; }},
       {"wall_hysteresis", [](FollowerOptions& o) { o.wall_hysteresis = 2.0; }},
+      {"wall_retreat_speed", [](FollowerOptions& o) { o.wall_retreat_speed = -0.001; }},
+      {"wall_retreat_speed", [](FollowerOptions& o) { o.wall_retreat_speed = 0.03; }},
       {"edge_force_threshold", [](FollowerOptions& o) { o.edge_force_threshold = 1.5; }},
       {"edge_hysteresis", [](FollowerOptions& o) { o.edge_hysteresis = 1.3; }},
       {"rate_filter_time_constant", [](FollowerOptions& o) { o.rate_filter_time_constant = -1.0; }},

@@ -57,7 +57,7 @@ def reference_law(state, fy, fz, o):
     elif state == "downhill":
         vy, vz = o.gain_downhill_advance * fy, K1z * (fz - Th1)
     elif state == "wall_rising":
-        vy, vz = s * K1z * (Th1 - fb), V
+        vy, vz = s * np.maximum(-o.wall_retreat_speed, K1z * (Th1 - fb)), V  # 0: press only
     elif state == "edge_falling":
         vy, vz = -s * K1z * (Th1 + fb), -V
     vy, vz = np.broadcast_arrays(vy, vz)
@@ -68,10 +68,10 @@ def test_options_come_from_the_cpp_struct():
     defaults = fl.default_options()
     assert defaults["force_setpoint"] == fl.FollowerOptions().force_setpoint
     assert defaults["travel_direction"] == -1
-    assert fl.make_options({"force_setpoint": 2}, travel_speed=0.005).force_setpoint == 2.0
+    assert fl.make_options({"force_setpoint": 2}, travel_speed=0.008).force_setpoint == 2.0
     base = fl.make_options()
-    follower = fl.ForceFollower(base, travel_speed=0.005)
-    assert follower.options.travel_speed == 0.005
+    follower = fl.ForceFollower(base, travel_speed=0.008)
+    assert follower.options.travel_speed == 0.008
     assert base.travel_speed == defaults["travel_speed"]  # the caller's struct is untouched
     assert isinstance(follower, fl.ForceFollower)
     assert follower.step(fl.FollowerInput(0.0, 0.0, 0.0, 0.0, 0.0)).state == S.zeroing
@@ -247,28 +247,27 @@ def test_plus_y_mirrors_minus_y():
 
 
 def toy_force(tip, velocity, segments, radius, stiffness, damping=2.0, friction=0.15):
-    """Penalty contact of a disc of `radius` centred at `tip` with polyline `segments` (material
-    below), one contact per face direction (concave corners give two), Coulomb friction."""
+    """Penalty contact of a disc of `radius` centred at `tip` with a coarse polyline `segments`
+    (material below; every segment is a face): one contact per segment whose interior is the
+    closest point, one per convex vertex whose wedge holds the centre; Coulomb friction."""
     contacts = []
+    params = []
     for a, b in segments:
         ab = b - a
-        t = np.dot(tip - a, ab) / np.dot(ab, ab)
-        closest = a + min(max(t, 0.0), 1.0) * ab
-        d = np.linalg.norm(tip - closest)
+        params.append(float(np.dot(tip - a, ab) / np.dot(ab, ab)))
+    points = [a + t * (b - a) for (a, b), t in zip(segments, params) if 0.0 < t < 1.0]
+    points += [segments[k][0] for k in range(1, len(segments)) if params[k - 1] >= 1.0 and params[k] <= 0.0]
+    for closest in points:
+        d = float(np.linalg.norm(tip - closest))
         if 0.0 < d < radius:
             contacts.append((radius - d, (tip - closest) / d))
-    contacts.sort(key=lambda c: -c[0])
-    accepted = []
-    for delta, normal in contacts:
-        if all(np.dot(normal, n) < math.cos(math.pi / 6) for _, n in accepted):
-            accepted.append((delta, normal))
     force = np.zeros(2)
-    for delta, normal in accepted:
+    for delta, normal in contacts:
         vn = float(np.dot(velocity, normal))
         magnitude = max(0.0, stiffness * delta - damping * vn)
         tangential = velocity - vn * normal
         force += magnitude * normal - friction * magnitude * tangential / math.sqrt(tangential @ tangential + 1e-8)
-    return force, (accepted[0][0] if accepted else 0.0)
+    return force, max((c[0] for c in contacts), default=0.0)
 
 
 CONTOURS = {  # travel toward -y

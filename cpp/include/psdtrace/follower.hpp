@@ -13,7 +13,9 @@
 //!   follow       (eq. 4)  zdot = K1z (Fz - Th1Fz)                 ydot = s V
 //!   uphill       (eq. 5)  zdot = K1z (Fz - Th1Fz) + K2z F_back     ydot = s (V - Ky_up F_back)
 //!   downhill     (eq. 6)  zdot = K1z (Fz - Th1Fz)                 ydot = -s Ky_down F_back
-//!   wall_rising  (eq. 4, axes swapped) zdot = +V                   ydot = -s K1z (F_back - Th1Fz)
+//!   wall_rising  (eq. 4, axes swapped) zdot = +V                   ydot = s max(-R, K1z (Th1Fz - F_back))
+//!                (R = wall_retreat_speed, 0 by default: press only, as a retreat would reverse
+//!                the joint across its gear's backlash gap)
 //!   edge_falling (eq. 4, axes swapped) zdot = -V                   ydot = -s K1z (F_back + Th1Fz)
 //! For s = -1 these are exactly eq. 4-6 with Speed_y = -V and Ky = Ky_up = Ky_down
 //! (ydot = Speed_y + Ky Fy and ydot = Ky Fy). Every command is then clamped to
@@ -65,9 +67,10 @@ struct FollowerOptions {
   double wall_force_threshold = 2.0;     //!< enter wall_rising when F_back >= this [N]
   double wall_rate_threshold = 50.0;     //!< ... or dF_back/dt >= this with F_back >= uphill_threshold [N/s]; 0 = off
   double wall_hysteresis = 1.5;          //!< leave wall_rising when F_back < wall_force_threshold - this [N]
+  double wall_retreat_speed = 0.0;       //!< largest retreat along -s in wall_rising [m/s]; 0 = press only (backlash)
   double edge_force_threshold = 0.3;     //!< enter edge_falling when Fz <= this (from follow/downhill) [N]
   double edge_hysteresis = 0.6;          //!< leave edge_falling when Fz > edge_force_threshold + this and Fz >= -F_back [N]
-  double rate_filter_time_constant = 0.02; //!< first-order low-pass on dF_back/dt [s]; 0 = raw difference
+  double rate_filter_time_constant = 0.01; //!< first-order low-pass on dF_back/dt [s]; 0 = raw difference
   double state_filter_time_constant = 0.01; //!< low-pass on the forces that decide transitions and contact (not on the laws, the force limit, wall entry and edge exit) [s]; 0 = off
   double min_state_time = 0.01;          //!< dwell in a following state before the next change [s]
   double max_velocity_y = 0.02;          //!< |ydot| limit on every command [m/s]

@@ -73,12 +73,15 @@ FollowerState ForceFollower::classify(double force_back, double force_z, double 
   // those thresholds are far above the noise and a smoothing delay would only add overshoot.
   const bool wall = force_back_reading >= o.wall_force_threshold ||
                     (o.wall_rate_threshold > 0.0 && rate >= o.wall_rate_threshold &&
-                     force_back >= o.uphill_threshold);
+                     force_back_reading >= o.uphill_threshold);
+  // A falling edge: the support below is gone (Fz ~ 0) and nothing pushes back. Rounding the
+  // top corner of a rising wall also gives Fz ~ 0, but with the corner pushing back (F_back > 0).
+  const bool edge = force_z <= o.edge_force_threshold && force_back < o.edge_force_threshold;
   switch (state_) {
     case FollowerState::follow:
       if (wall) return FollowerState::wall_rising;
       if (force_back >= o.uphill_threshold) return FollowerState::uphill;
-      if (force_z <= o.edge_force_threshold) return FollowerState::edge_falling;
+      if (edge) return FollowerState::edge_falling;
       if (force_back <= -o.downhill_threshold) return FollowerState::downhill;
       return FollowerState::follow;
     case FollowerState::uphill:
@@ -86,7 +89,7 @@ FollowerState ForceFollower::classify(double force_back, double force_z, double 
       if (force_back < o.uphill_threshold - o.uphill_hysteresis) return FollowerState::follow;
       return FollowerState::uphill;
     case FollowerState::downhill:
-      if (force_z <= o.edge_force_threshold) return FollowerState::edge_falling;
+      if (edge) return FollowerState::edge_falling;
       if (force_back > -(o.downhill_threshold - o.downhill_hysteresis)) return FollowerState::follow;
       return FollowerState::downhill;
     case FollowerState::wall_rising:
@@ -128,8 +131,11 @@ void ForceFollower::command_for_state(double force_back, double force_z,
       vy = -s * o.gain_downhill_advance * force_back;
       break;
     case FollowerState::wall_rising:  // eq. 4 with y and z swapped: press along s, move up
+      // Press, never retreat: a retreat reverses the pan joint, whose gear then crosses its
+      // backlash gap twice before the tool moves; too much force only stops the advance.
+      // (wall_retreat_speed > 0 allows a bounded retreat; 0, the default, presses only.)
       vz = o.travel_speed;
-      vy = -s * o.gain_normal * (force_back - o.force_setpoint);
+      vy = s * std::max(-o.wall_retreat_speed, o.gain_normal * (o.force_setpoint - force_back));
       break;
     case FollowerState::edge_falling:  // eq. 4 with y and z swapped: press back (-s), move down
       vz = -o.travel_speed;
