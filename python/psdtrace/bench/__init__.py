@@ -12,6 +12,7 @@ from psdtrace.bench import metrics as metrics_bench
 from psdtrace.bench import plant as plant_bench
 from psdtrace.bench import psd_chain
 from psdtrace.bench import backlash
+from psdtrace.bench import sim_world
 
 
 # name on the command line -> (JSON key, function(quick) -> dict)
@@ -21,6 +22,7 @@ BENCHMARKS: Dict[str, tuple[str, Callable[[bool], dict]]] = {
     "metrics": ("metrics", metrics_bench.run),
     "plant": ("plant", plant_bench.run_plant),
     "simulation": ("simulation", plant_bench.run_simulation),
+    "world": ("sim_world", sim_world.run),
 }
 
 

@@ -43,9 +43,12 @@
 //!
 //! Timing, matching PsdChainOptions exactly: raw sample n is at t = start_time + n / fs;
 //! LED k is lit only in its slot, k = (n / samples_per_slot) % led_count; within it, when
-//! modulation_frequency > 0, it is on while cos(2 pi f n / fs + modulation_phase) >= 0 (a
-//! square wave, 50 % duty, in phase with the chain's reference at reference_phase =
-//! modulation_phase), and on all the time when modulation_frequency = 0.
+//! modulation_frequency > 0, it is on while square_wave(modulation_cycles(f, fs,
+//! modulation_phase, n % samples_per_slot)) = +1 (= the same with n, a slot being whole periods) (psd.hpp: the half cycle centred on the peak of
+//! cos(2 pi f n / fs + modulation_phase); 50 % duty, in phase with the chain's reference at
+//! reference_phase = modulation_phase), and on all the time when modulation_frequency = 0.
+//! As the chain requires, a slot (and its window after settle_samples) must hold a whole
+//! number of modulation periods (at least 2 for the Hann window).
 //!
 //! Noise at the raw rate, per electrode and sample, white over the Nyquist band B = fs/2:
 //! shot noise variance 2 q I B = q I fs (I = the electrode's instantaneous mean current),
@@ -61,6 +64,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -143,8 +147,10 @@ struct PsdSpot {
 
 //! Predicted noise of one chain output sample (1 sigma) for a steady LED.
 struct PsdNoiseEstimate {
-  std::array<double, 4> amplitude{};        //!< expected channel amplitudes, in lit-LED current [A]
-  std::array<double, 4> amplitude_sigma{};  //!< their standard deviations [A]
+  //! Expected channel amplitudes as the chain reports them (with its channel_gain; amperes
+  //! with chain_options()): about the lit LED's electrode currents for the square reference.
+  std::array<double, 4> amplitude{};
+  std::array<double, 4> amplitude_sigma{};  //!< their standard deviations, same scale [A]
   double sigma_u = 0.0, sigma_v = 0.0;      //!< on the sensor [m]
   double correlation_uv = 0.0;              //!< correlation of the u and v errors [1]
   double sigma_y = 0.0, sigma_z = 0.0;      //!< in the plane, through the forward map's Jacobian [m]
@@ -160,7 +166,9 @@ class PsdCamera {
   //! Chain options that match the camera: rate, modulation and phase, slots, settling, PSD
   //! type and active lengths, ADC saturation code, start time; channel_gain turns counts
   //! into amperes and dark_offset is the dark current's level in counts (what dark frames
-  //! with no ambient light give). Reference square, window hann.
+  //! with no ambient light give). Reference square, window hann. min_intensity is six
+  //! standard deviations above what the chain reads with the LED dark (unmodulated: plus the
+  //! ambient light), so a LED turned away or out of view is flagged psd_low_intensity.
   PsdChainOptions chain_options() const;
 
   //! Raw frames (samples x 4, row-major int16) for samples first_sample ...
@@ -184,10 +192,13 @@ class PsdCamera {
   PsdSpot spot(const LedPose& led) const noexcept;
 
   //! Predicted 1-sigma noise of a chain output (options from chain_options(), possibly with
-  //! another reference or window) for a steady LED `led` in slot 0: first order in the noise.
-  //! Square reference: amplitude = |I| + |Q| with Q ~ 0 adds the |Q| noise (variance
-  //! (1 - 2/pi) sigma^2). Ignores the ambient flicker (rejected by the lock-in) and the
-  //! ADC's quantisation correlation.
+  //! another reference or window) for a steady LED `led` in slot 0. It runs the chain's linear
+  //! estimator (window x reference, as in psd chain.cpp) over the camera's mean electrode
+  //! currents and per-sample variances (shot noise of the lit/unlit current, amplifier,
+  //! quantisation), folds |I| and |Q| of the square reference as normal variables, and
+  //! propagates to (u, v) through the formula's gradient and to (y, z) through the inverse
+  //! Jacobian of the noise-free forward map. First order; ignores the ambient flicker (the
+  //! lock-in rejects it; unmodulated, it adds a slowly varying bias, not white noise).
   PsdNoiseEstimate expected_position_noise(const LedPose& led, const PsdChainOptions& chain) const;
 
   //! The LED axis for angles (yaw about z towards +y, pitch towards +z) from +x:
@@ -203,7 +214,12 @@ class PsdCamera {
   double alpha_ = 0.0, beta_ = 0.0;   // nonlinearity coefficients of the type x scale
   double counts_per_ampere_ = 0.0;    // G * 2^(bits-1) / V_fs
   double code_min_ = 0.0, code_max_ = 0.0;
+  // Mean and 1-sigma of each channel amplitude of the chain for a steady LED whose lit
+  // electrode currents are `lit_currents` (slot 0), in the chain's units.
+  void amplitude_statistics(const std::array<double, 4>& lit_currents, const PsdChainOptions& chain,
+                            std::array<double, 4>& amplitudes, std::array<double, 4>& sigmas) const;
   std::array<double, 4> ambient_split_{};  // ambient electrode currents per ampere of ambient
+  std::vector<std::uint8_t> lit_pattern_;  // LED on (1) / off (0) at each position of a slot
 };
 
 }  // namespace psdtrace
