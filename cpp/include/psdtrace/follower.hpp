@@ -58,7 +58,7 @@ struct FollowerOptions {
   double travel_speed = 0.0075;          //!< [|Speed_y|] tangential travel speed [m/s]
   double gain_normal = 0.01;             //!< [K1z] normal velocity per N of force error [m/(s*N)]
   double gain_uphill_lift = 0.005;       //!< [K2z] extra zdot per N of F_back, eq. 5 [m/(s*N)]
-  double gain_uphill_brake = 0.002;      //!< [Ky of eq. 5] ydot slow-down per N of F_back [m/(s*N)]; < travel_speed / wall_force_threshold
+  double gain_uphill_brake = 0.003;      //!< [Ky of eq. 5] ydot slow-down per N of F_back [m/(s*N)]; < travel_speed / wall_force_threshold
   double gain_downhill_advance = 0.0087; //!< [Ky of eq. 6] ydot per N of -F_back [m/(s*N)]
   double uphill_threshold = 0.5;         //!< enter uphill when F_back >= this [N]
   double uphill_hysteresis = 0.2;        //!< leave uphill when F_back < threshold - this [N]
