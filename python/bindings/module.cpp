@@ -15,6 +15,7 @@ void bind_plant(py::module_& m);
 void bind_sim(py::module_& m);
 void bind_recovery(py::module_& m);
 void bind_metrics(py::module_& m);
+void bind_calibration(py::module_& m);
 }  // namespace psdtrace::bindings
 
 PYBIND11_MODULE(_core, m) {
@@ -29,4 +30,5 @@ PYBIND11_MODULE(_core, m) {
   psdtrace::bindings::bind_plant(m);  // after sim, kinematics, follower: it uses their types
   psdtrace::bindings::bind_recovery(m);
   psdtrace::bindings::bind_metrics(m);
+  psdtrace::bindings::bind_calibration(m);
 }

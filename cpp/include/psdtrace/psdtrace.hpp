@@ -2,6 +2,7 @@
 //! Umbrella header: every public area of the psdtrace core.
 
 #include "psdtrace/backlash.hpp"
+#include "psdtrace/calibration.hpp"
 #include "psdtrace/error.hpp"
 #include "psdtrace/kinematics.hpp"
 #include "psdtrace/follower.hpp"
