@@ -281,7 +281,8 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
       lost_pending_ = false;
     }
     if (!stopped && time - state_entry_time_ >= o.min_state_time) {
-      const FollowerState next = classify(smooth_back, smooth_z_, force_back_rate_, force_back, force_z);
+      const FollowerState next =
+          classify(smooth_back, smooth_z_, force_back_rate_, force_back, force_z);
       if (next != state_) {
         const bool keep_lost = lost_pending_;
         const double lost_since = lost_since_;
