@@ -15,8 +15,8 @@
 //! that ends in the tick, the demodulated channel amplitudes a lock-in would produce: the
 //! noise-free electrode currents of the spot (same optics, radiometry and nonlinearity) plus
 //! Gaussian noise of the standard deviation the lock-in's output has (PsdCamera::
-//! expected_position_noise, linearised in the spot current: variance = a + b * current, fitted
-//! once from the model). The chain's formula and gates then turn them into positions.
+//! expected_position_noise, precomputed once as a PsdNoiseModel). The chain's formula and gates
+//! then turn them into positions.
 
 #include <array>
 #include <cstdint>
@@ -141,6 +141,7 @@ class Plant {
   ForceSensor force_sensor_;
   PsdCamera camera_;
   PsdChainOptions chain_;
+  PsdNoiseModel noise_model_;  // the chain's estimator, precomputed (fast PSD mode)
   int substeps_ = 10;
   int raw_per_tick_ = 100;
   int raw_per_substep_ = 10;
@@ -150,7 +151,6 @@ class Plant {
   Eigen::Vector2d previous_centre_{0.0, 0.0};
   ContactResult last_contact_;
   std::array<std::int32_t, 2> last_force_counts_{};
-  std::array<double, 4> fast_variance_offset_{}, fast_variance_slope_{};  // fast PSD noise model
   std::mt19937_64 fast_rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
 };
