@@ -43,42 +43,50 @@ struct ToyPlant {
   double friction = 0.15;      // Coulomb coefficient
   Point tip{0.0, 0.0};         // disc centre [m]
 
-  // Force of the surface on the tool for the tip moving at (vy, vz). Candidate contacts are
-  // the segment interiors and the convex vertices (disc centre in the vertex's wedge); the
-  // deepest is kept, then any other whose normal differs by more than 30 deg (the two faces of
-  // a concave corner), so a finely sampled smooth curve counts as one contact.
+  // Force of the surface on the tool for the tip moving at (vy, vz). The polyline is split
+  // into faces at the vertices where it turns by more than 15 deg (a finely sampled smooth
+  // curve is one face, each side of a corner is another). Each face in contact gives one
+  // contact, its deepest segment-interior point; a convex vertex gives one when the disc
+  // centre lies in its wedge. Contacts of different faces add up (both sides of a concave
+  // corner push), so a new face's force starts from zero penetration: no jump.
   void force(double vy, double vz, double& fy, double& fz, double& penetration_max) const {
-    struct Contact { double delta, ny, nz; };
-    std::vector<Contact> candidates;
+    struct Contact { double delta, ny, nz; long face; };
+    std::vector<Contact> accepted;
     fy = fz = 0.0;
     penetration_max = 0.0;
     const std::size_t n = contour.size();
     std::vector<double> t(n - 1);
+    std::vector<long> face(n - 1, 0);
     for (std::size_t i = 0; i + 1 < n; ++i) {
       const Point a = contour[i], b = contour[i + 1];
       const double dy = b.y - a.y, dz = b.z - a.z;
       t[i] = ((tip.y - a.y) * dy + (tip.z - a.z) * dz) / (dy * dy + dz * dz);
+      if (i > 0) {
+        const Point p = contour[i - 1];
+        const double turn = std::abs(std::remainder(
+            std::atan2(dz, dy) - std::atan2(a.z - p.z, a.y - p.y), 2 * M_PI));
+        face[i] = face[i - 1] + (turn > M_PI / 12 ? 1 : 0);
+      }
     }
-    auto candidate = [&](double cy, double cz) {
+    auto candidate = [&](double cy, double cz, long id) {
       const double ny = tip.y - cy, nz = tip.z - cz, d = std::hypot(ny, nz);
-      if (d > 0.0 && d < radius) candidates.push_back({radius - d, ny / d, nz / d});
+      if (!(d > 0.0 && d < radius)) return;
+      for (Contact& c : accepted) {
+        if (c.face == id) {
+          if (radius - d > c.delta) c = {radius - d, ny / d, nz / d, id};
+          return;
+        }
+      }
+      accepted.push_back({radius - d, ny / d, nz / d, id});
     };
     for (std::size_t i = 0; i + 1 < n; ++i) {
       if (t[i] > 0.0 && t[i] < 1.0) {
         const Point a = contour[i], b = contour[i + 1];
-        candidate(a.y + t[i] * (b.y - a.y), a.z + t[i] * (b.z - a.z));
+        candidate(a.y + t[i] * (b.y - a.y), a.z + t[i] * (b.z - a.z), face[i]);
       }
     }
     for (std::size_t k = 1; k + 1 < n; ++k) {
-      if (t[k - 1] >= 1.0 && t[k] <= 0.0) candidate(contour[k].y, contour[k].z);
-    }
-    std::sort(candidates.begin(), candidates.end(),
-              [](const Contact& a, const Contact& b) { return a.delta > b.delta; });
-    std::vector<Contact> accepted;
-    for (const Contact& c : candidates) {
-      bool distinct = true;
-      for (const Contact& a : accepted) distinct = distinct && (c.ny * a.ny + c.nz * a.nz) < std::cos(M_PI / 6);
-      if (distinct) accepted.push_back(c);
+      if (t[k - 1] >= 1.0 && t[k] <= 0.0) candidate(contour[k].y, contour[k].z, -1 - static_cast<long>(k));
     }
     for (const Contact& c : accepted) {
       const double normal_velocity = vy * c.ny + vz * c.nz;
@@ -127,7 +135,7 @@ struct LoopResult {
 LoopResult run_loop(std::vector<Point> contour, int direction, double stiffness,
                     std::uint64_t seed, const std::string& trace_path = "",
                     double sensor_lag = 0.0, double drive_lag = 0.0,
-                    const FollowerOptions& base = FollowerOptions{}) {
+                    const FollowerOptions& base = FollowerOptions{}, double noise_sigma = 0.02) {
   std::FILE* trace = trace_path.empty() ? nullptr : std::fopen(trace_path.c_str(), "w");
   if (trace) std::fprintf(trace, "time,tip_y,tip_z,force_y,force_z,force_back,rate,state,velocity_y,velocity_z\n");
   FollowerOptions options = base;
@@ -144,7 +152,7 @@ LoopResult run_loop(std::vector<Point> contour, int direction, double stiffness,
   plant.tip = {start_y, surface_height(contour, start_y) + plant.radius + 0.005};
   ForceFollower follower(options);
   std::mt19937_64 rng(seed);
-  std::normal_distribution<double> noise(0.0, 0.02);  // sensor noise [N]
+  std::normal_distribution<double> noise(0.0, noise_sigma);  // sensor noise [N]
   const double bias_y = 0.12, bias_z = -0.25;          // sensor bias, removed by the tare
   const double dt = options.control_period;
   FollowerCommand command;
@@ -276,6 +284,34 @@ TEST(ClosedLoopWithLags, DefaultsStillFollowEveryContour) {
   }
 }
 
+// A trapezoid bump 15 mm high with flanks of any angle up to 90 deg is followed to the end; the
+// swapped-axis states take over on the steep flanks only.
+TEST(ClosedLoopSlopes, EveryFlankAngleUpTo90Degrees) {
+  for (double degrees : {20.0, 45.0, 60.0, 75.0, 90.0}) {
+    const double run = 0.015 / std::tan(degrees * M_PI / 180.0);
+    const std::vector<Point> bump = {{0.2, 0.0}, {0.06, 0.0}, {0.06 - run, 0.015},
+                                     {-0.06 + run, 0.015}, {-0.06, 0.0}, {-0.2, 0.0}};
+    const LoopResult r = run_loop(bump, -1, 1.0e4, 31, "", 0.002, 0.01);
+    const int walls = r.entries[static_cast<int>(FollowerState::wall_rising)];
+    const int edges = r.entries[static_cast<int>(FollowerState::edge_falling)];
+    std::printf("[closed loop, bump] flanks %2.0f deg: %s, contact %.4f, force RMS error %.3f N, "
+                "max %.2f N, wall %d, edge %d\n",
+                degrees, to_string(r.final_state), r.contact_fraction, r.force_rms_error,
+                r.force_max, walls, edges);
+    EXPECT_EQ(r.final_state, FollowerState::done) << degrees << " " << r.message;
+    EXPECT_GE(r.contact_fraction, 0.99) << degrees;
+    EXPECT_LT(r.force_rms_error, 0.25) << degrees;
+    EXPECT_LT(r.force_max, 4.0) << degrees;
+    if (degrees <= 45.0) {
+      EXPECT_EQ(walls + edges, 0) << degrees;
+    }
+    if (degrees >= 75.0) {
+      EXPECT_EQ(walls, 1) << degrees;
+      EXPECT_EQ(edges, 1) << degrees;
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Contours, ClosedLoop,
                          ::testing::Combine(::testing::Values(0, 1, 2, 3),
                                             ::testing::Values(2.0e3, 2.0e4),
@@ -300,6 +336,67 @@ TEST(ClosedLoopMargins, DISABLED_SweepStiffnessAndLag) {
                     which ? "sinusoid" : "step90", stiffness, lag, to_string(r.final_state),
                     r.contact_fraction, r.force_rms_error, r.force_max, r.changes);
       }
+    }
+  }
+  // Which slope angles enter the wall states (trapezoid bump 15 mm high).
+  for (double degrees : {30.0, 45.0, 55.0, 60.0, 65.0, 70.0, 75.0, 80.0, 85.0, 90.0}) {
+    for (double stiffness : {2.0e3, 2.0e4}) {
+      const double run = 0.015 / std::tan(degrees * M_PI / 180.0);
+      const std::vector<Point> bump = {{0.2, 0.0}, {0.06, 0.0}, {0.06 - run, 0.015},
+                                       {-0.06 + run, 0.015}, {-0.06, 0.0}, {-0.2, 0.0}};
+      const LoopResult r = run_loop(bump, -1, stiffness, 31, "", 0.002, 0.01);
+      std::printf("[slope %2.0f deg] k=%-6.0f %-12s RMS %.3f N, max %.2f N, uphill %d, downhill %d, "
+                  "wall %d, edge %d\n",
+                  degrees, stiffness, to_string(r.final_state), r.force_rms_error, r.force_max,
+                  r.entries[static_cast<int>(FollowerState::uphill)],
+                  r.entries[static_cast<int>(FollowerState::downhill)],
+                  r.entries[static_cast<int>(FollowerState::wall_rising)],
+                  r.entries[static_cast<int>(FollowerState::edge_falling)]);
+    }
+  }
+  // Wall detection on the stiff step with lags, and false wall entries under noise.
+  for (double rate_tau : {0.005, 0.01, 0.02}) {
+    for (double rate_threshold : {30.0, 50.0}) {
+      FollowerOptions o;
+      o.rate_filter_time_constant = rate_tau;
+      o.wall_rate_threshold = rate_threshold;
+      const LoopResult r = run_loop(step90(), -1, 2.0e4, 23, "", 0.002, 0.010, o);
+      int false_walls = 0;
+      for (double sigma : {0.05, 0.1}) {
+        for (int which = 0; which < 2; ++which) {
+          const LoopResult n = run_loop(which ? sinusoid() : slope30(), -1, 2.0e4, 41, "", 0.002,
+                                        0.010, o, sigma);
+          false_walls += n.entries[static_cast<int>(FollowerState::wall_rising)];
+        }
+      }
+      std::printf("[wall rate tau %.3f thr %.0f] step90 k=2e4 lags: %s RMS %.3f N, max %.2f N; "
+                  "false wall entries (slope30, sinusoid, 0.05/0.1 N noise): %d\n",
+                  rate_tau, rate_threshold, to_string(r.final_state), r.force_rms_error,
+                  r.force_max, false_walls);
+    }
+  }
+  // Press only (default) against a bounded retreat on the wall.
+  for (double retreat : {0.0, 0.001, 0.003}) {
+    for (double stiffness : {2.0e4, 5.0e4}) {
+      for (double lag : {0.01, 0.03}) {
+        FollowerOptions o;
+        o.wall_retreat_speed = retreat;
+        const LoopResult r = run_loop(step90(), -1, stiffness, 23, "", 0.002, lag, o);
+        std::printf("[wall retreat %.3f] step90 k=%-6.0f lag %.2f: %-20s RMS %.3f N, max %.2f N, "
+                    "%d changes\n",
+                    retreat, stiffness, lag, to_string(r.final_state), r.force_rms_error,
+                    r.force_max, r.changes);
+      }
+    }
+  }
+  // Sensor noise.
+  for (double sigma : {0.02, 0.05, 0.1}) {
+    for (int which = 0; which < 2; ++which) {
+      const LoopResult r = run_loop(which ? sinusoid() : step90(), -1, 2.0e4, 37, "", 0.002, 0.01,
+                                    FollowerOptions{}, sigma);
+      std::printf("[noise %.2f N] %-8s: %-20s contact %.4f, RMS %.3f N, max %.2f N, %d changes\n",
+                  sigma, which ? "sinusoid" : "step90", to_string(r.final_state),
+                  r.contact_fraction, r.force_rms_error, r.force_max, r.changes);
     }
   }
   // The paper's single Ky for eq. 5 and eq. 6.

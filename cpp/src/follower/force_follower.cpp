@@ -41,6 +41,8 @@ void ForceFollower::reset() noexcept {
   lost_pending_ = false;
   lost_since_ = 0.0;
   rate_primed_ = false;
+  smooth_primed_ = false;
+  smooth_y_ = smooth_z_ = smooth_time_ = 0.0;
   previous_force_back_ = 0.0;
   previous_time_ = 0.0;
   force_back_rate_ = 0.0;
@@ -63,11 +65,15 @@ void ForceFollower::stop(FollowerState terminal, StopReason reason, double time)
   stop_reason_ = reason;
 }
 
-FollowerState ForceFollower::classify(double force_back, double force_z, double rate) const noexcept {
+FollowerState ForceFollower::classify(double force_back, double force_z, double rate,
+                                      double force_back_reading,
+                                      double force_z_reading) const noexcept {
   const FollowerOptions& o = options_;
-  const bool wall = force_back >= o.wall_force_threshold ||
+  // The impacts (a wall ahead, the floor under a falling edge) are decided on the readings:
+  // those thresholds are far above the noise and a smoothing delay would only add overshoot.
+  const bool wall = force_back_reading >= o.wall_force_threshold ||
                     (o.wall_rate_threshold > 0.0 && rate >= o.wall_rate_threshold &&
-                     force_back >= o.uphill_threshold);
+                     force_back_reading >= o.uphill_threshold);
   // A falling edge: the support below is gone (Fz ~ 0) and nothing pushes back. Rounding the
   // top corner of a rising wall also gives Fz ~ 0, but with the corner pushing back (F_back > 0).
   const bool edge = force_z <= o.edge_force_threshold && force_back < o.edge_force_threshold;
@@ -92,7 +98,8 @@ FollowerState ForceFollower::classify(double force_back, double force_z, double 
     case FollowerState::edge_falling:
       // Landed: Fz back over the exit level and the contact more floor than face (rounding
       // the top corner while pressing back gives Fz > exit level but Fz < -F_back).
-      if (force_z > o.edge_force_threshold + o.edge_hysteresis && force_z >= -force_back) {
+      if (force_z_reading > o.edge_force_threshold + o.edge_hysteresis &&
+          force_z_reading >= -force_back_reading) {
         return FollowerState::follow;
       }
       return FollowerState::edge_falling;
@@ -126,8 +133,9 @@ void ForceFollower::command_for_state(double force_back, double force_z,
     case FollowerState::wall_rising:  // eq. 4 with y and z swapped: press along s, move up
       // Press, never retreat: a retreat reverses the pan joint, whose gear then crosses its
       // backlash gap twice before the tool moves; too much force only stops the advance.
+      // (wall_retreat_speed > 0 allows a bounded retreat; 0, the default, presses only.)
       vz = o.travel_speed;
-      vy = s * std::max(0.0, o.gain_normal * (o.force_setpoint - force_back));
+      vy = s * std::max(-o.wall_retreat_speed, o.gain_normal * (o.force_setpoint - force_back));
       break;
     case FollowerState::edge_falling:  // eq. 4 with y and z swapped: press back (-s), move down
       vz = -o.travel_speed;
@@ -179,6 +187,7 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
       tare_y_ = tare_sum_y_ / static_cast<double>(tare_count_);
       tare_z_ = tare_sum_z_ / static_cast<double>(tare_count_);
       rate_primed_ = false;
+      smooth_primed_ = false;
       tare_completed = true;
       enter(FollowerState::approach, time);
     }
@@ -202,12 +211,28 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
     rate_primed_ = true;
   }
   previous_force_back_ = force_back;
+
+  // Smoothed forces for the decisions (transitions, contact); the laws use the readings.
+  if (smooth_primed_ && o.state_filter_time_constant > 0.0) {
+    double dt = time - smooth_time_;
+    if (!(dt > 0.0)) dt = o.control_period;
+    const double alpha = dt / (o.state_filter_time_constant + dt);
+    smooth_y_ += alpha * (force_y - smooth_y_);
+    smooth_z_ += alpha * (force_z - smooth_z_);
+  } else {  // first reading, or no filter: exactly the reading
+    smooth_y_ = force_y;
+    smooth_z_ = force_z;
+    smooth_primed_ = true;
+  }
+  smooth_time_ = time;
   previous_time_ = time;
+  const double smooth_back = -direction_ * smooth_y_;
+  const double smooth_magnitude = std::hypot(smooth_y_, smooth_z_);
 
   // Contact flag with hysteresis.
-  if (magnitude >= o.contact_threshold) {
+  if (smooth_magnitude >= o.contact_threshold) {
     in_contact_ = true;
-  } else if (magnitude < o.contact_threshold - o.contact_hysteresis) {
+  } else if (smooth_magnitude < o.contact_threshold - o.contact_hysteresis) {
     in_contact_ = false;
   }
 
@@ -215,6 +240,8 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
   out.force_z = force_z;
   out.force_back = force_back;
   out.force_back_rate = force_back_rate_;
+  out.force_back_smoothed = smooth_back;
+  out.force_z_smoothed = smooth_z_;
   out.in_contact = in_contact_;
 
   if (magnitude > o.force_limit) {
@@ -254,7 +281,8 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
       lost_pending_ = false;
     }
     if (!stopped && time - state_entry_time_ >= o.min_state_time) {
-      const FollowerState next = classify(force_back, force_z, force_back_rate_);
+      const FollowerState next =
+          classify(smooth_back, smooth_z_, force_back_rate_, force_back, force_z);
       if (next != state_) {
         const bool keep_lost = lost_pending_;
         const double lost_since = lost_since_;
