@@ -13,7 +13,7 @@ BUILD_DEPS := "scikit-build-core>=0.10" "pybind11>=2.12" ninja cmake
 CPP_SOURCES := $(shell find cpp python/bindings tests/cpp -name '*.cpp' -o -name '*.hpp' -o -name CMakeLists.txt 2>/dev/null)
 PY_SOURCES := $(shell find python/psdtrace -name '*.py' -o -name '*.pyi' 2>/dev/null)
 
-.PHONY: all setup system-deps install demo test ctest pytest bench clean
+.PHONY: all setup system-deps install demo test ctest pytest bench stubs clean
 all: test
 
 system-deps:
@@ -64,6 +64,13 @@ demo: $(VENV)/.stamp-install
 
 bench: $(VENV)/.stamp-install
 	@$(VENV)/bin/psdtrace bench --json bench.json
+
+# Regenerate the committed type stubs of the extension after changing a binding.
+stubs: $(VENV)/.stamp-install
+	@$(PIP) install -q --disable-pip-version-check pybind11-stubgen
+	@$(VENV)/bin/pybind11-stubgen psdtrace._core -o build/stubs >/dev/null
+	@cp build/stubs/psdtrace/_core.pyi python/psdtrace/_core.pyi
+	@echo "[stubs] python/psdtrace/_core.pyi"
 
 clean:
 	rm -rf $(BUILD) $(VENV) demo-output bench.json
