@@ -39,4 +39,6 @@ if(PSDTRACE_BUILD_PYTHON)
   target_link_libraries(_core PRIVATE psdtrace::core)
   target_compile_definitions(_core PRIVATE PSDTRACE_VERSION="${PROJECT_VERSION}")
   install(TARGETS _core LIBRARY DESTINATION psdtrace)
+  # The example configs travel with the package (psdtrace demo runs them).
+  install(DIRECTORY examples/ DESTINATION psdtrace/examples FILES_MATCHING PATTERN "*.toml")
 endif()

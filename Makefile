@@ -11,7 +11,7 @@ SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 BUILD_DEPS := "scikit-build-core>=0.10" "pybind11>=2.12" ninja cmake
 CPP_SOURCES := $(shell find cpp python/bindings tests/cpp -name '*.cpp' -o -name '*.hpp' -o -name CMakeLists.txt 2>/dev/null)
-PY_SOURCES := $(shell find python/psdtrace -name '*.py' -o -name '*.pyi' 2>/dev/null)
+PY_SOURCES := $(shell find python/psdtrace examples -name '*.py' -o -name '*.pyi' -o -name '*.toml' 2>/dev/null)
 
 .PHONY: all setup system-deps install demo test ctest pytest bench clean
 all: test

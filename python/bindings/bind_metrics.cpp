@@ -101,6 +101,16 @@ void bind_metrics(py::module_& m) {
         py::call_guard<py::gil_scoped_release>());
   m.def("deviation_intervals", &deviation_intervals, py::arg("station").noconvert(),
         py::arg("deviation").noconvert(), py::arg("tolerance"), py::arg("merge_gap") = 0.0);
+
+  py::class_<TranslationFit>(m, "TranslationFit")
+      .def_readonly("translation", &TranslationFit::translation)
+      .def_readonly("rms_after", &TranslationFit::rms_after)
+      .def_readonly("max_after", &TranslationFit::max_after)
+      .def_readonly("iterations", &TranslationFit::iterations)
+      .def_readonly("converged", &TranslationFit::converged);
+  m.def("fit_translation", &fit_translation, py::arg("recovered").noconvert(), py::arg("truth"),
+        py::arg("translate_z") = true, py::arg("max_iterations") = 200, py::arg("tolerance") = 1.0e-8,
+        py::call_guard<py::gil_scoped_release>());
 }
 
 }  // namespace psdtrace::bindings

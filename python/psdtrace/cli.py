@@ -48,6 +48,18 @@ def _compare(args: argparse.Namespace) -> int:
     return metrics_report.run_compare(args)
 
 
+def _recover(args: argparse.Namespace) -> int:
+    from psdtrace import recovery
+
+    return recovery.run_cli(args)
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from psdtrace import plotting
+
+    return plotting.run_cli(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="psdtrace",
@@ -59,12 +71,29 @@ def build_parser() -> argparse.ArgumentParser:
     demo = commands.add_parser("demo", help="run the main job on the embedded simulator")
     demo.add_argument("--output", default="demo-output", help="output directory (default: %(default)s)")
     demo.add_argument("--seed", type=int, default=1, help="random seed (default: %(default)s)")
+    demo.add_argument("--fast", action="store_true", help="simulate the PSD at the chain's output rate (quicker)")
     demo.set_defaults(handler=_demo)
 
     sim = commands.add_parser("simulate", help="run an experiment on the simulated plant, record it (HDF5)")
     sim.add_argument("config", metavar="CONFIG.toml", help="run configuration (see the README)")
     sim.add_argument("--output", required=True, metavar="RUN.h5", help="recording to write")
     sim.set_defaults(handler=_simulate)
+
+    recover = commands.add_parser("recover", help="recover the contour of a recording (encoder or PSD path)")
+    recover.add_argument("recording", metavar="RUN.h5", help="recording (psdtrace simulate or a hardware run)")
+    from psdtrace.recovery import METHODS
+
+    recover.add_argument("--method", required=True, choices=list(METHODS), help="which path to recover")
+    recover.add_argument("--calibration", metavar="CAL.json", help="calibration map (default: the recording's own)")
+    recover.add_argument("--output", required=True, metavar="CONTOUR.csv", help="contour to write (header y,z, metres)")
+    recover.set_defaults(handler=_recover)
+
+    plot = commands.add_parser("plot", help="figures of a recording: contours, timeline, calibration residuals")
+    plot.add_argument("recording", metavar="RUN.h5", help="recording")
+    plot.add_argument("--output", required=True, metavar="FIG.png",
+                      help="contour figure; the timeline goes to FIG_timeline.png, residuals to FIG_calibration.png")
+    plot.add_argument("--calibration", metavar="CAL.json", help="calibration map (default: the recording's own)")
+    plot.set_defaults(handler=_plot)
 
     from psdtrace.bench import BENCHMARKS
 

@@ -1,59 +1,173 @@
-"""``psdtrace demo``: the main job on the embedded simulator.
+"""``psdtrace demo``: the paper's result on the embedded simulator (what ``make demo`` runs).
 
-Until the simulated plant lands, the demo drives the PSD chain with a synthetic modulated LED
-whose spot moves on a circle under 100 Hz ambient flicker and noise, and reports what the chain
-recovered.
+On the ``paper`` preset: calibrate the PSD camera (the simulated board procedure), run both
+experiments (``examples/paper_sinusoid.toml``, ``examples/paper_step90.toml``, bundled in the
+package), recover the encoder and PSD paths, compare each with the true contour, and write
+into ``--output DIR``: ``fig5_sinusoid.png``, ``fig6_step.png`` (with ``*_timeline.png`` and
+``*_calibration.png`` beside them), ``calibration.json``, ``summary.json`` and ``summary.md``.
+
+``summary.json``: ``{experiment: {method: {rms, max, hausdorff, frechet, mean_offset_y,
+mean_offset_z, corner_overshoot, shift_y, shift_z, rms_after_shift,
+corner_overshoot_after_shift}}}`` in metres (a corner value is null without corners). The
+truth is the recording's ``contour/points`` over the arc-length span the tool touched, so the
+untouched ends of the contour do not count as errors. ``shift_y``/``shift_z`` are the best
+translation of the recovered contour onto the whole true contour (translation-only ICP,
+``psdtrace.metrics.fit_translation``), reported as recovered minus truth; ``rms_after_shift``
+and ``corner_overshoot_after_shift`` are measured after removing it: the shape error and noise
+a shift would otherwise hide.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
+import sys
+import time
+from importlib import resources
+from typing import Dict, List, Tuple
 
 import numpy as np
 
-from psdtrace import _core
-from psdtrace.psd import PsdChain
+#: (experiment key, config file, figure file stem, title)
+EXPERIMENTS: List[Tuple[str, str, str, str]] = [
+    ("sinusoid", "paper_sinusoid.toml", "fig5_sinusoid", "Fig. 5 — sinusoidal contour, paper preset"),
+    ("step90", "paper_step90.toml", "fig6_step", "Fig. 6 — 90° step, paper preset"),
+]
+#: methods recovered and compared (a new method is one more name here and in recovery.METHODS)
+METHODS: List[str] = ["encoder", "psd"]
+#: metric keys of summary.json, in metres: against the true contour over the traced span ...
+KEYS: List[str] = ["rms", "max", "hausdorff", "frechet", "mean_offset_y", "mean_offset_z", "corner_overshoot"]
+#: ... and after the best translation onto the whole true contour (what a shift hides)
+SHIFT_KEYS: List[str] = ["shift_y", "shift_z", "rms_after_shift", "corner_overshoot_after_shift"]
 
-SAMPLE_RATE, MODULATION, SLOT, LENGTH = 1.0e6, 1.0e4, 1000, 0.012
+
+def example_config(name: str) -> str:
+    """Path of a bundled example config (``psdtrace/examples/<name>``)."""
+    return str(resources.files("psdtrace").joinpath("examples", name))
 
 
-def synthetic_electrodes(seconds: float, seed: int):
-    """Duo-lateral electrode counts of a spot moving on a 3 mm circle (one turn per second)."""
-    rng = np.random.default_rng(seed)
-    n = np.arange(int(seconds * SAMPLE_RATE))
-    t = n / SAMPLE_RATE
-    u, v = 0.003 * np.cos(2 * np.pi * t), 0.003 * np.sin(2 * np.pi * t)
-    on = 0.5 * (1 + _core.square_wave(_core.modulation_cycles(MODULATION, SAMPLE_RATE, 0.0, n)))
-    swing = 8000.0
-    share = np.column_stack([1 + 2 * u / LENGTH, 1 - 2 * u / LENGTH, 1 + 2 * v / LENGTH, 1 - 2 * v / LENGTH]) / 2
-    ambient = 3000.0 + 2000.0 * np.abs(np.sin(2 * np.pi * 50.0 * t))  # rectified mains: 100 Hz
-    raw = on[:, None] * swing * share + ambient[:, None] / 4 + rng.normal(0.0, 25.0, (len(n), 4))
-    return np.round(raw).astype(np.int16), t, u, v
+def touched_truth(recording) -> np.ndarray:
+    """The true contour (``contour/points``) cut to the arc-length span of the true contact
+    points (what the tool traced), with the contour's own points at both cuts."""
+    from psdtrace import _core, recovery
+
+    truth = np.ascontiguousarray(recording["contour"]["points"], dtype=np.float64)
+    in_contact = np.asarray(recording["truth"]["in_contact"]).astype(bool)
+    if in_contact.sum() < 2:
+        return truth
+    contour = _core.Contour(truth)
+    touched = np.asarray(recording["truth"]["contact_point"])[in_contact]
+    s = np.array([contour.closest(np.asarray(p)).arc_length for p in touched[:: max(1, len(touched) // 2000)]])
+    s0, s1 = float(s.min()), float(s.max())
+    vertices = recovery.arc_length(truth)
+    inside = truth[(vertices > s0) & (vertices < s1)]
+    return np.ascontiguousarray(np.vstack([np.asarray(contour.point_at(s0)), inside, np.asarray(contour.point_at(s1))]))
+
+
+def _progress(label: str):
+    from psdtrace.simulate import Progress
+
+    return Progress(label, delay=0.0)
+
+
+def run_experiments(output: str, seed: int = 1, fast: bool = False, log=print) -> Dict[str, dict]:
+    """Calibrate, run, recover, measure, plot. Returns the summary dict (metres)."""
+    from psdtrace import config as config_module
+    from psdtrace import calibration_procedure, metrics, plotting, recovery
+    from psdtrace import recording as recording_module
+    from psdtrace.simulate import simulate
+
+    os.makedirs(output, exist_ok=True)
+    started = time.perf_counter()
+    configs = {}
+    for key, filename, _, _ in EXPERIMENTS:
+        cfg = config_module.load(example_config(filename))
+        cfg.plant.seed = seed
+        if fast:
+            cfg.plant.fast_psd = True
+        configs[key] = cfg
+
+    log(f"[demo 1/{len(EXPERIMENTS) + 2}] calibrating the PSD camera (board of LEDs, one lit at a time)")
+    bar = _progress("  calibrate")
+    try:
+        calibration, readings = calibration_procedure.simulate_calibration(configs[EXPERIMENTS[0][0]], progress=bar)
+    finally:
+        bar.close()
+    report = calibration.report or {}
+    calibration.save(os.path.join(output, "calibration.json"))
+    log(f"  {len(readings.uv)} board points, residual RMS {1e3 * report.get('rms_residual', math.nan):.3f} mm, "
+        f"held out RMS {1e3 * report.get('holdout_rms_residual', math.nan):.3f} mm, "
+        f"{report.get('kept_terms', '?')} terms kept")
+
+    summary: Dict[str, dict] = {}
+    for step, (key, filename, stem, title) in enumerate(EXPERIMENTS, start=2):
+        cfg = configs[key]
+        log(f"[demo {step}/{len(EXPERIMENTS) + 2}] {key}: simulating {filename} "
+            f"({'fast' if cfg.plant.fast_psd else 'full'} PSD), recovering {', '.join(METHODS)}")
+        bar = _progress(f"  {key}")
+        try:
+            run = simulate(cfg, progress=bar)
+        finally:
+            bar.close()
+        # The map and the board readings go into the recording (``calibration`` text, JSON).
+        run.texts["calibration"] = json.dumps(calibration.to_dict(), allow_nan=False)
+        run.groups["calibration_points"] = calibration_procedure.readings_group(readings)
+        recording_module.save(os.path.join(output, f"{key}.h5"), run)
+        truth = touched_truth(run)
+        comparison = metrics.truth_comparison(truth)
+        whole_truth = np.ascontiguousarray(run["contour"]["points"])
+        contours, summary[key] = {}, {}
+        for method in METHODS:
+            path = recovery.recover(run, method, calibration=calibration)
+            contours[method] = path.contour
+            values = metrics.as_dict(comparison.evaluate(np.ascontiguousarray(path.contour)))
+            fit = metrics.fit_translation(path.contour, whole_truth)
+            moved = metrics.as_dict(comparison.evaluate(np.ascontiguousarray(path.contour + fit["translation"])))
+            values.update(shift_y=-fit["translation"][0], shift_z=-fit["translation"][1],
+                          rms_after_shift=fit["rms_after"],
+                          corner_overshoot_after_shift=moved["corner_overshoot"])
+            summary[key][method] = {name: _json_number(values[name]) for name in KEYS + SHIFT_KEYS}
+        plotting.contour_figure(run, contours, os.path.join(output, f"{stem}.png"), title)
+        plotting.timeline_figure(run, os.path.join(output, f"{stem}_timeline.png"), title)
+        plotting.calibration_figure(run, calibration, os.path.join(output, f"{stem}_calibration.png"), title)
+        log(f"  {run.attrs.get('end_reason', '')}; {run.attrs.get('simulated_seconds', 0):.1f} s simulated; "
+            f"wrote {stem}.png, {stem}_timeline.png, {stem}_calibration.png")
+
+    with open(os.path.join(output, "summary.json"), "w", encoding="utf-8") as handle:
+        json.dump(summary, handle, indent=2)
+        handle.write("\n")
+    table = summary_table(summary)
+    with open(os.path.join(output, "summary.md"), "w", encoding="utf-8") as handle:
+        handle.write("# psdtrace demo: the paper's experiments on the `paper` preset\n\n")
+        handle.write(f"Seed {seed}, {'fast' if fast else 'full'} PSD simulation. Distances to the true contour "
+                     "over the traced span, in mm (summary.json has them in metres).\n\n")
+        handle.write(table + "\n")
+    log(f"[demo {len(EXPERIMENTS) + 2}/{len(EXPERIMENTS) + 2}] results (mm), {time.perf_counter() - started:.1f} s")
+    log(table)
+    log(f"wrote {os.path.join(output, 'summary.json')} and summary.md")
+    return summary
+
+
+def summary_table(summary: Dict[str, dict]) -> str:
+    """A Markdown table of the summary, in mm."""
+    headers = ["experiment", "method", *KEYS, *SHIFT_KEYS]
+    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    for experiment, methods in summary.items():
+        for method, values in methods.items():
+            cells = [experiment, method] + [
+                "—" if values[name] is None else f"{1e3 * values[name]:.2f}" for name in KEYS + SHIFT_KEYS]
+            lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _json_number(value):
+    value = float(value)
+    return value if math.isfinite(value) else None
 
 
 def run(args: argparse.Namespace) -> int:
-    os.makedirs(args.output, exist_ok=True)
-    print(f"[demo] PSD chain on a synthetic modulated LED (1 MS/s, 10 kHz, 1 kHz out), seed {args.seed}")
-    raw, t, u_true, v_true = synthetic_electrodes(2.0, args.seed)
-    chain = PsdChain(sample_rate=SAMPLE_RATE, modulation_frequency=MODULATION, samples_per_slot=SLOT,
-                     active_length_u=LENGTH, active_length_v=LENGTH)
-    out = chain.process(raw)
-    centre = np.clip(np.round(out.time * SAMPLE_RATE).astype(int), 0, len(t) - 1)
-    error = np.hypot(out.u - u_true[centre], out.v - v_true[centre])[out.valid]
-    summary = {
-        "raw_frames": int(len(raw)),
-        "outputs": int(len(out)),
-        "valid_fraction": float(out.valid.mean()),
-        "position_rms_error_m": float(np.sqrt(np.mean(error**2))),
-        "position_max_error_m": float(error.max()),
-    }
-    print(f"[demo] {summary['outputs']} samples from {summary['raw_frames']} frames, "
-          f"{100 * summary['valid_fraction']:.1f} % valid")
-    print(f"[demo] spot position error: RMS {1e6 * summary['position_rms_error_m']:.2f} um, "
-          f"max {1e6 * summary['position_max_error_m']:.2f} um (sensor plane)")
-    with open(os.path.join(args.output, "summary.json"), "w", encoding="utf-8") as handle:
-        json.dump(summary, handle, indent=2)
-    print(f"[demo] wrote {os.path.join(args.output, 'summary.json')}")
+    run_experiments(args.output, seed=args.seed, fast=getattr(args, "fast", False),
+                    log=lambda text: print(text, flush=True))
     return 0

@@ -59,6 +59,16 @@ def contour_metrics(recovered, truth, **options) -> dict:
     return as_dict(comparison.evaluate(as_rows("recovered", recovered, 2)))
 
 
+def fit_translation(recovered, truth, translate_z: bool = True) -> dict:
+    """Best translation of ``recovered`` onto ``truth`` (translation-only ICP, C++): a dict
+    ``translation`` (2,) [m] (truth minus recovered), ``rms_after``, ``max_after`` [m] (the
+    distances left: shape error and noise), ``iterations``, ``converged``."""
+    index = _core.PolylineIndex(as_rows("truth", truth, 2), "truth")
+    fit = _core.fit_translation(as_rows("recovered", recovered, 2), index, bool(translate_z))
+    return {"translation": np.asarray(fit.translation), "rms_after": float(fit.rms_after),
+            "max_after": float(fit.max_after), "iterations": int(fit.iterations), "converged": bool(fit.converged)}
+
+
 def closest_points(points, curve) -> tuple[np.ndarray, np.ndarray]:
     """Distances ``(N,)`` [m] from ``points`` ``(N, 2)`` to the polyline ``curve`` and the closest points ``(N, 2)``."""
     index = _core.PolylineIndex(as_rows("curve", curve, 2), "curve")

@@ -1,11 +1,34 @@
-"""Contour recovery. For now: arc-length resampling (C++ ``recovery`` area)."""
+"""Contour recovery (C++ ``recovery`` area): the encoder path, the PSD path, the tool-radius
+offset along the measured force direction and arc-length resampling.
+
+From a recording (``psdtrace simulate`` or a hardware run)::
+
+    path = recover(recording, "encoder")            # forward kinematics of the encoder angles
+    path = recover(recording, "psd")                # PSD chain -> calibration map -> LED -> tool
+    path.contour                                    # (N, 2) [m], evenly spaced in arc length
+
+This module only gathers the arrays and the options from the recording; every step is in C++.
+Adding a method is one entry in ``METHODS``.
+"""
 
 from __future__ import annotations
+
+import json
+import os
+import sys
+from dataclasses import dataclass
+from typing import Any, Callable, Dict, Optional
 
 import numpy as np
 
 from psdtrace import _core
+from psdtrace._options import build
 from psdtrace._validate import as_rows
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
 
 
 def arc_length(points) -> np.ndarray:
@@ -27,3 +50,178 @@ def resample(points, spacing: float | None = None, count: int | None = None) -> 
             raise ValueError(f"count must be an integer (got {count!r})")
         return _core.resample_by_count(rows, int(count))
     return _core.resample_by_spacing(rows, float(spacing))
+
+
+@dataclass
+class RecoveredPath:
+    """A recovered path. ``contour`` is what ``psdtrace recover`` writes."""
+
+    method: str
+    tool_centre: np.ndarray      # (N_ticks, 2) per tick [m], NaN where unknown
+    used: np.ndarray             # (N_ticks,) bool: the tick gave a contact point
+    contact_time: np.ndarray     # (K,) [s], increasing
+    contact_points: np.ndarray   # (K, 2) [m], time order
+    contour: np.ndarray          # (M, 2) [m], evenly spaced in arc length
+    options: Any                 # the RecoveryOptions used
+
+
+# ---------------------------------------------------------------------------------------------
+# What a recording tells
+
+
+def _recording(recording):
+    if isinstance(recording, (str, os.PathLike)):
+        from psdtrace import recording as recording_module
+
+        return recording_module.load(recording)
+    return recording
+
+
+def plant_options(recording):
+    """PlantOptions of the run (from the recording's config text): arm, LED offset, radius."""
+    from psdtrace import config as config_module
+
+    text = recording.texts.get("config", "")
+    data = tomllib.loads(text) if text else {}
+    # The contour of the run is in the recording; do not read its file again.
+    contour = data.get("contour", {}) if isinstance(data.get("contour", {}), dict) else {}
+    data["contour"] = {"tip_radius": contour["tip_radius"]} if "tip_radius" in contour else {}
+    return config_module.from_dict(data, source="recording config").plant
+
+
+def arm_of(recording):
+    """The arm of the run (a ``PanTiltArm``)."""
+    return _core.PanTiltArm(plant_options(_recording(recording)).arm)
+
+
+def options_for(recording, **overrides):
+    """RecoveryOptions for a recording: tool radius and LED offset from the run, the rest the
+    C++ defaults, then ``overrides`` (any RecoveryOptions field)."""
+    plant = plant_options(recording)
+    values = {
+        "tool_radius": float(recording.attrs.get("tool_radius", plant.contact.tool_radius)),
+        "led_offset_y": float(plant.led_offset_y),
+        "led_offset_z": float(plant.led_offset_z),
+    }
+    values.update(overrides)
+    options = build(_core.RecoveryOptions, values, where="recovery")
+    _core.validate_recovery_options(options)
+    return options
+
+
+def following_mask(states) -> np.ndarray:
+    """Per tick: True while the follower follows the contour (not zeroing, approaching, done or
+    stopped), from the recording's ``follower/state``."""
+    states = np.asarray(states).astype(np.int64)
+    members = list(_core.FollowerState.__members__.values())
+    following = {int(m): bool(_core.follower_is_following(m)) for m in members}
+    return np.array([following.get(int(s), False) for s in states], dtype=bool)
+
+
+def _ticks(recording):
+    telemetry, follower = recording["telemetry"], recording["follower"]
+    time = np.ascontiguousarray(telemetry["time"], dtype=np.float64)
+    joints = np.ascontiguousarray(telemetry["encoder_joints"], dtype=np.float64)
+    force = np.ascontiguousarray(follower["force_tared"], dtype=np.float64)
+    return time, joints, force, following_mask(follower["state"])
+
+
+# ---------------------------------------------------------------------------------------------
+# Calibration
+
+
+def calibration_of(recording, path: str | os.PathLike | None = None):
+    """The calibration map: from ``path`` (JSON) when given, else the recording's own
+    ``calibration`` text; ValueError when neither exists."""
+    if path is not None:
+        from psdtrace import calibration
+
+        return calibration.load(path)
+    text = recording.texts.get("calibration")
+    if not text:
+        raise ValueError("the recording has no calibration; pass --calibration cal.json")
+    from psdtrace import calibration
+
+    return calibration.from_dict(json.loads(text), where="recording calibration")
+
+
+def led_positions(recording, calibration) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """PSD samples through the calibration map: ``(time, led (M, 2) [m], valid)``; invalid
+    samples are NaN."""
+    psd = recording["psd"]
+    time = np.ascontiguousarray(psd["time"], dtype=np.float64)
+    valid = np.asarray(psd["valid"]).astype(bool)
+    uv = np.column_stack([psd["u"], psd["v"]]).astype(np.float64)
+    led = np.full((len(time), 2), np.nan)
+    if valid.any():
+        led[valid] = calibration.evaluate(np.ascontiguousarray(uv[valid]))
+    return time, np.ascontiguousarray(led), valid
+
+
+# ---------------------------------------------------------------------------------------------
+# Methods
+
+
+def _encoder(recording, options, calibration=None):
+    time, joints, force, following = _ticks(recording)
+    return _core.recover_encoder_path(arm_of(recording), time, joints, force, following, options)
+
+
+def _psd(recording, options, calibration=None):
+    if calibration is None:
+        calibration = calibration_of(recording)
+    time, joints, force, following = _ticks(recording)
+    led_time, led, led_valid = led_positions(recording, calibration)
+    return _core.recover_psd_path(arm_of(recording), time, joints, force, following, led_time, led, led_valid,
+                                  options)
+
+
+#: method name -> function(recording, options, calibration) -> dict of the C++ RecoveredPath.
+METHODS: Dict[str, Callable[..., dict]] = {
+    "encoder": _encoder,
+    "psd": _psd,
+}
+#: methods that need a calibration map
+NEEDS_CALIBRATION = {"psd"}
+
+
+def recover(recording, method: str = "encoder", calibration=None, **options) -> RecoveredPath:
+    """Recover the contour of ``recording`` (a Recording or a path) with ``method``.
+
+    ``calibration``: a map with ``.evaluate(uv)`` (or a JSON path) for the PSD path; None uses
+    the recording's own. ``options``: RecoveryOptions fields (``tool_radius``,
+    ``contact_force_threshold``, ``resample_spacing``, ``max_psd_gap``, ``led_offset_y``,
+    ``led_offset_z``); defaults from the run and the C++ struct.
+    """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)} (got {method!r})")
+    recording = _recording(recording)
+    if isinstance(calibration, (str, os.PathLike)):
+        calibration = calibration_of(recording, calibration)
+    if method in NEEDS_CALIBRATION and calibration is None:
+        calibration = calibration_of(recording)
+    recovery_options = options_for(recording, **options)
+    path = METHODS[method](recording, recovery_options, calibration)
+    return RecoveredPath(method=method, options=recovery_options, **{k: np.asarray(v) for k, v in path.items()})
+
+
+def run_cli(args) -> int:
+    """``psdtrace recover run.h5 --method encoder|psd [--calibration cal.json] --output contour.csv``."""
+    from psdtrace import recording as recording_module
+    from psdtrace.contour_io import write_contour_csv
+
+    if args.method not in METHODS:
+        raise ValueError(f"--method must be one of {', '.join(METHODS)} (got {args.method!r})")
+    run = recording_module.load(args.recording)
+    calibration = calibration_of(run, args.calibration) if (args.method in NEEDS_CALIBRATION) else None
+    path = recover(run, args.method, calibration=calibration)
+    if len(path.contour) < 2:
+        raise ValueError(f"{args.recording}: no contact with the contour was recorded (nothing to recover)")
+    write_contour_csv(args.output, path.contour)
+    print(f"{args.method} path: {len(path.contact_points)} contact points -> {len(path.contour)} points "
+          f"every {1e3 * path.options.resample_spacing:g} mm; wrote {args.output}")
+    return 0
+
+
+__all__ = ["METHODS", "RecoveredPath", "arc_length", "arm_of", "calibration_of", "following_mask", "led_positions",
+           "options_for", "plant_options", "recover", "resample"]

@@ -204,4 +204,23 @@ std::vector<DeviationInterval> deviation_intervals(const Eigen::Ref<const Eigen:
                                                    const Eigen::Ref<const Eigen::VectorXd>& deviation,
                                                    double tolerance, double merge_gap = 0.0);
 
+// ---------------------------------------------------------------------------------------------
+//! Best translation of a recovered contour onto the truth (iterated closest point, translation
+//! only): t minimising the mean squared point-to-curve distance of recovered + t, found by
+//! t <- t + mean(closest(p + t) - (p + t)) from t = 0 until the step is below `tolerance`. A
+//! shift (backlash) shows in `translation`; what is left, `rms_after`, is the shape error and
+//! the noise. A local minimum: start-to-truth offsets well below the curve's feature size.
+struct TranslationFit {
+  Eigen::Vector2d translation{0.0, 0.0};  //!< truth minus recovered: add to the recovered contour [m]
+  double rms_after = 0.0;                 //!< RMS point-to-curve distance after the translation [m]
+  double max_after = 0.0;                 //!< max point-to-curve distance after it [m]
+  int iterations = 0;                     //!< ICP iterations run
+  bool converged = false;                 //!< the last step was below tolerance
+};
+
+//! Throws InvalidArgument on an empty or non-finite `recovered`, max_iterations < 1 or a bad
+//! tolerance. `translate_z` false fits a shift along y only.
+TranslationFit fit_translation(const Eigen::Ref<const RowMatrixX2d>& recovered, const PolylineIndex& truth,
+                               bool translate_z = true, int max_iterations = 200, double tolerance = 1.0e-8);
+
 }  // namespace psdtrace

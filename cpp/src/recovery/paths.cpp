@@ -1,0 +1,209 @@
+// Encoder and PSD paths, the tool-radius offset along the force direction, time alignment.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <string>
+
+#include "psdtrace/error.hpp"
+#include "psdtrace/recovery.hpp"
+
+namespace psdtrace {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+void check_rows(const char* field, Eigen::Index rows, Eigen::Index expected) {
+  if (rows != expected) {
+    throw InvalidArgument(std::string(field) + " must have " + std::to_string(expected) + " rows (got " +
+                          std::to_string(rows) + ")");
+  }
+}
+
+void check_ticks(const RecoveryTicks& ticks) {
+  const Eigen::Index n = ticks.time.size();
+  check_rows("encoder_joints", ticks.encoder_joints.rows(), n);
+  check_rows("force", ticks.force.rows(), n);
+  check_rows("following", static_cast<Eigen::Index>(ticks.following.size()), n);
+}
+
+// Indices 0..n-1 ordered by time (stable: equal times keep their order); non-finite times last.
+std::vector<Eigen::Index> time_order(const Eigen::Ref<const Eigen::VectorXd>& time) {
+  std::vector<Eigen::Index> order(static_cast<std::size_t>(time.size()));
+  std::iota(order.begin(), order.end(), Eigen::Index{0});
+  std::stable_sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index b) {
+    const bool fa = std::isfinite(time[a]), fb = std::isfinite(time[b]);
+    if (fa != fb) return fa;
+    return fa && time[a] < time[b];
+  });
+  return order;
+}
+
+}  // namespace
+
+void validate(const RecoveryOptions& o) {
+  check::non_negative("tool_radius", o.tool_radius);
+  check::positive("contact_force_threshold", o.contact_force_threshold);
+  check::positive("resample_spacing", o.resample_spacing);
+  check::positive("max_psd_gap", o.max_psd_gap);
+  check::finite("led_offset_y", o.led_offset_y);
+  check::finite("led_offset_z", o.led_offset_z);
+}
+
+RowMatrixX2d encoder_tool_centres(const Arm& arm, const Eigen::Ref<const RowMatrixX2d>& encoder_joints) {
+  RowMatrixX2d centres(encoder_joints.rows(), 2);
+  for (Eigen::Index i = 0; i < encoder_joints.rows(); ++i) {
+    const Eigen::Vector2d q = encoder_joints.row(i).transpose();
+    centres.row(i) = q.allFinite() ? arm.forward(q).transpose() : Eigen::RowVector2d(kNaN, kNaN);
+  }
+  return centres;
+}
+
+void align_to_ticks(const RecoveryLedTrack& samples, const Eigen::Ref<const Eigen::VectorXd>& tick_time,
+                    double max_gap, Eigen::Ref<RowMatrixX2d> position, std::vector<std::uint8_t>& valid) {
+  const Eigen::Index m = samples.time.size();
+  check_rows("led position", samples.position.rows(), m);
+  check_rows("led valid", static_cast<Eigen::Index>(samples.valid.size()), m);
+  check_rows("aligned position", position.rows(), tick_time.size());
+  check::positive("max_psd_gap", max_gap);
+
+  // Valid samples in time order; equal times averaged into one.
+  std::vector<double> times;
+  std::vector<Eigen::Vector2d> points;
+  times.reserve(static_cast<std::size_t>(m));
+  points.reserve(static_cast<std::size_t>(m));
+  std::vector<int> counts;
+  for (const Eigen::Index k : time_order(samples.time)) {
+    const Eigen::Vector2d p = samples.position.row(k).transpose();
+    if (!samples.valid[static_cast<std::size_t>(k)] || !std::isfinite(samples.time[k]) || !p.allFinite()) continue;
+    if (!times.empty() && samples.time[k] == times.back()) {
+      points.back() = (points.back() * counts.back() + p) / (counts.back() + 1);
+      ++counts.back();
+      continue;
+    }
+    times.push_back(samples.time[k]);
+    points.push_back(p);
+    counts.push_back(1);
+  }
+
+  valid.assign(static_cast<std::size_t>(tick_time.size()), 0);
+  for (Eigen::Index i = 0; i < tick_time.size(); ++i) {
+    position.row(i) = Eigen::RowVector2d(kNaN, kNaN);
+    const double t = tick_time[i];
+    if (times.empty() || !std::isfinite(t) || t < times.front() || t > times.back()) continue;
+    // First sample at or after t.
+    const std::size_t hi = static_cast<std::size_t>(std::lower_bound(times.begin(), times.end(), t) - times.begin());
+    if (times[hi] == t) {
+      position.row(i) = points[hi].transpose();
+      valid[static_cast<std::size_t>(i)] = 1;
+      continue;
+    }
+    const std::size_t lo = hi - 1;  // t > times.front(), so hi >= 1
+    const double span = times[hi] - times[lo];
+    if (span > max_gap) continue;
+    const double w = (t - times[lo]) / span;
+    position.row(i) = ((1.0 - w) * points[lo] + w * points[hi]).transpose();
+    valid[static_cast<std::size_t>(i)] = 1;
+  }
+}
+
+RowMatrixX2d psd_tool_centres(const Arm& arm, const Eigen::Ref<const RowMatrixX2d>& led_position,
+                              const Eigen::Ref<const RowMatrixX2d>& encoder_joints, double led_offset_y,
+                              double led_offset_z) {
+  check_rows("encoder_joints", encoder_joints.rows(), led_position.rows());
+  check::finite("led_offset_y", led_offset_y);
+  check::finite("led_offset_z", led_offset_z);
+  RowMatrixX2d centres(led_position.rows(), 2);
+  for (Eigen::Index i = 0; i < led_position.rows(); ++i) {
+    const Eigen::Vector2d q = encoder_joints.row(i).transpose();
+    const Eigen::Vector2d led = led_position.row(i).transpose();
+    if (!q.allFinite() || !led.allFinite()) {
+      centres.row(i) = Eigen::RowVector2d(kNaN, kNaN);
+      continue;
+    }
+    const double angle = arm.tool_angle(q);
+    const double c = std::cos(angle), s = std::sin(angle);
+    const Eigen::Vector2d offset(c * led_offset_y - s * led_offset_z, s * led_offset_y + c * led_offset_z);
+    centres.row(i) = (led - offset).transpose();
+  }
+  return centres;
+}
+
+RecoveredPath contact_path(const RecoveryTicks& ticks, const Eigen::Ref<const RowMatrixX2d>& tool_centre,
+                           const RecoveryOptions& options) {
+  validate(options);
+  check_ticks(ticks);
+  check_rows("tool_centre", tool_centre.rows(), ticks.time.size());
+  const Eigen::Index n = ticks.time.size();
+
+  RecoveredPath path;
+  path.tool_centre = tool_centre;
+  path.used.assign(static_cast<std::size_t>(n), 0);
+  std::vector<Eigen::Index> picked;
+  picked.reserve(static_cast<std::size_t>(n));
+  for (const Eigen::Index i : time_order(ticks.time)) {
+    if (!std::isfinite(ticks.time[i]) || !ticks.following[static_cast<std::size_t>(i)]) continue;
+    const Eigen::Vector2d centre = tool_centre.row(i).transpose();
+    const Eigen::Vector2d force = ticks.force.row(i).transpose();
+    if (!centre.allFinite() || !force.allFinite()) continue;
+    if (!(force.norm() > options.contact_force_threshold)) continue;
+    picked.push_back(i);
+  }
+  const Eigen::Index k = static_cast<Eigen::Index>(picked.size());
+  path.contact_time.resize(k);
+  path.contact_points.resize(k, 2);
+  for (Eigen::Index j = 0; j < k; ++j) {
+    const Eigen::Index i = picked[static_cast<std::size_t>(j)];
+    const Eigen::Vector2d force = ticks.force.row(i).transpose();
+    const Eigen::Vector2d centre = tool_centre.row(i).transpose();
+    path.contact_time[j] = ticks.time[i];
+    path.contact_points.row(j) = (centre - options.tool_radius * force / force.norm()).transpose();
+    path.used[static_cast<std::size_t>(i)] = 1;
+  }
+
+  // Decimate: a contact point closer than resample_spacing to the last kept one adds only
+  // jitter (encoder quantisation, standing still); the last point is always kept.
+  std::vector<Eigen::Index> kept;
+  kept.reserve(static_cast<std::size_t>(k));
+  for (Eigen::Index j = 0; j < k; ++j) {
+    if (kept.empty() || j == k - 1 ||
+        (path.contact_points.row(j) - path.contact_points.row(kept.back())).norm() >= options.resample_spacing) {
+      kept.push_back(j);
+    }
+  }
+  RowMatrixX2d decimated(static_cast<Eigen::Index>(kept.size()), 2);
+  for (std::size_t j = 0; j < kept.size(); ++j) decimated.row(static_cast<Eigen::Index>(j)) = path.contact_points.row(kept[j]);
+
+  // Resample when the path has a positive length: every resample_spacing, but never more
+  // points than contact points (a noisy path is long: its arc length is mostly noise).
+  double length = 0.0;
+  for (Eigen::Index j = 1; j < decimated.rows(); ++j) length += (decimated.row(j) - decimated.row(j - 1)).norm();
+  if (!(length > 0.0)) {
+    path.contour = RowMatrixX2d(0, 2);
+    return path;
+  }
+  const double spacing = std::max(options.resample_spacing, length / static_cast<double>(std::max<Eigen::Index>(k - 1, 1)));
+  path.contour = resample_by_spacing(decimated, spacing);
+  return path;
+}
+
+RecoveredPath recover_encoder_path(const Arm& arm, const RecoveryTicks& ticks, const RecoveryOptions& options) {
+  validate(options);
+  check_ticks(ticks);
+  return contact_path(ticks, encoder_tool_centres(arm, ticks.encoder_joints), options);
+}
+
+RecoveredPath recover_psd_path(const Arm& arm, const RecoveryTicks& ticks, const RecoveryLedTrack& led,
+                               const RecoveryOptions& options) {
+  validate(options);
+  check_ticks(ticks);
+  RowMatrixX2d led_at_ticks(ticks.time.size(), 2);
+  std::vector<std::uint8_t> valid;
+  align_to_ticks(led, ticks.time, options.max_psd_gap, led_at_ticks, valid);
+  return contact_path(
+      ticks, psd_tool_centres(arm, led_at_ticks, ticks.encoder_joints, options.led_offset_y, options.led_offset_z),
+      options);
+}
+
+}  // namespace psdtrace
