@@ -48,24 +48,6 @@ def example_config(name: str) -> str:
     return str(resources.files("psdtrace").joinpath("examples", name))
 
 
-def touched_truth(recording) -> np.ndarray:
-    """The true contour (``contour/points``) cut to the arc-length span of the true contact
-    points (what the tool traced), with the contour's own points at both cuts."""
-    from psdtrace import _core, recovery
-
-    truth = np.ascontiguousarray(recording["contour"]["points"], dtype=np.float64)
-    in_contact = np.asarray(recording["truth"]["in_contact"]).astype(bool)
-    if in_contact.sum() < 2:
-        return truth
-    contour = _core.Contour(truth)
-    touched = np.asarray(recording["truth"]["contact_point"])[in_contact]
-    s = np.array([contour.closest(np.asarray(p)).arc_length for p in touched[:: max(1, len(touched) // 2000)]])
-    s0, s1 = float(s.min()), float(s.max())
-    vertices = recovery.arc_length(truth)
-    inside = truth[(vertices > s0) & (vertices < s1)]
-    return np.ascontiguousarray(np.vstack([np.asarray(contour.point_at(s0)), inside, np.asarray(contour.point_at(s1))]))
-
-
 def _progress(label: str):
     from psdtrace.simulate import Progress
 
@@ -115,7 +97,7 @@ def run_experiments(output: str, seed: int = 1, fast: bool = False, log=print) -
         run.texts["calibration"] = json.dumps(calibration.to_dict(), allow_nan=False)
         run.groups["calibration_points"] = calibration_procedure.readings_group(readings)
         recording_module.save(os.path.join(output, f"{key}.h5"), run)
-        truth = touched_truth(run)
+        truth = recovery.traced_truth(run)
         comparison = metrics.truth_comparison(truth)
         whole_truth = np.ascontiguousarray(run["contour"]["points"])
         contours, summary[key] = {}, {}

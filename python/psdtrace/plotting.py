@@ -38,21 +38,12 @@ def suffixed(path: str, suffix: str) -> str:
     return f"{root}_{suffix}{ext or '.png'}"
 
 
-def _true_span(recording, margin: float = 0.005):
-    """The true contour cut to the y range the tool travelled (plus a margin)."""
-    truth = np.asarray(recording["contour"]["points"])
-    tip = np.asarray(recording["truth"]["tip"]) if "truth" in recording else None
-    if tip is None or len(tip) == 0:
-        return truth
-    lo, hi = np.nanmin(tip[:, 0]) - margin, np.nanmax(tip[:, 0]) + margin
-    keep = (truth[:, 0] >= lo) & (truth[:, 0] <= hi)
-    return truth[keep] if keep.sum() >= 2 else truth
-
-
 def contour_figure(recording, contours: Dict[str, np.ndarray], path: str, title: Optional[str] = None) -> str:
     """Real contour and the recovered ``contours`` ({method: (N, 2) [m]}) in mm, saved to ``path``."""
+    from psdtrace import recovery
+
     plt = _pyplot()
-    real = _true_span(recording)
+    real = recovery.traced_truth(recording, margin=0.01)
     every = [real] + [c for c in contours.values() if len(c)]
     y = np.concatenate([c[:, 0] for c in every]) * 1e3
     z = np.concatenate([c[:, 1] for c in every]) * 1e3
@@ -139,11 +130,15 @@ def calibration_figure(recording, calibration, path: str, title: Optional[str] =
                        np.asarray(points["holdout"]).astype(bool)))
     if "truth" in recording and "led" in recording["truth"] and "psd" in recording:
         time, led, valid = recovery.led_positions(recording, calibration)
-        true_time = np.asarray(recording["telemetry"]["time"])
+        following = recovery.following_mask(recording["follower"]["state"])
+        tick_time = np.asarray(recording["telemetry"]["time"])
         true_led = np.asarray(recording["truth"]["led"])
-        if valid.sum() >= 2:
-            truth_at = np.column_stack([np.interp(time[valid], true_time, true_led[:, k]) for k in range(2)])
-            panels.append(("run: |map(u, v) − true LED| per 1 ms sample", truth_at, led[valid] - truth_at, None))
+        # PSD samples while following (the run's field of view), against the true LED then.
+        keep = valid & (np.interp(time, tick_time, following.astype(float)) > 0.5)
+        if keep.sum() >= 10:
+            truth_at = np.column_stack([np.interp(time[keep], tick_time, true_led[:, k]) for k in range(2)])
+            panels.append(("run: map(u, v) − true LED along the path (5 mm bins in y)", truth_at,
+                           led[keep] - truth_at, None))
     if not panels:
         return None
     plt = _pyplot()
@@ -151,20 +146,20 @@ def calibration_figure(recording, calibration, path: str, title: Optional[str] =
                                 squeeze=False)
     for ax, (label, where, residual, held) in zip(axes[:, 0], panels):
         error = np.hypot(residual[:, 0], residual[:, 1]) * 1e3
-        scatter = ax.scatter(where[:, 0] * 1e3, where[:, 1] * 1e3, c=error, s=28 if held is not None else 4,
-                             cmap="viridis", marker="o")
-        if held is not None:
-            scale = max(float(np.max(error)), 1e-6)
-            ax.quiver(where[:, 0] * 1e3, where[:, 1] * 1e3, residual[:, 0] * 1e3, residual[:, 1] * 1e3,
-                      angles="xy", scale_units="xy", scale=scale / 4.0, width=0.002, color="k")
-            ax.scatter(where[held, 0] * 1e3, where[held, 1] * 1e3, s=60, facecolors="none", edgecolors="r",
-                       label="held out")
-            ax.legend(loc="upper right")
-            rms_fit = np.sqrt(np.mean(error[~held] ** 2)) if (~held).any() else np.nan
-            rms_held = np.sqrt(np.mean(error[held] ** 2)) if held.any() else np.nan
-            label += f" — RMS fitted {rms_fit:.3f} mm, held out {rms_held:.3f} mm (arrows ×{4.0 / scale:.1f} mm/mm)"
-        else:
-            label += f" — RMS {np.sqrt(np.mean(error ** 2)):.2f} mm"
+        if held is None:
+            _binned_residual(ax, where, residual)
+            ax.set_title(label, fontsize=10)
+            continue
+        scatter = ax.scatter(where[:, 0] * 1e3, where[:, 1] * 1e3, c=error, s=28, cmap="viridis", marker="o")
+        scale = max(float(np.max(error)), 1e-6)
+        ax.quiver(where[:, 0] * 1e3, where[:, 1] * 1e3, residual[:, 0] * 1e3, residual[:, 1] * 1e3,
+                  angles="xy", scale_units="xy", scale=scale / 4.0, width=0.002, color="k")
+        ax.scatter(where[held, 0] * 1e3, where[held, 1] * 1e3, s=60, facecolors="none", edgecolors="r",
+                   label="held out")
+        ax.legend(loc="upper right")
+        rms_fit = np.sqrt(np.mean(error[~held] ** 2)) if (~held).any() else np.nan
+        rms_held = np.sqrt(np.mean(error[held] ** 2)) if held.any() else np.nan
+        label += f" — RMS fitted {rms_fit:.3f} mm, held out {rms_held:.3f} mm (arrows ×{4.0 / scale:.1f} mm/mm)"
         figure.colorbar(scatter, ax=ax, label="residual [mm]")
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel("y [mm]")
@@ -176,6 +171,32 @@ def calibration_figure(recording, calibration, path: str, title: Optional[str] =
     figure.savefig(path, dpi=DPI)
     plt.close(figure)
     return path
+
+
+def _binned_residual(ax, where, residual, width: float = 0.005) -> None:
+    """Mean residual (the map's bias) and its spread (the PSD noise) in bins of y, in mm."""
+    y = where[:, 0]
+    edges = np.arange(y.min(), y.max() + width, width)
+    index = np.clip(np.digitize(y, edges) - 1, 0, len(edges) - 2)
+    centres, bias_y, bias_z, noise = [], [], [], []
+    for k in range(len(edges) - 1):
+        r = residual[index == k]
+        if len(r) < 5:
+            continue
+        centres.append(0.5 * (edges[k] + edges[k + 1]))
+        mean = r.mean(axis=0)
+        bias_y.append(mean[0])
+        bias_z.append(mean[1])
+        noise.append(np.sqrt(((r - mean) ** 2).sum(axis=1).mean()))
+    centres = np.asarray(centres) * 1e3
+    ax.plot(centres, np.asarray(bias_y) * 1e3, color="C0", label="mean residual y (map bias)")
+    ax.plot(centres, np.asarray(bias_z) * 1e3, color="C1", label="mean residual z (map bias)")
+    ax.plot(centres, np.asarray(noise) * 1e3, color="C2", ls="--", label="RMS about the mean (PSD noise, per 1 ms sample)")
+    ax.axhline(0.0, color="0.5", lw=0.8)
+    ax.set_xlabel("true LED y [mm]")
+    ax.set_ylabel("residual [mm]")
+    ax.legend(loc="upper center", ncol=3, fontsize=9)
+    ax.grid(True, alpha=0.3)
 
 
 def plot_recording(recording, path: str, calibration=None, title: Optional[str] = None) -> list[str]:

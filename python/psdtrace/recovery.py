@@ -126,6 +126,25 @@ def _ticks(recording):
     return time, joints, force, following_mask(follower["state"])
 
 
+def traced_truth(recording, margin: float = 0.0) -> np.ndarray:
+    """The true contour (``contour/points``) cut to the arc-length span of the true contact
+    points (what the tool traced; simulated recordings), widened by ``margin`` [m] of arc length
+    at both ends, with the contour's own points at the cuts. The whole contour when the
+    recording has no true contact."""
+    truth = np.ascontiguousarray(recording["contour"]["points"], dtype=np.float64)
+    if "truth" not in recording or np.asarray(recording["truth"]["in_contact"]).sum() < 2:
+        return truth
+    in_contact = np.asarray(recording["truth"]["in_contact"]).astype(bool)
+    contour = _core.Contour(truth)
+    touched = np.asarray(recording["truth"]["contact_point"])[in_contact]
+    touched = touched[:: max(1, len(touched) // 2000)]
+    s = np.array([contour.closest(np.asarray(p)).arc_length for p in touched])
+    vertices = arc_length(truth)
+    s0, s1 = max(0.0, float(s.min()) - margin), min(float(vertices[-1]), float(s.max()) + margin)
+    inside = truth[(vertices > s0) & (vertices < s1)]
+    return np.ascontiguousarray(np.vstack([np.asarray(contour.point_at(s0)), inside, np.asarray(contour.point_at(s1))]))
+
+
 # ---------------------------------------------------------------------------------------------
 # Calibration
 
@@ -224,4 +243,4 @@ def run_cli(args) -> int:
 
 
 __all__ = ["METHODS", "RecoveredPath", "arc_length", "arm_of", "calibration_of", "following_mask", "led_positions",
-           "options_for", "plant_options", "recover", "resample"]
+           "options_for", "plant_options", "recover", "resample", "traced_truth"]
