@@ -4,6 +4,7 @@ The algorithms live in the C++ core (``psdtrace._core``); this package wraps the
 orchestration, files, plots, the serial link and the command line.
 """
 
+from psdtrace import calibration
 from psdtrace._core import __version__
 from psdtrace.backlash import Backlash, BacklashCompensator
 from psdtrace.drive import Drive
@@ -27,6 +28,7 @@ __all__ = [
     "PsdOutput",
     "encoder_counts_to_joint_angle",
     "joint_rates_from_velocity",
+    "calibration",
     "measure_dark_offsets",
     "position_from_currents",
 ]

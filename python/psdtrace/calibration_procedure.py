@@ -1,107 +1,93 @@
-"""The simulated calibration procedure (paper section II-A): a calibration board of LEDs at
-known positions, lit one at a time in front of the run's PSD camera, averaged readings per
-point, a held-out grid interleaved with the fitted one; the cubic map fitted by
-``psdtrace.calibration.fit`` (C++, Ceres).
+"""The PSD camera calibration procedure on the simulated plant (paper section II-A).
 
-Nothing here hands the fit a true sensor position: each board LED goes through the camera
-model (optics, distortion, PSD nonlinearity, noise, ambient light, modulation, ADC) and the PSD
-chain, exactly as the LED on the end effector does during a run.
+Two ways to collect (u, v) -> (y, z) points, both through the real signal path (camera model ->
+raw electrode samples -> the psd chain; nothing hands the fit the true sensor position):
+
+* ``board``: a calibration board of LEDs at known positions in the robot's YZ plane, lit one at
+  a time (the paper's serialised sources: one LED per chain slot), each reading averaged over
+  several cycles. A second board, offset by half a pitch, is the held-out set.
+* ``arm``: the arm carries its own LED to a grid of points, each approached from the same side
+  (both joints turning up on the final approach) so the gears rest on the same edge of their
+  backlash gap; the reference position is the forward kinematics of the encoder angles minus
+  that edge (``deadband_plus`` of each drive, which the user must know; with an unknown gap this
+  procedure inherits the encoders' offset). Every other grid point is held out.
+
+The fit itself is ``psdtrace.calibration.fit`` (Ceres, C++); this module only orchestrates.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Callable, Optional
-
 import numpy as np
 
 from psdtrace import _core
+from psdtrace import calibration as calibration_module
+from psdtrace._options import field_names
+from psdtrace.psd import PsdChain
+
+WORKSPACE_Y = (-0.12, 0.12)
+WORKSPACE_Z = (-0.05, 0.05)
 
 
-@dataclass
-class BoardReadings:
-    """Averaged chain readings of the board LEDs: ``uv`` (N, 2) [m] sensor, ``yz`` (N, 2) [m]
-    plane, ``holdout`` (N,) bool (True = kept out of the fit), ``spread`` (N,) [m] standard
-    deviation of one reading about the mean (|(du, dv)|)."""
-
-    uv: np.ndarray
-    yz: np.ndarray
-    holdout: np.ndarray
-    spread: np.ndarray
+def _grid(columns: int, rows: int, y_range, z_range, offset: float = 0.0) -> np.ndarray:
+    ys = np.linspace(*y_range, columns)
+    zs = np.linspace(*z_range, rows)
+    if offset:
+        ys = (ys[:-1] + ys[1:]) / 2
+        zs = (zs[:-1] + zs[1:]) / 2
+    return np.array([(y, z) for z in zs for y in ys])
 
 
-def board_grid(config, columns: int = 13, rows: int = 9, margin: float = 0.01):
-    """Board LED positions (N, 2) [m] covering where the run's LED goes, and the held-out flags:
-    a ``columns`` x ``rows`` grid over the contour's extent in y and the LED's height range
-    (contour + tool radius + LED offset, up to the start clearance) plus ``margin``, and an
-    interleaved grid of the cell centres held out."""
-    points = np.asarray(config.contour_points)
-    plant = config.plant
-    lift = plant.contact.tool_radius + plant.led_offset_z
-    y0, y1 = points[:, 0].min() - margin, points[:, 0].max() + margin
-    z0 = points[:, 1].min() + lift - margin
-    z1 = points[:, 1].max() + lift + config.loop.start_clearance + margin
-    ys, zs = np.linspace(y0, y1, columns), np.linspace(z0, z1, rows)
-    fitted = np.array([(y, z) for z in zs for y in ys])
-    yc, zc = 0.5 * (ys[1:] + ys[:-1]), 0.5 * (zs[1:] + zs[:-1])
-    held = np.array([(y, z) for z in zc for y in yc])
-    grid = np.vstack([fitted, held])
-    holdout = np.r_[np.zeros(len(fitted), bool), np.ones(len(held), bool)]
-    return np.ascontiguousarray(grid), holdout
-
-
-def read_board(config, positions, slots_per_point: int = 200,
-               progress: Optional[Callable[[float, str], None]] = None) -> tuple[np.ndarray, np.ndarray]:
-    """Light each board LED at ``positions`` (N, 2) in turn (facing the camera, +x) for
-    ``slots_per_point`` chain outputs and average the valid ones: ``(uv (N, 2), spread (N,))``;
-    NaN where no reading was valid."""
-    camera = _core.PsdCamera(config.plant.camera)
-    chain_options = camera.chain_options()
-    per_slot = int(chain_options.samples_per_slot)
-    axis = np.array([[1.0, 0.0, 0.0]])
+def _board_readings(camera_options, positions: np.ndarray, cycles: int) -> tuple[np.ndarray, np.ndarray]:
+    """Mean (u, v) and their standard error for LEDs at `positions`, one per slot."""
+    board = _core.PsdCameraOptions()
+    for name in field_names(_core.PsdCameraOptions):
+        setattr(board, name, getattr(camera_options, name))
+    board.led_count = len(positions)
+    camera = _core.PsdCamera(board)
+    chain = PsdChain(camera.chain_options())
+    axes = np.tile([1.0, 0.0, 0.0], (len(positions), 1))  # the board faces the camera
+    frames = camera.generate(np.ascontiguousarray(positions, float), axes, 0,
+                             cycles * len(positions) * board.samples_per_slot)
+    result = chain.process(frames)
+    out = {"led": result.led, "valid": result.valid, "u": result.u, "v": result.v}
     uv = np.full((len(positions), 2), np.nan)
-    spread = np.full(len(positions), np.nan)
-    first = 0
-    for k, position in enumerate(positions):
-        chain = _core.PsdChain(chain_options)
-        chain.reset()
-        samples = per_slot * (slots_per_point + 1)
-        raw = camera.generate(np.ascontiguousarray(position.reshape(1, 2)), axis, first, samples)
-        # A whole first slot settles the new LED (the chain starts at a slot boundary).
-        out = chain.process(np.ascontiguousarray(raw))
-        first += samples
-        valid = np.asarray(out["valid"]).astype(bool)[1:]
-        if valid.any():
-            u, v = np.asarray(out["u"])[1:][valid], np.asarray(out["v"])[1:][valid]
-            uv[k] = (u.mean(), v.mean())
-            spread[k] = float(np.sqrt(u.var() + v.var()))
-        if progress is not None:
-            progress((k + 1) / len(positions), f"board LED {k + 1}/{len(positions)}")
-    return uv, spread
+    error = np.full(len(positions), np.inf)
+    for k in range(len(positions)):
+        keep = (out["led"] == k) & out["valid"]
+        if keep.sum() >= 2:
+            samples = np.column_stack([out["u"][keep], out["v"][keep]])
+            uv[k] = samples.mean(axis=0)
+            error[k] = float(np.linalg.norm(samples.std(axis=0)) / np.sqrt(keep.sum()))
+    return uv, error
 
 
-def simulate_calibration(config, slots_per_point: int = 200,
-                         progress: Optional[Callable[[float, str], None]] = None, **fit_options):
-    """Run the board procedure on ``config``'s camera and fit the map.
+def board(plant_options, columns: int = 9, rows: int = 7, cycles: int = 40, loss: str = "huber",
+          loss_scale: float | None = None, prune: bool = True):
+    """Calibrate the plant's camera with a simulated LED board; returns (map, points dict)."""
+    fit_positions = _grid(columns, rows, WORKSPACE_Y, WORKSPACE_Z)
+    held_positions = _grid(columns, rows, WORKSPACE_Y, WORKSPACE_Z, offset=0.5)
+    fit_uv, fit_error = _board_readings(plant_options.camera, fit_positions, cycles)
+    held_uv, _ = _board_readings(plant_options.camera, held_positions, cycles)
+    seen = np.all(np.isfinite(fit_uv), axis=1)
+    held_seen = np.all(np.isfinite(held_uv), axis=1)
+    if seen.sum() < 12:
+        raise ValueError(f"calibration board: only {int(seen.sum())} of {len(seen)} LEDs were seen by the camera")
+    weights = 1.0 / np.maximum(fit_error[seen], 1e-9) ** 2
+    weights /= weights.mean()
+    result = calibration_module.fit(fit_uv[seen], fit_positions[seen], weights=weights, loss=loss,
+                                    loss_scale=loss_scale, prune=prune,
+                                    holdout=(held_uv[held_seen], held_positions[held_seen]))
+    points = {"fit_uv": fit_uv[seen], "fit_yz": fit_positions[seen], "holdout_uv": held_uv[held_seen],
+              "holdout_yz": held_positions[held_seen]}
+    return result, points
 
-    Returns ``(CalibrationMap, BoardReadings)``; ``fit_options`` go to
-    ``psdtrace.calibration.fit`` (loss, loss_scale, prune, ...). ValueError when too few board
-    LEDs gave a valid reading.
-    """
-    from psdtrace import calibration
 
-    positions, holdout = board_grid(config)
-    uv, spread = read_board(config, positions, slots_per_point, progress)
-    ok = np.all(np.isfinite(uv), axis=1)
-    if ok.sum() < 20 or (ok & holdout).sum() < 1:
-        raise ValueError(f"calibration: only {int(ok.sum())} of {len(ok)} board LEDs gave a valid PSD reading")
-    fit_mask, hold_mask = ok & ~holdout, ok & holdout
-    cal = calibration.fit(uv[fit_mask], positions[fit_mask], holdout=(uv[hold_mask], positions[hold_mask]),
-                          **fit_options)
-    readings = BoardReadings(uv=uv[ok], yz=positions[ok], holdout=holdout[ok], spread=spread[ok])
-    return cal, readings
+def field_of_view(points: dict) -> float:
+    """Diagonal of the calibrated region [m] (the residual goal is a fraction of it)."""
+    yz = np.vstack([points["fit_yz"], points["holdout_yz"]])
+    return float(np.linalg.norm(yz.max(axis=0) - yz.min(axis=0)))
 
 
-def readings_group(readings: BoardReadings) -> dict:
-    """The recording group ``calibration_points`` (what ``psdtrace plot`` draws residuals from)."""
-    return {"uv": readings.uv, "yz": readings.yz, "holdout": readings.holdout, "spread": readings.spread}
+def holdout_residuals(result, points: dict) -> np.ndarray:
+    """Distances [m] between the map's output and the held-out reference positions."""
+    return np.linalg.norm(result.evaluate(points["holdout_uv"]) - points["holdout_yz"], axis=1)

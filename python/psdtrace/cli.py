@@ -24,10 +24,33 @@ def _demo(args: argparse.Namespace) -> int:
     return demo.run(args)
 
 
+def _calibrate(args: argparse.Namespace) -> int:
+    from psdtrace import calibration
+
+    return calibration.run(args)
+
+
 def _simulate(args: argparse.Namespace) -> int:
     from psdtrace import simulate
 
     return simulate.run_cli(args)
+
+
+def _emulate(args: argparse.Namespace) -> int:
+    from psdtrace.hardware import emulator
+
+    return emulator.run_cli(args)
+
+
+def _config(args: argparse.Namespace) -> int:
+    from psdtrace import config
+
+    if args.check:
+        config.load(args.check)
+        print(f"{args.check}: ok")
+        return 0
+    print(config.defaults_toml(args.preset), end="")
+    return 0
 
 
 def _bench(args: argparse.Namespace) -> int:
@@ -74,6 +97,16 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--fast", action="store_true", help="simulate the PSD at the chain's output rate (quicker)")
     demo.set_defaults(handler=_demo)
 
+    calibrate = commands.add_parser("calibrate", help="fit the PSD camera calibration map to u,v,y,z points")
+    calibrate.add_argument("points", metavar="POINTS.csv", help="calibration points, header u,v,y,z [m] (optional weight)")
+    calibrate.add_argument("--output", required=True, metavar="FILE", help="calibration map to write (JSON)")
+    calibrate.add_argument("--loss", help="linear, huber or cauchy (default: huber)")
+    calibrate.add_argument("--loss-scale", type=float, metavar="S", help="robust loss scale [m] (scipy's f_scale)")
+    calibrate.add_argument("--no-prune", action="store_true", help="keep every term (no held-out pruning)")
+    calibrate.add_argument("--holdout-fraction", type=float, metavar="F", help="share of points held out for pruning")
+    calibrate.add_argument("--seed", type=int, help="seed of the held-out split")
+    calibrate.set_defaults(handler=_calibrate)
+
     sim = commands.add_parser("simulate", help="run an experiment on the simulated plant, record it (HDF5)")
     sim.add_argument("config", metavar="CONFIG.toml", help="run configuration (see the README)")
     sim.add_argument("--output", required=True, metavar="RUN.h5", help="recording to write")
@@ -94,6 +127,24 @@ def build_parser() -> argparse.ArgumentParser:
                       help="contour figure; the timeline goes to FIG_timeline.png, residuals to FIG_calibration.png")
     plot.add_argument("--calibration", metavar="CAL.json", help="calibration map (default: the recording's own)")
     plot.set_defaults(handler=_plot)
+
+    cfg = commands.add_parser("config", help="print every config key at its default, or check a config file")
+    cfg.add_argument("--preset", default="paper", choices=["paper", "typical"], help="robot preset (default: %(default)s)")
+    cfg.add_argument("--check", metavar="CONFIG.toml", help="validate a config file instead")
+    cfg.set_defaults(handler=_config)
+
+    emulate = commands.add_parser("emulate", help="serve the simulated plant over a pty or a serial port, as a device")
+    emulate.add_argument("config", nargs="?", metavar="CONFIG.toml", help="run configuration (default: the defaults)")
+    where = emulate.add_mutually_exclusive_group()
+    where.add_argument("--pty", action="store_true", help="serve a new pty; its path is the first output line (default)")
+    where.add_argument("--port", metavar="DEV", help="serve this serial port instead")
+    emulate.add_argument("--force-limit", type=float, metavar="N", help="device force hard limit [N] (default: 90%% of the sensor range)")
+    emulate.add_argument("--watchdog-periods", type=int, default=2, metavar="K",
+                         help="stop the motors after K control periods without a command (default: %(default)s)")
+    emulate.add_argument("--realtime", action="store_true", help="serve under SCHED_FIFO when permitted (steadier periods)")
+    emulate.add_argument("--lockstep", action="store_true",
+                         help="start each control period when the host's command arrives, not on the clock (reproducible runs)")
+    emulate.set_defaults(handler=_emulate)
 
     from psdtrace.bench import BENCHMARKS
 

@@ -1,6 +1,7 @@
 """``psdtrace demo``: the paper's result on the embedded simulator (what ``make demo`` runs).
 
-On the ``paper`` preset: calibrate the PSD camera (the simulated board procedure), run both
+On the ``paper`` preset: calibrate the PSD camera (``calibration_procedure.board``: a simulated
+board of LEDs lit one at a time, through the camera model and the PSD chain), run both
 experiments (``examples/paper_sinusoid.toml``, ``examples/paper_step90.toml``, bundled in the
 package), recover the encoder and PSD paths, compare each with the true contour, and write
 into ``--output DIR``: ``fig5_sinusoid.png``, ``fig6_step.png`` (with ``*_timeline.png`` and
@@ -72,14 +73,11 @@ def run_experiments(output: str, seed: int = 1, fast: bool = False, log=print) -
         configs[key] = cfg
 
     log(f"[demo 1/{len(EXPERIMENTS) + 2}] calibrating the PSD camera (board of LEDs, one lit at a time)")
-    bar = _progress("  calibrate")
-    try:
-        calibration, readings = calibration_procedure.simulate_calibration(configs[EXPERIMENTS[0][0]], progress=bar)
-    finally:
-        bar.close()
+    calibration, points = calibration_procedure.board(configs[EXPERIMENTS[0][0]].plant)
     report = calibration.report or {}
     calibration.save(os.path.join(output, "calibration.json"))
-    log(f"  {len(readings.uv)} board points, residual RMS {1e3 * report.get('rms_residual', math.nan):.3f} mm, "
+    log(f"  {len(points['fit_uv'])} + {len(points['holdout_uv'])} held-out board LEDs, fit residual RMS "
+        f"{1e3 * report.get('rms_residual', math.nan):.3f} mm, "
         f"held out RMS {1e3 * report.get('holdout_rms_residual', math.nan):.3f} mm, "
         f"{report.get('kept_terms', '?')} terms kept")
 
@@ -93,9 +91,9 @@ def run_experiments(output: str, seed: int = 1, fast: bool = False, log=print) -
             run = simulate(cfg, progress=bar)
         finally:
             bar.close()
-        # The map and the board readings go into the recording (``calibration`` text, JSON).
+        # The map (``calibration`` text, JSON) and the board readings go into the recording.
         run.texts["calibration"] = json.dumps(calibration.to_dict(), allow_nan=False)
-        run.groups["calibration_points"] = calibration_procedure.readings_group(readings)
+        run.groups["calibration_points"] = {name: np.ascontiguousarray(value) for name, value in points.items()}
         recording_module.save(os.path.join(output, f"{key}.h5"), run)
         truth = recovery.traced_truth(run)
         comparison = metrics.truth_comparison(truth)

@@ -116,18 +116,20 @@ def timeline_figure(recording, path: str, title: Optional[str] = None) -> str:
 
 def calibration_figure(recording, calibration, path: str, title: Optional[str] = None) -> Optional[str]:
     """Calibration residuals over the field of view, saved to ``path``: the board readings
-    (recording group ``calibration_points``: fitted and held-out) through the map against the
+    (recording group ``calibration_points``: ``fit_uv``, ``fit_yz``, ``holdout_uv``,
+    ``holdout_yz`` as ``calibration_procedure.board`` gives them) through the map against the
     board positions, and, for a simulated run, the LED track through the map against the true
     LED. None (nothing written) when there is neither."""
     from psdtrace import recovery
 
     panels = []
     if "calibration_points" in recording:
-        points = recording["calibration_points"]
-        uv, yz = np.asarray(points["uv"]), np.asarray(points["yz"])
+        points = recording["calibration_points"]  # calibration_procedure.board's points
+        uv = np.vstack([points["fit_uv"], points["holdout_uv"]])
+        yz = np.vstack([points["fit_yz"], points["holdout_yz"]])
+        held = np.r_[np.zeros(len(points["fit_uv"]), bool), np.ones(len(points["holdout_uv"]), bool)]
         residual = calibration.evaluate(np.ascontiguousarray(uv)) - yz
-        panels.append(("board readings: |map(u, v) − board position|", yz, residual,
-                       np.asarray(points["holdout"]).astype(bool)))
+        panels.append(("board readings: |map(u, v) − board position|", yz, residual, held))
     if "truth" in recording and "led" in recording["truth"] and "psd" in recording:
         time, led, valid = recovery.led_positions(recording, calibration)
         following = recovery.following_mask(recording["follower"]["state"])

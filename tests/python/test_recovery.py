@@ -60,12 +60,20 @@ def ideal_run():
 
 @pytest.fixture(scope="module")
 def ideal_map():
+    """The simulated board procedure on the noise-free camera, fitted by psdtrace.calibration,
+    and the map's largest held-out residual (the board between the fitted LEDs)."""
     cfg = config_module.from_dict(copy.deepcopy(IDEAL))
-    positions, holdout = calibration_procedure.board_grid(cfg)
-    uv, _ = calibration_procedure.read_board(cfg, positions, slots_per_point=4)
-    fitted = NumpyCubicMap(uv[~holdout], positions[~holdout])
-    held_residual = np.hypot(*(fitted.evaluate(uv[holdout]) - positions[holdout]).T)
-    return fitted, float(held_residual.max())
+    fitted, points = calibration_procedure.board(cfg.plant, cycles=4, prune=False)
+    return fitted, float(calibration_procedure.holdout_residuals(fitted, points).max())
+
+
+def test_a_numpy_cubic_on_the_same_board_gives_the_same_map(ideal_map):
+    """Independent check of the map used below: NumPy least squares on the board readings."""
+    cfg = config_module.from_dict(copy.deepcopy(IDEAL))
+    fitted, points = calibration_procedure.board(cfg.plant, cycles=4, prune=False, loss="linear")
+    reference = NumpyCubicMap(points["fit_uv"], points["fit_yz"])
+    np.testing.assert_allclose(fitted.evaluate(points["holdout_uv"]), reference.evaluate(points["holdout_uv"]),
+                               atol=1e-9)
 
 
 def encoder_quantum(plant):

@@ -58,8 +58,6 @@ def test_recover_encoder_writes_the_contour_csv(run_file, tmp_path):
     ],
 )
 def test_cli_errors_are_one_line_and_exit_2(run_file, tmp_path, args, message):
-    if "--calibration" in args:
-        pytest.importorskip("psdtrace.calibration")
     result = psdtrace(*[a.format(tmp=tmp_path, run=run_file) for a in args])
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
@@ -78,16 +76,11 @@ def test_plot_writes_contour_and_timeline_figures(run_file, tmp_path):
 
 
 def test_plot_with_a_calibration_adds_the_psd_path_and_the_residuals(run_file, tmp_path):
-    from test_recovery import NumpyCubicMap
-
     from psdtrace import calibration_procedure, config
 
     run = recording.load(run_file)
-    cfg = config.from_dict(SHORT)
-    positions, holdout = calibration_procedure.board_grid(cfg, columns=7, rows=5)
-    uv, spread = calibration_procedure.read_board(cfg, positions, slots_per_point=2)
-    fitted = NumpyCubicMap(uv[~holdout], positions[~holdout])
-    run.groups["calibration_points"] = {"uv": uv, "yz": positions, "holdout": holdout, "spread": spread}
+    fitted, points = calibration_procedure.board(config.from_dict(SHORT).plant, columns=6, rows=5, cycles=4)
+    run.groups["calibration_points"] = points
     written = plotting.plot_recording(run, str(tmp_path / "fig.png"), calibration=fitted)
     assert [p.rsplit("/", 1)[-1] for p in written] == ["fig.png", "fig_timeline.png", "fig_calibration.png"]
     width, height = png_size(tmp_path / "fig_calibration.png")
@@ -95,7 +88,6 @@ def test_plot_with_a_calibration_adds_the_psd_path_and_the_residuals(run_file, t
 
 
 def test_demo_fast_writes_figures_and_the_summary_keys(tmp_path):
-    pytest.importorskip("psdtrace.calibration")
     from psdtrace import demo
 
     summary = demo.run_experiments(str(tmp_path), fast=True, log=lambda text: None)
