@@ -38,6 +38,9 @@ EXPERIMENTS: List[Tuple[str, str, str, str]] = [
 ]
 #: methods recovered and compared (a new method is one more name here and in recovery.METHODS)
 METHODS: List[str] = ["encoder", "psd"]
+#: chain outputs averaged per board LED: the paper camera's 1.6-3 mm per 1 ms reading comes down
+#: to ~0.15 mm (held-out residual 0.25 mm RMS, against 0.57 mm with the procedure's default 40)
+BOARD_CYCLES = 200
 #: metric keys of summary.json, in metres: against the true contour over the traced span ...
 KEYS: List[str] = ["rms", "max", "hausdorff", "frechet", "mean_offset_y", "mean_offset_z", "corner_overshoot"]
 #: ... and after the best translation onto the whole true contour (what a shift hides)
@@ -73,7 +76,7 @@ def run_experiments(output: str, seed: int = 1, fast: bool = False, log=print) -
         configs[key] = cfg
 
     log(f"[demo 1/{len(EXPERIMENTS) + 2}] calibrating the PSD camera (board of LEDs, one lit at a time)")
-    calibration, points = calibration_procedure.board(configs[EXPERIMENTS[0][0]].plant)
+    calibration, points = calibration_procedure.board(configs[EXPERIMENTS[0][0]].plant, cycles=BOARD_CYCLES)
     report = calibration.report or {}
     calibration.save(os.path.join(output, "calibration.json"))
     log(f"  {len(points['fit_uv'])} + {len(points['holdout_uv'])} held-out board LEDs, fit residual RMS "
