@@ -237,8 +237,9 @@ def run_cli(args) -> int:
     if len(path.contour) < 2:
         raise ValueError(f"{args.recording}: no contact with the contour was recorded (nothing to recover)")
     write_contour_csv(args.output, path.contour)
+    spacing = arc_length(path.contour)[-1] / (len(path.contour) - 1)
     print(f"{args.method} path: {len(path.contact_points)} contact points -> {len(path.contour)} points "
-          f"every {1e3 * path.options.resample_spacing:g} mm; wrote {args.output}")
+          f"{1e3 * spacing:.3g} mm apart along the path; wrote {args.output}")
     return 0
 
 

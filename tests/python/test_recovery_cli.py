@@ -46,6 +46,28 @@ def test_recover_encoder_writes_the_contour_csv(run_file, tmp_path):
     assert len(written) > 10
 
 
+def test_recover_psd_from_a_calibration_file_or_the_recordings_own(run_file, tmp_path):
+    import json as json_module
+
+    from psdtrace import calibration_procedure, config
+
+    fitted, _ = calibration_procedure.board(config.from_dict(SHORT).plant, columns=6, rows=5, cycles=4)
+    fitted.save(tmp_path / "cal.json")
+    from_file = tmp_path / "from_file.csv"
+    result = psdtrace("recover", run_file, "--method", "psd", "--calibration", tmp_path / "cal.json",
+                      "--output", from_file)
+    assert result.returncode == 0, result.stderr
+    run = recording.load(run_file)
+    run.texts["calibration"] = json_module.dumps(fitted.to_dict())
+    recording.save(tmp_path / "calibrated.h5", run)
+    own = tmp_path / "own.csv"
+    result = psdtrace("recover", tmp_path / "calibrated.h5", "--method", "psd", "--output", own)
+    assert result.returncode == 0, result.stderr
+    np.testing.assert_array_equal(read_contour_csv(own), read_contour_csv(from_file))
+    expected = recovery.recover(run, "psd").contour
+    np.testing.assert_allclose(read_contour_csv(own), expected, rtol=0, atol=1e-10)
+
+
 @pytest.mark.parametrize(
     "args, message",
     [
