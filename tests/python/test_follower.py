@@ -17,6 +17,7 @@ class Driver:
 
     def __init__(self, **overrides):
         overrides.setdefault("zeroing_duration", 0.05)
+        overrides.setdefault("state_filter_time_constant", 0.0)  # thresholds act on each reading
         direction = overrides.setdefault("travel_direction", -1)
         overrides.setdefault("end_y", 0.1 * direction)
         self.options = fl.make_options(overrides)
@@ -38,7 +39,10 @@ class Driver:
 
     def to_follow(self):
         assert self.run(100, 0.0, 0.0) == S.approach
-        assert self.tick(0.0, self.options.force_setpoint) == S.follow
+        for _ in range(50):
+            if self.tick(0.0, self.options.force_setpoint) != S.approach:
+                break
+        assert self.follower.state == S.follow
 
 
 def reference_law(state, fy, fz, o):
@@ -53,7 +57,7 @@ def reference_law(state, fy, fz, o):
     elif state == "downhill":
         vy, vz = o.gain_downhill_advance * fy, K1z * (fz - Th1)
     elif state == "wall_rising":
-        vy, vz = s * np.maximum(0.0, K1z * (Th1 - fb)), V  # press only, never retreat
+        vy, vz = s * np.maximum(-o.wall_retreat_speed, K1z * (Th1 - fb)), V  # 0: press only
     elif state == "edge_falling":
         vy, vz = -s * K1z * (Th1 + fb), -V
     vy, vz = np.broadcast_arrays(vy, vz)
@@ -69,6 +73,8 @@ def test_options_come_from_the_cpp_struct():
     follower = fl.ForceFollower(base, travel_speed=0.008)
     assert follower.options.travel_speed == 0.008
     assert base.travel_speed == defaults["travel_speed"]  # the caller's struct is untouched
+    assert isinstance(follower, fl.ForceFollower)
+    assert follower.step(fl.FollowerInput(0.0, 0.0, 0.0, 0.0, 0.0)).state == S.zeroing
 
 
 @pytest.mark.parametrize(
@@ -165,6 +171,26 @@ def test_noise_near_a_threshold_does_not_chatter():
     assert counts[0.0] > 100
 
 
+def test_state_filter_matches_a_first_order_lowpass():
+    from scipy.signal import lfilter
+
+    d = Driver(min_state_time=0.0, wall_rate_threshold=0.0, state_filter_time_constant=0.015)
+    d.to_follow()
+    d.run(50, 0.0, 1.5)
+    rng = np.random.default_rng(12)
+    force_back = np.concatenate([np.zeros(5), rng.uniform(0.6, 1.2, 200)])
+    smoothed, states = [], []
+    for fb in force_back:
+        states.append(d.tick(fb, 1.5))
+        smoothed.append(d.command.force_back_smoothed)
+    alpha = 1e-3 / (0.015 + 1e-3)  # y[n] = y[n-1] + alpha (x[n] - y[n-1]), from y = 0
+    reference = lfilter([alpha], [1.0, alpha - 1.0], force_back)
+    np.testing.assert_allclose(smoothed, reference, atol=1e-12)
+    first_uphill = states.index(S.uphill)
+    assert first_uphill == int(np.argmax(reference >= d.options.uphill_threshold))
+    assert d.command.force_back == force_back[-1]  # the laws see the reading itself
+
+
 def test_safety_stops():
     d = Driver()
     d.to_follow()
@@ -221,28 +247,27 @@ def test_plus_y_mirrors_minus_y():
 
 
 def toy_force(tip, velocity, segments, radius, stiffness, damping=2.0, friction=0.15):
-    """Penalty contact of a disc of `radius` centred at `tip` with polyline `segments` (material
-    below), one contact per face direction (concave corners give two), Coulomb friction."""
+    """Penalty contact of a disc of `radius` centred at `tip` with a coarse polyline `segments`
+    (material below; every segment is a face): one contact per segment whose interior is the
+    closest point, one per convex vertex whose wedge holds the centre; Coulomb friction."""
     contacts = []
+    params = []
     for a, b in segments:
         ab = b - a
-        t = np.dot(tip - a, ab) / np.dot(ab, ab)
-        closest = a + min(max(t, 0.0), 1.0) * ab
-        d = np.linalg.norm(tip - closest)
+        params.append(float(np.dot(tip - a, ab) / np.dot(ab, ab)))
+    points = [a + t * (b - a) for (a, b), t in zip(segments, params) if 0.0 < t < 1.0]
+    points += [segments[k][0] for k in range(1, len(segments)) if params[k - 1] >= 1.0 and params[k] <= 0.0]
+    for closest in points:
+        d = float(np.linalg.norm(tip - closest))
         if 0.0 < d < radius:
             contacts.append((radius - d, (tip - closest) / d))
-    contacts.sort(key=lambda c: -c[0])
-    accepted = []
-    for delta, normal in contacts:
-        if all(np.dot(normal, n) < math.cos(math.pi / 6) for _, n in accepted):
-            accepted.append((delta, normal))
     force = np.zeros(2)
-    for delta, normal in accepted:
+    for delta, normal in contacts:
         vn = float(np.dot(velocity, normal))
         magnitude = max(0.0, stiffness * delta - damping * vn)
         tangential = velocity - vn * normal
         force += magnitude * normal - friction * magnitude * tangential / math.sqrt(tangential @ tangential + 1e-8)
-    return force, (accepted[0][0] if accepted else 0.0)
+    return force, max((c[0] for c in contacts), default=0.0)
 
 
 CONTOURS = {  # travel toward -y

@@ -15,7 +15,8 @@
 //! that ends in the tick, the demodulated channel amplitudes a lock-in would produce: the
 //! noise-free electrode currents of the spot (same optics, radiometry and nonlinearity) plus
 //! Gaussian noise of the standard deviation the lock-in's output has (PsdCamera::
-//! expected_position_noise). The chain's formula and gates then turn them into positions.
+//! expected_position_noise, precomputed once as a PsdNoiseModel). The chain's formula and gates
+//! then turn them into positions.
 
 #include <array>
 #include <cstdint>
@@ -140,6 +141,7 @@ class Plant {
   ForceSensor force_sensor_;
   PsdCamera camera_;
   PsdChainOptions chain_;
+  PsdNoiseModel noise_model_;  // the chain's estimator, precomputed (fast PSD mode)
   int substeps_ = 10;
   int raw_per_tick_ = 100;
   int raw_per_substep_ = 10;
