@@ -91,11 +91,10 @@ def run_experiments(output: str, seed: int = 1, fast: bool = False, log=print) -
             f"({'fast' if cfg.plant.fast_psd else 'full'} PSD), recovering {', '.join(METHODS)}")
         bar = _progress(f"  {key}")
         try:
-            run = simulate(cfg, progress=bar)
+            run = simulate(cfg, progress=bar, calibration=calibration)  # stored as the ``calibration`` text
         finally:
             bar.close()
-        # The map (``calibration`` text, JSON) and the board readings go into the recording.
-        run.texts["calibration"] = json.dumps(calibration.to_dict(), allow_nan=False)
+        # One calibration for both runs: its board readings go with each recording.
         run.groups["calibration_points"] = {name: np.ascontiguousarray(value) for name, value in points.items()}
         recording_module.save(os.path.join(output, f"{key}.h5"), run)
         truth = recovery.traced_truth(run)

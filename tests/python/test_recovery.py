@@ -14,7 +14,7 @@ from psdtrace.simulate import simulate
 # A short run on the paper preset made ideal: no backlash, no sensor noise or bias, no friction,
 # a stiff surface, a noise-free PSD camera (fast mode: the chain's output, no ambient light).
 IDEAL = {
-    "run": {"psd_mode": "fast", "seed": 3, "start_y": 0.06, "end_y": 0.0, "max_duration": 20.0},
+    "run": {"psd_mode": "fast", "seed": 3, "start_y": 0.06, "end_y": 0.0, "max_duration": 20.0, "calibrate": False},
     "robot": {
         "preset": "paper",
         "pan": {"deadband_plus": 0.0, "deadband_minus": 0.0},

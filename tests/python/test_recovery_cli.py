@@ -12,7 +12,7 @@ from psdtrace import plotting, recording, recovery
 from psdtrace.contour_io import read_contour_csv
 from psdtrace.simulate import simulate
 
-SHORT = {"run": {"psd_mode": "fast", "start_y": 0.05, "end_y": 0.02, "max_duration": 25.0},
+SHORT = {"run": {"psd_mode": "fast", "start_y": 0.05, "end_y": 0.02, "max_duration": 25.0, "calibrate": False},
          "contour": {"builtin": "step90"}}
 
 
@@ -97,13 +97,15 @@ def test_plot_writes_contour_and_timeline_figures(run_file, tmp_path):
     assert not (tmp_path / "fig_calibration.png").exists()  # the recording has no calibration
 
 
-def test_plot_with_a_calibration_adds_the_psd_path_and_the_residuals(run_file, tmp_path):
-    from psdtrace import calibration_procedure, config
+def test_plot_with_a_calibration_adds_the_psd_path_and_the_residuals(tmp_path):
+    """psdtrace simulate calibrates by default: the recording's own map and board points."""
+    import copy
 
-    run = recording.load(run_file)
-    fitted, points = calibration_procedure.board(config.from_dict(SHORT).plant, columns=6, rows=5, cycles=4)
-    run.groups["calibration_points"] = points
-    written = plotting.plot_recording(run, str(tmp_path / "fig.png"), calibration=fitted)
+    calibrated = copy.deepcopy(SHORT)
+    calibrated["run"]["calibrate"] = True
+    run = simulate(calibrated)
+    assert "calibration" in run.texts and "calibration_points" in run
+    written = plotting.plot_recording(run, str(tmp_path / "fig.png"))
     assert [p.rsplit("/", 1)[-1] for p in written] == ["fig.png", "fig_timeline.png", "fig_calibration.png"]
     width, height = png_size(tmp_path / "fig_calibration.png")
     assert width == 12 * plotting.DPI and height == int(round((2 * 3.6 + 0.6) * plotting.DPI))
