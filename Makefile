@@ -68,7 +68,7 @@ bench: $(VENV)/.stamp-install
 # Regenerate the committed type stubs of the extension after changing a binding.
 stubs: $(VENV)/.stamp-install
 	@$(PIP) install -q --disable-pip-version-check pybind11-stubgen
-	@$(VENV)/bin/pybind11-stubgen psdtrace._core -o build/stubs >/dev/null
+	@$(VENV)/bin/pybind11-stubgen psdtrace._core -o build/stubs --ignore-invalid-expressions ".*object at 0x.*" >/dev/null 2>&1
 	@cp build/stubs/psdtrace/_core.pyi python/psdtrace/_core.pyi
 	@echo "[stubs] python/psdtrace/_core.pyi"
 

@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
 """Print the README's configuration tables: every key, its default and the `//!` comment of its
 C++ field (unit and meaning). Run after changing an options struct:
-    .venv/bin/python tools/config_table.py > /tmp/table.md   (then paste into README.md)"""
+    .venv/bin/python tools/config_table.py --write   (rewrites the README's tables in place)"""
 
 import pathlib
 import re
+import sys
 
 from psdtrace import config
 
@@ -42,7 +43,7 @@ STRUCTS = {
 }
 
 
-def main() -> None:
+def table() -> str:
     found = comments()
     notes = {("run", key): meaning for key, (_, _, meaning) in config.RUN_KEYS.items()}
     notes[("contour", "tip_radius")] = "radius of the tool disc [m] (robot.contact.tool_radius)"
@@ -50,13 +51,26 @@ def main() -> None:
         for section, name in STRUCTS.items():
             if name == struct:
                 notes[(section, key)] = note
-    section = None
+    section, out = None, []
     for name, key, value in config.defaults_table("paper"):
         if name != section:
             section = name
-            print(f"\n**[{name}]**\n\n| key | default (paper) | unit, meaning |\n|---|---|---|")
+            out.append(f"\n**[{name}]**\n\n| key | default (paper) | unit, meaning |\n|---|---|---|")
         shown = config._toml_value(value)
-        print(f"| `{key}` | `{shown}` | {notes.get((name, key), '').replace('|', '/')} |")
+        out.append(f"| `{key}` | `{shown}` | {notes.get((name, key), '').replace('|', '/')} |")
+    return "\n".join(out) + "\n"
+
+
+def main() -> None:
+    if "--write" not in sys.argv:
+        print(table())
+        return
+    readme = ROOT / "README.md"
+    text = readme.read_text()
+    begin = text.index("<!-- config-table:begin")
+    begin = text.index("\n", begin) + 1
+    end = text.index("<!-- config-table:end -->")
+    readme.write_text(text[:begin] + table() + "\n" + text[end:])
 
 
 if __name__ == "__main__":

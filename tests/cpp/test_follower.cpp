@@ -460,6 +460,7 @@ TEST(Follower, ForceLimitAlsoDuringApproachAndZeroing) {
 TEST(Follower, ContactLostLongerThanTheTimeoutStops) {
   FollowerOptions o = quick_options();
   o.contact_lost_timeout = 0.2;
+  o.edge_descent_timeout = 0.2;
   Driver d(o);
   d.to_follow();
   // A short loss (0.15 s, through edge_falling) is tolerated.
@@ -479,6 +480,18 @@ TEST(Follower, ContactLostLongerThanTheTimeoutStops) {
   EXPECT_NEAR(ticks * o.control_period, o.contact_lost_timeout, 2.5e-3);
   EXPECT_EQ(d.follower.stop_reason(), StopReason::contact_lost);
   EXPECT_EQ(d.out.velocity_z, 0.0);
+}
+
+TEST(Follower, TheFreeDescentPastAnEdgeHasItsOwnTimeout) {
+  FollowerOptions o = quick_options();
+  o.contact_lost_timeout = 0.2;
+  o.edge_descent_timeout = 0.6;
+  Driver d(o);
+  d.to_follow();
+  int ticks = 0;
+  while (d.tick(0.0, 0.0) != S::stopped_contact_lost) ++ticks;  // Fz ~ 0: edge_falling, descending
+  EXPECT_NEAR(ticks * o.control_period, o.edge_descent_timeout, 2.5e-3);
+  EXPECT_NE(std::string(d.follower.stop_message()).find("edge_descent_timeout"), std::string::npos);
 }
 
 TEST(Follower, EndOfTravelIsDoneInBothDirections) {

@@ -132,3 +132,11 @@ TEST(ClosedLoop, AControllerFedPlantFramesReproducesTheClosedLoop) {
   EXPECT_EQ(controller.record().psd.u, loop.record().psd.u);
   EXPECT_GT(loop.record().psd.size(), 2000u);
 }
+
+TEST(ClosedLoop, StartsJustAboveTheContourUnderTheTool) {
+  // The step's floor under y = 0.1 m, not its block top: a few segments and no vertex there.
+  const ClosedLoopOptions options;
+  ClosedLoop loop(PlantOptions::preset("paper"), Contour::step90(), FollowerOptions(), options);
+  const double floor = -0.03 * 0.08 / 0.22;
+  EXPECT_NEAR(loop.start_position()[1], floor + 0.005 + options.start_clearance, 1e-12);
+}

@@ -202,7 +202,7 @@ def test_safety_stops():
     d.follower.reset()
     assert d.follower.state == S.zeroing
 
-    d = Driver(contact_lost_timeout=0.1)
+    d = Driver(contact_lost_timeout=0.1, edge_descent_timeout=0.1)  # Fz = 0 is also the edge state
     d.to_follow()
     ticks = 0
     while d.tick(0.0, 0.0) != S.stopped_contact_lost:

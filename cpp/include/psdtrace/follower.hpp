@@ -80,6 +80,7 @@ struct FollowerOptions {
   double contact_threshold = 0.2;        //!< in contact when |F| >= this [N]
   double contact_hysteresis = 0.1;       //!< out of contact when |F| < contact_threshold - this [N]
   double contact_lost_timeout = 0.5;     //!< out of contact this long while following -> stop [s]
+  double edge_descent_timeout = 3.0;     //!< the same in edge_falling: the free descent past an edge [s]
   double zeroing_duration = 0.1;         //!< tare: force readings averaged at rest [s]; 0 = no tare
   double force_limit = 10.0;             //!< |F| above this -> stop [N]
 };

@@ -269,12 +269,15 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
       if (!lost_pending_) {
         lost_pending_ = true;
         lost_since_ = time;
-      } else if (time - lost_since_ > o.contact_lost_timeout) {
+      } else if (time - lost_since_ >
+                 (state_ == FollowerState::edge_falling ? o.edge_descent_timeout : o.contact_lost_timeout)) {
+        // Past a falling edge the tool descends free until it meets the face or the floor.
+        const bool edge = state_ == FollowerState::edge_falling;
         const double lost_for = time - lost_since_;
         stop(FollowerState::stopped_contact_lost, StopReason::contact_lost, time);
-        std::snprintf(stop_message_, sizeof stop_message_,
-                      "contact lost for %.4g s (> contact_lost_timeout %.4g s) at time %.6g s",
-                      lost_for, o.contact_lost_timeout, time);
+        std::snprintf(stop_message_, sizeof stop_message_, "contact lost for %.4g s (> %s %.4g s) at time %.6g s",
+                      lost_for, edge ? "edge_descent_timeout" : "contact_lost_timeout",
+                      edge ? o.edge_descent_timeout : o.contact_lost_timeout, time);
         stopped = true;
       }
     } else {

@@ -135,6 +135,7 @@ void validate(const FollowerOptions& o) {
   in_half_open("contact_hysteresis", o.contact_hysteresis, 0.0, o.contact_threshold,
                "contact_threshold");
   check::positive("contact_lost_timeout", o.contact_lost_timeout);
+  check::positive("edge_descent_timeout", o.edge_descent_timeout);
   check::non_negative("zeroing_duration", o.zeroing_duration);
   greater_than("force_limit", o.force_limit, o.force_setpoint, "force_setpoint");
   greater_than("force_limit", o.force_limit, o.wall_force_threshold, "wall_force_threshold");

@@ -14,16 +14,23 @@ void push_pair(std::vector<T>& values, const V& pair) {
   values.push_back(static_cast<T>(pair[1]));
 }
 
-// Highest contour point under the tool's footprint at y (|y_point - y| <= radius).
+// Highest point of the contour under the tool's footprint [y - radius, y + radius]: its
+// vertices there and its height (segments crossing the footprint, interpolated) at the edges.
 double highest_under(const Contour& contour, double y, double radius) {
+  const auto& points = contour.points();
   double highest = -INFINITY;
-  for (const Eigen::Vector2d& point : contour.points()) {
-    if (std::abs(point[0] - y) <= radius) highest = std::max(highest, point[1]);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector2d& a = points[i];
+    if (std::abs(a[0] - y) <= radius) highest = std::max(highest, a[1]);
+    if (i + 1 == points.size()) break;
+    const Eigen::Vector2d& b = points[i + 1];
+    for (double edge : {y - radius, y + radius}) {
+      if ((a[0] - edge) * (b[0] - edge) <= 0.0 && a[0] != b[0]) {
+        highest = std::max(highest, a[1] + (b[1] - a[1]) * (edge - a[0]) / (b[0] - a[0]));
+      }
+    }
   }
-  if (!std::isfinite(highest)) {  // no vertex under the footprint: the segment's height there
-    highest = contour.closest(Eigen::Vector2d(y, 1.0)).closest_point[1];
-  }
-  return highest;
+  return std::isfinite(highest) ? highest : contour.closest(Eigen::Vector2d(y, 0.0)).closest_point[1];
 }
 
 }  // namespace

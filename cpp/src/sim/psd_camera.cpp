@@ -138,7 +138,7 @@ PsdCameraOptions PsdCameraOptions::preset(const std::string& name) {
     o.responsivity = 0.42;            // silicon at 670 nm
     o.dark_current = 5.0e-9;          // an older / warmer PSD, 5x the S1880's typical
     o.led_radiant_intensity = 0.005;  // a plain 670 nm LED (paper) at modest current
-    o.lambertian_order = 15.0;        // "far from an ideal omnidirectional source": +-17 deg half-power
+    o.lambertian_order = 6.0;         // "far from an ideal omnidirectional source": +-28 deg half-power
     o.samples_per_slot = 100;
     o.modulation_frequency = 1.0e4;   // the paper: "compensated by modulation of the used light source"
     o.ambient_current = 300e-9;       // laboratory light through a red long-pass filter (no band-pass)
