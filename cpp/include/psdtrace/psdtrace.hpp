@@ -6,6 +6,7 @@
 #include "psdtrace/error.hpp"
 #include "psdtrace/kinematics.hpp"
 #include "psdtrace/follower.hpp"
+#include "psdtrace/fusion.hpp"
 #include "psdtrace/psd.hpp"
 #include "psdtrace/sim/drive.hpp"
 #include "psdtrace/sim/contact.hpp"

@@ -1,0 +1,120 @@
+#pragma once
+//! Fusion of the encoder path and the PSD path (the paper's future work): one tool-centre path
+//! with the encoders' shape at the PSD's absolute position.
+//!
+//! 1. Identification. The encoder error is the backlash state of each joint (paper eq. 1): the
+//!    joint angle is q_j = Backlash(encoder angle; deadband_plus, deadband_minus, initial gap)
+//!    (the Backlash play operator with slope 1, initial_output = encoder[0] - initial gap).
+//!    With a frame offset (dy, dz) between the PSD's frame and the robot's, the LED is
+//!      led(t) = forward(q(t)) + R(tool_angle(q(t))) * led_offset + (dy, dz).
+//!    A robust (Huber) Ceres fit of this model to the PSD's LED positions gives, per joint, the
+//!    deadbands and initial gap, and the offset. PSD samples are weighted by their weight
+//!    (intensity, 0 = invalid; weight = inverse variance up to a common factor) and averaged in
+//!    bins of bin_duration; the model is interpolated linearly between ticks to the bins' times.
+//!    The play operator's output is piecewise linear in the parameters: its derivatives are
+//!    propagated sample by sample (exact almost everywhere) and the deadbands are parametrised
+//!    as a centre and a width >= 0. The deadbands' centre and the frame offset are nearly
+//!    interchangeable (both move the whole path), so the offset has a Gaussian prior of
+//!    frame_offset_prior. The single-sample PSD noise (per axis) is estimated from the data
+//!    (median absolute second differences of the PSD path) and scales the residuals, so the
+//!    Huber threshold is in units of that noise.
+//! 2. Blending. What remains, r = psd_led - model led at each PSD sample, is smoothed per axis
+//!    by a Rauch-Tung-Striebel smoother of a random walk observed in white noise; the walk's rate
+//!    and the white noise are estimated from the residual itself (robust variances of its
+//!    increments at two lags). The fused tool centre at tick k is the corrected encoder tool
+//!    centre + offset + the smoothed residual there: the path is in the PSD's frame (the
+//!    absolute reference), the corrected encoder path shifted by the identified offset.
+//! 3. If the data cannot support the fit (too few valid PSD samples, or too small a valid
+//!    fraction) the result says so in `reason` and falls back to the better single source
+//!    (`source` names it); a joint without reversals keeps the edge it never pushed on
+//!    unidentified (`*_observed` false, its value not meaningful).
+
+#include <array>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "psdtrace/kinematics.hpp"
+#include "psdtrace/types.hpp"
+
+namespace psdtrace {
+
+struct FusionOptions {
+  double led_offset_y = 0.0;          //!< LED offset from the tool centre in the tool frame, y [m]
+  double led_offset_z = 0.012;        //!< ... z [m]
+  double bin_duration = 0.01;         //!< PSD samples averaged per identification residual [s] (> 0)
+  double huber_threshold = 2.0;       //!< Huber loss threshold in units of the estimated noise [1] (> 0)
+  double frame_offset_prior = 1.0e-3; //!< std of the Gaussian prior on (dy, dz) [m] (> 0)
+  bool fit_frame_offset = true;       //!< identify (dy, dz); false keeps them 0
+  bool smooth_residual = true;        //!< blend the remaining residual with the RTS smoother
+  int max_iterations = 100;           //!< Ceres iterations (>= 1)
+  double min_valid_fraction = 0.2;    //!< fewer valid PSD samples than this fraction: fall back [1] in [0, 1]
+  int min_valid_samples = 200;        //!< fewer valid PSD samples than this: fall back (>= 1)
+  double reversal_threshold = 1.0e-3; //!< encoder travel that counts a direction change [rad] (> 0)
+  double smoother_lag = 0.2;          //!< long lag for the residual's random-walk rate [s] (> 0)
+  double outlier_gate = 5.0;          //!< smoother skips samples this many stds off [1] (> 0)
+};
+
+//! Throws InvalidArgument naming the field.
+void validate(const FusionOptions& options);
+
+enum class FusionSource { fused = 0, encoder = 1, psd = 2 };
+
+//! What the identification found for one joint [rad].
+struct JointBacklashEstimate {
+  double deadband_plus = 0.0;    //!< gap edge pushed when the joint moves up [rad]
+  double deadband_minus = 0.0;   //!< gap edge pushed moving down [rad]
+  double initial_gap = 0.0;      //!< encoder - joint before the first tick [rad]
+  int reversals = 0;             //!< direction changes of the encoder (beyond reversal_threshold)
+  bool plus_observed = false;    //!< the joint pushed on deadband_plus during the run
+  bool minus_observed = false;   //!< ... on deadband_minus
+};
+
+struct FusionResult {
+  FusionSource source = FusionSource::fused;
+  std::string reason;                     //!< why a fallback was taken ("" when fused)
+  RowMatrixX2d tool_centre;               //!< (N, 2) the fused (or fallback) path at the ticks [m]
+  RowMatrixX2d corrected_tool_centre;     //!< (N, 2) backlash-corrected encoder path + offset [m]
+  RowMatrixX2d joints;                    //!< (N, 2) backlash-corrected joint angles [rad]
+  std::array<JointBacklashEstimate, 2> backlash{};
+  Eigen::Vector2d frame_offset{0.0, 0.0}; //!< (dy, dz) PSD frame - robot frame [m]
+  Eigen::Vector2d psd_noise{0.0, 0.0};    //!< estimated single-sample PSD noise std (y, z) [m]
+  Eigen::Vector2d residual_walk{0.0, 0.0};//!< estimated random-walk rate of the residual (y, z) [m/sqrt(s)]
+  double encoder_noise = 0.0;             //!< tool-centre std of encoder quantisation [m] (from the quantum)
+  double valid_fraction = 0.0;            //!< PSD samples with weight > 0 [1]
+  double residual_rms_encoder = 0.0;      //!< weighted RMS of PSD - uncorrected encoder LED [m]
+  double residual_rms_corrected = 0.0;    //!< ... after the identification [m]
+  int iterations = 0;                     //!< Ceres iterations
+  bool converged = false;                 //!< Ceres reports convergence
+};
+
+class Fusion {
+ public:
+  //! Keeps a reference to `arm`: it must outlive the Fusion.
+  Fusion(const Arm& arm, const FusionOptions& options);
+
+  const FusionOptions& options() const noexcept { return options_; }
+
+  //! tick_time (N) [s] increasing; encoder_joints (N, 2) [rad] (encoder angle / gear ratio);
+  //! encoder_quantum (2) joint angle per count [rad] (>= 0); psd_time (M) [s] increasing;
+  //! psd_led (M, 2) LED positions from the calibration map [m]; psd_weight (M) >= 0, 0 for an
+  //! invalid sample. Throws InvalidArgument on sizes / non-finite / unordered inputs.
+  FusionResult run(const Eigen::Ref<const Eigen::VectorXd>& tick_time,
+                   const Eigen::Ref<const RowMatrixX2d>& encoder_joints,
+                   const Eigen::Vector2d& encoder_quantum,
+                   const Eigen::Ref<const Eigen::VectorXd>& psd_time,
+                   const Eigen::Ref<const RowMatrixX2d>& psd_led,
+                   const Eigen::Ref<const Eigen::VectorXd>& psd_weight) const;
+
+  //! The model LED path (N, 2) [m] for given backlash parameters and offset (what the fit
+  //! compares with the PSD), and the joint angles it implies (N, 2) [rad].
+  void model_led(const Eigen::Ref<const RowMatrixX2d>& encoder_joints,
+                 const std::array<JointBacklashEstimate, 2>& backlash, const Eigen::Vector2d& frame_offset,
+                 Eigen::Ref<RowMatrixX2d> joints, Eigen::Ref<RowMatrixX2d> led) const;
+
+ private:
+  const Arm& arm_;
+  FusionOptions options_;
+};
+
+}  // namespace psdtrace
