@@ -16,6 +16,7 @@ void bind_sim(py::module_& m);
 void bind_recovery(py::module_& m);
 void bind_metrics(py::module_& m);
 void bind_calibration(py::module_& m);
+void bind_fusion(py::module_& m);
 }  // namespace psdtrace::bindings
 
 PYBIND11_MODULE(_core, m) {
@@ -31,4 +32,5 @@ PYBIND11_MODULE(_core, m) {
   psdtrace::bindings::bind_recovery(m);
   psdtrace::bindings::bind_metrics(m);
   psdtrace::bindings::bind_calibration(m);
+  psdtrace::bindings::bind_fusion(m);
 }

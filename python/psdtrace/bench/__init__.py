@@ -15,6 +15,7 @@ from psdtrace.bench import backlash
 from psdtrace.bench import sim_world
 from psdtrace.bench import serial
 from psdtrace.bench import calibration
+from psdtrace.bench import fusion
 
 
 # name on the command line -> (JSON key, function(quick) -> dict)
@@ -27,6 +28,7 @@ BENCHMARKS: Dict[str, tuple[str, Callable[[bool], dict]]] = {
     "world": ("sim_world", sim_world.run),
     "serial": ("serial", serial.run),
     "calibration": ("calibration", calibration.run),
+    "fusion": ("fusion", fusion.run),
 }
 
 

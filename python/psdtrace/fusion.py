@@ -1,0 +1,131 @@
+"""Fusion of the encoder and PSD paths (the paper's future work): one tool-centre path with the
+encoders' shape at the PSD's absolute position.
+
+The algorithm is in C++ (``fusion`` area, see ``cpp/include/psdtrace/fusion.hpp``): a robust
+Ceres identification of each joint's backlash (deadbands, initial gap) and of a small PSD/robot
+frame offset, then an RTS smoother of what remains, its noise levels estimated from the data.
+This module takes its inputs out of a Recording and reports the identified parameters beside
+their true values when the recording comes from the simulator.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Optional
+
+import numpy as np
+
+from psdtrace import _core
+from psdtrace._options import build
+
+JOINTS = ("pan", "tilt")
+
+
+@dataclass
+class FusionOutcome:
+    """What ``fuse`` returns. Paths are ``(N, 2)`` tool centres [m] at the telemetry ticks."""
+
+    tool_centre: np.ndarray
+    source: str                    #: "fused", or the single source fallen back to: "encoder" / "psd"
+    reason: str                    #: why it fell back ("" when fused)
+    corrected_tool_centre: np.ndarray
+    identified: dict[str, Any]     #: per joint deadband_plus/minus, initial_gap [rad], frame_offset [m], ...
+    true: Optional[dict[str, Any]] = None  #: the same keys from the simulation config (None otherwise)
+    diagnostics: dict[str, Any] = field(default_factory=dict)
+
+    def report(self) -> dict[str, Any]:
+        """A JSON-ready summary (no arrays)."""
+        return {"source": self.source, "reason": self.reason, "identified": self.identified,
+                "true": self.true, "diagnostics": self.diagnostics}
+
+
+def _config(recording):
+    from psdtrace import config as config_module
+
+    text = recording.texts.get("config", "") if hasattr(recording, "texts") else ""
+    if not text:
+        return None
+    return config_module.from_dict(tomllib.loads(text))
+
+
+def _calibration(recording):
+    from psdtrace import calibration
+
+    text = recording.texts.get("calibration")
+    if not text:
+        raise ValueError("recording has no calibration map (texts['calibration']); the PSD path needs one")
+    return calibration.from_dict(json.loads(text))
+
+
+def options_for(plant_options, overrides: Mapping[str, Any] | None = None) -> "_core.FusionOptions":
+    """FusionOptions with the LED offset of ``plant_options`` and ``overrides`` (keys = C++ field names)."""
+    base = _core.FusionOptions()
+    base.led_offset_y = float(plant_options.led_offset_y)
+    base.led_offset_z = float(plant_options.led_offset_z)
+    return build(_core.FusionOptions, dict(overrides or {}), where="fusion", base=base)
+
+
+def _estimate_dict(estimate) -> dict[str, Any]:
+    return {"deadband_plus": estimate.deadband_plus, "deadband_minus": estimate.deadband_minus,
+            "gap_width": estimate.deadband_plus - estimate.deadband_minus,
+            "initial_gap": estimate.initial_gap, "reversals": estimate.reversals,
+            "plus_observed": estimate.plus_observed, "minus_observed": estimate.minus_observed}
+
+
+def fuse(recording, options: Mapping[str, Any] | None = None, config=None,
+         calibration=None) -> FusionOutcome:
+    """Fuse a recording's encoder and PSD paths.
+
+    ``config`` (a ``psdtrace.config.Config``: arm, drives, LED offset, and in simulation the true
+    backlash) defaults to the recording's config text; ``calibration`` (a CalibrationMap) to the
+    recording's map; ``options`` overrides FusionOptions fields (C++ names).
+    """
+    cfg = config if config is not None else _config(recording)
+    if cfg is None:
+        raise ValueError("the recording has no config text (texts['config']): pass config=")
+    plant_options = cfg.plant
+    calibration = calibration or _calibration(recording)
+    telemetry, psd = recording["telemetry"], recording["psd"]
+
+    tick_time = np.ascontiguousarray(telemetry["time"], dtype=float)
+    encoder_joints = np.ascontiguousarray(telemetry["encoder_joints"], dtype=float)
+    quantum = np.array([2 * math.pi / (d.encoder_counts_per_revolution * d.gear_ratio)
+                        for d in (plant_options.pan, plant_options.tilt)])
+    psd_time = np.ascontiguousarray(psd["time"], dtype=float)
+    valid = np.asarray(psd["valid"], dtype=bool)
+    uv = np.column_stack([np.nan_to_num(np.asarray(psd["u"], dtype=float)),
+                          np.nan_to_num(np.asarray(psd["v"], dtype=float))])
+    led = np.ascontiguousarray(calibration.evaluate(uv))
+    weight = np.where(valid, np.nan_to_num(np.asarray(psd["intensity"], dtype=float)), 0.0)
+    weight = np.ascontiguousarray(np.clip(weight, 0.0, None))
+
+    arm = _core.PanTiltArm(plant_options.arm)
+    fusion = _core.Fusion(arm, options_for(plant_options, options))
+    result = fusion.run(tick_time, encoder_joints, quantum, psd_time, led, weight)
+
+    identified = {name: _estimate_dict(result.backlash[j]) for j, name in enumerate(JOINTS)}
+    identified["frame_offset"] = [float(x) for x in result.frame_offset]
+    true = None
+    if "truth" in recording:  # a simulated run: its config holds the true values
+        gaps = (cfg.loop.gap_position_pan, cfg.loop.gap_position_tilt)
+        true = {name: {"deadband_plus": drive.deadband_plus, "deadband_minus": drive.deadband_minus,
+                       "gap_width": drive.deadband_plus - drive.deadband_minus,
+                       "initial_gap": float(np.clip(gap, drive.deadband_minus, drive.deadband_plus))}
+                for name, drive, gap in zip(JOINTS, (plant_options.pan, plant_options.tilt), gaps)}
+        true["frame_offset"] = [0.0, 0.0]
+    diagnostics = {
+        "psd_noise": [float(x) for x in result.psd_noise],
+        "residual_walk": [float(x) for x in result.residual_walk],
+        "encoder_noise": float(result.encoder_noise),
+        "valid_fraction": float(result.valid_fraction),
+        "residual_rms_encoder": float(result.residual_rms_encoder),
+        "residual_rms_corrected": float(result.residual_rms_corrected),
+        "iterations": int(result.iterations),
+        "converged": bool(result.converged),
+    }
+    return FusionOutcome(tool_centre=np.asarray(result.tool_centre), source=result.source.name,
+                         reason=result.reason, corrected_tool_centre=np.asarray(result.corrected_tool_centre),
+                         identified=identified, true=true, diagnostics=diagnostics)
