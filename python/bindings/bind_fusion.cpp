@@ -20,6 +20,7 @@ void bind_fusion(py::module_& m) {
       .def_readwrite("fit_frame_offset", &FusionOptions::fit_frame_offset)
       .def_readwrite("smooth_residual", &FusionOptions::smooth_residual)
       .def_readwrite("max_iterations", &FusionOptions::max_iterations)
+      .def_readwrite("start_decimation", &FusionOptions::start_decimation)
       .def_readwrite("min_valid_fraction", &FusionOptions::min_valid_fraction)
       .def_readwrite("min_valid_samples", &FusionOptions::min_valid_samples)
       .def_readwrite("reversal_threshold", &FusionOptions::reversal_threshold)

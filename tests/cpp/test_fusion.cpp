@@ -80,7 +80,9 @@ TEST(Fusion, IdentifiesKnownBacklashAndBeatsBothSources) {
   const double noise = 5.0e-4;
   const Synthetic s = make(arm, {pan, tilt}, offset, noise, 30.0, 7);
 
-  Fusion fusion(arm, FusionOptions{});
+  FusionOptions options;
+  options.fit_frame_offset = true;
+  Fusion fusion(arm, options);
   const FusionResult r = fusion.run(s.time, s.encoder, s.quantum, s.time, s.led, s.weight);
   ASSERT_EQ(r.source, FusionSource::fused) << r.reason;
   const std::array<BacklashOptions, 2> truth{{pan, tilt}};

@@ -20,10 +20,10 @@ def test_identification_recovers_known_backlash_on_synthetic_data(seed):
     # With the frame offset fitted, the gap widths (the backlash) are identified; each edge's
     # centre trades off against the offset (both move the whole path), so the edges are checked
     # with the offset held at its true value (0).
-    fitted = _core.Fusion(arm, _core.FusionOptions()).run(t, encoder, quantum, t, led, np.ones(len(t)))
-    options = _core.FusionOptions()
-    options.fit_frame_offset = False
-    held = _core.Fusion(arm, options).run(t, encoder, quantum, t, led, np.ones(len(t)))
+    with_offset = _core.FusionOptions()
+    with_offset.fit_frame_offset = True
+    fitted = _core.Fusion(arm, with_offset).run(t, encoder, quantum, t, led, np.ones(len(t)))
+    held = _core.Fusion(arm, _core.FusionOptions()).run(t, encoder, quantum, t, led, np.ones(len(t)))
     for result in (fitted, held):
         assert result.source == _core.FusionSource.fused
         steps = [np.diff(encoder[:, j])[np.diff(encoder[:, j]) != 0] for j in range(2)]

@@ -17,7 +17,9 @@
 //!    interchangeable (both move the whole path), so the offset has a Gaussian prior of
 //!    frame_offset_prior. The single-sample PSD noise (per axis) is estimated from the data
 //!    (median absolute second differences of the PSD path) and scales the residuals, so the
-//!    Huber threshold is in units of that noise.
+//!    Huber threshold is in units of that noise. The cost is piecewise in the deadbands (an edge
+//!    a joint rarely pushes on has a gradient only there), so 3 x 3 starting gap widths are
+//!    solved on decimated ticks and the best start is refined on all ticks.
 //! 2. Blending. What remains, r = psd_led - model led at each PSD sample, is smoothed per axis
 //!    by a Rauch-Tung-Striebel smoother of a random walk observed in white noise; the walk's rate
 //!    and the white noise are estimated from the residual itself (robust variances of its
@@ -45,13 +47,18 @@ struct FusionOptions {
   double bin_duration = 0.01;         //!< PSD samples averaged per identification residual [s] (> 0)
   double huber_threshold = 2.0;       //!< Huber loss threshold in units of the estimated noise [1] (> 0)
   double frame_offset_prior = 1.0e-3; //!< std of the Gaussian prior on (dy, dz) [m] (> 0)
-  bool fit_frame_offset = true;       //!< identify (dy, dz); false keeps them 0
+  //! identify (dy, dz); false keeps them 0. Off by default: with the paper's arm (small angles)
+  //! the offset and the deadbands' centres move the path almost alike, so fitting both trades
+  //! one against the other (measured: pan deadband_minus 3 % off instead of 0.3 %, with the
+  //! PSD's off-centre error taken for an offset); the blend absorbs a real small offset anyway.
+  bool fit_frame_offset = false;
   bool smooth_residual = true;        //!< blend the remaining residual with the RTS smoother
-  int max_iterations = 100;           //!< Ceres iterations (>= 1)
+  int max_iterations = 100;           //!< Ceres iterations per solve (>= 1)
+  int start_decimation = 10;          //!< ticks kept per start of the multi-start search [1] (>= 1)
   double min_valid_fraction = 0.2;    //!< fewer valid PSD samples than this fraction: fall back [1] in [0, 1]
   int min_valid_samples = 200;        //!< fewer valid PSD samples than this: fall back (>= 1)
   double reversal_threshold = 1.0e-3; //!< encoder travel that counts a direction change [rad] (> 0)
-  double smoother_lag = 0.2;          //!< long lag for the residual's random-walk rate [s] (> 0)
+  double smoother_lag = 2.0;          //!< long lag for the residual's random-walk rate [s] (> 0)
   double outlier_gate = 5.0;          //!< smoother skips samples this many stds off [1] (> 0)
 };
 

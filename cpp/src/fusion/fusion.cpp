@@ -122,7 +122,9 @@ std::array<detail::PlayParameters, 2> to_play(const std::array<JointBacklashEsti
   for (int j = 0; j < 2; ++j) {
     p[j].centre = 0.5 * (backlash[j].deadband_plus + backlash[j].deadband_minus);
     p[j].width = backlash[j].deadband_plus - backlash[j].deadband_minus;
-    p[j].initial_gap = backlash[j].initial_gap;
+    p[j].gap_fraction = p[j].width > 0.0
+                            ? std::clamp((backlash[j].initial_gap - backlash[j].deadband_minus) / p[j].width, 0.0, 1.0)
+                            : 0.5;
   }
   return p;
 }
@@ -139,6 +141,7 @@ void validate(const FusionOptions& o) {
   check::in_closed("min_valid_fraction", o.min_valid_fraction, 0.0, 1.0);
   check::at_least("min_valid_samples", o.min_valid_samples, 1);
   check::positive("reversal_threshold", o.reversal_threshold);
+  check::at_least("start_decimation", o.start_decimation, 1);
   check::positive("smoother_lag", o.smoother_lag);
   check::positive("outlier_gate", o.outlier_gate);
 }
@@ -240,10 +243,14 @@ FusionResult Fusion::run(const Eigen::Ref<const Eigen::VectorXd>& tick_time,
     if (!(result.psd_noise[axis] > 0.0)) result.psd_noise[axis] = 1.0e-9;
   }
 
-  // Bins of the identification.
-  std::vector<detail::FusionBin> bins;
+  // Bins of the identification: weighted mean time, LED and weight of the valid samples.
+  struct RawBin {
+    double time;
+    Eigen::Vector2d led;
+    double scale;
+  };
+  std::vector<RawBin> raw_bins;
   {
-    Eigen::Index hint = 0;
     std::size_t i = 0;
     while (i < valid.size()) {
       const double start = psd_time[valid[i]];
@@ -256,31 +263,39 @@ FusionResult Fusion::run(const Eigen::Ref<const Eigen::VectorXd>& tick_time,
         t_sum += w * psd_time[s];
         led_sum += w * psd_led.row(s).transpose();
       }
-      detail::FusionBin bin;
-      locate(tick_time, t_sum / w_sum, hint, bin.tick, bin.fraction);
-      bin.led = led_sum / w_sum;
-      bin.scale = std::sqrt(w_sum / mean_weight);
-      bins.push_back(bin);
+      raw_bins.push_back({t_sum / w_sum, led_sum / w_sum, std::sqrt(w_sum / mean_weight)});
     }
   }
+  auto bins_on = [&](const Eigen::Ref<const Eigen::VectorXd>& times) {
+    std::vector<detail::FusionBin> bins(raw_bins.size());
+    Eigen::Index hint = 0;
+    for (std::size_t i = 0; i < raw_bins.size(); ++i) {
+      locate(times, raw_bins[i].time, hint, bins[i].tick, bins[i].fraction);
+      bins[i].led = raw_bins[i].led;
+      bins[i].scale = raw_bins[i].scale;
+    }
+    return bins;
+  };
 
-  // Identification: start from "the encoders are right" (no gap, no offset).
-  double pan[3] = {0.0, 0.0, 0.0}, tilt[3] = {0.0, 0.0, 0.0}, offset[2] = {0.0, 0.0};
-  {
+  // One robust Ceres solve from the parameters given (updated in place); returns the summary.
+  auto solve = [&](const Eigen::Ref<const RowMatrixX2d>& encoder, const std::vector<detail::FusionBin>& bins,
+                   double* pan, double* tilt, double* offset) {
     ceres::Problem::Options problem_options;
     problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
     ceres::Problem problem(problem_options);
-    auto* cost = new detail::BacklashPathCost(arm_, led_offset, encoder_joints, bins, result.psd_noise,
-                                              options_.huber_threshold);
-    problem.AddResidualBlock(cost, nullptr, pan, tilt, offset);
-    // The offset's prior, in the same units as the data residuals (noise stds).
-    const double prior = 1.0 / options_.frame_offset_prior;
     problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<detail::OffsetPrior, 2, 2>(new detail::OffsetPrior(prior)), nullptr, offset);
-    problem.SetParameterLowerBound(pan, 1, 0.0);
-    problem.SetParameterLowerBound(tilt, 1, 0.0);
+        new detail::BacklashPathCost(arm_, led_offset, encoder, bins, result.psd_noise, options_.huber_threshold),
+        nullptr, pan, tilt, offset);
+    // The offset's prior, in the same units as the data residuals (noise stds).
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<detail::OffsetPrior, 2, 2>(
+                                 new detail::OffsetPrior(1.0 / options_.frame_offset_prior)),
+                             nullptr, offset);
+    for (double* joint : {pan, tilt}) {
+      problem.SetParameterLowerBound(joint, 1, 0.0);
+      problem.SetParameterLowerBound(joint, 2, 0.0);
+      problem.SetParameterUpperBound(joint, 2, 1.0);
+    }
     if (!options_.fit_frame_offset) problem.SetParameterBlockConstant(offset);
-
     ceres::Solver::Options solver_options;
     solver_options.linear_solver_type = ceres::DENSE_QR;
     solver_options.logging_type = ceres::SILENT;
@@ -291,6 +306,42 @@ FusionResult Fusion::run(const Eigen::Ref<const Eigen::VectorXd>& tick_time,
     detail::quiet_ceres_logging();
     ceres::Solver::Summary summary;
     ceres::Solve(solver_options, &problem, &summary);
+    return summary;
+  };
+
+  // The cost is piecewise in the deadbands (an edge a joint rarely pushes on has a gradient
+  // only there), so a few starting gap widths per joint are tried on the ticks decimated by
+  // start_decimation, and the best is refined on all ticks. Each start: centred gap, no offset.
+  double pan[3] = {0.0, 0.0, 0.5}, tilt[3] = {0.0, 0.0, 0.5}, offset[2] = {0.0, 0.0};
+  {
+    const Eigen::Index step = std::max<Eigen::Index>(1, options_.start_decimation);
+    const Eigen::Index kept = (ticks - 1) / step + 1;
+    Eigen::VectorXd coarse_time(kept);
+    RowMatrixX2d coarse_encoder(kept, 2);
+    for (Eigen::Index k = 0; k < kept; ++k) {
+      coarse_time[k] = tick_time[k * step];
+      coarse_encoder.row(k) = encoder_joints.row(k * step);
+    }
+    const std::vector<detail::FusionBin> coarse_bins = bins_on(coarse_time);
+    double best = std::numeric_limits<double>::infinity();
+    const std::array<double, 3> widths{{10.0, 0.02, 0.1}};
+    for (std::size_t a = 0; a < widths.size(); ++a) {
+      for (std::size_t b = 0; b < widths.size(); ++b) {
+        double p[3] = {0.0, a == 0 ? 10.0 * encoder_quantum[0] + 1.0e-6 : widths[a], 0.5};
+        double t[3] = {0.0, b == 0 ? 10.0 * encoder_quantum[1] + 1.0e-6 : widths[b], 0.5};
+        double o[2] = {0.0, 0.0};
+        const ceres::Solver::Summary summary = solve(coarse_encoder, coarse_bins, p, t, o);
+        if (summary.IsSolutionUsable() && summary.final_cost < best) {
+          best = summary.final_cost;
+          std::copy(p, p + 3, pan);
+          std::copy(t, t + 3, tilt);
+          std::copy(o, o + 2, offset);
+        }
+      }
+    }
+  }
+  {
+    const ceres::Solver::Summary summary = solve(encoder_joints, bins_on(tick_time), pan, tilt, offset);
     result.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
     result.converged = summary.termination_type == ceres::CONVERGENCE;
     if (!summary.IsSolutionUsable()) {
@@ -301,7 +352,7 @@ FusionResult Fusion::run(const Eigen::Ref<const Eigen::VectorXd>& tick_time,
   for (int j = 0; j < 2; ++j) {
     result.backlash[j].deadband_plus = fitted[j][0] + 0.5 * fitted[j][1];
     result.backlash[j].deadband_minus = fitted[j][0] - 0.5 * fitted[j][1];
-    result.backlash[j].initial_gap = fitted[j][2];
+    result.backlash[j].initial_gap = result.backlash[j].deadband_minus + fitted[j][2] * fitted[j][1];
   }
   result.frame_offset = Eigen::Vector2d(offset[0], offset[1]);
 

@@ -2,9 +2,10 @@
 // The backlash play operator with its derivatives with respect to its parameters, and the
 // Ceres residual of the fusion's identification (private: no Ceres type is public).
 //
-// Per joint the parameters are p = (centre, width, initial_gap): deadband_plus = centre +
-// width/2, deadband_minus = centre - width/2 (width >= 0 keeps them ordered), initial output
-// y[-1] = e[0] - initial_gap. y[k] = clamp(y[k-1], e[k] - d_plus, e[k] - d_minus): on each
+// Per joint the parameters are p = (centre, width, gap_fraction): deadband_plus = centre +
+// width/2, deadband_minus = centre - width/2 (width >= 0 keeps them ordered), initial gap
+// deadband_minus + gap_fraction * width (gap_fraction in [0, 1] keeps it inside the gap, so its
+// derivative never vanishes by a clamp), initial output y[-1] = e[0] - initial gap. y[k] = clamp(y[k-1], e[k] - d_plus, e[k] - d_minus): on each
 // sample the output either holds (dy/dp carries over) or sits on a bound (dy/dp = that bound's
 // derivative), so the derivative is exact wherever it exists (everywhere but the switching
 // instants, a set of measure zero).
@@ -23,20 +24,21 @@
 namespace psdtrace::detail {
 
 struct PlayParameters {
-  double centre = 0.0, width = 0.0, initial_gap = 0.0;
+  double centre = 0.0, width = 0.0, gap_fraction = 0.5;
   double plus() const noexcept { return centre + 0.5 * width; }
   double minus() const noexcept { return centre - 0.5 * width; }
+  double initial_gap() const noexcept { return minus() + gap_fraction * width; }
 };
 
 //! The play operator's state on one joint, stepped sample by sample.
 struct PlayState {
   double output = 0.0;
-  std::array<double, 3> derivative{};  // d output / d (centre, width, initial_gap)
+  std::array<double, 3> derivative{};  // d output / d (centre, width, gap_fraction)
   int branch = 0;                      // +1 pushed on d_plus (moving up), -1 on d_minus, 0 held
 
   void start(const PlayParameters& p, double first_encoder) noexcept {
-    output = first_encoder - p.initial_gap;
-    derivative = {0.0, 0.0, -1.0};
+    output = first_encoder - p.initial_gap();
+    derivative = {-1.0, 0.5 - p.gap_fraction, -p.width};
     branch = 0;
   }
   void step(const PlayParameters& p, double encoder) noexcept {
