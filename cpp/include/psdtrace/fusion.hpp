@@ -19,7 +19,7 @@
 //!    (median absolute second differences of the PSD path) and scales the residuals, so the
 //!    Huber threshold is in units of that noise. The cost is piecewise in the deadbands (an edge
 //!    a joint rarely pushes on has a gradient only there), so 3 x 3 starting gap widths are
-//!    solved on decimated ticks and the best start is refined on all ticks.
+//!    solved on decimated ticks and bins and the best start is refined on all of them.
 //! 2. Blending. What remains, r = psd_led - model led at each PSD sample, is smoothed per axis
 //!    by a Rauch-Tung-Striebel smoother of a random walk observed in white noise; the walk's rate
 //!    and the white noise are estimated from the residual itself (robust variances of its

@@ -310,8 +310,8 @@ FusionResult Fusion::run(const Eigen::Ref<const Eigen::VectorXd>& tick_time,
   };
 
   // The cost is piecewise in the deadbands (an edge a joint rarely pushes on has a gradient
-  // only there), so a few starting gap widths per joint are tried on the ticks decimated by
-  // start_decimation, and the best is refined on all ticks. Each start: centred gap, no offset.
+  // only there), so a few starting gap widths per joint are tried on the ticks and bins decimated
+  // by start_decimation, and the best is refined on all ticks. Each start: centred gap, no offset.
   double pan[3] = {0.0, 0.0, 0.5}, tilt[3] = {0.0, 0.0, 0.5}, offset[2] = {0.0, 0.0};
   {
     const Eigen::Index step = std::max<Eigen::Index>(1, options_.start_decimation);
@@ -322,7 +322,14 @@ FusionResult Fusion::run(const Eigen::Ref<const Eigen::VectorXd>& tick_time,
       coarse_time[k] = tick_time[k * step];
       coarse_encoder.row(k) = encoder_joints.row(k * step);
     }
-    const std::vector<detail::FusionBin> coarse_bins = bins_on(coarse_time);
+    std::vector<detail::FusionBin> coarse_bins;  // every step-th bin, weighted for the ones left out
+    {
+      const std::vector<detail::FusionBin> all = bins_on(coarse_time);
+      for (std::size_t i = 0; i < all.size(); i += static_cast<std::size_t>(step)) {
+        coarse_bins.push_back(all[i]);
+        coarse_bins.back().scale *= std::sqrt(static_cast<double>(step));
+      }
+    }
     double best = std::numeric_limits<double>::infinity();
     const std::array<double, 3> widths{{10.0, 0.02, 0.1}};
     for (std::size_t a = 0; a < widths.size(); ++a) {
