@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'Controller', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'Drive', 'DriveOptions', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'MaterialSide', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'SinusoidContourOptions', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'align_to_ticks', 'arc_length', 'contact_path', 'contour_metrics', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'measure_dark_offsets', 'modulation_cycles', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'square_wave', 'validate_recovery_options']
+__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'Controller', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'Drive', 'DriveOptions', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'MaterialSide', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'SinusoidContourOptions', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'align_to_ticks', 'arc_length', 'contact_path', 'contour_metrics', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'measure_dark_offsets', 'modulation_cycles', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'square_wave', 'validate_recovery_options']
 class PsdFormula:
     """
     Members:
@@ -2358,6 +2358,225 @@ class CubicMapFitter:
         """
     @property
     def options(self) -> FitOptions:
+        ...
+class FusionOptions:
+    """
+    Options of the encoder/PSD fusion (SI units).
+    """
+    fit_frame_offset: bool
+    smooth_residual: bool
+    def __init__(self) -> None:
+        ...
+    @property
+    def bin_duration(self) -> float:
+        ...
+    @bin_duration.setter
+    def bin_duration(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def frame_offset_prior(self) -> float:
+        ...
+    @frame_offset_prior.setter
+    def frame_offset_prior(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def huber_threshold(self) -> float:
+        ...
+    @huber_threshold.setter
+    def huber_threshold(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def led_offset_y(self) -> float:
+        ...
+    @led_offset_y.setter
+    def led_offset_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def led_offset_z(self) -> float:
+        ...
+    @led_offset_z.setter
+    def led_offset_z(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_iterations(self) -> int:
+        ...
+    @max_iterations.setter
+    def max_iterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_valid_fraction(self) -> float:
+        ...
+    @min_valid_fraction.setter
+    def min_valid_fraction(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_valid_samples(self) -> int:
+        ...
+    @min_valid_samples.setter
+    def min_valid_samples(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def outlier_gate(self) -> float:
+        ...
+    @outlier_gate.setter
+    def outlier_gate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def reversal_threshold(self) -> float:
+        ...
+    @reversal_threshold.setter
+    def reversal_threshold(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def smoother_lag(self) -> float:
+        ...
+    @smoother_lag.setter
+    def smoother_lag(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def start_decimation(self) -> int:
+        ...
+    @start_decimation.setter
+    def start_decimation(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class FusionSource:
+    """
+    Members:
+    
+      fused
+    
+      encoder
+    
+      psd
+    """
+    __members__: typing.ClassVar[dict[str, FusionSource]]
+    encoder: typing.ClassVar[FusionSource]
+    fused: typing.ClassVar[FusionSource]
+    psd: typing.ClassVar[FusionSource]
+    @typing.overload
+    def __eq__(self, other: FusionSource) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: FusionSource) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class JointBacklashEstimate:
+    """
+    Identified backlash of one joint [rad].
+    """
+    minus_observed: bool
+    plus_observed: bool
+    def __init__(self) -> None:
+        ...
+    @property
+    def deadband_minus(self) -> float:
+        ...
+    @deadband_minus.setter
+    def deadband_minus(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def deadband_plus(self) -> float:
+        ...
+    @deadband_plus.setter
+    def deadband_plus(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def initial_gap(self) -> float:
+        ...
+    @initial_gap.setter
+    def initial_gap(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def reversals(self) -> int:
+        ...
+    @reversals.setter
+    def reversals(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class FusionResult:
+    @property
+    def backlash(self) -> typing.Annotated[list[JointBacklashEstimate], "FixedSize(2)"]:
+        ...
+    @property
+    def converged(self) -> bool:
+        ...
+    @property
+    def corrected_tool_centre(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def encoder_noise(self) -> float:
+        ...
+    @property
+    def frame_offset(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def iterations(self) -> int:
+        ...
+    @property
+    def joints(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def psd_noise(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def reason(self) -> str:
+        ...
+    @property
+    def residual_rms_corrected(self) -> float:
+        ...
+    @property
+    def residual_rms_encoder(self) -> float:
+        ...
+    @property
+    def residual_walk(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def source(self) -> FusionSource:
+        ...
+    @property
+    def tool_centre(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def valid_fraction(self) -> float:
+        ...
+class Fusion:
+    """
+    Backlash identification + RTS blend of the encoder and PSD paths.
+    """
+    def __init__(self, arm: Arm, options: FusionOptions) -> None:
+        ...
+    def run(self, tick_time: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], encoder_joints: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], encoder_quantum: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], psd_time: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], psd_led: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], psd_weight: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]) -> FusionResult:
+        """
+        Identify the backlash and frame offset, then blend; see psdtrace/fusion.hpp.
+        """
+    @property
+    def options(self) -> FusionOptions:
         ...
 def _position_from_currents(currents: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]", "flags.c_contiguous"], active_length_u: typing.SupportsFloat | typing.SupportsIndex, active_length_v: typing.SupportsFloat | typing.SupportsIndex, formula: PsdFormula) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
     ...

@@ -48,7 +48,11 @@ def _config(recording):
     text = recording.texts.get("config", "") if hasattr(recording, "texts") else ""
     if not text:
         return None
-    return config_module.from_dict(tomllib.loads(text))
+    data = tomllib.loads(text)
+    # The contour of the run is in the recording; do not read its file again.
+    contour = data.get("contour", {}) if isinstance(data.get("contour", {}), dict) else {}
+    data["contour"] = {"tip_radius": contour["tip_radius"]} if "tip_radius" in contour else {}
+    return config_module.from_dict(data, source="recording config")
 
 
 def _calibration(recording):
@@ -129,3 +133,17 @@ def fuse(recording, options: Mapping[str, Any] | None = None, config=None,
     return FusionOutcome(tool_centre=np.asarray(result.tool_centre), source=result.source.name,
                          reason=result.reason, corrected_tool_centre=np.asarray(result.corrected_tool_centre),
                          identified=identified, true=true, diagnostics=diagnostics)
+
+
+def recovered_path(recording, options, calibration=None) -> dict:
+    """``psdtrace recover --method fused``: the fused tool centres through the recovery's contact
+    path (tool-radius offset along the force, following ticks only); ``options`` are the
+    RecoveryOptions. A recording without config text uses the default (paper) config, as the
+    other recovery methods do."""
+    from psdtrace import config as config_module
+    from psdtrace import recovery
+
+    cfg = _config(recording) or config_module.from_dict({}, source="defaults")
+    outcome = fuse(recording, config=cfg, calibration=calibration)
+    time, joints, force, following = recovery._ticks(recording)
+    return _core.contact_path(time, joints, force, following, np.ascontiguousarray(outcome.tool_centre), options)

@@ -195,13 +195,20 @@ def _psd(recording, options, calibration=None):
                                   options)
 
 
+def _fused(recording, options, calibration=None):
+    from psdtrace import fusion  # the fusion area: backlash identification + blend
+
+    return fusion.recovered_path(recording, options, calibration)
+
+
 #: method name -> function(recording, options, calibration) -> dict of the C++ RecoveredPath.
 METHODS: Dict[str, Callable[..., dict]] = {
     "encoder": _encoder,
     "psd": _psd,
+    "fused": _fused,
 }
 #: methods that need a calibration map
-NEEDS_CALIBRATION = {"psd"}
+NEEDS_CALIBRATION = {"psd", "fused"}
 
 
 def recover(recording, method: str = "encoder", calibration=None, **options) -> RecoveredPath:

@@ -123,3 +123,17 @@ def test_bench_quick_has_the_keys():
     result = fusion_bench.run(quick=True)
     assert set(result["us_per_sample"]) == {"10000", "30000"}
     assert all(v > 0 for v in result["us_per_sample"].values())
+
+
+def test_recover_method_fused_writes_a_contour_closer_to_the_truth(paper_run, tmp_path):
+    from psdtrace import recording as recording_io
+    from psdtrace import recovery
+
+    shape, recording, cfg, _ = paper_run
+    fused = recovery.recover(recording, "fused")
+    encoder = recovery.recover(recording, "encoder")
+    truth = recording["truth"]["tip"][fused.used]
+    assert fused.used.sum() > 1000
+    fused_error = np.linalg.norm(fused.tool_centre[fused.used] - truth, axis=1)
+    encoder_error = np.linalg.norm(encoder.tool_centre[fused.used] - truth, axis=1)
+    assert np.sqrt(np.mean(fused_error ** 2)) < 0.05 * np.sqrt(np.mean(encoder_error ** 2))
