@@ -37,7 +37,7 @@ EXPERIMENTS: List[Tuple[str, str, str, str]] = [
     ("step90", "paper_step90.toml", "fig6_step", "Fig. 6 — 90° step, paper preset"),
 ]
 #: methods recovered and compared (a new method is one more name here and in recovery.METHODS)
-METHODS: List[str] = ["encoder", "psd"]
+METHODS: List[str] = ["encoder", "psd", "fused"]
 #: chain outputs averaged per board LED: the paper camera's 1.6-3 mm per 1 ms reading comes down
 #: to ~0.15 mm (held-out residual 0.25 mm RMS, against 0.57 mm with the procedure's default 40)
 BOARD_CYCLES = 200
