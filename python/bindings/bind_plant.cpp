@@ -6,6 +6,7 @@
 
 #include <optional>
 
+#include "numpy_convert.hpp"
 #include "psdtrace/sim/closed_loop.hpp"
 #include "psdtrace/sim/plant.hpp"
 
@@ -25,19 +26,7 @@ py::array_t<T> copy_rows(const std::vector<T>& values, py::ssize_t columns) {
   return array;
 }
 
-py::dict psd_dict(const PsdSamples& psd) {
-  py::dict d;
-  d["time"] = copy_rows(psd.time, 0);
-  d["u"] = copy_rows(psd.u, 0);
-  d["v"] = copy_rows(psd.v, 0);
-  d["intensity"] = copy_rows(psd.intensity, 0);
-  d["valid"] = copy_rows(psd.valid, 0).attr("astype")("bool");
-  d["status"] = copy_rows(psd.status, 0);
-  d["led"] = copy_rows(psd.led, 0);
-  d["amplitude"] = copy_rows(psd.amplitude, 4);
-  d["phase"] = copy_rows(psd.phase, 4);
-  return d;
-}
+py::dict psd_dict(const PsdSamples& psd) { return psd_samples_dict(PsdSamples(psd)); }
 
 py::dict controller_dict(const ControllerRecord& r) {
   py::dict telemetry, follower;

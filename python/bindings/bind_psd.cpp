@@ -4,20 +4,13 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "numpy_convert.hpp"
 #include "psdtrace/psd.hpp"
 
 namespace py = pybind11;
 
 namespace psdtrace::bindings {
 namespace {
-
-// Hands a std::vector to NumPy without copying: the array owns the moved vector.
-template <typename T>
-py::array_t<T> to_numpy(std::vector<T>&& values, std::vector<py::ssize_t> shape) {
-  auto* owner = new std::vector<T>(std::move(values));
-  py::capsule release(owner, [](void* pointer) { delete static_cast<std::vector<T>*>(pointer); });
-  return py::array_t<T>(shape, owner->data(), release);
-}
 
 template <typename Sample>
 py::dict process_frames(PsdChain& chain, const py::array_t<Sample, py::array::c_style>& raw) {
@@ -31,18 +24,7 @@ py::dict process_frames(PsdChain& chain, const py::array_t<Sample, py::array::c_
     out.reserve(chain.max_outputs(frames));
     chain.process(raw.data(), frames, out);
   }
-  const auto n = static_cast<py::ssize_t>(out.size());
-  py::dict result;
-  result["time"] = to_numpy(std::move(out.time), {n});
-  result["u"] = to_numpy(std::move(out.u), {n});
-  result["v"] = to_numpy(std::move(out.v), {n});
-  result["intensity"] = to_numpy(std::move(out.intensity), {n});
-  result["valid"] = to_numpy(std::move(out.valid), {n}).attr("astype")("bool");
-  result["status"] = to_numpy(std::move(out.status), {n});
-  result["led"] = to_numpy(std::move(out.led), {n});
-  result["amplitude"] = to_numpy(std::move(out.amplitude), {n, 4});
-  result["phase"] = to_numpy(std::move(out.phase), {n, 4});
-  return result;
+  return psd_samples_dict(std::move(out));
 }
 
 }  // namespace
