@@ -36,6 +36,18 @@ def _emulate(args: argparse.Namespace) -> int:
     return emulator.run_cli(args)
 
 
+def _run(args: argparse.Namespace) -> int:
+    from psdtrace.hardware import experiment
+
+    return experiment.run_cli(args)
+
+
+def _convert(args: argparse.Namespace) -> int:
+    from psdtrace.hardware import experiment
+
+    return experiment.convert_cli(args)
+
+
 def _config(args: argparse.Namespace) -> int:
     from psdtrace import config
 
@@ -101,6 +113,22 @@ def build_parser() -> argparse.ArgumentParser:
                          help="start each control period when the host's command arrives, not on the clock (reproducible runs)")
     emulate.set_defaults(handler=_emulate)
 
+    run = commands.add_parser("run", help="run the experiment on a device over a serial port, record it (raw log + HDF5)")
+    run.add_argument("config", metavar="CONFIG.toml", help="run configuration; must match the device (see the README)")
+    run.add_argument("--port", required=True, metavar="DEV", help="serial port of the device (/dev/ttyACM0, /dev/pts/N)")
+    run.add_argument("--output", required=True, metavar="RUN.h5", help="recording to write")
+    run.add_argument("--log", metavar="PATH", help="raw log of the frames received (default: RUN.psdlog beside RUN.h5)")
+    run.add_argument("--force-limit", type=float, metavar="N",
+                     help="host-side stop on any force channel beyond N newtons (default: 90%% of the sensor range)")
+    run.add_argument("--overwrite", action="store_true", help="replace existing raw logs")
+    run.set_defaults(handler=_run)
+
+    convert = commands.add_parser("convert", help="rebuild a run's HDF5 recording from its raw log (.psdlog)")
+    convert.add_argument("log", metavar="RUN.psdlog", help="raw log written by psdtrace run")
+    convert.add_argument("--output", required=True, metavar="RUN.h5", help="recording to write")
+    convert.add_argument("--config", metavar="CONFIG.toml", help="run configuration (default: the one saved beside the log)")
+    convert.set_defaults(handler=_convert)
+
     from psdtrace.bench import BENCHMARKS
 
     bench = commands.add_parser("bench", help="benchmarks: C++ core against the NumPy/SciPy way")
@@ -147,6 +175,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("psdtrace: interrupted", file=sys.stderr)
         return 130
+    except (RuntimeError, OSError) as error:  # the serial link and files: one line, status 2
+        from psdtrace.hardware.link import LinkError
+
+        if isinstance(error, (LinkError, FileExistsError)):
+            print(f"psdtrace: error: {error}", file=sys.stderr)
+            return 2
+        raise
 
 
 if __name__ == "__main__":

@@ -81,14 +81,23 @@ def _stop(link: SerialLink, reason: StopReason, timeout: float) -> bool:
 
 
 def run_session(link: SerialLink, controller: Callable[[p.Frame], Optional[p.Command]],
-                options: Optional[SessionOptions] = None) -> SessionResult:
+                options: Optional[SessionOptions] = None,
+                on_info: Optional[Callable[[p.Info], None]] = None) -> SessionResult:
     """Hello, then ``controller(frame)`` per telemetry frame with its command sent back, then Stop.
 
-    Raises only for a failed hello (no device, another protocol version, a device error): then
-    nothing has moved.
+    ``on_info(info)`` sees the device's answer to hello before any command; if it raises (the
+    device does not match the configuration), Stop is sent and the exception propagates.
+    Raises only for a failed hello (no device, another protocol version, a device error, a
+    refused Info): then nothing has moved.
     """
     options = options or SessionOptions()
     info = link.hello(timeout=options.hello_timeout)
+    if on_info is not None:
+        try:
+            on_info(info)
+        except BaseException:
+            _stop(link, StopReason.DEVICE_FAULT, options.stop_timeout)
+            raise
     result = SessionResult(reason=StopReason.FINISHED, info=info)
     timeout = options.telemetry_timeout
     start = time.monotonic()

@@ -1,0 +1,515 @@
+"""``psdtrace run`` and ``psdtrace convert``: the paper's experiment on a device over the link,
+recorded so that a crash loses nothing already received.
+
+The control pipeline is the C++ ``Controller`` (the controller half of the in-process closed
+loop: encoders -> joints -> tip, force counts -> force in robot axes, the PSD chain, the force
+follower, joint rates through the Jacobian); this module only moves frames between it and the
+link, and files between disk and memory.
+
+A run:
+
+1. opens the port (a missing port is one line, exit status 2, and no file is written);
+2. starts ``RUN.psdlog`` (every valid frame received, as its wire bytes, appended as it arrives),
+   ``RUN.sent.psdlog`` (every frame sent) and ``RUN.psdlog.json`` (the config text and where it
+   came from, so ``convert`` needs nothing else);
+3. hello: the device's protocol version and its Info are checked against the config (channel
+   counts, formats, rates, encoder counts per revolution, ADC resolutions); a mismatch is one
+   line naming every differing field, exit status 2, and nothing has moved;
+4. one :class:`TickController` call per telemetry frame, its joint rates sent back, through
+   :func:`~psdtrace.hardware.session.run_session`, until the follower ends (end of travel or one
+   of its safety stops), ``[run] max_duration`` of device time, Ctrl-C (or SIGTERM), a force
+   beyond the host limit, a device stop or error, or a lost link — every way out sends Stop;
+5. the HDF5 recording is rebuilt from ``RUN.psdlog`` by :func:`replay` — the same code as
+   ``psdtrace convert`` — and written atomically, whatever the reason the run ended.
+
+Exit status: 0 the run ended normally (end of travel, max_duration); 3 it stopped on a fault
+(a follower safety stop, a force limit, a device stop or error, a lost link) — the recording is
+still written; 130 Ctrl-C or SIGTERM — the recording is still written; 2 a bad argument, config,
+port or device, before anything moved.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import sys
+import time
+from dataclasses import fields
+from typing import Dict, List, Optional
+
+import numpy as np
+
+from psdtrace import _core
+from psdtrace.hardware import protocol as p
+from psdtrace.hardware.link import LinkError
+from psdtrace.hardware.protocol import StopReason
+
+EXIT_OK = 0
+EXIT_FAULT = 3
+EXIT_INTERRUPTED = 130
+
+_FAULT_REASONS = (StopReason.FORCE_LIMIT, StopReason.LINK_LOST, StopReason.DEVICE_FAULT, StopReason.WATCHDOG)
+
+
+class DeviceMismatchError(LinkError, ValueError):
+    """The device's Info does not match the run configuration."""
+
+
+# ---------------------------------------------------------------------------------------------
+# files
+
+
+def log_paths(output: str, log: Optional[str] = None) -> Dict[str, str]:
+    """The received log, the sent log and the metadata file of a run recorded to ``output``:
+    ``RUN.psdlog`` next to ``RUN.h5`` unless ``log`` is given, ``RUN.sent.psdlog``,
+    ``RUN.psdlog.json``."""
+    received = os.fspath(log) if log is not None else os.path.splitext(os.fspath(output))[0] + ".psdlog"
+    stem = received[: -len(".psdlog")] if received.endswith(".psdlog") else received
+    return {"received": received, "sent": stem + ".sent.psdlog", "meta": received + ".json"}
+
+
+def _write_meta(path: str, meta: dict) -> None:
+    temporary = path + ".partial"
+    with open(temporary, "w", encoding="utf-8") as handle:
+        json.dump(meta, handle, indent=1)
+        handle.flush()
+        os.fsync(handle.fileno())
+    os.replace(temporary, path)
+
+
+def config_from_meta(log_path: str):
+    """The Config a log was recorded with, from its ``.psdlog.json`` (relative contour files
+    resolve against the original config's directory)."""
+    import tomllib
+
+    from psdtrace import config as config_module
+
+    meta_path = os.fspath(log_path) + ".json"
+    if not os.path.exists(meta_path):
+        raise FileNotFoundError(f"{meta_path}: no such file (the run's config); give --config CONFIG.toml")
+    with open(meta_path, encoding="utf-8") as handle:
+        meta = json.load(handle)
+    text = meta["config_text"]
+    source = meta.get("config_path") or meta_path
+    data = tomllib.loads(text)
+    return config_module.from_dict(data, source=source, text=text, base_dir=os.path.dirname(os.path.abspath(source)))
+
+
+def info_dict(info: p.Info) -> dict:
+    """The device's Info as plain JSON values."""
+    values = {}
+    for item in fields(info):
+        value = getattr(info, item.name)
+        if isinstance(value, np.ndarray):
+            value = value.tolist()
+        elif hasattr(value, "name"):
+            value = value.name
+        values[item.name] = value
+    return values
+
+
+# ---------------------------------------------------------------------------------------------
+# the device against the config
+
+
+def expected_info(cfg) -> dict:
+    """What a device must report in its Info for this config (field -> (value, config key))."""
+    chain = _core.Plant(cfg.plant, cfg.contour()).chain_options()
+    fast = bool(cfg.plant.fast_psd)
+    expected = {
+        "encoder_counts_per_revolution": ([int(cfg.plant.pan.encoder_counts_per_revolution),
+                                           int(cfg.plant.tilt.encoder_counts_per_revolution)],
+                                          "robot.pan/robot.tilt encoder_counts_per_revolution"),
+        "force_channel_count": (2, "the paper's 2-axis force sensor"),
+        "force_adc_bits": (int(cfg.plant.force_sensor.adc_bits), "force_sensor.adc_bits"),
+        "psd_channel_count": (4, "the 4-electrode PSD"),
+        "psd_format": (p.PsdFormat.AMPLITUDE_FLOAT32.name if fast else p.PsdFormat.RAW_INT16.name,
+                       f'run.psd_mode = "{"fast" if fast else "full"}"'),
+        "led_slot_count": (int(chain.led_count), "psd LED count"),
+        "control_rate": (float(cfg.plant.control_rate), "run.control_rate"),
+        "led_modulation_frequency": (float(chain.modulation_frequency), "psd modulation"),
+        "psd_samples_per_slot": (int(chain.samples_per_slot), "psd slot length"),
+    }
+    if not fast:
+        expected["psd_adc_bits"] = (int(cfg.plant.camera.adc_bits), "psd.adc_bits")
+        expected["psd_sample_rate"] = (float(chain.sample_rate), "psd sample rate")
+    return expected
+
+
+def check_info(info: p.Info, cfg, port: str = "the device") -> None:
+    """Raise :class:`DeviceMismatchError` (one line, every differing field) unless the device's
+    Info matches what the config describes."""
+    actual = info_dict(info)
+    problems = []
+    for name, (want, key) in expected_info(cfg).items():
+        have = actual[name]
+        if isinstance(want, float):
+            same = isinstance(have, (int, float)) and math.isclose(float(have), want, rel_tol=1e-9, abs_tol=1e-12)
+        else:
+            same = have == want
+        if not same:
+            problems.append(f"{name} is {have} on the device, {want} in the config ({key})")
+    if problems:
+        raise DeviceMismatchError(f"device on {port} does not match {cfg.source}: " + "; ".join(problems))
+
+
+# ---------------------------------------------------------------------------------------------
+# one tick
+
+
+class TickController:
+    """The C++ Controller fed from telemetry frames, with the in-process run's end rule: the
+    run ends after the tick on which the follower reaches a terminal state (end of travel or a
+    safety stop) or the ``ceil(max_duration * control_rate)``-th tick."""
+
+    def __init__(self, cfg, info: p.Info):
+        self.core = _core.Controller(cfg.plant, cfg.follower)
+        self.max_ticks = int(math.ceil(cfg.loop.max_duration * cfg.plant.control_rate))
+        self.fast = info.psd_format == p.PsdFormat.AMPLITUDE_FLOAT32
+        self.ticks = 0
+        self.rates: List[np.ndarray] = []
+
+    @property
+    def finished(self) -> bool:
+        return bool(self.core.finished) or self.ticks >= self.max_ticks
+
+    @property
+    def end_reason(self) -> str:
+        state = self.core.state
+        if self.core.finished:
+            return "end of travel" if state == _core.FollowerState.done else self.core.follower.stop_message
+        if self.ticks >= self.max_ticks:
+            return "max_duration reached"
+        return ""
+
+    @property
+    def safety_stop(self) -> bool:
+        """The follower stopped itself (force limit, contact lost, ...), not at the end of travel."""
+        return bool(self.core.finished) and self.core.state != _core.FollowerState.done
+
+    def step(self, telemetry: p.Telemetry) -> np.ndarray:
+        """One tick from one telemetry frame; the joint rates to command [rad/s]."""
+        encoders = telemetry.encoder_counts.astype(np.int64)
+        forces = telemetry.force_adc.astype(np.int32)
+        if self.fast:
+            rates = self.core.step(telemetry.device_time, encoders, forces, None,
+                                   telemetry.psd.astype(np.float64), int(telemetry.psd_first_sample))
+        else:
+            rates = self.core.step(telemetry.device_time, encoders, forces, np.ascontiguousarray(telemetry.psd), None,
+                                   int(telemetry.psd_first_sample))
+        self.ticks += 1
+        return np.asarray(rates, dtype=np.float64)
+
+    def __call__(self, frame: p.Frame) -> Optional[p.Command]:
+        """``run_session``'s controller: a Command answering ``frame``, or None once finished."""
+        rates = self.step(frame.message)
+        if self.finished:
+            return None
+        return p.Command(rates, reference_sequence=frame.sequence)
+
+
+# ---------------------------------------------------------------------------------------------
+# the recording, from the log
+
+
+class RecordingBuilder:
+    """A :func:`psdtrace.hardware.psdlog.convert` writer: runs a fresh :class:`TickController`
+    over the logged telemetry (in log order, up to the end rule) and builds the Recording —
+    ``telemetry``, ``psd``, ``follower`` as ``psdtrace simulate`` writes them, plus ``device``
+    (per tick: sequence, device time, status bits, LED slot, PSD first sample and rows, whether a
+    command answered it and which) and ``device_stops`` (the device's Stop messages)."""
+
+    def __init__(self, cfg, port: str = "the device", sent_commands: Optional[Dict[int, np.ndarray]] = None):
+        self.cfg = cfg
+        self.port = port
+        self.sent_commands = sent_commands
+        self.controller: Optional[TickController] = None
+        self.info: Optional[p.Info] = None
+        self.device: Dict[str, list] = {key: [] for key in (
+            "sequence", "device_time_us", "status", "led_slot", "psd_first_sample", "psd_rows")}
+        self.stops: Dict[str, list] = {"after_tick": [], "reason": []}
+        self.errors: List[str] = []
+        self.ignored_telemetry = 0  # telemetry after the end rule (the device ran on until the Stop)
+        self.psd_sample_gaps = 0
+        self._next_psd_sample: Optional[int] = None
+        self.summary: dict = {}
+        self.recording = None
+
+    def begin(self, info: p.Info, header) -> None:
+        check_info(info, self.cfg, self.port)
+        self.info = info
+        self.controller = TickController(self.cfg, info)
+
+    def append(self, frame: p.Frame) -> None:
+        message = frame.message
+        controller = self.controller
+        if isinstance(message, p.Info):  # a new hello: a new session; this recording keeps the first
+            return
+        if isinstance(message, p.Stop):
+            self.stops["after_tick"].append(controller.ticks)
+            self.stops["reason"].append(int(message.reason))
+            return
+        if isinstance(message, p.Error):
+            self.errors.append(f"{getattr(message.code, 'name', message.code)}: {message.text}")
+            return
+        if not isinstance(message, p.Telemetry):
+            return
+        if controller.finished:
+            self.ignored_telemetry += 1
+            return
+        if self._next_psd_sample is not None and message.psd_first_sample != self._next_psd_sample:
+            self.psd_sample_gaps += 1
+        self._next_psd_sample = int(message.psd_first_sample) + int(message.psd.shape[0])
+        controller.step(message)
+        device = self.device
+        device["sequence"].append(frame.sequence)
+        device["device_time_us"].append(message.device_time_us)
+        device["status"].append(int(message.status))
+        device["led_slot"].append(message.led_slot)
+        device["psd_first_sample"].append(message.psd_first_sample)
+        device["psd_rows"].append(message.psd.shape[0])
+
+    def finish(self, summary: dict) -> None:
+        from psdtrace.recording import Recording
+
+        self.summary = summary
+        controller = self.controller
+        groups = dict(controller.core.record())
+        device = {
+            "sequence": np.asarray(self.device["sequence"], np.int64),
+            "device_time_us": np.asarray(self.device["device_time_us"], np.uint64),
+            "status": np.asarray(self.device["status"], np.uint8),
+            "led_slot": np.asarray(self.device["led_slot"], np.uint8),
+            "psd_first_sample": np.asarray(self.device["psd_first_sample"], np.uint64),
+            "psd_rows": np.asarray(self.device["psd_rows"], np.int32),
+        }
+        if self.sent_commands is not None:
+            sent = np.full((len(device["sequence"]), 2), np.nan)
+            for row, sequence in enumerate(device["sequence"]):
+                rates = self.sent_commands.get(int(sequence))
+                if rates is not None:
+                    sent[row] = rates
+            device["commanded"] = ~np.isnan(sent[:, 0])
+            device["sent_joint_velocity"] = sent
+        groups["device"] = device
+        groups["device_stops"] = {key: np.asarray(values, np.int64) for key, values in self.stops.items()}
+        cfg = self.cfg
+        info = self.info
+        times = groups["telemetry"]["time"]
+        tips = groups["telemetry"]["encoder_tip"]
+        attrs = {
+            "source": "device",
+            "device_id": info.device_id,
+            "firmware_version": info.firmware_version,
+            "port": self.port,
+            "seed": int(cfg.plant.seed),
+            "contour": cfg.contour_name,
+            "end_reason": controller.end_reason or "log ended",
+            "control_rate": float(cfg.plant.control_rate),
+            "psd_mode": "fast" if cfg.plant.fast_psd else "full",
+            "follower_states": ",".join(state.name for state in _core.FollowerState.__members__.values()),
+            "device_seconds": float(times[-1] - times[0]) if len(times) else 0.0,
+            "start_y": float(tips[0, 0]) if len(tips) else float("nan"),
+            "start_z": float(tips[0, 1]) if len(tips) else float("nan"),
+            "tool_radius": float(cfg.plant.contact.tool_radius),
+            "end_y": float(cfg.follower.end_y),
+            "log_frames": int(summary["frames"]),
+            "log_sequence_gaps": int(summary["sequence_gaps"]),
+            "log_rejected": int(summary["rejected"]),
+            "log_truncated_tail_bytes": int(summary["truncated_tail_bytes"]),
+            "telemetry_after_end": int(self.ignored_telemetry),
+            "psd_sample_gaps": int(self.psd_sample_gaps),
+        }
+        texts = {"config": cfg.text, "device_info": json.dumps(info_dict(info))}
+        if self.errors:
+            texts["device_errors"] = "\n".join(self.errors)
+        self.recording = Recording(groups=groups, attrs=attrs, texts=texts)
+
+
+def sent_commands(path: str) -> Dict[int, np.ndarray]:
+    """reference_sequence -> joint velocity of the first Command answering it, from a sent log."""
+    from psdtrace.hardware.psdlog import PsdLogReader
+
+    commands: Dict[int, np.ndarray] = {}
+    for message in PsdLogReader(path).messages():
+        if isinstance(message, p.Command):
+            commands.setdefault(int(message.reference_sequence), np.array(message.joint_velocity, np.float64))
+    return commands
+
+
+def replay(log_path, cfg=None, sent_log: Optional[str] = None, port: Optional[str] = None):
+    """The Recording of a run, rebuilt from its ``.psdlog`` (a truncated last frame is skipped).
+
+    ``cfg``: the run's Config (default: the log's ``.psdlog.json``); ``sent_log``: the frames
+    sent (default: ``RUN.sent.psdlog`` beside it, if present) to mark which ticks were answered.
+    """
+    from psdtrace.hardware import psdlog
+
+    log_path = os.fspath(log_path)
+    if not os.path.exists(log_path):
+        raise FileNotFoundError(f"{log_path}: no such log")
+    meta = {}
+    if os.path.exists(log_path + ".json"):
+        with open(log_path + ".json", encoding="utf-8") as handle:
+            meta = json.load(handle)
+    if cfg is None:
+        cfg = config_from_meta(log_path)
+    if sent_log is None:
+        candidate = log_paths(log_path, log_path)["sent"]
+        sent_log = candidate if os.path.exists(candidate) else None
+    commands = sent_commands(sent_log) if sent_log is not None else None
+    builder = RecordingBuilder(cfg, port or meta.get("port", "the device"), commands)
+    psdlog.convert(log_path, builder)
+    return builder.recording
+
+
+# ---------------------------------------------------------------------------------------------
+# psdtrace run
+
+
+class _Signals:
+    """SIGINT and SIGTERM raise KeyboardInterrupt while the session runs; while the recording is
+    being written they only print a note (the write is not cut short)."""
+
+    def __init__(self):
+        self.finalising = False
+        self.previous = {}
+
+    def _handler(self, signum, frame):
+        if self.finalising:
+            print("psdtrace: writing the recording, please wait", file=sys.stderr, flush=True)
+            return
+        raise KeyboardInterrupt
+
+    def __enter__(self):
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            for number in (signal.SIGINT, signal.SIGTERM):
+                self.previous[number] = signal.signal(number, self._handler)
+        return self
+
+    def __exit__(self, *exc):
+        for number, handler in self.previous.items():
+            signal.signal(number, handler)
+
+
+def _remove(paths) -> None:
+    for path in paths:
+        try:
+            os.remove(path)
+        except OSError:
+            pass
+
+
+def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force_limit: Optional[float] = None,
+                   overwrite: bool = False, hello_timeout: float = 2.0, telemetry_timeout: float = 0.25,
+                   stream=None):
+    """``psdtrace run``: returns ``(recording, session_result, exit_status)`` (see the module
+    docstring). ``force_limit`` [N]: host-side stop on any force channel beyond it (default 90 %
+    of the force sensor's full scale)."""
+    from psdtrace import recording as recording_module
+    from psdtrace.hardware.link import SerialLink
+    from psdtrace.hardware.psdlog import TO_DEVICE, PsdLogWriter
+    from psdtrace.hardware.session import SessionOptions, run_session
+
+    stream = stream or sys.stderr
+    paths = log_paths(output, log)
+    for key in ("received", "sent"):
+        if os.path.exists(paths[key]) and not overwrite:
+            raise FileExistsError(f"{paths[key]} already exists (remove it, give --log PATH, or --overwrite)")
+    sensor = cfg.plant.force_sensor
+    lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)  # [N per count]
+    limit_newtons = 0.9 * sensor.full_scale if force_limit is None else float(force_limit)
+    if not limit_newtons > 0:
+        raise ValueError(f"--force-limit must be > 0 N (got {limit_newtons:g})")
+    options = SessionOptions(hello_timeout=hello_timeout, telemetry_timeout=telemetry_timeout,
+                             force_limit_adc=int(limit_newtons / lsb))
+
+    link = SerialLink(port)  # a missing port raises here, before any file exists
+    received = sent = None
+    holder: Dict[str, TickController] = {}
+    started = time.perf_counter()
+    try:
+        received = PsdLogWriter(paths["received"], overwrite=overwrite)
+        sent = PsdLogWriter(paths["sent"], direction=TO_DEVICE, overwrite=overwrite)
+        _write_meta(paths["meta"], {"config_path": os.path.abspath(cfg.source) if os.path.exists(cfg.source) else cfg.source,
+                                    "config_text": cfg.text, "port": port, "started_unix": time.time()})
+        link.frame_sink, link.sent_sink = received.append, sent.append
+
+        def on_info(info: p.Info) -> None:
+            check_info(info, cfg, port)
+            holder["controller"] = TickController(cfg, info)
+
+        def controller(frame: p.Frame) -> Optional[p.Command]:
+            return holder["controller"](frame)
+
+        with _Signals() as signals:
+            try:
+                result = run_session(link, controller, options, on_info=on_info)
+            except BaseException:
+                link.close()
+                received.close()
+                sent.close()
+                _remove(list(paths.values()))  # hello failed: nothing moved, nothing to keep
+                raise
+            signals.finalising = True
+            link.close()
+            received.close()
+            sent.close()
+            wall = time.perf_counter() - started
+            recording = replay(paths["received"], cfg, paths["sent"], port)
+            live = holder["controller"]
+            attrs = recording.attrs
+            attrs.update(session_reason=result.reason.name, session_detail=result.detail,
+                         stop_confirmed=bool(result.stop_confirmed), wall_seconds=float(wall),
+                         device_watchdog_stops=int(result.device_watchdog_stops),
+                         commands_sent=int(result.commands_sent), live_ticks=int(live.ticks))
+            recording.texts["link_stats"] = json.dumps(result.link_stats)
+            recording_module.save(output, recording)
+    finally:
+        link.close()
+        for writer in (received, sent):
+            if writer is not None:
+                writer.close()
+    if result.reason == StopReason.USER_INTERRUPT:
+        status = EXIT_INTERRUPTED
+    elif result.reason in _FAULT_REASONS or live.safety_stop:
+        status = EXIT_FAULT
+    else:
+        status = EXIT_OK
+    return recording, result, status
+
+
+def run_cli(args) -> int:
+    """``psdtrace run CONFIG.toml --port DEV --output run.h5 [--log PATH] [--force-limit N]``."""
+    from psdtrace import config as config_module
+
+    cfg = config_module.load(args.config)
+    recording, result, status = run_experiment(cfg, args.port, args.output, log=args.log,
+                                               force_limit=args.force_limit, overwrite=args.overwrite)
+    attrs = recording.attrs
+    ticks = len(recording["telemetry"]["time"])
+    why = attrs["end_reason"] if result.reason == StopReason.FINISHED else f"{result.reason.name.lower()}: {result.detail}"
+    print(f"ran {ticks} ticks ({attrs['device_seconds']:.2f} s of device time) in {attrs['wall_seconds']:.2f} s; "
+          f"end: {why}; motors stopped{' (confirmed)' if result.stop_confirmed else ' (not confirmed by the device)'}; "
+          f"link: {result.link_stats.get('errors', 0)} rejected frames, {result.link_stats.get('sequence_gaps', 0)} sequence gaps")
+    print(f"wrote {args.output} (raw log {log_paths(args.output, args.log)['received']})")
+    return status
+
+
+def convert_cli(args) -> int:
+    """``psdtrace convert RUN.psdlog --output run.h5 [--config CONFIG.toml]``."""
+    from psdtrace import config as config_module
+    from psdtrace import recording as recording_module
+
+    cfg = config_module.load(args.config) if args.config else None
+    recording = replay(args.log, cfg)
+    recording_module.save(args.output, recording)
+    attrs = recording.attrs
+    print(f"converted {attrs['log_frames']} frames into {len(recording['telemetry']['time'])} ticks; "
+          f"{attrs['log_rejected']} rejected, {attrs['log_truncated_tail_bytes']} bytes of a truncated last frame skipped")
+    print(f"wrote {args.output}")
+    return 0

@@ -1,0 +1,310 @@
+"""``psdtrace run`` and ``psdtrace convert`` against the emulated device over a real pty: the
+recording matches the in-process simulation, every way out stops the motors and leaves a
+readable recording, a killed run's raw log converts, bad devices and ports are one line."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+
+import numpy as np
+import pytest
+
+from psdtrace import config as config_module
+from psdtrace import recording as recording_module
+from psdtrace.cli import main
+from psdtrace.hardware import protocol as p
+from psdtrace.hardware.emulator import DeviceEmulator, EmulatorOptions, FdTransport, PtyEndpoint
+from psdtrace.hardware.experiment import EXIT_FAULT, EXIT_INTERRUPTED, DeviceMismatchError, check_info, log_paths
+from psdtrace.hardware.sim_plant import SimulatedPlant
+from psdtrace.simulate import simulate
+
+from hardware_helpers import DeviceSide, Pty, wait_until
+
+
+def write_config(tmp_path, name="run.toml", psd_mode="fast", max_duration=0.6, seed=5, extra=""):
+    """A short run that reaches the contour: a quick approach from 1 mm above the step."""
+    path = tmp_path / name
+    path.write_text(
+        f'[run]\nseed = {seed}\nmax_duration = {max_duration}\npsd_mode = "{psd_mode}"\ncalibrate = false\n'
+        f'start_clearance = 0.001\n{extra}\n[contour]\nbuiltin = "step90"\n[follower]\napproach_speed = 0.02\n')
+    return str(path)
+
+
+class Emulated:
+    """``SimulatedPlant(config)`` served by a DeviceEmulator on a pty, in a thread."""
+
+    def __init__(self, config, **options):
+        self.plant = SimulatedPlant(config)
+        self.endpoint = PtyEndpoint()
+        self.path = self.endpoint.path
+        self.emulator = DeviceEmulator(self.plant, FdTransport(self.endpoint.master_fd), EmulatorOptions(**options))
+        self.thread = threading.Thread(target=self.emulator.serve, daemon=True)
+        self.thread.start()
+
+    def close(self):
+        self.emulator.stop()
+        self.thread.join(5.0)
+        self.endpoint.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+# ---------------------------------------------------------------------------------------------
+# the recording against the in-process simulation
+
+
+@pytest.mark.parametrize("psd_mode", ["full", "fast"])
+def test_a_lockstep_run_records_what_the_in_process_simulation_records(tmp_path, psd_mode):
+    config = write_config(tmp_path, psd_mode=psd_mode, max_duration=0.6 if psd_mode == "fast" else 0.3)
+    output = str(tmp_path / "run.h5")
+    with Emulated(config, lockstep=True) as device:
+        assert main(["run", config, "--port", device.path, "--output", output]) == 0
+        assert not device.emulator.motors_enabled and not device.emulator.session
+    run = recording_module.load(output)
+    sim = simulate(config)
+    ticks = len(sim["telemetry"]["time"])
+    assert run.attrs["end_reason"] == sim.attrs["end_reason"] == "max_duration reached"
+    assert run.attrs["stop_confirmed"] and run.attrs["session_reason"] == "FINISHED"
+    # encoders, force, the tip estimate, the follower: tick for tick, bit for bit
+    for name in ("encoder_counts", "force_counts", "encoder_joints", "encoder_tip", "force"):
+        assert np.array_equal(run["telemetry"][name], sim["telemetry"][name]), name
+    assert np.allclose(run["telemetry"]["time"], sim["telemetry"]["time"], rtol=0, atol=1e-9)  # device clock in µs
+    for name in sim["follower"]:
+        assert np.array_equal(run["follower"][name], sim["follower"][name]), name
+    assert np.ptp(sim["telemetry"]["encoder_counts"], axis=0).max() > 50 and sim["truth"]["in_contact"].any()
+    psd_run, psd_sim = run["psd"], sim["psd"]
+    assert len(psd_run["u"]) == len(psd_sim["u"]) > 0
+    if psd_mode == "full":  # raw int16 electrode samples over the wire: the same chain output
+        for name in psd_sim:
+            assert np.array_equal(psd_run[name], psd_sim[name]), name
+    else:  # demodulated amplitudes travel as float32: positions within float32 rounding
+        assert np.array_equal(psd_run["led"], psd_sim["led"]) and np.array_equal(psd_run["valid"], psd_sim["valid"])
+        assert np.allclose(psd_run["time"], psd_sim["time"], rtol=0, atol=1e-12)
+        assert np.allclose(psd_run["amplitude"], psd_sim["amplitude"], rtol=1e-7, atol=0)
+        assert np.allclose(psd_run["u"], psd_sim["u"], rtol=0, atol=1e-6)
+        assert np.allclose(psd_run["v"], psd_sim["v"], rtol=0, atol=1e-6)
+    # the device group: every tick but the last was answered with exactly the recorded rates
+    device = run["device"]
+    assert len(device["sequence"]) == ticks and np.all(np.diff(device["sequence"]) > 0)
+    assert device["commanded"][:-1].all() and not device["commanded"][-1]
+    assert np.array_equal(device["sent_joint_velocity"][:-1], run["follower"]["joint_rate_command"][:-1])
+    # convert gives the same recording from the raw log
+    converted = str(tmp_path / "converted.h5")
+    assert main(["convert", log_paths(output)["received"], "--output", converted]) == 0
+    again = recording_module.load(converted)
+    for group in ("telemetry", "psd", "follower", "device", "device_stops"):
+        assert recording_module.groups_equal(again[group], run[group]), group
+
+
+def test_a_real_time_run_follows_the_in_process_path_within_a_tolerance(tmp_path):
+    """On the clock, a command that misses its period is applied one period late (or, after two
+    periods, the watchdog holds the motors), so the run only approximates the in-process one:
+    the encoder-tip paths stay within 0.5 mm (Hausdorff distance) of each other here."""
+    from psdtrace.metrics import hausdorff_distance
+
+    config = write_config(tmp_path, max_duration=0.6)
+    output = str(tmp_path / "run.h5")
+    with Emulated(config) as device:
+        assert main(["run", config, "--port", device.path, "--output", output]) == 0
+    run, sim = recording_module.load(output), simulate(config)
+    assert run.attrs["session_reason"] == "FINISHED" and run.attrs["stop_confirmed"]
+    path_run, path_sim = run["telemetry"]["encoder_tip"], sim["telemetry"]["encoder_tip"]
+    assert abs(len(path_run) - len(path_sim)) <= 1
+    distance = hausdorff_distance(path_run, path_sim)
+    assert distance < 5e-4, distance
+    assert np.ptp(path_run[:, 1]) > 1e-3  # the tool really came down to the contour
+
+
+# ---------------------------------------------------------------------------------------------
+# every way out stops the motors and leaves a readable recording
+
+
+def _start_run(config, port, output, *extra):
+    return subprocess.Popen([sys.executable, "-m", "psdtrace", "run", config, "--port", port, "--output", output, *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def test_ctrl_c_mid_run_stops_the_motors_and_writes_a_readable_recording(tmp_path):
+    config = write_config(tmp_path, max_duration=60.0)
+    output = str(tmp_path / "run.h5")
+    with Emulated(config) as device:
+        process = _start_run(config, device.path, output)
+        try:
+            assert wait_until(lambda: device.emulator.commands_received > 200 or process.poll() is not None, 60.0)
+            assert process.poll() is None, process.communicate()
+            assert device.emulator.motors_enabled
+            process.send_signal(signal.SIGINT)
+            out, err = process.communicate(timeout=60)
+        finally:
+            if process.poll() is None:
+                process.kill()
+                process.wait()
+        assert process.returncode == EXIT_INTERRUPTED, err
+        assert not device.emulator.motors_enabled and not device.emulator.session
+    run = recording_module.load(output)
+    assert run.attrs["session_reason"] == "USER_INTERRUPT" and run.attrs["stop_confirmed"]
+    ticks = len(run["telemetry"]["time"])
+    assert ticks >= 200 and run["device"]["commanded"].sum() >= 200
+    assert not os.path.exists(output + ".partial")
+    assert "wrote" in out
+
+
+def test_a_killed_runs_log_converts_despite_a_truncated_last_frame(tmp_path):
+    config = write_config(tmp_path, max_duration=60.0)
+    output = str(tmp_path / "run.h5")
+    paths = log_paths(output)
+    with Emulated(config) as device:
+        process = _start_run(config, device.path, output)
+        try:
+            assert wait_until(lambda: device.emulator.commands_received > 100 or process.poll() is not None, 60.0)
+            assert process.poll() is None, process.communicate()
+            process.kill()
+            process.communicate(timeout=30)
+        finally:
+            if process.poll() is None:
+                process.kill()
+                process.wait()
+        # the device-side watchdog stops the motors once the commands stop
+        assert wait_until(lambda: not device.emulator.motors_enabled, 5.0)
+    assert not os.path.exists(output)  # killed: only the raw log survives
+    frames = list(p.decode(open(paths["received"], "rb").read()[24:]))
+    telemetry = [f for f in frames if isinstance(f.message, p.Telemetry)]
+    assert len(telemetry) > 100
+    with open(paths["received"], "ab") as handle:  # the process died in the middle of a frame
+        handle.write(telemetry[-1].wire[: len(telemetry[-1].wire) // 2])
+    converted = str(tmp_path / "converted.h5")
+    assert main(["convert", paths["received"], "--output", converted]) == 0
+    run = recording_module.load(converted)
+    assert run.attrs["log_truncated_tail_bytes"] == len(telemetry[-1].wire) // 2
+    assert len(run["telemetry"]["time"]) == len(telemetry)
+    assert np.array_equal(run["telemetry"]["encoder_counts"], [t.message.encoder_counts for t in telemetry])
+    assert run["device"]["commanded"].sum() > 100
+
+
+def test_a_force_beyond_the_host_limit_stops_the_run_as_a_fault(tmp_path, capsys):
+    config = write_config(tmp_path, max_duration=5.0)
+    output = str(tmp_path / "run.h5")
+    with Emulated(config, lockstep=True) as device:
+        # the tool touches the step within the first 0.2 s; 0.5 N is far below the sensor range
+        assert main(["run", config, "--port", device.path, "--output", output, "--force-limit", "0.5"]) == EXIT_FAULT
+        assert not device.emulator.motors_enabled and not device.emulator.session
+    run = recording_module.load(output)
+    assert run.attrs["session_reason"] == "FORCE_LIMIT" and run.attrs["stop_confirmed"]
+    sensor = config_module.load(config).plant.force_sensor
+    lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)
+    assert np.abs(run["telemetry"]["force_counts"][-1]).max() > int(0.5 / lsb)
+    assert np.abs(run["telemetry"]["force_counts"][:-1]).max() <= int(0.5 / lsb)
+    assert "force_limit" in capsys.readouterr().out
+
+
+def test_a_lost_link_stops_the_run_as_a_fault_and_keeps_the_recording(tmp_path):
+    config = write_config(tmp_path, max_duration=60.0)
+    output = str(tmp_path / "run.h5")
+    device = Emulated(config)
+    try:
+        def pull_the_plug():
+            wait_until(lambda: device.emulator.commands_received > 100, 60.0)
+            device.emulator.stop()
+        threading.Thread(target=pull_the_plug, daemon=True).start()
+        assert main(["run", config, "--port", device.path, "--output", output]) == EXIT_FAULT
+    finally:
+        device.close()
+    run = recording_module.load(output)
+    assert run.attrs["session_reason"] == "LINK_LOST" and not run.attrs["stop_confirmed"]
+    assert len(run["telemetry"]["time"]) > 100
+
+
+# ---------------------------------------------------------------------------------------------
+# bad input: one line, exit status 2, nothing moved, no file left behind
+
+
+def test_a_port_that_does_not_exist_is_one_line(tmp_path, capsys):
+    config = write_config(tmp_path)
+    output = str(tmp_path / "run.h5")
+    assert main(["run", config, "--port", "/dev/psdtrace-none", "--output", output]) == 2
+    err = capsys.readouterr().err
+    assert err == "psdtrace: error: serial port /dev/psdtrace-none does not exist\n"
+    assert os.listdir(tmp_path) == ["run.toml"]
+
+
+def test_a_device_speaking_another_protocol_version_is_one_line(tmp_path, capsys):
+    config = write_config(tmp_path)
+    info = SimulatedPlant(config).info()
+
+    def answer(frame):
+        if isinstance(frame.message, p.Hello):
+            raw = p.frame_bytes(int(p.MessageType.INFO), 0, p.encode_payload(info), version=2)
+            from cobs import cobs
+
+            device.write(cobs.encode(raw) + b"\x00")
+        return []
+
+    with Pty() as pty:
+        device = DeviceSide(pty.device_fd, answer)
+        try:
+            assert main(["run", config, "--port", pty.path, "--output", str(tmp_path / "run.h5")]) == 2
+        finally:
+            device.stop()
+    err = capsys.readouterr().err
+    assert err == f"psdtrace: error: device on {pty.path} speaks protocol version 2; psdtrace speaks version 1\n"
+    assert os.listdir(tmp_path) == ["run.toml"]
+    assert not any(isinstance(f.message, p.Command) for f in device.received)
+
+
+def test_a_device_that_does_not_match_the_config_is_one_line_and_never_moves(tmp_path, capsys):
+    device_config = write_config(tmp_path, "device.toml", extra="control_rate = 500.0")
+    host_config = write_config(tmp_path, "host.toml")
+    with Emulated(device_config, lockstep=True) as device:
+        assert main(["run", host_config, "--port", device.path, "--output", str(tmp_path / "run.h5")]) == 2
+        assert device.emulator.commands_received == 0 and not device.emulator.motors_enabled
+        assert wait_until(lambda: not device.emulator.session, 5.0)  # the host said Stop
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "does not match" in err
+    assert "control_rate is 500.0 on the device, 1000.0 in the config (run.control_rate)" in err
+    assert sorted(os.listdir(tmp_path)) == ["device.toml", "host.toml"]
+
+
+def test_check_info_names_every_differing_field(tmp_path):
+    cfg = config_module.load(write_config(tmp_path, psd_mode="full"))
+    info = SimulatedPlant(cfg).info()
+    check_info(info, cfg)  # the emulator of a config matches it
+    info.encoder_counts_per_revolution = np.array([4096, 4096], np.uint32)
+    info.psd_format = p.PsdFormat.AMPLITUDE_FLOAT32
+    info.force_channel_count = 3
+    with pytest.raises(DeviceMismatchError) as caught:
+        check_info(info, cfg, "/dev/ttyX")
+    message = str(caught.value)
+    assert message.startswith(f"device on /dev/ttyX does not match {cfg.source}: ")
+    for name in ("encoder_counts_per_revolution is [4096, 4096] on the device", "psd_format is AMPLITUDE_FLOAT32",
+                 "force_channel_count is 3 on the device, 2"):
+        assert name in message
+    assert "\n" not in message
+
+
+def test_an_existing_raw_log_is_not_overwritten(tmp_path, capsys):
+    config = write_config(tmp_path)
+    output = str(tmp_path / "run.h5")
+    (tmp_path / "run.psdlog").write_bytes(b"precious")
+    with Emulated(config, lockstep=True) as device:
+        assert main(["run", config, "--port", device.path, "--output", output]) == 2
+    assert (tmp_path / "run.psdlog").read_bytes() == b"precious"
+    assert "run.psdlog already exists" in capsys.readouterr().err
+
+
+def test_convert_of_a_missing_log_or_without_a_config_is_one_line(tmp_path, capsys):
+    assert main(["convert", str(tmp_path / "none.psdlog"), "--output", str(tmp_path / "x.h5")]) == 2
+    assert "none.psdlog: no such log" in capsys.readouterr().err
+    from psdtrace.hardware.psdlog import PsdLogWriter
+
+    with PsdLogWriter(tmp_path / "bare.psdlog"):
+        pass
+    assert main(["convert", str(tmp_path / "bare.psdlog"), "--output", str(tmp_path / "x.h5")]) == 2
+    assert "give --config CONFIG.toml" in capsys.readouterr().err
