@@ -14,6 +14,7 @@ from psdtrace.bench import psd_chain
 from psdtrace.bench import backlash
 from psdtrace.bench import sim_world
 from psdtrace.bench import serial
+from psdtrace.bench import calibration
 
 
 # name on the command line -> (JSON key, function(quick) -> dict)
@@ -25,6 +26,7 @@ BENCHMARKS: Dict[str, tuple[str, Callable[[bool], dict]]] = {
     "simulation": ("simulation", plant_bench.run_simulation),
     "world": ("sim_world", sim_world.run),
     "serial": ("serial", serial.run),
+    "calibration": ("calibration", calibration.run),
 }
 
 
