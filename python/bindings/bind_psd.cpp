@@ -105,6 +105,16 @@ void bind_psd(py::module_& m) {
         "The LED modulation at a number of cycles: +1 on [-1/4, 1/4) mod 1, else -1.");
   m.def("modulation_cycles", py::vectorize(&modulation_cycles), py::arg("modulation_frequency"),
         py::arg("sample_rate"), py::arg("phase"), py::arg("sample"));
+  m.def(
+      "slot_time",
+      [](const PsdChainOptions& options, const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& slots) {
+        py::array_t<double> times(slots.size());
+        double* out = times.mutable_data();
+        const std::int64_t* in = slots.data();
+        for (py::ssize_t i = 0; i < slots.size(); ++i) out[i] = slot_time(options, in[i]);
+        return times;
+      },
+      py::arg("options"), py::arg("slots"), "Centre of the averaging window of each LED slot index (N,) [s].");
 
   m.def("measure_dark_offsets", &measure_dark_offsets, py::arg("dark_frames").noconvert(),
         "Per-channel mean of raw frames (N, 4) taken with every LED off.");

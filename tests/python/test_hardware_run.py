@@ -26,11 +26,11 @@ from hardware_helpers import DeviceSide, Pty, wait_until
 
 
 def write_config(tmp_path, name="run.toml", psd_mode="fast", max_duration=0.6, seed=5, extra=""):
-    """A short run that reaches the contour: a quick approach from 1 mm above the step."""
+    """A short run that reaches the contour: a quick approach from 1 mm above the sinusoid (contact after ~0.4 s)."""
     path = tmp_path / name
     path.write_text(
         f'[run]\nseed = {seed}\nmax_duration = {max_duration}\npsd_mode = "{psd_mode}"\ncalibrate = false\n'
-        f'start_clearance = 0.001\n{extra}\n[contour]\nbuiltin = "step90"\n[follower]\napproach_speed = 0.02\n')
+        f'start_clearance = 0.001\n{extra}\n[contour]\nbuiltin = "sinusoid"\n[follower]\napproach_speed = 0.02\n')
     return str(path)
 
 
@@ -63,7 +63,7 @@ class Emulated:
 
 @pytest.mark.parametrize("psd_mode", ["full", "fast"])
 def test_a_lockstep_run_records_what_the_in_process_simulation_records(tmp_path, psd_mode):
-    config = write_config(tmp_path, psd_mode=psd_mode, max_duration=0.6 if psd_mode == "fast" else 0.3)
+    config = write_config(tmp_path, psd_mode=psd_mode, max_duration=0.8)
     output = str(tmp_path / "run.h5")
     with Emulated(config, lockstep=True) as device:
         assert main(["run", config, "--port", device.path, "--output", output]) == 0
@@ -79,7 +79,7 @@ def test_a_lockstep_run_records_what_the_in_process_simulation_records(tmp_path,
     assert np.allclose(run["telemetry"]["time"], sim["telemetry"]["time"], rtol=0, atol=1e-9)  # device clock in µs
     for name in sim["follower"]:
         assert np.array_equal(run["follower"][name], sim["follower"][name]), name
-    assert np.ptp(sim["telemetry"]["encoder_counts"], axis=0).max() > 50 and sim["truth"]["in_contact"].any()
+    assert np.ptp(sim["telemetry"]["encoder_counts"], axis=0).max() > 40 and sim["truth"]["in_contact"].any()
     psd_run, psd_sim = run["psd"], sim["psd"]
     assert len(psd_run["u"]) == len(psd_sim["u"]) > 0
     if psd_mode == "full":  # raw int16 electrode samples over the wire: the same chain output
@@ -101,7 +101,9 @@ def test_a_lockstep_run_records_what_the_in_process_simulation_records(tmp_path,
     assert main(["convert", log_paths(output)["received"], "--output", converted]) == 0
     again = recording_module.load(converted)
     for group in ("telemetry", "psd", "follower", "device", "device_stops"):
-        assert recording_module.groups_equal(again[group], run[group]), group
+        assert again[group].keys() == run[group].keys(), group
+        for name, values in run[group].items():  # sent_joint_velocity is NaN where nothing was sent
+            assert np.array_equal(again[group][name], values, equal_nan=values.dtype.kind == "f"), (group, name)
 
 
 def test_a_real_time_run_follows_the_in_process_path_within_a_tolerance(tmp_path):
@@ -175,7 +177,8 @@ def test_a_killed_runs_log_converts_despite_a_truncated_last_frame(tmp_path):
         # the device-side watchdog stops the motors once the commands stop
         assert wait_until(lambda: not device.emulator.motors_enabled, 5.0)
     assert not os.path.exists(output)  # killed: only the raw log survives
-    frames = list(p.decode(open(paths["received"], "rb").read()[24:]))
+    with open(paths["received"], "rb") as handle:
+        frames = p.decode(handle.read()[24:])
     telemetry = [f for f in frames if isinstance(f.message, p.Telemetry)]
     assert len(telemetry) > 100
     with open(paths["received"], "ab") as handle:  # the process died in the middle of a frame

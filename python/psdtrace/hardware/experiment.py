@@ -116,7 +116,7 @@ def info_dict(info: p.Info) -> dict:
 
 def expected_info(cfg) -> dict:
     """What a device must report in its Info for this config (field -> (value, config key))."""
-    chain = _core.Plant(cfg.plant, cfg.contour()).chain_options()
+    chain = _core.Controller(cfg.plant, cfg.follower).chain_options
     fast = bool(cfg.plant.fast_psd)
     expected = {
         "encoder_counts_per_revolution": ([int(cfg.plant.pan.encoder_counts_per_revolution),
@@ -168,6 +168,8 @@ class TickController:
         self.core = _core.Controller(cfg.plant, cfg.follower)
         self.max_ticks = int(math.ceil(cfg.loop.max_duration * cfg.plant.control_rate))
         self.fast = info.psd_format == p.PsdFormat.AMPLITUDE_FLOAT32
+        self.chain = self.core.chain_options
+        self.led_count = max(1, int(self.chain.led_count))
         self.ticks = 0
         self.rates: List[np.ndarray] = []
 
@@ -179,7 +181,7 @@ class TickController:
     def end_reason(self) -> str:
         state = self.core.state
         if self.core.finished:
-            return "end of travel" if state == _core.FollowerState.done else self.core.follower.stop_message
+            return "end of travel" if state == _core.FollowerState.done else self.core.stop_message
         if self.ticks >= self.max_ticks:
             return "max_duration reached"
         return ""
@@ -193,12 +195,14 @@ class TickController:
         """One tick from one telemetry frame; the joint rates to command [rad/s]."""
         encoders = telemetry.encoder_counts.astype(np.int64)
         forces = telemetry.force_adc.astype(np.int32)
-        if self.fast:
-            rates = self.core.step(telemetry.device_time, encoders, forces, None,
-                                   telemetry.psd.astype(np.float64), int(telemetry.psd_first_sample))
+        if self.fast:  # one row per LED slot, numbered from psd_first_sample; LEDs lit in turn
+            rows = telemetry.psd.shape[0]
+            slots = int(telemetry.psd_first_sample) + np.arange(rows, dtype=np.int64)
+            leds = ((int(telemetry.led_slot) + np.arange(rows)) % self.led_count).astype(np.int32)
+            rates = self.core.step(telemetry.device_time, encoders, forces, None, telemetry.psd.astype(np.float64),
+                                   leds, np.asarray(_core.slot_time(self.chain, slots), np.float64))
         else:
-            rates = self.core.step(telemetry.device_time, encoders, forces, np.ascontiguousarray(telemetry.psd), None,
-                                   int(telemetry.psd_first_sample))
+            rates = self.core.step(telemetry.device_time, encoders, forces, np.ascontiguousarray(telemetry.psd))
         self.ticks += 1
         return np.asarray(rates, dtype=np.float64)
 
