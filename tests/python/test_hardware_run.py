@@ -106,20 +106,49 @@ def test_a_lockstep_run_records_what_the_in_process_simulation_records(tmp_path,
             assert np.array_equal(again[group][name], values, equal_nan=values.dtype.kind == "f"), (group, name)
 
 
+class EmulateProcess:
+    """``psdtrace emulate --pty CONFIG`` in a subprocess (its own GIL, as a device would be)."""
+
+    def __init__(self, config, *options):
+        self.process = subprocess.Popen([sys.executable, "-m", "psdtrace", "emulate", "--pty", *options, config],
+                                        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.path = self.process.stdout.readline().strip()
+        assert self.path.startswith("/dev/pts/"), self.process.stderr.read() if self.process.poll() is not None else self.path
+
+    def close(self):
+        if self.process.poll() is None:
+            self.process.send_signal(signal.SIGINT)
+            try:
+                self.process.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        self.process.stdout.close()
+        self.process.stderr.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
 def test_a_real_time_run_follows_the_in_process_path_within_a_tolerance(tmp_path):
     """On the clock, a command that misses its period is applied one period late (or, after two
-    periods, the watchdog holds the motors), so the run only approximates the in-process one:
-    the encoder-tip paths stay within 0.5 mm (Hausdorff distance) of each other here."""
+    periods, the watchdog holds the motors for a period), so the run only approximates the
+    in-process one: here the encoder-tip paths stay within 0.5 mm (Hausdorff distance) of each
+    other; measured 0.12-0.25 mm on a loaded 2-core machine (a few encoder counts), 0 when no
+    command is late."""
     from psdtrace.metrics import hausdorff_distance
 
-    config = write_config(tmp_path, max_duration=0.6)
+    config = write_config(tmp_path, max_duration=0.8)
     output = str(tmp_path / "run.h5")
-    with Emulated(config) as device:
+    with EmulateProcess(config) as device:
         assert main(["run", config, "--port", device.path, "--output", output]) == 0
     run, sim = recording_module.load(output), simulate(config)
     assert run.attrs["session_reason"] == "FINISHED" and run.attrs["stop_confirmed"]
     path_run, path_sim = run["telemetry"]["encoder_tip"], sim["telemetry"]["encoder_tip"]
-    assert abs(len(path_run) - len(path_sim)) <= 1
+    assert len(path_run) == len(path_sim)  # the same end rule: max_duration of device time
     distance = hausdorff_distance(path_run, path_sim)
     assert distance < 5e-4, distance
     assert np.ptp(path_run[:, 1]) > 1e-3  # the tool really came down to the contour

@@ -117,34 +117,6 @@ def test_psdtrace_emulate_on_a_missing_port_is_one_line(capsys):
     assert err.strip() == "psdtrace: error: serial port /dev/psdtrace-none does not exist"
 
 
-class FollowerOverLink:
-    """The host side of the paper's loop, per telemetry frame, from the same C++ pieces the
-    in-process closed loop uses: encoders -> joint angles -> tip (forward kinematics), force ADC
-    -> force in robot axes, the force follower, joint rates through the Jacobian. A model plant
-    (never stepped) gives the encoder and force conversions of the configured robot."""
-
-    def __init__(self, cfg, start_position):
-        contour = cfg.contour()
-        self.model = _core.Plant(cfg.plant, contour)
-        self.model.reset_at(start_position, np.array([cfg.loop.gap_position_pan, cfg.loop.gap_position_tilt]))
-        self.arm = self.model.arm
-        self.follower = _core.ForceFollower(cfg.follower)
-        self.rates = []
-
-    def __call__(self, frame):
-        telemetry = frame.message
-        joints = np.asarray(self.model.encoder_joint_angles(telemetry.encoder_counts.astype(np.int64)))
-        tip = np.asarray(self.arm.forward(joints))
-        force = np.asarray(self.model.force_in_robot_axes(telemetry.force_adc.astype(np.int32), joints))
-        command = self.follower.step(telemetry.device_time, force[0], force[1], tip[0], tip[1])
-        try:
-            rates = np.asarray(_core.joint_rates_from_velocity(self.arm, joints, np.array([command.velocity_y, command.velocity_z])))
-        except ValueError:  # singular: hold still, as the closed loop does
-            rates = np.zeros(2)
-        self.rates.append(rates)
-        return p.Command(rates, reference_sequence=frame.sequence)
-
-
 def test_a_lockstep_run_over_the_pty_reproduces_the_in_process_closed_loop():
     from psdtrace.hardware.emulator import EmulatorOptions
     from psdtrace.hardware.session import SessionOptions, run_session
@@ -162,11 +134,14 @@ def test_a_lockstep_run_over_the_pty_reproduces_the_in_process_closed_loop():
     thread.start()
     received = []
     try:
-        controller = FollowerOverLink(cfg, plant.start_position)
+        from psdtrace.hardware.experiment import TickController
+
+        controller = TickController(cfg, plant.info())  # the C++ Controller, one call per frame
 
         def limited(frame):
             received.append(frame.message)
-            return controller(frame) if len(received) <= ticks else None
+            rates = controller.step(frame.message)
+            return p.Command(rates, reference_sequence=frame.sequence) if len(received) < ticks else None
         with SerialLink(endpoint.path) as link:
             result = run_session(link, limited, SessionOptions(telemetry_timeout=10.0))
     finally:
@@ -177,5 +152,7 @@ def test_a_lockstep_run_over_the_pty_reproduces_the_in_process_closed_loop():
     encoders = np.array([t.encoder_counts for t in received[:ticks]])
     assert np.array_equal(encoders, record["telemetry"]["encoder_counts"])  # tick for tick, bit for bit
     assert np.array_equal(np.array([t.force_adc for t in received[:ticks]]), record["telemetry"]["force_counts"])
-    assert np.array_equal(np.array(controller.rates[:ticks]), record["follower"]["joint_rate_command"])
+    groups = controller.core.record()
+    for name in record["follower"]:
+        assert np.array_equal(groups["follower"][name], record["follower"][name]), name
     assert np.ptp(encoders, axis=0).max() > 100 and record["truth"]["in_contact"].any()  # moved, touched

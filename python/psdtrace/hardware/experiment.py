@@ -171,7 +171,6 @@ class TickController:
         self.chain = self.core.chain_options
         self.led_count = max(1, int(self.chain.led_count))
         self.ticks = 0
-        self.rates: List[np.ndarray] = []
 
     @property
     def finished(self) -> bool:
