@@ -137,6 +137,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--force-limit", type=float, metavar="N",
                      help="host-side stop on any force channel beyond N newtons (default: 90%% of the sensor range)")
     run.add_argument("--overwrite", action="store_true", help="replace existing raw logs")
+    run.add_argument("--realtime", action="store_true", help="run the control loop under SCHED_FIFO when permitted")
     run.set_defaults(handler=_run)
 
     convert = commands.add_parser("convert", help="rebuild a run's HDF5 recording from its raw log (.psdlog)")

@@ -340,3 +340,35 @@ def test_convert_of_a_missing_log_or_without_a_config_is_one_line(tmp_path, caps
         pass
     assert main(["convert", str(tmp_path / "bare.psdlog"), "--output", str(tmp_path / "x.h5")]) == 2
     assert "give --config CONFIG.toml" in capsys.readouterr().err
+
+
+def test_a_run_over_a_noisy_cable_counts_the_damage_and_ends_safely(tmp_path):
+    """Byte flips, drops and inserted garbage at 1 in 10^3 bytes each, both ways, once the
+    session runs: corrupted frames are rejected and counted, the follower goes on with the frames
+    that arrive (the device holds the last command, its watchdog stops the motors on gaps), the
+    run ends by its end rule or a safety stop, and the recording is written."""
+    import json
+
+    from hardware_helpers import FaultyRelay
+
+    config = write_config(tmp_path, max_duration=1.5)
+    output = str(tmp_path / "run.h5")
+    log = log_paths(output)["received"]
+    with EmulateProcess(config) as device:
+        relay = FaultyRelay(device.path, rate=1e-3, seed=11)
+        try:
+            def after_hello():  # a clean hello, then the noise
+                wait_until(lambda: os.path.exists(log) and os.path.getsize(log) > 2000, 30.0)
+                relay.enabled = True
+            threading.Thread(target=after_hello, daemon=True).start()
+            status = main(["run", config, "--port", relay.path, "--output", output])
+        finally:
+            relay.close()
+    assert status in (0, EXIT_FAULT)
+    run = recording_module.load(output)
+    assert relay.faults > 0
+    stats = json.loads(run.texts["link_stats"])
+    assert stats["errors"] > 0  # corrupted frames from the device, detected and counted
+    assert run.attrs["log_rejected"] == 0  # the raw log holds valid frames only
+    assert run.attrs["session_reason"] in ("FINISHED", "FORCE_LIMIT", "DEVICE_FAULT", "LINK_LOST")
+    assert len(run["telemetry"]["time"]) > 500 and run["device"]["commanded"].mean() > 0.5

@@ -1,6 +1,7 @@
 """psdtrace against a real device: the wire protocol (``protocol``, see ``docs/protocol.md``),
 the serial link (``link``), the crash-safe raw log (``psdlog``), the device emulator in front
-of a plant (``emulator``), the host's experiment loop (``session``)."""
+of a plant (``emulator``), the host's experiment loop (``session``), and ``psdtrace run`` /
+``psdtrace convert`` on the C++ Controller (``experiment``, imported on use)."""
 
 from psdtrace.hardware.emulator import DeviceEmulator, EmulatorOptions, Plant, serve_port, serve_pty
 from psdtrace.hardware.link import (

@@ -408,8 +408,7 @@ def _remove(paths) -> None:
 
 
 def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force_limit: Optional[float] = None,
-                   overwrite: bool = False, hello_timeout: float = 2.0, telemetry_timeout: float = 0.25,
-                   stream=None):
+                   overwrite: bool = False, hello_timeout: float = 2.0, telemetry_timeout: float = 0.25):
     """``psdtrace run``: returns ``(recording, session_result, exit_status)`` (see the module
     docstring). ``force_limit`` [N]: host-side stop on any force channel beyond it (default 90 %
     of the force sensor's full scale)."""
@@ -418,7 +417,6 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
     from psdtrace.hardware.psdlog import TO_DEVICE, PsdLogWriter
     from psdtrace.hardware.session import SessionOptions, run_session
 
-    stream = stream or sys.stderr
     paths = log_paths(output, log)
     for key in ("received", "sent"):
         if os.path.exists(paths[key]) and not overwrite:
@@ -487,12 +485,17 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
 
 
 def run_cli(args) -> int:
-    """``psdtrace run CONFIG.toml --port DEV --output run.h5 [--log PATH] [--force-limit N]``."""
+    """``psdtrace run CONFIG.toml --port DEV --output run.h5 [--log PATH] [--force-limit N] [--realtime]``."""
     from psdtrace import config as config_module
 
+    import contextlib
+
+    from psdtrace.hardware.realtime import realtime_scheduling
+
     cfg = config_module.load(args.config)
-    recording, result, status = run_experiment(cfg, args.port, args.output, log=args.log,
-                                               force_limit=args.force_limit, overwrite=args.overwrite)
+    with realtime_scheduling(50) if getattr(args, "realtime", False) else contextlib.nullcontext(False):
+        recording, result, status = run_experiment(cfg, args.port, args.output, log=args.log,
+                                                   force_limit=args.force_limit, overwrite=args.overwrite)
     attrs = recording.attrs
     ticks = len(recording["telemetry"]["time"])
     why = attrs["end_reason"] if result.reason == StopReason.FINISHED else f"{result.reason.name.lower()}: {result.detail}"

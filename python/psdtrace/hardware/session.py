@@ -65,17 +65,21 @@ class SessionResult:
     link_stats: dict = field(default_factory=dict)
 
 
-def _stop(link: SerialLink, reason: StopReason, timeout: float) -> bool:
-    """Send Stop and wait for the device's Stop confirmation; False if the link is gone."""
+def _stop(link: SerialLink, reason: StopReason, timeout: float, attempts: int = 3) -> bool:
+    """Send Stop and wait for the device's Stop confirmation, sending it again (up to
+    ``attempts`` times within ``timeout``) in case a noisy link lost it; False if the link is
+    gone or the device never confirmed."""
     try:
-        link.send(p.Stop(reason))
-        deadline = time.monotonic() + timeout
-        while True:
-            frame = link.receive(max(0.0, deadline - time.monotonic()))
-            if frame is None:
-                return False
-            if isinstance(frame.message, p.Stop) and frame.message.reason == StopReason.HOST_REQUEST:
-                return True
+        for _ in range(attempts):
+            link.send(p.Stop(reason))
+            deadline = time.monotonic() + timeout / attempts
+            while True:
+                frame = link.receive(max(0.0, deadline - time.monotonic()))
+                if frame is None:
+                    break
+                if isinstance(frame.message, p.Stop) and frame.message.reason == StopReason.HOST_REQUEST:
+                    return True
+        return False
     except (LinkError, KeyboardInterrupt):
         return False
 
