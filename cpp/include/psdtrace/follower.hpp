@@ -4,7 +4,7 @@
 //! default law (eq. 4), the uphill law (eq. 5), the downhill law (eq. 6) and the two ~90 deg
 //! cases with the y and z axes swapped (rising wall, falling edge); safety stops.
 //!
-//! Sign conventions (docs/ARCHITECTURE): forces are those the surface exerts on the tool, in
+//! Sign conventions (ARCHITECTURE.md section 3): forces are those the surface exerts on the tool, in
 //! robot axes: Fz > 0 when the surface below pushes up. The travel direction is
 //! s = travel_direction (+1 toward +y, -1 toward -y as in the paper). The follower works with
 //! the resisting force along the travel
@@ -13,12 +13,15 @@
 //!   follow       (eq. 4)  zdot = K1z (Fz - Th1Fz)                 ydot = s V
 //!   uphill       (eq. 5)  zdot = K1z (Fz - Th1Fz) + K2z F_back     ydot = s (V - Ky_up F_back)
 //!   downhill     (eq. 6)  zdot = K1z (Fz - Th1Fz)                 ydot = -s Ky_down F_back
-//!   wall_rising  (eq. 4, axes swapped) zdot = +V                   ydot = s max(0, K1z (Th1Fz - F_back))
-//!                (press only: a retreat would reverse the joint across its gear's backlash gap)
+//!   wall_rising  (eq. 4, axes swapped) zdot = +V                   ydot = s max(-R, K1z (Th1Fz - F_back))
+//!                (R = wall_retreat_speed, 0 by default: press only, as a retreat would reverse
+//!                the joint across its gear's backlash gap)
 //!   edge_falling (eq. 4, axes swapped) zdot = -V                   ydot = -s K1z (F_back + Th1Fz)
 //! For s = -1 these are exactly eq. 4-6 with Speed_y = -V and Ky = Ky_up = Ky_down
 //! (ydot = Speed_y + Ky Fy and ydot = Ky Fy). Every command is then clamped to
-//! |ydot| <= max_velocity_y, |zdot| <= max_velocity_z.
+//! |ydot| <= max_velocity_y, |zdot| <= max_velocity_z. The laws use the tared readings; the
+//! transitions use them low-passed by state_filter_time_constant, with hysteresis and a
+//! minimum dwell, except the impacts (wall entry, edge exit), decided on the readings.
 
 #include <cstdint>
 
@@ -55,7 +58,7 @@ struct FollowerOptions {
   double travel_speed = 0.0075;          //!< [|Speed_y|] tangential travel speed [m/s]
   double gain_normal = 0.01;             //!< [K1z] normal velocity per N of force error [m/(s*N)]
   double gain_uphill_lift = 0.005;       //!< [K2z] extra zdot per N of F_back, eq. 5 [m/(s*N)]
-  double gain_uphill_brake = 0.003;      //!< [Ky of eq. 5] ydot slow-down per N of F_back [m/(s*N)]
+  double gain_uphill_brake = 0.003;      //!< [Ky of eq. 5] ydot slow-down per N of F_back [m/(s*N)]; < travel_speed / wall_force_threshold
   double gain_downhill_advance = 0.0087; //!< [Ky of eq. 6] ydot per N of -F_back [m/(s*N)]
   double uphill_threshold = 0.5;         //!< enter uphill when F_back >= this [N]
   double uphill_hysteresis = 0.2;        //!< leave uphill when F_back < threshold - this [N]
@@ -64,9 +67,11 @@ struct FollowerOptions {
   double wall_force_threshold = 2.0;     //!< enter wall_rising when F_back >= this [N]
   double wall_rate_threshold = 50.0;     //!< ... or dF_back/dt >= this with F_back >= uphill_threshold [N/s]; 0 = off
   double wall_hysteresis = 1.5;          //!< leave wall_rising when F_back < wall_force_threshold - this [N]
+  double wall_retreat_speed = 0.0;       //!< largest retreat along -s in wall_rising [m/s]; 0 = press only (backlash)
   double edge_force_threshold = 0.3;     //!< enter edge_falling when Fz <= this (from follow/downhill) [N]
   double edge_hysteresis = 0.6;          //!< leave edge_falling when Fz > edge_force_threshold + this and Fz >= -F_back [N]
-  double rate_filter_time_constant = 0.02; //!< first-order low-pass on dF_back/dt [s]; 0 = raw difference
+  double rate_filter_time_constant = 0.01; //!< first-order low-pass on dF_back/dt [s]; 0 = raw difference
+  double state_filter_time_constant = 0.01; //!< low-pass on the forces that decide transitions and contact (not on the laws, the force limit, wall entry and edge exit) [s]; 0 = off
   double min_state_time = 0.01;          //!< dwell in a following state before the next change [s]
   double max_velocity_y = 0.02;          //!< |ydot| limit on every command [m/s]
   double max_velocity_z = 0.02;          //!< |zdot| limit on every command [m/s]
@@ -97,6 +102,8 @@ struct FollowerCommand {
   double force_z = 0.0;       //!< tared Fz [N]
   double force_back = 0.0;    //!< F_back = -s * Fy [N]
   double force_back_rate = 0.0;  //!< filtered dF_back/dt [N/s]
+  double force_back_smoothed = 0.0;  //!< F_back low-passed by state_filter_time_constant [N]
+  double force_z_smoothed = 0.0;     //!< Fz low-passed by state_filter_time_constant [N]
   bool in_contact = false;    //!< contact flag (with hysteresis)
 };
 
@@ -138,7 +145,8 @@ class ForceFollower {
  private:
   void enter(FollowerState next, double time) noexcept;
   void stop(FollowerState terminal, StopReason reason, double time) noexcept;
-  FollowerState classify(double force_back, double force_z, double rate) const noexcept;
+  FollowerState classify(double force_back, double force_z, double rate,
+                         double force_back_reading, double force_z_reading) const noexcept;
   void command_for_state(double force_back, double force_z, FollowerCommand& out) const noexcept;
 
   FollowerOptions options_;
@@ -163,6 +171,8 @@ class ForceFollower {
   double previous_force_back_ = 0.0;
   double previous_time_ = 0.0;
   double force_back_rate_ = 0.0;
+  bool smooth_primed_ = false;
+  double smooth_y_ = 0.0, smooth_z_ = 0.0, smooth_time_ = 0.0;
   char stop_message_[160] = {0};
 };
 

@@ -107,6 +107,8 @@ void validate(const FollowerOptions& o) {
                "downhill_threshold");
   greater_than("wall_force_threshold", o.wall_force_threshold, o.uphill_threshold, "uphill_threshold");
   check::non_negative("wall_rate_threshold", o.wall_rate_threshold);
+  check::non_negative("wall_retreat_speed", o.wall_retreat_speed);
+  at_most("wall_retreat_speed", o.wall_retreat_speed, o.max_velocity_y, "max_velocity_y");
   in_half_open("wall_hysteresis", o.wall_hysteresis, 0.0, o.wall_force_threshold,
                "wall_force_threshold");
   // Eq. 5 stops the travel where F_back = travel_speed / gain_uphill_brake: that must lie above
@@ -123,6 +125,7 @@ void validate(const FollowerOptions& o) {
   at_most("edge_hysteresis", o.edge_hysteresis, o.force_setpoint - o.edge_force_threshold,
           "force_setpoint - edge_force_threshold");
   check::non_negative("rate_filter_time_constant", o.rate_filter_time_constant);
+  check::non_negative("state_filter_time_constant", o.state_filter_time_constant);
   check::non_negative("min_state_time", o.min_state_time);
   check::positive("approach_speed", o.approach_speed);
   at_most("approach_speed", o.approach_speed, o.max_velocity_z, "max_velocity_z");
