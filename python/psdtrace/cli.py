@@ -141,12 +141,14 @@ def build_parser() -> argparse.ArgumentParser:
                      help="host-side stop on any force channel beyond N newtons (default: 90%% of the sensor range)")
     run.add_argument("--overwrite", action="store_true", help="replace existing raw logs")
     run.add_argument("--realtime", action="store_true", help="run the control loop under SCHED_FIFO when permitted")
+    run.add_argument("--calibration", metavar="MAP.json", help="the PSD camera's calibration map, kept with the recording")
     run.set_defaults(handler=_run)
 
     convert = commands.add_parser("convert", help="rebuild a run's HDF5 recording from its raw log (.psdlog)")
     convert.add_argument("log", metavar="RUN.psdlog", help="raw log written by psdtrace run")
     convert.add_argument("--output", required=True, metavar="RUN.h5", help="recording to write")
     convert.add_argument("--config", metavar="CONFIG.toml", help="run configuration (default: the one saved beside the log)")
+    convert.add_argument("--calibration", metavar="MAP.json", help="calibration map (default: the run's, if it had one)")
     convert.set_defaults(handler=_convert)
 
     from psdtrace.bench import BENCHMARKS

@@ -372,3 +372,26 @@ def test_a_run_over_a_noisy_cable_counts_the_damage_and_ends_safely(tmp_path):
     assert run.attrs["log_rejected"] == 0  # the raw log holds valid frames only
     assert run.attrs["session_reason"] in ("FINISHED", "FORCE_LIMIT", "DEVICE_FAULT", "LINK_LOST")
     assert len(run["telemetry"]["time"]) > 500 and run["device"]["commanded"].mean() > 0.5
+
+
+def test_the_calibration_map_given_to_run_is_kept_in_the_recording_and_by_convert(tmp_path):
+    import json
+
+    from psdtrace import calibration
+
+    rng = np.random.default_rng(2)
+    uv = rng.uniform(-0.004, 0.004, (60, 2))
+    yz = 20.0 * uv + 300.0 * uv ** 3
+    fitted = calibration.fit(uv, yz, loss="linear")
+    map_path = tmp_path / "map.json"
+    map_path.write_text(json.dumps(fitted.to_dict()))
+    config = write_config(tmp_path, max_duration=0.05)
+    output = str(tmp_path / "run.h5")
+    with Emulated(config, lockstep=True) as device:
+        assert main(["run", config, "--port", device.path, "--output", output, "--calibration", str(map_path)]) == 0
+    stored = json.loads(recording_module.load(output).texts["calibration"])
+    assert stored == json.loads(json.dumps(fitted.to_dict()))
+    assert calibration.from_dict(stored).to_dict() == stored  # a valid map
+    converted = str(tmp_path / "converted.h5")
+    assert main(["convert", log_paths(output)["received"], "--output", converted]) == 0
+    assert json.loads(recording_module.load(converted).texts["calibration"]) == stored

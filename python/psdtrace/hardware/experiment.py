@@ -342,7 +342,7 @@ def sent_commands(path: str) -> Dict[int, np.ndarray]:
     return commands
 
 
-def replay(log_path, cfg=None, sent_log: Optional[str] = None, port: Optional[str] = None):
+def replay(log_path, cfg=None, sent_log: Optional[str] = None, port: Optional[str] = None, calibration=None):
     """The Recording of a run, rebuilt from its ``.psdlog`` (a truncated last frame is skipped).
 
     ``cfg``: the run's Config (default: the log's ``.psdlog.json``); ``sent_log``: the frames
@@ -365,6 +365,9 @@ def replay(log_path, cfg=None, sent_log: Optional[str] = None, port: Optional[st
     commands = sent_commands(sent_log) if sent_log is not None else None
     builder = RecordingBuilder(cfg, port or meta.get("port", "the device"), commands)
     psdlog.convert(log_path, builder)
+    document = calibration.to_dict() if calibration is not None else meta.get("calibration")
+    if document is not None:
+        builder.recording.texts["calibration"] = json.dumps(document)
     return builder.recording
 
 
@@ -408,10 +411,12 @@ def _remove(paths) -> None:
 
 
 def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force_limit: Optional[float] = None,
-                   overwrite: bool = False, hello_timeout: float = 2.0, telemetry_timeout: float = 0.25):
+                   overwrite: bool = False, hello_timeout: float = 2.0, telemetry_timeout: float = 0.25,
+                   calibration=None):
     """``psdtrace run``: returns ``(recording, session_result, exit_status)`` (see the module
     docstring). ``force_limit`` [N]: host-side stop on any force channel beyond it (default 90 %
-    of the force sensor's full scale)."""
+    of the force sensor's full scale); ``calibration``: the PSD camera's calibration map, kept
+    beside the log and in the recording."""
     from psdtrace import recording as recording_module
     from psdtrace.hardware.link import SerialLink
     from psdtrace.hardware.psdlog import TO_DEVICE, PsdLogWriter
@@ -437,7 +442,8 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
         received = PsdLogWriter(paths["received"], overwrite=overwrite)
         sent = PsdLogWriter(paths["sent"], direction=TO_DEVICE, overwrite=overwrite)
         _write_meta(paths["meta"], {"config_path": os.path.abspath(cfg.source) if os.path.exists(cfg.source) else cfg.source,
-                                    "config_text": cfg.text, "port": port, "started_unix": time.time()})
+                                    "config_text": cfg.text, "port": port, "started_unix": time.time(),
+                                    "calibration": calibration.to_dict() if calibration is not None else None})
         link.frame_sink, link.sent_sink = received.append, sent.append
 
         def on_info(info: p.Info) -> None:
@@ -484,6 +490,14 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
     return recording, result, status
 
 
+def _calibration(args):
+    if not getattr(args, "calibration", None):
+        return None
+    from psdtrace import calibration as calibration_module
+
+    return calibration_module.load(args.calibration)
+
+
 def run_cli(args) -> int:
     """``psdtrace run CONFIG.toml --port DEV --output run.h5 [--log PATH] [--force-limit N] [--realtime]``."""
     from psdtrace import config as config_module
@@ -493,9 +507,11 @@ def run_cli(args) -> int:
     from psdtrace.hardware.realtime import realtime_scheduling
 
     cfg = config_module.load(args.config)
+    calibration = _calibration(args)
     with realtime_scheduling(50) if getattr(args, "realtime", False) else contextlib.nullcontext(False):
         recording, result, status = run_experiment(cfg, args.port, args.output, log=args.log,
-                                                   force_limit=args.force_limit, overwrite=args.overwrite)
+                                                   force_limit=args.force_limit, overwrite=args.overwrite,
+                                                   calibration=calibration)
     attrs = recording.attrs
     ticks = len(recording["telemetry"]["time"])
     why = attrs["end_reason"] if result.reason == StopReason.FINISHED else f"{result.reason.name.lower()}: {result.detail}"
@@ -512,7 +528,7 @@ def convert_cli(args) -> int:
     from psdtrace import recording as recording_module
 
     cfg = config_module.load(args.config) if args.config else None
-    recording = replay(args.log, cfg)
+    recording = replay(args.log, cfg, calibration=_calibration(args))
     recording_module.save(args.output, recording)
     attrs = recording.attrs
     print(f"converted {attrs['log_frames']} frames into {len(recording['telemetry']['time'])} ticks; "
