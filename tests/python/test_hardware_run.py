@@ -137,8 +137,8 @@ def test_a_real_time_run_follows_the_in_process_path_within_a_tolerance(tmp_path
     """On the clock, a command that misses its period is applied one period late (or, after two
     periods, the watchdog holds the motors for a period), so the run only approximates the
     in-process one: here the encoder-tip paths stay within 0.5 mm (Hausdorff distance) of each
-    other; measured 0.12-0.25 mm on a loaded 2-core machine (a few encoder counts), 0 when no
-    command is late."""
+    other; measured 0-0.25 mm (0 to a few encoder counts) on a 2-core machine at load 2-10, 0 when
+    no watchdog stop occurs."""
     from psdtrace.metrics import hausdorff_distance
 
     config = write_config(tmp_path, max_duration=0.8)
