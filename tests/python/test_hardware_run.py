@@ -91,6 +91,12 @@ def test_a_lockstep_run_records_what_the_in_process_simulation_records(tmp_path,
         assert np.allclose(psd_run["amplitude"], psd_sim["amplitude"], rtol=1e-7, atol=0)
         assert np.allclose(psd_run["u"], psd_sim["u"], rtol=0, atol=1e-6)
         assert np.allclose(psd_run["v"], psd_sim["v"], rtol=0, atol=1e-6)
+    # the recovered encoder contour (psdtrace.recovery) is the in-process one
+    from psdtrace.recovery import recover
+
+    contour_run, contour_sim = recover(run, "encoder").contour, recover(sim, "encoder").contour
+    assert contour_sim.shape[0] > 10 and contour_run.shape == contour_sim.shape
+    assert np.allclose(contour_run, contour_sim, rtol=0, atol=1e-12)
     # the device group: every tick but the last was answered with exactly the recorded rates
     device = run["device"]
     assert len(device["sequence"]) == ticks and np.all(np.diff(device["sequence"]) > 0)
@@ -136,9 +142,9 @@ class EmulateProcess:
 def test_a_real_time_run_follows_the_in_process_path_within_a_tolerance(tmp_path):
     """On the clock, a command that misses its period is applied one period late (or, after two
     periods, the watchdog holds the motors for a period), so the run only approximates the
-    in-process one: here the encoder-tip paths stay within 0.5 mm (Hausdorff distance) of each
-    other; measured 0-0.25 mm (0 to a few encoder counts) on a 2-core machine at load 2-10, 0 when
-    no watchdog stop occurs."""
+    in-process one: here the encoder-tip paths and the recovered encoder contours stay within
+    0.5 mm (Hausdorff distance) of each other; measured 0-0.25 mm for the paths (0 to a few
+    encoder counts) on a 2-core machine at load 2-10, 0 when no watchdog stop occurs."""
     from psdtrace.metrics import hausdorff_distance
 
     config = write_config(tmp_path, max_duration=0.8)
@@ -151,6 +157,10 @@ def test_a_real_time_run_follows_the_in_process_path_within_a_tolerance(tmp_path
     assert len(path_run) == len(path_sim)  # the same end rule: max_duration of device time
     distance = hausdorff_distance(path_run, path_sim)
     assert distance < 5e-4, distance
+    from psdtrace.recovery import recover  # and so do the recovered encoder contours
+
+    contour_run, contour_sim = recover(run, "encoder").contour, recover(sim, "encoder").contour
+    assert len(contour_run) > 10 and hausdorff_distance(contour_run, contour_sim) < 5e-4
     assert np.ptp(path_run[:, 1]) > 1e-3  # the tool really came down to the contour
 
 
