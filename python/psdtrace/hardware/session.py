@@ -65,30 +65,43 @@ class SessionResult:
     link_stats: dict = field(default_factory=dict)
 
 
-def _stop(link: SerialLink, reason: StopReason, timeout: float) -> bool:
-    """Send Stop and wait for the device's Stop confirmation; False if the link is gone."""
+def _stop(link: SerialLink, reason: StopReason, timeout: float, attempts: int = 3) -> bool:
+    """Send Stop and wait for the device's Stop confirmation, sending it again (up to
+    ``attempts`` times within ``timeout``) in case a noisy link lost it; False if the link is
+    gone or the device never confirmed."""
     try:
-        link.send(p.Stop(reason))
-        deadline = time.monotonic() + timeout
-        while True:
-            frame = link.receive(max(0.0, deadline - time.monotonic()))
-            if frame is None:
-                return False
-            if isinstance(frame.message, p.Stop) and frame.message.reason == StopReason.HOST_REQUEST:
-                return True
+        for _ in range(attempts):
+            link.send(p.Stop(reason))
+            deadline = time.monotonic() + timeout / attempts
+            while True:
+                frame = link.receive(max(0.0, deadline - time.monotonic()))
+                if frame is None:
+                    break
+                if isinstance(frame.message, p.Stop) and frame.message.reason == StopReason.HOST_REQUEST:
+                    return True
+        return False
     except (LinkError, KeyboardInterrupt):
         return False
 
 
 def run_session(link: SerialLink, controller: Callable[[p.Frame], Optional[p.Command]],
-                options: Optional[SessionOptions] = None) -> SessionResult:
+                options: Optional[SessionOptions] = None,
+                on_info: Optional[Callable[[p.Info], None]] = None) -> SessionResult:
     """Hello, then ``controller(frame)`` per telemetry frame with its command sent back, then Stop.
 
-    Raises only for a failed hello (no device, another protocol version, a device error): then
-    nothing has moved.
+    ``on_info(info)`` sees the device's answer to hello before any command; if it raises (the
+    device does not match the configuration), Stop is sent and the exception propagates.
+    Raises only for a failed hello (no device, another protocol version, a device error, a
+    refused Info): then nothing has moved.
     """
     options = options or SessionOptions()
     info = link.hello(timeout=options.hello_timeout)
+    if on_info is not None:
+        try:
+            on_info(info)
+        except BaseException:
+            _stop(link, StopReason.DEVICE_FAULT, options.stop_timeout)
+            raise
     result = SessionResult(reason=StopReason.FINISHED, info=info)
     timeout = options.telemetry_timeout
     start = time.monotonic()
