@@ -13,7 +13,6 @@ Loss convention (that of ``scipy.optimize.least_squares`` with ``f_scale = loss_
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import math
 import os
@@ -262,29 +261,10 @@ def format_report(calibration: CalibrationMap) -> str:
 def read_points_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """Calibration points of a CSV with header ``u,v,y,z`` (metres), an optional ``weight``
     column; returns ``(uv, yz, weights or None)``."""
+    from psdtrace.contour_io import read_named_columns
+
     path = os.fspath(path)
-    if not os.path.exists(path):
-        raise FileNotFoundError(f"{path}: no such points file")
-    with open(path, newline="", encoding="utf-8") as handle:
-        reader = csv.reader(handle)
-        try:
-            header = [name.strip() for name in next(reader)]
-        except StopIteration:
-            raise ValueError(f"{path}: empty file, expected a header 'u,v,y,z'") from None
-        missing = [name for name in ("u", "v", "y", "z") if name not in header]
-        if missing:
-            raise ValueError(f"{path}: missing column {missing[0]!r} (header must contain u,v,y,z; got {','.join(header)})")
-        names = ["u", "v", "y", "z"] + (["weight"] if "weight" in header else [])
-        columns = [header.index(name) for name in names]
-        rows = []
-        for line_number, row in enumerate(reader, start=2):
-            if not row or all(not cell.strip() for cell in row):
-                continue
-            try:
-                rows.append([float(row[c]) for c in columns])
-            except (ValueError, IndexError):
-                raise ValueError(f"{path}:{line_number}: expected numbers {','.join(names)} (got {','.join(row)})") from None
-    values = np.asarray(rows, dtype=float).reshape(-1, len(names))
+    values, names = read_named_columns(path, ("u", "v", "y", "z"), ("weight",), what="points file")
     if not np.all(np.isfinite(values)):
         bad = int(np.argwhere(~np.all(np.isfinite(values), axis=1))[0, 0])
         raise ValueError(f"{path}: values must be finite (data row {bad + 1} is not)")

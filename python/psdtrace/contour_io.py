@@ -8,34 +8,45 @@ import os
 import numpy as np
 
 
-def read_contour_csv(path: str | os.PathLike) -> np.ndarray:
-    """Points ``(N, 2)`` [m] of a contour CSV with header ``y,z`` (extra columns are ignored)."""
+def read_named_columns(path: str | os.PathLike, required: tuple[str, ...], optional: tuple[str, ...] = (),
+                       what: str = "file", expected: str | None = None) -> tuple[np.ndarray, list[str]]:
+    """Rows of the named columns of a CSV with a header, as floats ``(N, k)``, and the names read
+    (``required`` then the ``optional`` ones present). Blank lines are skipped; a missing file,
+    an empty one, a missing column or a non-number is a one-line error naming the file (and line)."""
     path = os.fspath(path)
     if not os.path.exists(path):
-        raise FileNotFoundError(f"{path}: no such contour file")
+        raise FileNotFoundError(f"{path}: no such {what}")
     with open(path, newline="", encoding="utf-8") as handle:
         reader = csv.reader(handle)
         try:
             header = [name.strip() for name in next(reader)]
         except StopIteration:
-            raise ValueError(f"{path}: empty file, expected a header 'y,z'") from None
-        missing = [name for name in ("y", "z") if name not in header]
+            raise ValueError(f"{path}: empty file, expected a header '{','.join(required)}'") from None
+        missing = [name for name in required if name not in header]
         if missing:
-            raise ValueError(f"{path}: missing column {missing[0]!r} (header must contain y,z; got {','.join(header)})")
-        columns = [header.index("y"), header.index("z")]
+            raise ValueError(f"{path}: missing column {missing[0]!r} (header must contain "
+                             f"{','.join(required)}; got {','.join(header)})")
+        names = list(required) + [name for name in optional if name in header]
+        columns = [header.index(name) for name in names]
         rows = []
         for line_number, row in enumerate(reader, start=2):
             if not row or all(not cell.strip() for cell in row):
                 continue
             try:
-                rows.append([float(row[columns[0]]), float(row[columns[1]])])
+                rows.append([float(row[c]) for c in columns])
             except (ValueError, IndexError):
-                raise ValueError(f"{path}:{line_number}: expected two numbers y,z (got {','.join(row)})") from None
-    points = np.asarray(rows, dtype=float).reshape(-1, 2)
+                raise ValueError(f"{path}:{line_number}: expected {expected or 'numbers ' + ','.join(names)} "
+                                 f"(got {','.join(row)})") from None
+    return np.asarray(rows, dtype=float).reshape(-1, len(names)), names
+
+
+def read_contour_csv(path: str | os.PathLike) -> np.ndarray:
+    """Points ``(N, 2)`` [m] of a contour CSV with header ``y,z`` (extra columns are ignored)."""
+    points, _ = read_named_columns(path, ("y", "z"), what="contour file", expected="two numbers y,z")
     if len(points) < 2:
-        raise ValueError(f"{path}: a contour needs at least 2 points (got {len(points)})")
+        raise ValueError(f"{os.fspath(path)}: a contour needs at least 2 points (got {len(points)})")
     if not np.all(np.isfinite(points)):
-        raise ValueError(f"{path}: contour coordinates must be finite")
+        raise ValueError(f"{os.fspath(path)}: contour coordinates must be finite")
     return points
 
 
