@@ -8,7 +8,9 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "psdtrace/arm_calibration.hpp"
 #include "psdtrace/calibration.hpp"
+#include "psdtrace/kinematics.hpp"
 
 namespace py = pybind11;
 
@@ -129,6 +131,43 @@ void bind_calibration(py::module_& m) {
           py::call_guard<py::gil_scoped_release>(),
           "Fit on uv, yz (N, 2) [m] with weights (N) or empty, held-out points (M, 2) or M = 0; "
           "returns (CubicMap, FitReport).");
+
+  py::class_<ArmFitOptions>(m, "ArmFitOptions")
+      .def(py::init<>())
+      .def_readwrite("fit", &ArmFitOptions::fit)
+      .def_readwrite("led_offset_y", &ArmFitOptions::led_offset_y)
+      .def_readwrite("led_offset_z", &ArmFitOptions::led_offset_z)
+      .def_readwrite("approach_direction", &ArmFitOptions::approach_direction)
+      .def_readwrite("gap_centre", &ArmFitOptions::gap_centre)
+      .def_readwrite("initial_gap_width", &ArmFitOptions::initial_gap_width)
+      .def_readwrite("offset_prior_sigma", &ArmFitOptions::offset_prior_sigma)
+      .def_readwrite("max_gap_iterations", &ArmFitOptions::max_gap_iterations)
+      .def_readwrite("gap_tolerance", &ArmFitOptions::gap_tolerance);
+
+  py::class_<ArmFitReport>(m, "ArmFitReport")
+      .def_readonly("map", &ArmFitReport::map)
+      .def_readonly("edge_offset", &ArmFitReport::edge_offset)
+      .def_readonly("holdout_edge_offset", &ArmFitReport::holdout_edge_offset)
+      .def_readonly("gap_width", &ArmFitReport::gap_width)
+      .def_readonly("gap_iterations", &ArmFitReport::gap_iterations)
+      .def_readonly("gaps_converged", &ArmFitReport::gaps_converged)
+      .def_readonly("residuals", &ArmFitReport::residuals)
+      .def_readonly("holdout_residuals", &ArmFitReport::holdout_residuals);
+
+  m.def(
+      "fit_arm_calibration",
+      [](const Arm& arm, const ArmFitOptions& options, const Eigen::Ref<const RowMatrixX2d>& uv,
+         const Eigen::Ref<const RowMatrixX2d>& joints, const Eigen::Ref<const Eigen::VectorXd>& weights,
+         const Eigen::Ref<const RowMatrixX2d>& holdout_uv, const Eigen::Ref<const RowMatrixX2d>& holdout_joints) {
+        ArmFitResult result = fit_arm_calibration(arm, options, uv, joints, weights, holdout_uv, holdout_joints);
+        return std::make_tuple(std::move(result.map), std::move(result.report));
+      },
+      py::arg("arm"), py::arg("options"), py::arg("uv").noconvert(), py::arg("joints").noconvert(),
+      py::arg("weights").noconvert(), py::arg("holdout_uv").noconvert(), py::arg("holdout_joints").noconvert(),
+      py::call_guard<py::gil_scoped_release>(),
+      "Arm-carried calibration: the cubic map jointly with one edge offset per joint (fitted points "
+      "uv, encoder joints (N, 2)), gap widths from the other-direction points (M, 2); returns "
+      "(CubicMap, ArmFitReport).");
 }
 
 }  // namespace psdtrace::bindings

@@ -177,6 +177,15 @@ void bind_kinematics(py::module_& m) {
       "Joint torques [N m] balancing a force (Fy, Fz) [N] at the tool centre: J^T F.");
 
   m.def(
+      "tool_point_position",
+      [](const Arm& arm, const Eigen::Vector2d& joints, const Eigen::Vector2d& tool_offset) {
+        return tool_point_position(arm, joints, tool_offset);
+      },
+      py::arg("arm"), py::arg("joints"), py::arg("tool_offset"),
+      "Position (y, z) [m] of a point at tool_offset (y, z) in the tool frame (the LED): "
+      "forward(joints) + R(tool_angle) tool_offset.");
+
+  m.def(
       "encoder_counts_to_joint_angle",
       [](const DoubleArray& counts, double counts_per_revolution, double gear_ratio) -> py::object {
         Eigen::Map<const Eigen::VectorXd> flat(counts.data(), counts.size());

@@ -92,6 +92,9 @@ void bind_plant(py::module_& m) {
       .def_property_readonly("substeps_per_tick", &Plant::substeps_per_tick)
       .def_property_readonly("time", &Plant::time)
       .def("chain_options", &Plant::chain_options)
+      .def("set_led_enable_mask", &Plant::set_led_enable_mask, py::arg("mask"),
+           "LEDs lit from the next tick on (bit k: LED slot k); all lit after reset.")
+      .def_property_readonly("led_enable_mask", &Plant::led_enable_mask)
       .def("reset", &Plant::reset, py::arg("joints"), py::arg("gap_position") = Eigen::Vector2d::Zero())
       .def("reset_at", &Plant::reset_at, py::arg("tool_centre"), py::arg("gap_position") = Eigen::Vector2d::Zero())
       .def("encoder_joint_angles", &Plant::encoder_joint_angles, py::arg("counts"))
@@ -174,6 +177,8 @@ void bind_plant(py::module_& m) {
       .def_property_readonly("finished", &Controller::finished)
       .def_property_readonly("stop_message", [](const Controller& c) { return std::string(c.follower().stop_message()); })
       .def_property_readonly("chain_options", &Controller::chain_options)
+      .def("set_chain_options", &Controller::set_chain_options, py::arg("options"),
+           "Replace the PSD chain's options (e.g. measured dark offsets and min_intensity) before the first tick.")
       .def("record", [](const Controller& c) { return controller_dict(c.record()); },
            "Per-tick record {telemetry, follower, psd} in the recording's layout (copies).");
 

@@ -25,7 +25,10 @@ from psdtrace._options import build, field_names
 from psdtrace._validate import as_rows
 
 FORMAT = "psdtrace.calibration"
-VERSION = 1
+VERSION = 2
+#: Joints whose edge offsets and gap widths a version-2 file carries (the driven joints that move
+#: the LED in the camera's plane; the paper's linear x axis does not).
+ARM_JOINTS = ("pan", "tilt")
 TERMS: list[str] = list(_core.cubic_term_names())
 LOSSES = list(_core.FitLoss.__members__)
 _OUTPUTS = ("y", "z")
@@ -35,11 +38,42 @@ class CalibrationMap:
     """A fitted or loaded calibration map: sensor (u, v) [m] -> robot (y, z) [m].
 
     ``report`` is the fit report as a dict (see the README), or None for a map built by hand.
+
+    Format version 2 adds what the arm-carried procedure identifies (None for a board or a
+    points-file calibration, and for a version-1 file): ``joint_offsets`` joint name -> edge
+    offset (encoder angle - joint angle on the edge every fitted point rested on) [rad],
+    ``approach_direction`` joint name -> +1 / -1 (the way the fitted points were approached),
+    ``gaps`` joint name -> identified gap width [rad], ``robot_hash`` the SHA-256 of the robot
+    description the procedure ran with, ``procedure`` ("arm", "board", "points").
     """
 
-    def __init__(self, cubic_map: _core.CubicMap, report: dict | None = None):
+    def __init__(self, cubic_map: _core.CubicMap, report: dict | None = None, joint_offsets=None,
+                 gaps=None, approach_direction=None, robot_hash: str | None = None, procedure: str | None = None):
         self._map = cubic_map
         self.report = report
+        self.joint_offsets: dict[str, float] | None = dict(joint_offsets) if joint_offsets is not None else None
+        self.gaps: dict[str, float] | None = dict(gaps) if gaps is not None else None
+        self.approach_direction: dict[str, int] | None = (
+            dict(approach_direction) if approach_direction is not None else None)
+        self.robot_hash = robot_hash
+        self.procedure = procedure
+        self.version = VERSION
+
+    def deadband_priors(self) -> dict[str, dict[str, float]] | None:
+        """Joint name -> ``{"deadband_plus", "deadband_minus", "gap_width"}`` [rad] implied by the
+        identified edge offsets and gaps (the priors fusion and the online estimator start
+        from), or None when this map carries none."""
+        if not self.gaps or not self.joint_offsets:
+            return None
+        out = {}
+        for name, width in self.gaps.items():
+            if width is None or name not in self.joint_offsets:
+                continue
+            edge = float(self.joint_offsets[name])
+            direction = int((self.approach_direction or {}).get(name, 1))
+            plus = edge if direction > 0 else edge + width
+            out[name] = {"deadband_plus": plus, "deadband_minus": plus - float(width), "gap_width": float(width)}
+        return out or None
 
     @property
     def cubic_map(self) -> _core.CubicMap:
@@ -70,7 +104,7 @@ class CalibrationMap:
         return int(self._map.kept_terms)
 
     def to_dict(self) -> dict:
-        """The JSON document of this map (format ``psdtrace.calibration``, version 1)."""
+        """The JSON document of this map (format ``psdtrace.calibration``, version 2)."""
         coefficients, masks = self.coefficients, self.masks
         return {
             "format": FORMAT,
@@ -79,14 +113,18 @@ class CalibrationMap:
             "terms": TERMS,
             "normalization": self.normalization,
             **{out: {"coefficients": coefficients[out], "mask": masks[out]} for out in _OUTPUTS},
+            "procedure": self.procedure,
+            "joint_offsets": _json_safe(self.joint_offsets),
+            "approach_direction": self.approach_direction,
+            "gaps": _json_safe(self.gaps),
+            "robot_hash": self.robot_hash,
             "report": _json_safe(self.report),
         }
 
     def save(self, path: str | os.PathLike) -> None:
-        """Write the map and its report as JSON (see ``to_dict``)."""
-        with open(os.fspath(path), "w", encoding="utf-8") as handle:
-            json.dump(self.to_dict(), handle, indent=2, allow_nan=False)
-            handle.write("\n")
+        """Write the map and its report as JSON (see ``to_dict``), atomically (temporary file in
+        the target directory, fsync, rename)."""
+        _write_atomically(os.fspath(path), json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n")
 
     def __repr__(self) -> str:
         return f"CalibrationMap(kept_terms={self.kept_terms}, normalization={self.normalization})"
@@ -122,7 +160,31 @@ def from_dict(document: Mapping[str, Any], where: str = "calibration") -> Calibr
         arrays[out] = ([_number(coefficients, k, f"{where}.{out}.coefficients") for k in range(len(TERMS))], mask)
     cubic_map = _core.CubicMap(arrays["y"][0], arrays["z"][0], arrays["y"][1], arrays["z"][1], normalization)
     report = document.get("report")
-    return CalibrationMap(cubic_map, dict(report) if isinstance(report, Mapping) else None)
+    extra: dict[str, Any] = {}
+    if version >= 2:
+        for key in ("joint_offsets", "gaps"):
+            block = document.get(key)
+            if block is None:
+                continue
+            if not isinstance(block, Mapping) or set(block) - set(ARM_JOINTS):
+                raise ValueError(f"{where}.{key} must be null or an object with keys among {list(ARM_JOINTS)}")
+            extra[key] = {name: _number(block, name, f"{where}.{key}") for name in block}
+        directions = document.get("approach_direction")
+        if directions is not None:
+            if not (isinstance(directions, Mapping) and all(d in (1, -1) and not isinstance(d, bool)
+                                                            for d in directions.values())):
+                raise ValueError(f"{where}.approach_direction must be null or joint name -> +1 / -1")
+            extra["approach_direction"] = dict(directions)
+        robot_hash = document.get("robot_hash")
+        if robot_hash is not None and not isinstance(robot_hash, str):
+            raise ValueError(f"{where}.robot_hash must be null or a string (got {robot_hash!r})")
+        procedure = document.get("procedure")
+        if procedure is not None and not isinstance(procedure, str):
+            raise ValueError(f"{where}.procedure must be null or a string (got {procedure!r})")
+        extra.update(robot_hash=robot_hash, procedure=procedure)
+    result = CalibrationMap(cubic_map, dict(report) if isinstance(report, Mapping) else None, **extra)
+    result.version = version
+    return result
 
 
 def load(path: str | os.PathLike) -> CalibrationMap:
@@ -180,6 +242,120 @@ def fit(
             raise ValueError("holdout must contain at least one point")
     cubic_map, report = fitter.fit(uv, yz, point_weights, holdout_uv, holdout_yz)
     return CalibrationMap(cubic_map, report_dict(report, fit_options))
+
+
+def fit_arm(
+    uv,
+    joints,
+    holdout_uv,
+    holdout_joints,
+    arm,
+    led_offset=(0.0, 0.012),
+    weights=None,
+    approach_direction=(1, 1),
+    gap_centre=(0.0, 0.0),
+    initial_gap_width=(0.0, 0.0),
+    offset_prior_sigma: float | None = None,
+    robot_hash: str | None = None,
+    loss: str | None = None,
+    loss_scale: float | None = None,
+    prune: bool | None = None,
+    **options,
+) -> CalibrationMap:
+    """The arm-carried calibration fit (C++ ``fit_arm_calibration``): the cubic map jointly with
+    one edge offset per joint, gap widths from the points approached the other way.
+
+    ``uv`` ``(N, 2)`` averaged PSD positions [m] and ``joints`` ``(N, 2)`` encoder joint angles
+    (pan, tilt) [rad] of the fitted points; ``holdout_uv`` / ``holdout_joints`` ``(M, 2)`` of the
+    points approached from the other direction. ``arm`` a ``_core.Arm`` (the robot's nominal
+    kinematics), ``led_offset`` (y, z) in the tool frame [m]. ``approach_direction`` +1 / -1 per
+    joint, ``gap_centre`` where the encoder's zero lies in each gap [rad] (0: the middle),
+    ``initial_gap_width`` the start [rad]. Other keywords are ``FitOptions`` fields. Returns a
+    map whose ``joint_offsets``, ``gaps``, ``approach_direction`` and ``report["arm"]`` hold what
+    was identified.
+    """
+    values = {name: value for name, value in (("loss", loss), ("loss_scale", loss_scale), ("prune", prune)) if value is not None}
+    values.update(options)
+    fit_options = build(_core.FitOptions, values, where="fit")
+    arm_options = _core.ArmFitOptions()
+    arm_options.fit = fit_options
+    led = _pair("led_offset", led_offset)
+    arm_options.led_offset_y, arm_options.led_offset_z = led
+    directions = tuple(approach_direction)
+    if len(directions) != 2 or any(d not in (1, -1) or isinstance(d, bool) for d in directions):
+        raise ValueError(f"approach_direction must be two of +1 / -1 (got {approach_direction!r})")
+    arm_options.approach_direction = [int(d) for d in directions]
+    arm_options.gap_centre = list(_pair("gap_centre", gap_centre))
+    arm_options.initial_gap_width = list(_pair("initial_gap_width", initial_gap_width))
+    if offset_prior_sigma is not None:
+        arm_options.offset_prior_sigma = float(offset_prior_sigma)
+    uv = as_rows("uv", uv, 2)
+    joints = as_rows("joints", joints, 2)
+    holdout_uv = as_rows("holdout uv", holdout_uv, 2) if len(holdout_uv) else np.empty((0, 2))
+    holdout_joints = as_rows("holdout joints", holdout_joints, 2) if len(holdout_joints) else np.empty((0, 2))
+    if weights is None:
+        point_weights = np.empty(0)
+    else:
+        point_weights = np.ascontiguousarray(np.asarray(weights, dtype=float))
+        if point_weights.shape != (len(uv),):
+            raise ValueError(f"weights must have shape ({len(uv)},) (got {point_weights.shape})")
+    cubic_map, report = _core.fit_arm_calibration(arm, arm_options, uv, joints, point_weights, holdout_uv,
+                                                  holdout_joints)
+    result = report_dict(report.map, fit_options)
+    held = len(holdout_uv) > 0
+    result["arm"] = {
+        "edge_offset": dict(zip(ARM_JOINTS, map(float, report.edge_offset))),
+        "holdout_edge_offset": dict(zip(ARM_JOINTS, map(float, report.holdout_edge_offset))),
+        "gap_width": dict(zip(ARM_JOINTS, map(float, report.gap_width))),
+        "gap_iterations": int(report.gap_iterations),
+        "gaps_converged": bool(report.gaps_converged),
+        "approach_direction": dict(zip(ARM_JOINTS, directions)),
+        "gap_centre": dict(zip(ARM_JOINTS, map(float, arm_options.gap_centre))),
+        "offset_prior_sigma": float(arm_options.offset_prior_sigma),
+        "led_offset": list(led),
+    }
+    return CalibrationMap(
+        cubic_map, result, joint_offsets=result["arm"]["edge_offset"],
+        gaps=result["arm"]["gap_width"] if held else None,
+        approach_direction=result["arm"]["approach_direction"], robot_hash=robot_hash, procedure="arm")
+
+
+def _pair(name: str, value) -> tuple[float, float]:
+    try:
+        pair = tuple(float(x) for x in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be two numbers (got {value!r})") from None
+    if len(pair) != 2 or not all(math.isfinite(x) for x in pair):
+        raise ValueError(f"{name} must be two finite numbers (got {value!r})")
+    return pair  # type: ignore[return-value]
+
+
+def _write_atomically(path: str, text: str) -> None:
+    """Temporary file in the target directory, fsync, rename (a crash leaves the old file or the new)."""
+    try:
+        from psdtrace import safe_write  # the reliability session's writer, once on main
+    except ImportError:
+        safe_write = None
+    writer = getattr(safe_write, "write_text", None) if safe_write is not None else None
+    if writer is not None:
+        writer(path, text)
+        return
+    import tempfile
+
+    directory = os.path.dirname(os.path.abspath(path))
+    descriptor, temporary = tempfile.mkstemp(prefix=".cal-", suffix=".partial", dir=directory)
+    try:
+        with os.fdopen(descriptor, "w", encoding="utf-8") as handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(temporary, path)
+    except BaseException:
+        try:
+            os.remove(temporary)
+        except OSError:
+            pass
+        raise
 
 
 def report_dict(report: _core.FitReport, options: _core.FitOptions | None = None) -> dict:
@@ -255,7 +431,23 @@ def format_report(calibration: CalibrationMap) -> str:
             f"  kept {rejected['output']}: {rejected['term']} (magnitude {mm(rejected['magnitude'])}): without it the "
             f"held-out error would be {mm(rejected['holdout_error_after'])} > limit {mm(report['prune_limit'])}"
         )
+    arm = report.get("arm")
+    if arm:
+        lines.append("  arm-carried: the fitted points approached turning "
+                     + ", ".join(f"{name} {'up' if d > 0 else 'down'}" for name, d in arm["approach_direction"].items())
+                     + "; the held-out points the other way")
+        for name in arm["edge_offset"]:
+            gap = arm["gap_width"].get(name)
+            lines.append(
+                f"    {name}: edge offset {_degrees(arm['edge_offset'][name])} (encoder - joint), held-out edge "
+                f"{_degrees(arm['holdout_edge_offset'].get(name))}, identified gap width {_degrees(gap)}")
+        lines.append(f"    gap widths {'settled' if arm['gaps_converged'] else 'NOT settled'} after "
+                     f"{arm['gap_iterations']} alternation(s)")
     return "\n".join(lines)
+
+
+def _degrees(value) -> str:
+    return f"{value:.6f} rad ({math.degrees(value):.4f} deg)" if _finite(value) else "n/a"
 
 
 def read_points_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
@@ -275,8 +467,22 @@ def read_points_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, np
 def run(args: argparse.Namespace) -> int:
     """``psdtrace calibrate POINTS.csv --output cal.json``: fit, save, print the report.
     ``psdtrace calibrate --simulate CONFIG.toml --output cal.json``: the simulated procedure."""
+    if getattr(args, "port", None) is not None:
+        from psdtrace import arm_calibration_cli
+
+        return arm_calibration_cli.run_device(args)
     if (args.points is None) == (args.simulate is None):
         raise ValueError("calibrate takes either POINTS.csv or --simulate CONFIG.toml")
+    procedure = getattr(args, "procedure", None)
+    if procedure is not None and args.simulate is None:
+        raise ValueError("--procedure needs --simulate CONFIG.toml")
+    for name in ("grid", "settle", "average"):
+        if getattr(args, name, None) is not None and procedure != "arm":
+            raise ValueError(f"--{name} is an option of the arm procedure (--port, or --simulate with --procedure arm)")
+    if args.simulate is not None and procedure == "arm":
+        from psdtrace import arm_calibration_cli
+
+        return arm_calibration_cli.run_simulated(args)
     if args.simulate is not None:
         from psdtrace import calibration_procedure, config
 
@@ -336,6 +542,7 @@ def _json_safe(value):
 
 
 __all__: Sequence[str] = [
-    "CalibrationMap", "FORMAT", "LOSSES", "TERMS", "VERSION", "fit", "format_report", "from_dict", "load",
+    "ARM_JOINTS", "CalibrationMap", "FORMAT", "LOSSES", "TERMS", "VERSION", "fit", "fit_arm", "format_report",
+    "from_dict", "load",
     "read_points_csv", "report_dict",
 ]

@@ -111,9 +111,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     calibrate = commands.add_parser("calibrate", help="fit the PSD camera calibration map to u,v,y,z points")
     calibrate.add_argument("points", metavar="POINTS.csv", nargs="?",
-                           help="calibration points, header u,v,y,z [m] (optional weight)")
+                           help="calibration points, header u,v,y,z [m] (optional weight); with --port: ROBOT.toml")
     calibrate.add_argument("--simulate", metavar="CONFIG.toml",
-                           help="instead: run the simulated board procedure on this config's camera")
+                           help="instead: run a simulated procedure on this config's plant (see --procedure)")
+    calibrate.add_argument("--procedure", choices=["board", "arm"],
+                           help="with --simulate: the LED board (default) or the arm carrying its LED")
+    calibrate.add_argument("--port", metavar="DEV",
+                           help="instead: the arm-carried procedure on a device over this serial port (ROBOT.toml positional)")
+    calibrate.add_argument("--grid", metavar="NY,NZ", help="arm procedure: fitted points across y and z (default 7,5)")
+    calibrate.add_argument("--settle", metavar="S", help="arm procedure: rest before averaging [s] (default 0.3)")
+    calibrate.add_argument("--average", metavar="S", help="arm procedure: PSD averaging window per point [s] (default 0.5)")
     calibrate.add_argument("--output", required=True, metavar="FILE", help="calibration map to write (JSON)")
     calibrate.add_argument("--loss", help="linear, huber or cauchy (default: huber)")
     calibrate.add_argument("--loss-scale", type=float, metavar="S", help="robust loss scale [m] (scipy's f_scale)")
@@ -171,6 +178,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--overwrite", action="store_true", help="replace existing raw logs")
     run.add_argument("--realtime", action="store_true", help="run the control loop under SCHED_FIFO when permitted")
     run.add_argument("--calibration", metavar="MAP.json", help="the PSD camera's calibration map, kept with the recording")
+    run.add_argument("--no-preflight", action="store_true",
+                     help="skip the LED-off dark offsets and force tare at the start (bit-for-bit comparisons with simulate)")
     run.set_defaults(handler=_run)
 
     convert = commands.add_parser("convert", help="rebuild a run's HDF5 recording from its raw log (.psdlog)")

@@ -195,7 +195,7 @@ def test_json_round_trip(tmp_path):
     path = tmp_path / "cal.json"
     fitted.save(path)
     document = json.loads(path.read_text())
-    assert document["format"] == "psdtrace.calibration" and document["version"] == 1
+    assert document["format"] == "psdtrace.calibration" and document["version"] == 2
     assert document["terms"] == ["1", "u", "v", "u^2", "u*v", "v^2", "u^3", "u^2*v", "u*v^2", "v^3"]
     assert set(document["normalization"]) == {"center_u", "center_v", "scale_u", "scale_v"}
     assert document["report"]["options"]["loss"] == "huber"
@@ -216,7 +216,7 @@ def test_json_errors_name_the_problem(tmp_path):
     document = calibration.fit(uv, yz, prune=False).to_dict()
     path = tmp_path / "cal.json"
     for change, message in [
-        (lambda d: d.update(version=2), "version must be an integer in [1, 1]"),
+        (lambda d: d.update(version=3), "version must be an integer in [1, 2]"),
         (lambda d: d.update(format="other"), "format must be 'psdtrace.calibration'"),
         (lambda d: d["terms"].reverse(), "terms must be"),
         (lambda d: d["y"]["coefficients"].pop(), "y.coefficients must be a list of 10 numbers"),

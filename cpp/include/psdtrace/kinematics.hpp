@@ -154,6 +154,12 @@ inline double encoder_counts_to_joint_angle(double counts, double counts_per_rev
   return 6.283185307179586476925 * counts / (counts_per_revolution * gear_ratio);
 }
 
+//! Position (y, z) [m] of a point fixed on the tool (the LED) at offset (led_offset_y,
+//! led_offset_z) in the tool frame: forward(joints) + R(tool_angle(joints)) * offset.
+//! The one place this rotation is written for calibration code.
+Eigen::Vector2d tool_point_position(const Arm& arm, const Eigen::Vector2d& joints,
+                                    const Eigen::Vector2d& tool_offset) noexcept;
+
 //! Batch forms over row-major (N, 2) arrays; they throw InvalidArgument on a size mismatch.
 void forward_batch(const Arm& arm, const Eigen::Ref<const RowMatrixX2d>& joints,
                    Eigen::Ref<RowMatrixX2d> tool_centres);

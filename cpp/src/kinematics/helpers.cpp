@@ -19,6 +19,14 @@ void check_rows(const char* name, Eigen::Index rows, Eigen::Index expected) {
 
 }  // namespace
 
+Eigen::Vector2d tool_point_position(const Arm& arm, const Eigen::Vector2d& joints,
+                                    const Eigen::Vector2d& tool_offset) noexcept {
+  const double angle = arm.tool_angle(joints);
+  const double c = std::cos(angle), s = std::sin(angle);
+  return arm.forward(joints) + Eigen::Vector2d(c * tool_offset[0] - s * tool_offset[1],
+                                               s * tool_offset[0] + c * tool_offset[1]);
+}
+
 bool joint_rates_from_velocity(const Arm& arm, const Eigen::Vector2d& joints,
                                const Eigen::Vector2d& tip_velocity, Eigen::Vector2d& joint_rates,
                                double min_conditioning) noexcept {

@@ -151,6 +151,7 @@ void Plant::reset(const Eigen::Vector2d& joints, const Eigen::Vector2d& gap_posi
   force_sensor_.reset();
   fast_rng_.seed(splitmix64(options_.seed ^ 0x66617374ull));
   normal_.reset();
+  led_enable_mask_ = 0xFFFFFFFFu;
   time_ = 0.0;
   tick_ = 0;
   raw_sample_ = 0;
@@ -196,7 +197,12 @@ Eigen::Vector2d Plant::force_in_robot_axes(const std::array<std::int32_t, 2>& co
 void Plant::fast_psd_slot(std::int64_t slot, const LedPose& led, PlantFrame& frame) {
   // What the chain would report for this slot: its expected amplitudes and their noise.
   std::array<double, 4> mean{}, sigma{};
-  noise_model_.amplitude_statistics(camera_.spot(led).currents, mean, sigma);
+  const bool lit = (led_enable_mask_ >> static_cast<unsigned>(slot % chain_.led_count)) & 1u;
+  if (lit) {
+    noise_model_.amplitude_statistics(camera_.spot(led).currents, mean, sigma);
+  } else {
+    noise_model_.amplitude_statistics({{0.0, 0.0, 0.0, 0.0}}, mean, sigma);
+  }
   for (std::size_t c = 0; c < 4; ++c) {
     frame.psd_amplitude.push_back(mean[c] + sigma[c] * normal_(fast_rng_));
   }
@@ -238,7 +244,7 @@ void Plant::step(const Eigen::Vector2d& joint_rate_command, PlantFrame& frame, P
         if ((slot + 1) * slot_length > first) fast_psd_slot(slot, led, frame);
       }
     } else {
-      camera_.generate(&led, 1, first, static_cast<std::size_t>(raw_per_substep_),
+      camera_.generate(&led, (led_enable_mask_ & 1u) ? 1 : 0, first, static_cast<std::size_t>(raw_per_substep_),
                        frame.psd_raw.data() + 4 * static_cast<std::size_t>(substep * raw_per_substep_));
     }
   }

@@ -164,12 +164,15 @@ class TickController:
     run ends after the tick on which the follower reaches a terminal state (end of travel or a
     safety stop) or the ``ceil(max_duration * control_rate)``-th tick."""
 
-    def __init__(self, cfg, info: p.Info):
+    def __init__(self, cfg, info: p.Info, chain_options=None):
         self.core = _core.Controller(cfg.plant, cfg.follower)
+        if chain_options is not None:  # e.g. the preflight's measured dark offsets and min_intensity
+            self.core.set_chain_options(chain_options)
         self.max_ticks = int(math.ceil(cfg.loop.max_duration * cfg.plant.control_rate))
         self.fast = info.psd_format == p.PsdFormat.AMPLITUDE_FLOAT32
         self.chain = self.core.chain_options
         self.led_count = max(1, int(self.chain.led_count))
+        self.led_mask = (1 << self.led_count) - 1  # every LED lit (the command's LED enable mask)
         self.ticks = 0
 
     @property
@@ -210,7 +213,7 @@ class TickController:
         rates = self.step(frame.message)
         if self.finished:
             return None
-        return p.Command(rates, reference_sequence=frame.sequence)
+        return p.Command(rates, led_enable_mask=self.led_mask, reference_sequence=frame.sequence)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -224,8 +227,10 @@ class RecordingBuilder:
     (per tick: sequence, device time, status bits, LED slot, PSD first sample and rows, whether a
     command answered it and which) and ``device_stops`` (the device's Stop messages)."""
 
-    def __init__(self, cfg, port: str = "the device", sent_commands: Optional[Dict[int, np.ndarray]] = None):
+    def __init__(self, cfg, port: str = "the device", sent_commands: Optional[Dict[int, np.ndarray]] = None,
+                 preflight: Optional[dict] = None):
         self.cfg = cfg
+        self.preflight = preflight  # the run's preflight (hardware.preflight.PreflightResult.to_meta())
         self.port = port
         self.sent_commands = sent_commands
         self.controller: Optional[TickController] = None
@@ -243,7 +248,7 @@ class RecordingBuilder:
     def begin(self, info: p.Info, header) -> None:
         check_info(info, self.cfg, self.port)
         self.info = info
-        self.controller = TickController(self.cfg, info)
+        self.controller = TickController(self.cfg, info, chain_options=_preflight_chain(self.cfg, self.preflight))
 
     def append(self, frame: p.Frame) -> None:
         message = frame.message
@@ -298,6 +303,10 @@ class RecordingBuilder:
             device["sent_joint_velocity"] = sent
         groups["device"] = device
         groups["device_stops"] = {key: np.asarray(values, np.int64) for key, values in self.stops.items()}
+        if self.preflight is not None:
+            from psdtrace.hardware.preflight import PreflightResult
+
+            groups["preflight"] = PreflightResult.from_meta(self.preflight).group()
         cfg = self.cfg
         info = self.info
         times = groups["telemetry"]["time"]
@@ -329,6 +338,15 @@ class RecordingBuilder:
         if self.errors:
             texts["device_errors"] = "\n".join(self.errors)
         self.recording = Recording(groups=groups, attrs=attrs, texts=texts)
+
+
+def _preflight_chain(cfg, preflight: Optional[dict]):
+    """The PSD chain options of a run with this preflight (None: the config's own)."""
+    if preflight is None:
+        return None
+    from psdtrace.hardware.preflight import PreflightResult
+
+    return PreflightResult.from_meta(preflight).chain_options(_core.Controller(cfg.plant, cfg.follower).chain_options)
 
 
 def sent_commands(path: str) -> Dict[int, np.ndarray]:
@@ -363,7 +381,7 @@ def replay(log_path, cfg=None, sent_log: Optional[str] = None, port: Optional[st
         candidate = log_paths(log_path, log_path)["sent"]
         sent_log = candidate if os.path.exists(candidate) else None
     commands = sent_commands(sent_log) if sent_log is not None else None
-    builder = RecordingBuilder(cfg, port or meta.get("port", "the device"), commands)
+    builder = RecordingBuilder(cfg, port or meta.get("port", "the device"), commands, preflight=meta.get("preflight"))
     psdlog.convert(log_path, builder)
     document = calibration.to_dict() if calibration is not None else meta.get("calibration")
     if document is not None:
@@ -412,7 +430,7 @@ def _remove(paths) -> None:
 
 def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force_limit: Optional[float] = None,
                    overwrite: bool = False, hello_timeout: float = 2.0, telemetry_timeout: float = 0.25,
-                   calibration=None):
+                   calibration=None, preflight: bool = True):
     """``psdtrace run``: returns ``(recording, session_result, exit_status)`` (see the module
     docstring). ``force_limit`` [N]: host-side stop on any force channel beyond it (default 90 %
     of the force sensor's full scale); ``calibration``: the PSD camera's calibration map, kept
@@ -439,16 +457,18 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
     holder: Dict[str, TickController] = {}
     started = time.perf_counter()
     try:
+        measured = _run_preflight(link, cfg, port, options) if preflight else None  # its own session, not logged
         received = PsdLogWriter(paths["received"], overwrite=overwrite)
         sent = PsdLogWriter(paths["sent"], direction=TO_DEVICE, overwrite=overwrite)
         _write_meta(paths["meta"], {"config_path": os.path.abspath(cfg.source) if os.path.exists(cfg.source) else cfg.source,
                                     "config_text": cfg.text, "port": port, "started_unix": time.time(),
-                                    "calibration": calibration.to_dict() if calibration is not None else None})
+                                    "calibration": calibration.to_dict() if calibration is not None else None,
+                                    "preflight": measured})
         link.frame_sink, link.sent_sink = received.append, sent.append
 
         def on_info(info: p.Info) -> None:
             check_info(info, cfg, port)
-            holder["controller"] = TickController(cfg, info)
+            holder["controller"] = TickController(cfg, info, chain_options=_preflight_chain(cfg, measured))
 
         def controller(frame: p.Frame) -> Optional[p.Command]:
             return holder["controller"](frame)
@@ -490,6 +510,17 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
     return recording, result, status
 
 
+def _run_preflight(link, cfg, port, session_options) -> dict:
+    """PSD dark offsets with the LEDs off and the force tare (hardware.preflight), as its own
+    session before the run's; the result as the log's metadata records it."""
+    from psdtrace.hardware.preflight import PreflightOptions, run_preflight
+
+    chain = _core.Controller(cfg.plant, cfg.follower).chain_options
+    result = run_preflight(link, chain, PreflightOptions(), session_options,
+                           check_info=lambda info: check_info(info, cfg, port))
+    return result.to_meta()
+
+
 def _calibration(args):
     if not getattr(args, "calibration", None):
         return None
@@ -511,7 +542,8 @@ def run_cli(args) -> int:
     with realtime_scheduling(50) if getattr(args, "realtime", False) else contextlib.nullcontext(False):
         recording, result, status = run_experiment(cfg, args.port, args.output, log=args.log,
                                                    force_limit=args.force_limit, overwrite=args.overwrite,
-                                                   calibration=calibration)
+                                                   calibration=calibration,
+                                                   preflight=not getattr(args, "no_preflight", False))
     attrs = recording.attrs
     ticks = len(recording["telemetry"]["time"])
     why = attrs["end_reason"] if result.reason == StopReason.FINISHED else f"{result.reason.name.lower()}: {result.detail}"

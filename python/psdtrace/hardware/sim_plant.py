@@ -64,6 +64,10 @@ class SimulatedPlant(Plant):
     def info(self) -> p.Info:
         return self._info
 
+    def set_led_enable_mask(self, mask: int) -> None:
+        """The command's LED enable mask (bit k: LED slot k), from the next control period on."""
+        self.plant.set_led_enable_mask(int(mask) & 0xFFFFFFFF)
+
     def step(self, joint_rate_commands) -> p.Telemetry:
         rates = np.asarray(joint_rate_commands, dtype=np.float64)
         if rates.shape != (2,):

@@ -60,6 +60,10 @@ class Controller {
   const ForceFollower& follower() const noexcept { return follower_; }
   const PanTiltArm& arm() const noexcept { return arm_; }
   const PsdChainOptions& chain_options() const noexcept { return chain_.options(); }
+  //! Replaces the PSD chain (its options validated, its state reset): e.g. the dark offsets and
+  //! min_intensity a device's preflight measured instead of the camera model's. Before the
+  //! first tick; throws InvalidArgument naming a bad field.
+  void set_chain_options(const PsdChainOptions& options) { chain_ = PsdChain(options); }
   FollowerState state() const noexcept { return follower_.state(); }
   bool finished() const noexcept { return is_terminal(follower_.state()); }
 

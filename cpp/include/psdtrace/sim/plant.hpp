@@ -124,6 +124,12 @@ class Plant {
   PlantReplay replay(const Eigen::Ref<const RowMatrixX2d>& joint_rate_commands);
 
   double time() const noexcept { return time_; }
+
+  //! LEDs lit from the next tick on: bit k lights LED slot k (the device command's LED enable
+  //! mask). All lit after construction and reset. With every bit of the camera's LEDs clear
+  //! the camera sees only dark current, ambient light and noise (the dark offsets' frames).
+  void set_led_enable_mask(std::uint32_t mask) noexcept { led_enable_mask_ = mask; }
+  std::uint32_t led_enable_mask() const noexcept { return led_enable_mask_; }
   //! Encoder-based joint angles of the last frame [rad] (what a controller computes).
   Eigen::Vector2d encoder_joint_angles(const std::array<std::int64_t, 2>& counts) const noexcept;
   //! Force-sensor counts -> force in robot axes, through the sensor axes at `joints` [N].
@@ -152,6 +158,7 @@ class Plant {
   ContactResult last_contact_;
   std::array<std::int32_t, 2> last_force_counts_{};
   std::mt19937_64 fast_rng_;
+  std::uint32_t led_enable_mask_ = 0xFFFFFFFFu;
   std::normal_distribution<double> normal_{0.0, 1.0};
 };
 

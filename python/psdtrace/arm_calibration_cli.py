@@ -1,0 +1,132 @@
+"""``psdtrace calibrate --port DEV ROBOT.toml`` and ``psdtrace calibrate --simulate CONFIG.toml
+--procedure arm``: the arm-carried calibration (``psdtrace.arm_procedure``) from the command
+line. Until the robot description is on main, ROBOT.toml may be a simulation config (its
+nominal values are what the host knows)."""
+
+from __future__ import annotations
+
+import math
+import sys
+
+from psdtrace import arm_procedure
+
+
+def _seconds(text, option: str):
+    if text is None:
+        return None
+    value = str(text).strip()
+    scale = 1.0
+    for suffix, factor in (("ms", 1e-3), ("s", 1.0)):
+        if value.endswith(suffix):
+            value, scale = value[: -len(suffix)], factor
+            break
+    try:
+        number = float(value) * scale
+    except ValueError:
+        raise ValueError(f"{option} must be a duration in seconds, e.g. 0.5 or 500ms (got {text!r})") from None
+    if not (math.isfinite(number) and number > 0):
+        raise ValueError(f"{option} must be > 0 s (got {text!r})")
+    return number
+
+
+def procedure_options(args) -> arm_procedure.ArmProcedureOptions:
+    values = {}
+    if getattr(args, "grid", None) is not None:
+        parts = str(args.grid).split(",")
+        try:
+            ny, nz = (int(x) for x in parts)
+        except ValueError:
+            raise ValueError(f"--grid must be NY,NZ, two integers >= 3 (got {args.grid!r})") from None
+        values["grid"] = (ny, nz)
+    for name in ("settle", "average"):
+        value = _seconds(getattr(args, name, None), f"--{name}")
+        if value is not None:
+            values[name] = value
+    return arm_procedure.ArmProcedureOptions(**values)
+
+
+def _progress(done: int, total: int) -> None:
+    if sys.stderr.isatty():
+        print(f"\rcalibration point {done}/{total}", end="" if done < total else "\n", file=sys.stderr, flush=True)
+
+
+def _print(calibration, points, output) -> None:
+    from psdtrace.calibration import format_report
+
+    print(format_report(calibration))
+    print(arm_procedure.summary_line(calibration, points))
+    preflight = calibration.report.get("preflight")
+    if preflight:
+        from psdtrace.hardware.preflight import PreflightResult
+
+        print(PreflightResult.from_meta(preflight).summary())
+    print(f"wrote {output}")
+
+
+def run_simulated(args) -> int:
+    """The procedure in process against the config's simulated plant (the host knows the
+    config's nominal values; the truth is only used for the comparison lines)."""
+    from psdtrace import config
+
+    cfg = config.load(args.simulate)
+    options = procedure_options(args)
+    calibration, points, host = arm_procedure.simulate(cfg, options=options, loss=args.loss or "huber",
+                                                      loss_scale=args.loss_scale, prune=not args.no_prune,
+                                                      progress=_progress)
+    calibration.save(args.output)
+    _print(calibration, points, args.output)
+    error = arm_procedure.map_error_against(cfg.plant.camera, calibration, host.plan.box)
+    truth = {name: d.deadband_plus - d.deadband_minus for name, d in zip(arm_procedure.JOINTS, (cfg.plant.pan, cfg.plant.tilt))}
+    gaps = calibration.gaps or {}
+    print(f"simulation truth: map error over the calibrated field RMS {1e3 * error['rms']:.4f} mm, max "
+          f"{1e3 * error['max']:.4f} mm; gap widths "
+          + ", ".join(f"{name} {gaps.get(name, float('nan')):.5f} rad (true {truth[name]:.5f})" for name in truth))
+    return 0
+
+
+def run_device(args) -> int:
+    """The procedure on a device over a serial port (the emulator included)."""
+    from psdtrace import config
+    from psdtrace.hardware.experiment import check_info
+    from psdtrace.hardware.link import SerialLink
+    from psdtrace.hardware.protocol import StopReason
+    from psdtrace.hardware.session import SessionOptions, run_session
+
+    if args.points is None:
+        raise ValueError("calibrate --port DEV needs ROBOT.toml (the robot description)")
+    if args.simulate is not None:
+        raise ValueError("calibrate takes --port or --simulate, not both")
+    if getattr(args, "procedure", None) == "board":
+        raise ValueError("--procedure board needs --simulate: on a device the arm carries its LED")
+    cfg = config.load(args.points)
+    nominal = arm_procedure.nominal_from_config(cfg)
+    options = procedure_options(args)
+    host = arm_procedure.ArmCalibrationHost(nominal, options, progress=_progress)
+    sensor = cfg.plant.force_sensor
+    lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)
+    session_options = SessionOptions(hello_timeout=2.0, telemetry_timeout=0.5,
+                                     force_limit_adc=int(0.9 * sensor.full_scale / lsb))
+
+    def on_info(info):
+        check_info(info, cfg, args.port)
+        host.on_info(info)
+
+    link = SerialLink(args.port)
+    try:
+        result = run_session(link, host, session_options, on_info=on_info)
+    finally:
+        link.close()
+    if result.reason == StopReason.USER_INTERRUPT:
+        print("psdtrace: calibration interrupted; motors stopped, nothing written", file=sys.stderr)
+        return 130
+    if host.sequence is None or not host.sequence.done:
+        print(f"psdtrace: calibration stopped before the last point: {result.reason.name.lower()}: {result.detail}; "
+              "nothing written", file=sys.stderr)
+        return 3
+    calibration, points = host.fit(loss=args.loss or "huber", loss_scale=args.loss_scale, prune=not args.no_prune)
+    calibration.report["device"] = {"port": args.port, "device_id": result.info.device_id,
+                                    "firmware_version": result.info.firmware_version,
+                                    "stop_confirmed": bool(result.stop_confirmed)}
+    calibration.save(args.output)
+    _print(calibration, points, args.output)
+    return 0
