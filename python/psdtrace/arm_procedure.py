@@ -422,7 +422,7 @@ def simulate(device_cfg, nominal: Optional[HostNominal] = None, options: Optiona
 
     nominal = nominal or nominal_from_config(device_cfg)
     options = options or ArmProcedureOptions()
-    device = SimulatedPlant(device_cfg)
+    device = SimulatedPlant(device_cfg, workpiece=False)  # the workpiece is off the table while calibrating
     host = ArmCalibrationHost(nominal, options, preflight_options, progress=progress)
     host.on_info(device.info())
     telemetry = device.step(np.zeros(2))

@@ -166,6 +166,8 @@ def build_parser() -> argparse.ArgumentParser:
     emulate.add_argument("--realtime", action="store_true", help="serve under SCHED_FIFO when permitted (steadier periods)")
     emulate.add_argument("--lockstep", action="store_true",
                          help="start each control period when the host's command arrives, not on the clock (reproducible runs)")
+    emulate.add_argument("--no-workpiece", action="store_true",
+                         help="the contour taken off the table (for the arm-carried calibration)")
     emulate.set_defaults(handler=_emulate)
 
     run = commands.add_parser("run", help="run the experiment on a device over a serial port, record it (raw log + HDF5)")

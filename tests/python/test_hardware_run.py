@@ -13,6 +13,7 @@ import threading
 import numpy as np
 import pytest
 
+from psdtrace.hardware.preflight import PreflightOptions
 from psdtrace import config as config_module
 from psdtrace import recording as recording_module
 from psdtrace.cli import main
@@ -65,10 +66,11 @@ class Emulated:
 def test_a_lockstep_run_records_what_the_in_process_simulation_records(tmp_path, psd_mode):
     config = write_config(tmp_path, psd_mode=psd_mode, max_duration=0.8)
     output = str(tmp_path / "run.h5")
-    with Emulated(config, lockstep=True) as device:
-        assert main(["run", config, "--port", device.path, "--output", output]) == 0
+    with Emulated(config, lockstep=True) as device:  # no preflight: its LED-off ticks would shift the plant's clock
+        assert main(["run", config, "--port", device.path, "--output", output, "--no-preflight"]) == 0
         assert not device.emulator.motors_enabled and not device.emulator.session
     run = recording_module.load(output)
+    assert "preflight" not in run
     sim = simulate(config)
     ticks = len(sim["telemetry"]["time"])
     assert run.attrs["end_reason"] == sim.attrs["end_reason"] == "max_duration reached"
@@ -149,8 +151,8 @@ def test_a_real_time_run_follows_the_in_process_path_within_a_tolerance(tmp_path
 
     config = write_config(tmp_path, max_duration=0.8)
     output = str(tmp_path / "run.h5")
-    with EmulateProcess(config) as device:
-        assert main(["run", config, "--port", device.path, "--output", output]) == 0
+    with EmulateProcess(config) as device:  # no preflight: the same noise draws as the in-process run
+        assert main(["run", config, "--port", device.path, "--output", output, "--no-preflight"]) == 0
     run, sim = recording_module.load(output), simulate(config)
     assert run.attrs["session_reason"] == "FINISHED" and run.attrs["stop_confirmed"]
     path_run, path_sim = run["telemetry"]["encoder_tip"], sim["telemetry"]["encoder_tip"]
@@ -168,6 +170,11 @@ def test_a_real_time_run_follows_the_in_process_path_within_a_tolerance(tmp_path
 # every way out stops the motors and leaves a readable recording
 
 
+#: Commands the run's preflight sends before the run's first (LED-off slots, settle, relight).
+_PREFLIGHT = PreflightOptions()
+PREFLIGHT_COMMANDS = _PREFLIGHT.slots + _PREFLIGHT.settle_ticks + _PREFLIGHT.relight_ticks + 2
+
+
 def _start_run(config, port, output, *extra):
     return subprocess.Popen([sys.executable, "-m", "psdtrace", "run", config, "--port", port, "--output", output, *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -179,7 +186,7 @@ def test_ctrl_c_mid_run_stops_the_motors_and_writes_a_readable_recording(tmp_pat
     with Emulated(config) as device:
         process = _start_run(config, device.path, output)
         try:
-            assert wait_until(lambda: device.emulator.commands_received > 200 or process.poll() is not None, 60.0)
+            assert wait_until(lambda: device.emulator.commands_received > 200 + PREFLIGHT_COMMANDS or process.poll() is not None, 60.0)
             assert process.poll() is None, process.communicate()
             assert device.emulator.motors_enabled
             process.send_signal(signal.SIGINT)
@@ -205,7 +212,7 @@ def test_a_killed_runs_log_converts_despite_a_truncated_last_frame(tmp_path):
     with Emulated(config) as device:
         process = _start_run(config, device.path, output)
         try:
-            assert wait_until(lambda: device.emulator.commands_received > 100 or process.poll() is not None, 60.0)
+            assert wait_until(lambda: device.emulator.commands_received > 100 + PREFLIGHT_COMMANDS or process.poll() is not None, 60.0)
             assert process.poll() is None, process.communicate()
             process.kill()
             process.communicate(timeout=30)
@@ -253,7 +260,7 @@ def test_a_lost_link_stops_the_run_as_a_fault_and_keeps_the_recording(tmp_path):
     device = Emulated(config)
     try:
         def pull_the_plug():
-            wait_until(lambda: device.emulator.commands_received > 100, 60.0)
+            wait_until(lambda: device.emulator.commands_received > 100 + PREFLIGHT_COMMANDS, 60.0)
             device.emulator.stop()
         threading.Thread(target=pull_the_plug, daemon=True).start()
         assert main(["run", config, "--port", device.path, "--output", output]) == EXIT_FAULT

@@ -376,7 +376,7 @@ def run_cli(args) -> int:
     from psdtrace.hardware.link import LinkError
     from psdtrace.hardware.sim_plant import SimulatedPlant
 
-    plant = SimulatedPlant(args.config)
+    plant = SimulatedPlant(args.config, workpiece=not getattr(args, "no_workpiece", False))
     sensor = plant.config.plant.force_sensor
     lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)  # [N per count]
     limit_newtons = args.force_limit if args.force_limit is not None else 0.9 * sensor.full_scale

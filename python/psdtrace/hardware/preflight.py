@@ -35,7 +35,7 @@ from psdtrace.hardware import protocol as p
 
 @dataclass
 class PreflightOptions:
-    slots: int = 200  #: K: LED slots measured with every LED off [slots]
+    slots: int = 48  #: K: LED slots measured with every LED off [slots] (the noise sigma to ~10 %)
     settle_ticks: int = 3  #: ticks after switching the LEDs off before measuring (the mask acts from the next period)
     relight_ticks: int = 3  #: ticks with the LEDs lit again before the session goes on
     sigmas: float = 6.0  #: min_intensity = LED-off intensity + this many standard deviations [1]

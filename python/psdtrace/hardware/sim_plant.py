@@ -30,11 +30,17 @@ def _load_config(config):
     return config_module.load(config)
 
 
+#: How far below its place the workpiece goes with ``workpiece=False`` [m] (out of the arm's reach).
+WORKPIECE_REMOVED_DROP = 1.0
+
+
 class SimulatedPlant(Plant):
     """``config``: a :class:`psdtrace.config.Config`, a TOML path, a dict of sections, or None
-    (the defaults)."""
+    (the defaults). ``workpiece=False``: the contour is taken off the table (moved
+    ``WORKPIECE_REMOVED_DROP`` below, out of reach) — as for the arm-carried calibration — while
+    the arm starts where the config's run starts."""
 
-    def __init__(self, config=None):
+    def __init__(self, config=None, workpiece: bool = True):
         from psdtrace import __version__, _core
 
         self.config = _load_config(config)
@@ -42,6 +48,10 @@ class SimulatedPlant(Plant):
         contour = cfg.contour()
         # The same start as the in-process run: the closed loop knows it (start_y, clearance).
         self.start_position = np.asarray(_core.ClosedLoop(cfg.plant, contour, cfg.follower, cfg.loop).start_position)
+        if not workpiece:
+            points = np.asarray(cfg.contour_points, dtype=float).copy()
+            points[:, 1] -= WORKPIECE_REMOVED_DROP
+            contour = _core.Contour(np.ascontiguousarray(points))
         self.plant = _core.Plant(cfg.plant, contour)
         self.plant.reset_at(self.start_position, np.array([cfg.loop.gap_position_pan, cfg.loop.gap_position_tilt]))
         self.chain = self.plant.chain_options()
