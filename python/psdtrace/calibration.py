@@ -12,7 +12,6 @@ Loss convention (that of ``scipy.optimize.least_squares`` with ``f_scale = loss_
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
@@ -270,35 +269,6 @@ def read_points_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, np
         raise ValueError(f"{path}: values must be finite (data row {bad + 1} is not)")
     weights = values[:, 4].copy() if len(names) == 5 else None
     return np.ascontiguousarray(values[:, 0:2]), np.ascontiguousarray(values[:, 2:4]), weights
-
-
-def run(args: argparse.Namespace) -> int:
-    """``psdtrace calibrate POINTS.csv --output cal.json``: fit, save, print the report.
-    ``psdtrace calibrate --simulate CONFIG.toml --output cal.json``: the simulated procedure."""
-    if (args.points is None) == (args.simulate is None):
-        raise ValueError("calibrate takes either POINTS.csv or --simulate CONFIG.toml")
-    if args.simulate is not None:
-        from psdtrace import calibration_procedure, config
-
-        calibration, points = calibration_procedure.board(
-            config.load(args.simulate).plant, loss=args.loss or "huber", loss_scale=args.loss_scale,
-            prune=not args.no_prune)
-        calibration.save(args.output)
-        print(format_report(calibration))
-        print(calibration_procedure.summary_line(calibration, points))
-        print(f"wrote {args.output}")
-        return 0
-    uv, yz, weights = read_points_csv(args.points)
-    options = {}
-    if args.holdout_fraction is not None:
-        options["holdout_fraction"] = args.holdout_fraction
-    if args.seed is not None:
-        options["seed"] = args.seed
-    calibration = fit(uv, yz, weights, loss=args.loss, loss_scale=args.loss_scale, prune=not args.no_prune, **options)
-    calibration.save(args.output)
-    print(format_report(calibration))
-    print(f"wrote {args.output}")
-    return 0
 
 
 def _number(container, key, where: str) -> float:

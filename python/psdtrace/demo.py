@@ -20,7 +20,6 @@ a shift would otherwise hide.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
@@ -147,9 +146,3 @@ def summary_table(summary: Dict[str, dict]) -> str:
 def _json_number(value):
     value = float(value)
     return value if math.isfinite(value) else None
-
-
-def run(args: argparse.Namespace) -> int:
-    run_experiments(args.output, seed=args.seed, fast=getattr(args, "fast", False),
-                    log=lambda text: print(text, flush=True))
-    return 0

@@ -135,15 +135,11 @@ def fuse(recording, options: Mapping[str, Any] | None = None, config=None,
                          identified=identified, true=true, diagnostics=diagnostics)
 
 
-def recovered_path(recording, options, calibration=None) -> dict:
-    """``psdtrace recover --method fused``: the fused tool centres through the recovery's contact
-    path (tool-radius offset along the force, following ticks only); ``options`` are the
-    RecoveryOptions. A recording without config text uses the default (paper) config, as the
-    other recovery methods do."""
+def fused_tool_centres(recording, calibration=None) -> np.ndarray:
+    """The fused tool centres of every tick, (N, 2) [m]. A recording without config text uses the
+    default (paper) config, as the other recovery methods do."""
     from psdtrace import config as config_module
-    from psdtrace import recovery
 
     cfg = _config(recording) or config_module.from_dict({}, source="defaults")
     outcome = fuse(recording, config=cfg, calibration=calibration)
-    time, joints, force, following = recovery._ticks(recording)
-    return _core.contact_path(time, joints, force, following, np.ascontiguousarray(outcome.tool_centre), options)
+    return np.ascontiguousarray(outcome.tool_centre)

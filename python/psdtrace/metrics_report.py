@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 
@@ -33,19 +32,7 @@ def metrics_table(values: dict) -> str:
     return "\n".join(lines)
 
 
-def run_metrics(args: argparse.Namespace) -> int:
-    recovered = read_contour_csv(args.contour)
-    truth = read_contour_csv(args.truth)
-    values = metrics.contour_metrics(recovered, truth)
-    if args.json:
-        print(json.dumps(metrics.json_ready(values), indent=2))
-    else:
-        print(f"{args.contour} against {args.truth} ({len(recovered)} points, truth {len(truth)} points)")
-        print(metrics_table(values))
-    return 0
-
-
-def _summary(result: dict) -> dict:
+def compare_summary(result: dict) -> dict:
     deviation = result["deviation"]
     covered = np.isfinite(deviation)
     summary = {
@@ -138,24 +125,3 @@ def plot_comparison(recovered, target, result: dict, path: str, title: str | Non
     figure.tight_layout()
     figure.savefig(path, dpi=120)
     plt.close(figure)
-
-
-def run_compare(args: argparse.Namespace) -> int:
-    recovered = read_contour_csv(args.contour)
-    target = read_contour_csv(args.target)
-    options = {}
-    if args.tolerance is not None:
-        options["tolerance"] = args.tolerance
-    if args.merge_gap is not None:
-        options["merge_gap"] = args.merge_gap
-    result = metrics.deviation_along_target(recovered, target, **options)
-    summary = _summary(result)
-    if args.plot:
-        plot_comparison(recovered, target, result, args.plot, title=f"{args.contour} against {args.target}")
-    if args.json:
-        print(json.dumps(metrics.json_ready(summary), indent=2))
-    else:
-        print(compare_text(summary))
-        if args.plot:
-            print(f"figure written to {args.plot}")
-    return 0

@@ -219,15 +219,3 @@ def plot_recording(recording, path: str, calibration=None, title: Optional[str] 
         if extra:
             written.append(extra)
     return written
-
-
-def run_cli(args) -> int:
-    """``psdtrace plot run.h5 --output fig.png [--calibration cal.json]``."""
-    from psdtrace import recording as recording_module
-    from psdtrace import recovery
-
-    run = recording_module.load(args.recording)
-    calibration = recovery.calibration_of(run, args.calibration) if args.calibration else None
-    for written in plot_recording(run, args.output, calibration):
-        print(f"wrote {written}")
-    return 0

@@ -196,9 +196,13 @@ def _psd(recording, options, calibration=None):
 
 
 def _fused(recording, options, calibration=None):
-    from psdtrace import fusion  # the fusion area: backlash identification + blend
+    """The fused tool centres (backlash identification + blend) through the contact path (tool-radius
+    offset along the force, following ticks only)."""
+    from psdtrace import fusion
 
-    return fusion.recovered_path(recording, options, calibration)
+    time, joints, force, following = _ticks(recording)
+    return _core.contact_path(time, joints, force, following, fusion.fused_tool_centres(recording, calibration),
+                              options)
 
 
 #: method name -> function(recording, options, calibration) -> dict of the C++ RecoveredPath.
@@ -229,25 +233,6 @@ def recover(recording, method: str = "encoder", calibration=None, **options) -> 
     recovery_options = options_for(recording, **options)
     path = METHODS[method](recording, recovery_options, calibration)
     return RecoveredPath(method=method, options=recovery_options, **{k: np.asarray(v) for k, v in path.items()})
-
-
-def run_cli(args) -> int:
-    """``psdtrace recover run.h5 --method encoder|psd [--calibration cal.json] --output contour.csv``."""
-    from psdtrace import recording as recording_module
-    from psdtrace.contour_io import write_contour_csv
-
-    if args.method not in METHODS:
-        raise ValueError(f"--method must be one of {', '.join(METHODS)} (got {args.method!r})")
-    run = recording_module.load(args.recording)
-    calibration = calibration_of(run, args.calibration) if (args.method in NEEDS_CALIBRATION) else None
-    path = recover(run, args.method, calibration=calibration)
-    if len(path.contour) < 2:
-        raise ValueError(f"{args.recording}: no contact with the contour was recorded (nothing to recover)")
-    write_contour_csv(args.output, path.contour)
-    spacing = arc_length(path.contour)[-1] / (len(path.contour) - 1)
-    print(f"{args.method} path: {len(path.contact_points)} contact points -> {len(path.contour)} points "
-          f"{1e3 * spacing:.3g} mm apart along the path; wrote {args.output}")
-    return 0
 
 
 __all__ = ["METHODS", "RecoveredPath", "arc_length", "arm_of", "calibration_of", "following_mask", "led_positions",

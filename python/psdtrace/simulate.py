@@ -97,27 +97,3 @@ def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
     if points is not None:
         groups["calibration_points"] = points
     return Recording(groups=groups, attrs=attrs, texts=texts)
-
-
-def run_cli(args) -> int:
-    """``psdtrace simulate CONFIG.toml --output run.h5``."""
-    from psdtrace import recording
-
-    cfg = config_module.load(args.config)
-    bar = Progress(f"simulate {os.path.basename(args.config)}")
-    try:
-        result = simulate(cfg, progress=bar)
-    finally:
-        bar.close()
-    recording.save(args.output, result)
-    attrs = result.attrs
-    truth, follower = result["truth"], result["follower"]
-    following = np.isin(follower["state"], [int(_core.FollowerState.__members__[name])
-                                            for name in ("follow", "uphill", "downhill", "wall_rising",
-                                                         "edge_falling")])
-    contact_fraction = float(truth["in_contact"][following].mean()) if following.any() else 0.0
-    print(f"simulated {attrs['simulated_seconds']:.2f} s in {attrs['wall_seconds']:.2f} s "
-          f"({attrs['simulated_seconds'] / max(attrs['wall_seconds'], 1e-9):.0f}x real time); "
-          f"end: {attrs['end_reason']}; in contact {100 * contact_fraction:.1f} % of the following time")
-    print(f"wrote {args.output}")
-    return 0

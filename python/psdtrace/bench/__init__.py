@@ -3,7 +3,6 @@ in one process and returns the dict stored under its own key of the JSON report.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 from typing import Callable, Dict
@@ -32,24 +31,32 @@ BENCHMARKS: Dict[str, tuple[str, Callable[[bool], dict]]] = {
 }
 
 
-def run(args: argparse.Namespace) -> int:
-    names = args.names or list(BENCHMARKS)
+def run_benchmarks(names=None, *, quick: bool = False, log=print) -> dict:
+    """Run the named benchmarks (default: all); returns {JSON key: results}."""
+    names = list(names or BENCHMARKS)
     unknown = [name for name in names if name not in BENCHMARKS]
     if unknown:
         raise ValueError(f"unknown benchmark {unknown[0]!r}; choose from {', '.join(BENCHMARKS)}")
     results = {}
     for name in names:
         key, function = BENCHMARKS[name]
-        print(f"[bench] {name} ...", flush=True)
-        results[key] = function(args.quick)
-        print(f"[bench] {name}: {json.dumps(results[key])}", flush=True)
-    if args.json:
-        merged = {}
-        if os.path.exists(args.json):
-            with open(args.json, encoding="utf-8") as handle:
-                merged = json.load(handle)
-        merged.update(results)
-        with open(args.json, "w", encoding="utf-8") as handle:
-            json.dump(merged, handle, indent=2)
-            handle.write("\n")
-    return 0
+        log(f"[bench] {name} ...")
+        results[key] = function(quick)
+        log(f"[bench] {name}: {json.dumps(results[key])}")
+    return results
+
+
+def merge_json(path: str, results: dict) -> None:
+    """Merge ``results`` into the JSON report at ``path`` (created if absent)."""
+    merged = {}
+    if os.path.exists(path):
+        with open(path, encoding="utf-8") as handle:
+            merged = json.load(handle)
+    merged.update(results)
+    tmp = f"{path}.tmp-{os.getpid()}"
+    with open(tmp, "w", encoding="utf-8") as handle:
+        json.dump(merged, handle, indent=2)
+        handle.write("\n")
+        handle.flush()
+        os.fsync(handle.fileno())
+    os.replace(tmp, path)

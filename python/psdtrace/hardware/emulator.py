@@ -367,33 +367,3 @@ def serve_port(plant: Plant, port: str, options: Optional[EmulatorOptions] = Non
             pass
     finally:
         serial_port.close()
-
-
-def run_cli(args) -> int:
-    """``psdtrace emulate [--pty | --port DEV] [CONFIG.toml]``: the simulated plant of the config
-    behind the protocol, until interrupted. With ``--pty`` (the default) the first output line is
-    the pty path for the host to open."""
-    from psdtrace.hardware.link import LinkError
-    from psdtrace.hardware.sim_plant import SimulatedPlant
-
-    plant = SimulatedPlant(args.config)
-    sensor = plant.config.plant.force_sensor
-    lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)  # [N per count]
-    limit_newtons = args.force_limit if args.force_limit is not None else 0.9 * sensor.full_scale
-    if not limit_newtons > 0:
-        raise ValueError(f"--force-limit must be > 0 N (got {limit_newtons:g})")
-    options = EmulatorOptions(watchdog_periods=args.watchdog_periods, force_limit_adc=int(limit_newtons / lsb),
-                              lockstep=bool(getattr(args, "lockstep", False)))
-    import contextlib
-
-    from psdtrace.hardware.realtime import realtime_scheduling
-
-    try:
-        with realtime_scheduling(60) if getattr(args, "realtime", False) else contextlib.nullcontext(False):
-            if args.port:
-                serve_port(plant, args.port, options, out=sys.stderr)
-            else:
-                serve_pty(plant, options)
-    except LinkError as error:
-        raise ValueError(str(error)) from None
-    return 0

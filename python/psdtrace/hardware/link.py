@@ -26,11 +26,12 @@ from typing import Callable, Deque, Optional
 
 import serial
 
+from psdtrace.errors import PsdtraceError
 from psdtrace.hardware import protocol
 from psdtrace.hardware.protocol import Frame, Message
 
 
-class LinkError(RuntimeError):
+class LinkError(PsdtraceError, RuntimeError):
     """Something is wrong with the serial link or the device at its other end."""
 
 

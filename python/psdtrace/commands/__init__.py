@@ -1,0 +1,64 @@
+"""The ``psdtrace`` command line: one module per subcommand, each with ``register(commands)``
+(its argparse parser) and ``run(args)`` (its handler). The library never imports this package."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Callable, Sequence
+
+from psdtrace import __version__
+from psdtrace.errors import PsdtraceError, UsageError
+
+#: subcommand modules in the order ``psdtrace --help`` lists them
+COMMANDS = ("demo", "calibrate", "simulate", "recover", "plot", "config", "emulate", "run", "convert", "bench",
+            "metrics", "compare")
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage block) and exit status 2."""
+
+    def error(self, message: str):  # type: ignore[override]
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    import importlib
+
+    parser = Parser(
+        prog="psdtrace",
+        description="Recover an unknown 2D contour by touch with encoders and an optical PSD.",
+    )
+    parser.add_argument("--version", action="version", version=f"psdtrace {__version__}")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    for name in COMMANDS:
+        module = importlib.import_module(f"psdtrace.commands.{name}")
+        module.register(commands)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run one subcommand; bad input is one line on stderr and exit status 2, a bug raises."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        handler: Callable[[argparse.Namespace], int] | None = getattr(args, "handler", None)
+        if handler is None:
+            parser.print_help()
+            return 2
+        return int(handler(args) or 0)
+    except KeyboardInterrupt:
+        print("psdtrace: interrupted", file=sys.stderr)
+        return 130
+    except UsageError as error:
+        print(error, file=sys.stderr)
+        return 2
+    except (PsdtraceError, ValueError, FileNotFoundError, FileExistsError) as error:
+        print(f"psdtrace: error: {error}", file=sys.stderr)
+        return 2
+    except OSError as error:  # a path that cannot be read or written: one line
+        import errno
+
+        detail = f"{error.filename}: {error.strerror}" if error.filename and error.strerror else str(error)
+        print(f"psdtrace: error: {detail}", file=sys.stderr)
+        return 1 if error.errno in (errno.ENOSPC, errno.EDQUOT) else 2

@@ -1,0 +1,30 @@
+"""``psdtrace convert RUN.psdlog --output run.h5``: a run's recording rebuilt from its raw log."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(commands) -> None:
+    convert = commands.add_parser("convert", help="rebuild a run's HDF5 recording from its raw log (.psdlog)")
+    convert.add_argument("log", metavar="RUN.psdlog", help="raw log written by psdtrace run")
+    convert.add_argument("--output", required=True, metavar="RUN.h5", help="recording to write")
+    convert.add_argument("--config", metavar="CONFIG.toml", help="run configuration (default: the one saved beside the log)")
+    convert.add_argument("--calibration", metavar="MAP.json", help="calibration map (default: the run's, if it had one)")
+    convert.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from psdtrace import config as config_module
+    from psdtrace import recording as recording_module
+    from psdtrace.commands.run import load_calibration
+    from psdtrace.hardware.experiment import replay
+
+    cfg = config_module.load(args.config) if args.config else None
+    recording = replay(args.log, cfg, calibration=load_calibration(args.calibration))
+    recording_module.save(args.output, recording)
+    attrs = recording.attrs
+    print(f"converted {attrs['log_frames']} frames into {len(recording['telemetry']['time'])} ticks; "
+          f"{attrs['log_rejected']} rejected, {attrs['log_truncated_tail_bytes']} bytes of a truncated last frame skipped")
+    print(f"wrote {args.output}")
+    return 0

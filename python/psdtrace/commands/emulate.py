@@ -1,0 +1,50 @@
+"""``psdtrace emulate [--pty | --port DEV] [CONFIG.toml]``: the simulated plant behind the protocol."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+
+
+def register(commands) -> None:
+    emulate = commands.add_parser("emulate", help="serve the simulated plant over a pty or a serial port, as a device")
+    emulate.add_argument("config", nargs="?", metavar="CONFIG.toml", help="run configuration (default: the defaults)")
+    where = emulate.add_mutually_exclusive_group()
+    where.add_argument("--pty", action="store_true", help="serve a new pty; its path is the first output line (default)")
+    where.add_argument("--port", metavar="DEV", help="serve this serial port instead")
+    emulate.add_argument("--force-limit", type=float, metavar="N",
+                         help="device force hard limit [N] (default: 90%% of the sensor range)")
+    emulate.add_argument("--watchdog-periods", type=int, default=2, metavar="K",
+                         help="stop the motors after K control periods without a command (default: %(default)s)")
+    emulate.add_argument("--realtime", action="store_true", help="serve under SCHED_FIFO when permitted (steadier periods)")
+    emulate.add_argument("--lockstep", action="store_true",
+                         help="start each control period when the host's command arrives, not on the clock "
+                              "(reproducible runs)")
+    emulate.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Serve until interrupted. With ``--pty`` (the default) the first output line is the pty path."""
+    from psdtrace.hardware import emulator
+    from psdtrace.hardware.link import LinkError
+    from psdtrace.hardware.realtime import realtime_scheduling
+    from psdtrace.hardware.sim_plant import SimulatedPlant
+
+    plant = SimulatedPlant(args.config)
+    sensor = plant.config.plant.force_sensor
+    lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)  # [N per count]
+    limit_newtons = args.force_limit if args.force_limit is not None else 0.9 * sensor.full_scale
+    if not limit_newtons > 0:
+        raise ValueError(f"--force-limit must be > 0 N (got {limit_newtons:g})")
+    options = emulator.EmulatorOptions(watchdog_periods=args.watchdog_periods, force_limit_adc=int(limit_newtons / lsb),
+                                       lockstep=bool(args.lockstep))
+    try:
+        with realtime_scheduling(60) if args.realtime else contextlib.nullcontext(False):
+            if args.port:
+                emulator.serve_port(plant, args.port, options, out=sys.stderr)
+            else:
+                emulator.serve_pty(plant, options)
+    except LinkError as error:
+        raise ValueError(str(error)) from None
+    return 0

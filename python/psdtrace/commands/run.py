@@ -1,0 +1,55 @@
+"""``psdtrace run CONFIG.toml --port DEV --output run.h5``: the experiment on a device."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+
+
+def register(commands) -> None:
+    run_parser = commands.add_parser("run", help="run the experiment on a device over a serial port, "
+                                                 "record it (raw log + HDF5)")
+    run_parser.add_argument("config", metavar="CONFIG.toml", help="run configuration; must match the device (see the README)")
+    run_parser.add_argument("--port", required=True, metavar="DEV", help="serial port of the device (/dev/ttyACM0, /dev/pts/N)")
+    run_parser.add_argument("--output", required=True, metavar="RUN.h5", help="recording to write")
+    run_parser.add_argument("--log", metavar="PATH", help="raw log of the frames received (default: RUN.psdlog beside RUN.h5)")
+    run_parser.add_argument("--force-limit", type=float, metavar="N",
+                            help="host-side stop on any force channel beyond N newtons (default: 90%% of the sensor range)")
+    run_parser.add_argument("--overwrite", action="store_true", help="replace existing raw logs")
+    run_parser.add_argument("--realtime", action="store_true", help="run the control loop under SCHED_FIFO when permitted")
+    run_parser.add_argument("--calibration", metavar="MAP.json", help="the PSD camera's calibration map, kept with the recording")
+    run_parser.set_defaults(handler=run)
+
+
+def load_calibration(path):
+    """The calibration map of ``--calibration``, or None."""
+    if not path:
+        return None
+    from psdtrace import calibration as calibration_module
+
+    return calibration_module.load(path)
+
+
+def run(args: argparse.Namespace) -> int:
+    from psdtrace import config as config_module
+    from psdtrace.hardware.experiment import log_paths, run_experiment
+    from psdtrace.hardware.protocol import StopReason
+    from psdtrace.hardware.realtime import realtime_scheduling
+
+    cfg = config_module.load(args.config)
+    calibration = load_calibration(args.calibration)
+    with realtime_scheduling(50) if args.realtime else contextlib.nullcontext(False):
+        recording, result, status = run_experiment(cfg, args.port, args.output, log=args.log,
+                                                   force_limit=args.force_limit, overwrite=args.overwrite,
+                                                   calibration=calibration)
+    attrs = recording.attrs
+    ticks = len(recording["telemetry"]["time"])
+    why = (attrs["end_reason"] if result.reason == StopReason.FINISHED
+           else f"{result.reason.name.lower()}: {result.detail}")
+    confirmed = " (confirmed)" if result.stop_confirmed else " (not confirmed by the device)"
+    print(f"ran {ticks} ticks ({attrs['device_seconds']:.2f} s of device time) in {attrs['wall_seconds']:.2f} s; "
+          f"end: {why}; motors stopped{confirmed}; "
+          f"link: {result.link_stats.get('errors', 0)} rejected frames, "
+          f"{result.link_stats.get('sequence_gaps', 0)} sequence gaps")
+    print(f"wrote {args.output} (raw log {log_paths(args.output, args.log)['received']})")
+    return status
