@@ -32,7 +32,7 @@ if(PSDTRACE_BUILD_TESTS)
 endif()
 
 if(PSDTRACE_BUILD_PYTHON)
-  find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
   find_package(pybind11 2.12 CONFIG REQUIRED)
   file(GLOB PSDTRACE_BINDING_SOURCES CONFIGURE_DEPENDS python/bindings/*.cpp)
   pybind11_add_module(_core MODULE ${PSDTRACE_BINDING_SOURCES})

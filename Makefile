@@ -9,6 +9,8 @@ BUILD := build
 APT_PACKAGES := libeigen3-dev libceres-dev libgtest-dev
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+# Built here to run here: this machine's vector units (a wheel for elsewhere: NATIVE=OFF).
+NATIVE ?= ON
 BUILD_DEPS := "scikit-build-core>=0.10" "pybind11>=2.12" ninja cmake
 CPP_SOURCES := $(shell find cpp python/bindings tests/cpp -name '*.cpp' -o -name '*.hpp' -o -name CMakeLists.txt 2>/dev/null)
 PY_SOURCES := $(shell find python/psdtrace examples -name '*.py' -o -name '*.pyi' -o -name '*.toml' 2>/dev/null)
@@ -40,7 +42,7 @@ $(VENV)/.stamp-deps: pyproject.toml | system-deps
 $(VENV)/.stamp-install: $(VENV)/.stamp-deps $(CPP_SOURCES) $(PY_SOURCES) pyproject.toml
 	@echo "[build] psdtrace (C++ core + extension)"
 	@$(PIP) install -q --disable-pip-version-check --no-build-isolation --no-deps \
-	  -Cbuild-dir=$(BUILD)/py .
+	  -Cbuild-dir=$(BUILD)/py -Ccmake.define.PSDTRACE_NATIVE=$(NATIVE) .
 	@touch $@
 
 setup: $(VENV)/.stamp-deps
@@ -49,7 +51,7 @@ install: $(VENV)/.stamp-install
 ctest: $(VENV)/.stamp-deps
 	@echo "[ctest] C++ tests"
 	@$(VENV)/bin/cmake -S . -B $(BUILD)/cpp -G Ninja -DCMAKE_BUILD_TYPE=Release \
-	  -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV)/bin/ninja) -DPSDTRACE_BUILD_TESTS=ON >/dev/null
+	  -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV)/bin/ninja) -DPSDTRACE_BUILD_TESTS=ON -DPSDTRACE_NATIVE=$(NATIVE) >/dev/null
 	@$(VENV)/bin/cmake --build $(BUILD)/cpp -j $(JOBS)
 	@cd $(BUILD)/cpp && ../../$(VENV)/bin/ctest --output-on-failure -j $(JOBS)
 

@@ -1,18 +1,41 @@
+include(GNUInstallDirs)
 # One static library for the whole core; every area only adds sources under src/<area>/.
 file(GLOB_RECURSE PSDTRACE_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(psdtrace_core STATIC ${PSDTRACE_CORE_SOURCES})
 add_library(psdtrace::core ALIAS psdtrace_core)
+set_target_properties(psdtrace_core PROPERTIES EXPORT_NAME core)
 target_include_directories(psdtrace_core
-  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(psdtrace_core PUBLIC Eigen3::Eigen PRIVATE Ceres::ceres)
 target_compile_options(psdtrace_core PRIVATE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
 target_compile_definitions(psdtrace_core PRIVATE PSDTRACE_VERSION_STRING="${PROJECT_VERSION}")
-# Built where it runs (make, pip install from source): use the machine's vector units.
-# PUBLIC: everything that includes Eigen and links the core (tests, the extension) must use the
-# same ISA, or Eigen's aligned allocation differs across the boundary (double free).
-option(PSDTRACE_NATIVE "Compile the core with -march=native" ON)
+# Off by default, so that a wheel or library built on one machine runs on another; `make` turns
+# it on for the machine it builds on. PUBLIC: everything that includes Eigen and links the core
+# (tests, the extension, a CMake consumer) must use the same ISA, or Eigen's aligned allocation
+# differs across the boundary (double free).
+option(PSDTRACE_NATIVE "Compile the core with -march=native (this machine's vector units only)" OFF)
 if(PSDTRACE_NATIVE AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(psdtrace_core PUBLIC -march=native)
+endif()
+
+# The C++ core for CMake users: `find_package(psdtrace)` then `target_link_libraries(app
+# psdtrace::core)`. Not part of the Python wheel (scikit-build-core installs only the extension).
+if(NOT SKBUILD)
+  include(GNUInstallDirs)
+  include(CMakePackageConfigHelpers)
+  install(TARGETS psdtrace_core EXPORT psdtraceTargets
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(DIRECTORY include/psdtrace DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(EXPORT psdtraceTargets NAMESPACE psdtrace:: FILE psdtraceTargets.cmake
+    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/psdtrace)
+  configure_package_config_file(${CMAKE_CURRENT_SOURCE_DIR}/psdtraceConfig.cmake.in
+    ${CMAKE_CURRENT_BINARY_DIR}/psdtraceConfig.cmake
+    INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/psdtrace)
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/psdtraceConfigVersion.cmake
+    VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/psdtraceConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/psdtraceConfigVersion.cmake
+    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/psdtrace)
 endif()
