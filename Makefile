@@ -15,7 +15,7 @@ BUILD_DEPS := "scikit-build-core>=0.10" "pybind11>=2.12" ninja cmake
 CPP_SOURCES := $(shell find cpp python/bindings tests/cpp -name '*.cpp' -o -name '*.hpp' -o -name CMakeLists.txt 2>/dev/null)
 PY_SOURCES := $(shell find python/psdtrace examples -name '*.py' -o -name '*.pyi' -o -name '*.toml' 2>/dev/null)
 
-.PHONY: all setup system-deps install demo test ctest pytest bench stubs clean
+.PHONY: all setup system-deps install demo test test-fast ctest pytest pytest-fast lint check-sanitizers bench stubs clean
 all: test
 
 system-deps:
@@ -60,6 +60,18 @@ pytest: $(VENV)/.stamp-install
 	@$(PY) -m pytest -q
 
 test: ctest pytest
+
+# The C++ tests again, built with AddressSanitizer + UndefinedBehaviorSanitizer (any report fails).
+SANITIZE := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+check-sanitizers: $(VENV)/.stamp-deps
+	@echo "[sanitizers] C++ tests under ASan + UBSan"
+	@$(VENV)/bin/cmake -S . -B $(BUILD)/asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV)/bin/ninja) -DPSDTRACE_BUILD_TESTS=ON -DPSDTRACE_NATIVE=OFF \
+	  "-DCMAKE_CXX_FLAGS=$(SANITIZE)" "-DCMAKE_C_FLAGS=$(SANITIZE)" \
+	  "-DCMAKE_EXE_LINKER_FLAGS=$(SANITIZE)" >/dev/null
+	@$(VENV)/bin/cmake --build $(BUILD)/asan -j $(JOBS)
+	@cd $(BUILD)/asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  ../../$(VENV)/bin/ctest --output-on-failure -j $(JOBS) -E CMakeConsumer
 
 demo: $(VENV)/.stamp-install
 	@$(VENV)/bin/psdtrace demo

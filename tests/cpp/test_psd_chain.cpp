@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <string>
 #include <vector>
@@ -101,12 +102,14 @@ TEST(PsdChain, SineReferenceRecoversAmplitudeAndPhaseOfASinusoid) {
   }
 }
 
-TEST(PsdChain, AmbientLightIsRejectedBy60dBAt10kHzModulation) {
+// The README's figure: >= 68 dB (measured 71.8 dB at 100 Hz, 70.0 dB at 120 Hz); printed here.
+TEST(PsdChain, AmbientLightIsRejectedBy68dBAt10kHzModulation) {
   PsdChainOptions options = base_options();  // Hann window by default
   for (double flicker : {100.0, 120.0}) {
     const double leak = ambient_leak(options, flicker);
     const double rejection_db = 20 * std::log10(1.0 / leak);  // a unit swing LED reads 1
-    EXPECT_GE(rejection_db, 60.0) << flicker << " Hz flicker";
+    std::printf("ambient rejection at %.0f Hz flicker: %.1f dB\n", flicker, rejection_db);
+    EXPECT_GE(rejection_db, 68.0) << flicker << " Hz flicker";
     RecordProperty("rejection_db_" + std::to_string(static_cast<int>(flicker)), std::to_string(rejection_db));
   }
   // The plain boxcar average cannot do it: it is what the Hann window is there for.

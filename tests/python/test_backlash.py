@@ -131,5 +131,7 @@ def test_benchmark_smoke_reports_its_keys():
     key, function = BENCHMARKS["backlash"]
     result = function(True)
     assert key == "backlash"
-    assert set(result) == {"samples", "cpp_samples_per_s", "python_samples_per_s", "speedup", "drive_steps_per_s"}
-    assert all(value > 0 for value in result.values())
+    assert set(result) == {"samples", "repeats", "cpp_samples_per_s", "numba_samples_per_s", "speedup", "agree",
+                           "drive_steps_per_s"}
+    assert result["agree"] is True  # the numba baseline computes the same outputs, bit for bit
+    assert all(result[key] > 0 for key in ("cpp_samples_per_s", "numba_samples_per_s", "speedup"))

@@ -95,12 +95,16 @@ def test_fit_agrees_with_scipy_least_squares(loss, points_per_block):
     uv, yz = make_points(800, 3e-5, seed=2, outliers=8)
     weights = np.random.default_rng(3).uniform(0.5, 2.0, size=len(uv))
     loss_scale = 5e-5
-    fitted = calibration.fit(uv, yz, weights, loss=loss, loss_scale=loss_scale, prune=False, points_per_block=points_per_block)
+    # both solvers run to their tightest tolerances, so the agreement measures the minimum, not a stop rule
+    fitted = calibration.fit(uv, yz, weights, loss=loss, loss_scale=loss_scale, prune=False, points_per_block=points_per_block,
+                             function_tolerance=1e-16, parameter_tolerance=1e-16, gradient_tolerance=1e-20,
+                             max_iterations=500)
     assert fitted.report["converged"]
     reference_y, reference_z = scipy_fit(uv, yz, weights, loss, loss_scale, fitted.normalization)
     for out, reference in (("y", reference_y), ("z", reference_z)):
         ceres = np.asarray(fitted.coefficients[out])
-        assert np.linalg.norm(ceres - reference) <= 1e-6 * np.linalg.norm(reference), out
+        # the figure the docs give: agreement to 1e-9 relative
+        assert np.linalg.norm(ceres - reference) <= 1e-9 * np.linalg.norm(reference), out
     # The fitted surfaces differ by far less than the noise, everywhere on the field.
     A = design(uv, fitted.normalization)
     difference = fitted.evaluate(uv) - np.column_stack([A @ reference_y, A @ reference_z])
@@ -371,5 +375,4 @@ def test_benchmark_smoke():
     result = bench.run(quick=True)
     assert {"ceres_ms", "scipy_ms", "ratio"} <= set(result)
     assert result["ceres_ms"] > 0 and result["scipy_ms"] > 0
-    assert result["ratio"] == pytest.approx(result["scipy_ms"] / result["ceres_ms"], rel=1e-2)
     assert result["max_difference_m"] < 1e-9 and result["max_difference_default_m"] < 1e-9

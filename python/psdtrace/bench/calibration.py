@@ -27,29 +27,34 @@ def _points(count: int, seed: int = 1):
 
 def _scipy_fit(uv, yz, tuned: bool = True):
     """The SciPy way: normalise, build the design, then least_squares with loss='huber',
-    f_scale=LOSS_SCALE. tuned: started from linear least squares with the analytic (constant)
-    Jacobian, as Ceres is (the strong baseline); otherwise scipy's defaults (start at 0,
-    2-point finite-difference Jacobian)."""
+    f_scale=LOSS_SCALE. tuned: each output is its own 10-parameter problem (as Ceres solves the
+    map: y and z share no parameter), started from linear least squares with the analytic
+    (constant) Jacobian, as Ceres is (the strong baseline); otherwise scipy's defaults on the
+    joint 20-parameter problem (start at 0, 2-point finite-difference Jacobian)."""
     from scipy.optimize import least_squares
 
     low, high = uv.min(axis=0), uv.max(axis=0)
     center, scale = 0.5 * (low + high), 0.5 * (high - low)
     st = (uv - center) / scale
     A = np.column_stack([st[:, 0] ** i * st[:, 1] ** j for i, j in POWERS])
-    n = len(uv)
-    jac = np.zeros((2 * n, 20))
-    jac[:n, :10] = A
-    jac[n:, 10:] = A
-    target = np.concatenate([yz[:, 0], yz[:, 1]])
+    options = dict(loss="huber", f_scale=LOSS_SCALE, method="trf", ftol=1e-12, xtol=1e-12, gtol=1e-12)
     if tuned:
-        start = np.linalg.lstsq(jac, target, rcond=None)[0]
-        jacobian = lambda c: jac.copy()  # noqa: E731 - least_squares rescales it in place
-    else:
-        start, jacobian = np.zeros(20), "2-point"
-    solution = least_squares(
-        lambda c: jac @ c - target, start, jac=jacobian, loss="huber", f_scale=LOSS_SCALE,
-        method="trf", ftol=1e-12, xtol=1e-12, gtol=1e-12,
-    )
+        coefficients, nfev = [], 0
+        for output in range(2):
+            target = yz[:, output]
+            start = np.linalg.lstsq(A, target, rcond=None)[0]
+            solution = least_squares(lambda c, t=target: A @ c - t, start,
+                                     jac=lambda c: A.copy(),  # least_squares rescales it in place
+                                     **options)
+            coefficients.append(solution.x)
+            nfev += solution.nfev
+        return np.column_stack([A @ coefficients[0], A @ coefficients[1]]), nfev
+    n = len(uv)
+    design = np.zeros((2 * n, 20))
+    design[:n, :10] = A
+    design[n:, 10:] = A
+    target = np.concatenate([yz[:, 0], yz[:, 1]])
+    solution = least_squares(lambda c: design @ c - target, np.zeros(20), jac="2-point", **options)
     return np.column_stack([A @ solution.x[:10], A @ solution.x[10:]]), solution.nfev
 
 
@@ -89,12 +94,12 @@ def run(quick: bool) -> dict:
         return calibration.fit(uv, yz, loss="huber", loss_scale=LOSS_SCALE, prune=False, **options)
 
     ceres_ms, fitted = _best_ms(ceres, repeats)
-    per_point_ms, _ = _best_ms(lambda: ceres(points_per_block=1), max(1, repeats // 3))
+    per_point_ms, _ = _best_ms(lambda: ceres(points_per_block=1), repeats)
     two_threads_ms, _ = _best_ms(lambda: ceres(threads=2), repeats)
     limit, blas_threads = _single_threaded_blas()
     with limit:
-        scipy_ms, (scipy_yz, nfev) = _best_ms(lambda: _scipy_fit(uv, yz), max(1, repeats // 3))
-        default_ms, (default_yz, default_nfev) = _best_ms(lambda: _scipy_fit(uv, yz, tuned=False), max(1, repeats // 5))
+        scipy_ms, (scipy_yz, nfev) = _best_ms(lambda: _scipy_fit(uv, yz), repeats)
+        default_ms, (default_yz, default_nfev) = _best_ms(lambda: _scipy_fit(uv, yz, tuned=False), repeats)
     probe = np.ascontiguousarray(np.tile(uv, (10 if quick else 100, 1)))
     evaluate_ms, _ = _best_ms(lambda: fitted.cubic_map.evaluate(probe), 3)
     return {
@@ -104,7 +109,7 @@ def run(quick: bool) -> dict:
         "points": count,
         "loss": "huber",
         "ceres_iterations": fitted.report["iterations"],
-        "scipy_nfev": int(nfev),
+        "scipy_nfev": int(nfev),  # both outputs' problems together
         "scipy_default_ms": round(default_ms, 3),
         "ratio_default": round(default_ms / ceres_ms, 2),
         "scipy_default_nfev": int(default_nfev),
@@ -114,5 +119,5 @@ def run(quick: bool) -> dict:
         "max_difference_default_m": float(np.max(np.abs(fitted.evaluate(uv) - default_yz))),
         "evaluate_ns_per_point": round(1e6 * evaluate_ms / len(probe), 2),
         "scipy_blas_threads": blas_threads,
-        "timing": f"best of {repeats} (scipy, one block per point: {max(1, repeats // 3)}; scipy default: {max(1, repeats // 5)})",
+        "timing": f"best of {repeats}, every variant",
     }

@@ -1,9 +1,12 @@
 """Metrics benchmark: the C++ grid index and Fréchet wavefront against the NumPy way.
 
-- closest points: 10^5 recovered points against a 10^4-segment truth; NumPy baseline is the
-  brute-force point-to-segment minimum (chunked), timed on a sample and reported per point.
+- closest points: 10^5 recovered points against a 10^4-segment truth; the baseline is shapely's
+  ``STRtree`` of the truth's segments (``query_nearest`` with the exact point-to-segment
+  distance, vectorised over all points: the best an indexed Python library does), on all points.
 - discrete Fréchet: 2000 x 2000 points; NumPy baseline is the anti-diagonal recurrence
   vectorised over each diagonal (the fastest plain-NumPy form).
+
+Both sides run the same inputs the same number of times (best of ``repeats``).
 """
 
 from __future__ import annotations
@@ -24,17 +27,15 @@ def _best_time(function, repeats: int) -> float:
     return best
 
 
-def _numpy_closest(points, curve, chunk=256):
-    a, e = curve[:-1], np.diff(curve, axis=0)
-    length2 = np.maximum(np.einsum("ij,ij->i", e, e), 1e-300)
-    out = np.empty(len(points))
-    for start in range(0, len(points), chunk):
-        p = points[start : start + chunk]
-        w = p[:, None, :] - a[None]
-        t = np.clip(np.einsum("pij,ij->pi", w, e) / length2, 0.0, 1.0)
-        d = w - t[..., None] * e[None]
-        out[start : start + chunk] = np.sqrt(np.min(np.einsum("pij,pij->pi", d, d), axis=1))
-    return out
+def _shapely_closest(points, curve):
+    """Distance of every point to the polyline through an STRtree of its segments (the tree is
+    built inside, as the C++ index is)."""
+    import shapely
+
+    segments = shapely.linestrings(np.stack([curve[:-1], curve[1:]], axis=1))
+    tree = shapely.STRtree(segments)
+    _, distance = tree.query_nearest(shapely.points(points), return_distance=True, all_matches=False)
+    return distance
 
 
 def _numpy_frechet(a, b):
@@ -66,28 +67,26 @@ def run(quick: bool) -> dict:
 
     repeats = 2 if quick else 3
     cpp_closest = _best_time(lambda: metrics.closest_points(recovered, truth), repeats)
-    sample = recovered[: min(points_count, 500 if quick else 2000)]
-    numpy_closest = _best_time(lambda: _numpy_closest(sample, truth), 1) * points_count / len(sample)
-    got, _ = metrics.closest_points(sample, truth)
-    closest_agree = bool(np.allclose(got, _numpy_closest(sample, truth), rtol=1e-9, atol=1e-15))
+    shapely_closest = _best_time(lambda: _shapely_closest(recovered, truth), repeats)
+    got, _ = metrics.closest_points(recovered, truth)
+    closest_agree = bool(np.allclose(got, _shapely_closest(recovered, truth), rtol=1e-9, atol=1e-15))
 
     length = 300 if quick else 2000
     a = np.cumsum(rng.normal(0, 1e-3, (length, 2)), axis=0)
     b = np.cumsum(rng.normal(0, 1e-3, (length, 2)), axis=0)
     cpp_frechet = _best_time(lambda: metrics.discrete_frechet_distance(a, b), repeats)
-    start = time.perf_counter()
+    numpy_frechet = _best_time(lambda: _numpy_frechet(a, b), repeats)
     reference = _numpy_frechet(a, b)
-    numpy_frechet = time.perf_counter() - start
     frechet_agree = bool(abs(reference - metrics.discrete_frechet_distance(a, b)) <= 1e-15)
 
     return {
         "closest_points": {
             "points": points_count,
             "segments": segments,
+            "repeats": repeats,
             "cpp_seconds": cpp_closest,
-            "numpy_seconds_estimated": numpy_closest,
-            "numpy_sample_points": int(len(sample)),
-            "speedup": numpy_closest / cpp_closest,
+            "shapely_strtree_seconds": shapely_closest,
+            "speedup": shapely_closest / cpp_closest,
             "agree": closest_agree,
         },
         "discrete_frechet": {
@@ -95,6 +94,7 @@ def run(quick: bool) -> dict:
             "m": length,
             "cpp_seconds": cpp_frechet,
             "cpp_ns_per_cell": cpp_frechet / (length * length) * 1e9,
+            "repeats": repeats,
             "numpy_seconds": numpy_frechet,
             "speedup": numpy_frechet / cpp_frechet,
             "agree": frechet_agree,
