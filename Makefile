@@ -61,6 +61,12 @@ pytest: $(VENV)/.stamp-install
 
 test: ctest pytest
 
+# The quick loop while developing: the C++ tests and every Python test not marked slow.
+pytest-fast: $(VENV)/.stamp-install
+	@echo "[pytest] Python tests (not slow)"
+	@$(PY) -m pytest -q -m "not slow"
+test-fast: ctest pytest-fast
+
 # The C++ tests again, built with AddressSanitizer + UndefinedBehaviorSanitizer (any report fails).
 SANITIZE := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 check-sanitizers: $(VENV)/.stamp-deps
