@@ -1,0 +1,262 @@
+"""The arm-carried calibration procedure: in process against the simulated plant and on a device
+over a pty (the emulator in lockstep), the preflight (LEDs off via the command's mask, force
+tare, min_intensity), and the issue's accuracy goals on a device whose camera and gaps differ
+from what the host knows (fast PSD)."""
+
+from __future__ import annotations
+
+import json
+import math
+import threading
+
+import numpy as np
+import pytest
+
+from psdtrace import _core, arm_procedure, config
+from psdtrace.cli import main
+from psdtrace.hardware import protocol as p
+from psdtrace.hardware.emulator import DeviceEmulator, EmulatorOptions, FdTransport, PtyEndpoint
+from psdtrace.hardware.preflight import PreflightController, PreflightOptions
+from psdtrace.hardware.sim_plant import SimulatedPlant
+
+QUICK = dict(grid=(5, 4), settle=0.1, average=0.2)
+
+
+def device_dict(preset: str, seed: int = 5) -> dict:
+    """A device unlike the host's nominal description: the camera 5 cm farther, its optical axis
+    off by (12, -6) mm, stronger barrel distortion; other gap widths."""
+    return {"run": {"psd_mode": "fast", "seed": seed},
+            "robot": {"preset": preset, "pan": {"deadband_plus": 0.05, "deadband_minus": -0.05},
+                      "tilt": {"deadband_plus": 0.012, "deadband_minus": -0.012}},
+            "psd": {"camera_distance": 0.55, "optical_axis_y": 0.012, "optical_axis_z": -0.006, "distortion_k1": -0.08}}
+
+
+def write_toml(path, sections: dict) -> str:
+    lines = []
+    for section, values in sections.items():
+        simple = {k: v for k, v in values.items() if not isinstance(v, dict)}
+        lines.append(f"[{section}]")
+        lines += [f"{k} = {json.dumps(v)}" for k, v in simple.items()]
+        for sub, table in values.items():
+            if isinstance(table, dict):
+                lines.append(f"[{section}.{sub}]")
+                lines += [f"{k} = {json.dumps(v)}" for k, v in table.items()]
+    path.write_text("\n".join(lines) + "\n")
+    return str(path)
+
+
+# ---------------------------------------------------------------------------------------------
+# the plan and the motion
+
+
+def test_the_plan_covers_the_field_inside_the_limits_with_an_interleaved_held_out_grid():
+    cfg = config.from_dict({"run": {"psd_mode": "fast"}})
+    nominal = arm_procedure.nominal_from_config(cfg)
+    plan = arm_procedure.plan(nominal, arm_procedure.ArmProcedureOptions(grid=(6, 4)))
+    assert len(plan) == 6 * 4 + 5 * 3 and plan.held_out.sum() == 15
+    y0, y1, z0, z1 = nominal.limits
+    led = nominal.led_offset
+    assert plan.led_targets[:, 0].min() >= y0 + led[0] and plan.led_targets[:, 0].max() <= y1 + led[0]
+    assert plan.led_targets[:, 1].min() >= z0 + led[1] and plan.led_targets[:, 1].max() <= z1 + led[1]
+    # the joint targets put the LED on the targets (the nominal arm)
+    arm = nominal.arm
+    reached = np.array([_core.tool_point_position(arm, q, np.array(led)) for q in plan.joints])
+    assert np.max(np.abs(reached - plan.led_targets)) < 1e-9
+    # held-out points interleave with the fitted ones (not all at the end)
+    assert plan.held_out[: len(plan) // 2].any() and (~plan.held_out[len(plan) // 2:]).any()
+    with pytest.raises(ValueError, match="--grid must be at least 3,3"):
+        arm_procedure.ArmProcedureOptions(grid=(2, 5))
+    with pytest.raises(ValueError, match="--average must be > 0"):
+        arm_procedure.ArmProcedureOptions(average=0.0)
+
+
+def test_every_fitted_point_is_reached_turning_up_and_every_held_out_one_turning_down():
+    """On the plant's truth: at each averaging window the gear rests on the approach edge."""
+    cfg = config.from_dict({"run": {"psd_mode": "fast"}})
+    nominal = arm_procedure.nominal_from_config(cfg)
+    options = arm_procedure.ArmProcedureOptions(**QUICK)
+    device = SimulatedPlant(cfg, workpiece=False)
+    host = arm_procedure.ArmCalibrationHost(nominal, options)
+    host.on_info(device.info())
+    telemetry, gaps = device.step(np.zeros(2)), []
+    index = -1
+    while True:
+        command = host.step(telemetry)
+        if command is None:
+            break
+        device.set_led_enable_mask(command.led_enable_mask)
+        telemetry = device.step(command.joint_velocity)
+        sequence = host.sequence
+        if sequence is not None and sequence.phase == sequence.AVERAGE and sequence.index != index:
+            index = sequence.index
+            truth = device.last_truth
+            gaps.append(np.asarray(truth["motor_joint_angles"]) - np.asarray(truth["joints"]))
+    gaps = np.array(gaps)
+    held = host.plan.held_out
+    plus = np.array([cfg.plant.pan.deadband_plus, cfg.plant.tilt.deadband_plus])
+    minus = np.array([cfg.plant.pan.deadband_minus, cfg.plant.tilt.deadband_minus])
+    assert len(gaps) == len(held)
+    assert np.allclose(gaps[~held], plus, atol=1e-9) and np.allclose(gaps[held], minus, atol=1e-9)
+
+
+# ---------------------------------------------------------------------------------------------
+# preflight
+
+
+def test_the_emulator_honours_the_led_mask_and_the_preflight_measures_the_led_off_noise():
+    cfg = config.from_dict({"run": {"psd_mode": "full"}})
+    device = SimulatedPlant(cfg)
+    chain = _core.Controller(cfg.plant, cfg.follower).chain_options
+    preflight = PreflightController(chain, device.info(), PreflightOptions(slots=40))
+    telemetry = device.step(np.zeros(2))
+    while True:
+        command = preflight.step(telemetry)
+        if command is None:
+            break
+        assert not np.any(command.joint_velocity)
+        device.set_led_enable_mask(command.led_enable_mask)
+        telemetry = device.step(command.joint_velocity)
+    result = preflight.result
+    assert result.slots >= 38 and result.min_intensity_source == "measured"
+    assert result.min_intensity == pytest.approx(result.led_off_intensity + 6 * result.led_off_intensity_std)
+    # what the camera gives with every LED off (dark current and ambient light) is what was measured
+    dark = np.asarray(_core.PsdCamera(cfg.plant.camera).generate_dark(10**6, 20000), float)
+    assert np.allclose(result.dark_offset, dark.mean(axis=0), atol=6 * max(result.dark_noise) / math.sqrt(38 * 100))
+    assert np.allclose(result.dark_noise, dark.std(axis=0), rtol=0.1)
+    # with the measured offsets and gate the chain sees the lit LED (every slot valid, far above the gate)
+    gated = result.chain_options(chain)
+    assert gated.min_intensity == result.min_intensity and list(gated.dark_offset) == result.dark_offset
+    lit = np.vstack([device.step(np.zeros(2)).psd for _ in range(30)])
+    out = _core.PsdChain(gated).process(np.ascontiguousarray(lit))
+    intensity = np.asarray(out["intensity"] if isinstance(out, dict) else out.intensity)[1:]
+    assert intensity.min() > 3 * result.min_intensity > 3 * result.led_off_intensity
+    # the force tare: the arm at rest off contact reads the sensor's bias
+    assert len(result.force_tare_counts) == 2
+    fixed = PreflightController(chain, device.info(), PreflightOptions(slots=10, min_intensity=1e-7))
+    telemetry = device.step(np.zeros(2))
+    while (command := fixed.step(telemetry)) is not None:
+        device.set_led_enable_mask(command.led_enable_mask)
+        telemetry = device.step(command.joint_velocity)
+    assert fixed.result.min_intensity == 1e-7 and fixed.result.min_intensity_source == "robot description"
+    with pytest.raises(ValueError, match="preflight slots must be >= 2"):
+        PreflightOptions(slots=1)
+
+
+# ---------------------------------------------------------------------------------------------
+# the CLI: in process and on a device
+
+
+def test_calibrate_simulate_procedure_arm(tmp_path, capsys):
+    path = write_toml(tmp_path / "sim.toml", {"run": {"psd_mode": "fast"}})
+    output = tmp_path / "cal.json"
+    assert main(["calibrate", "--simulate", path, "--procedure", "arm", "--output", str(output),
+                 "--grid", "5,4", "--settle", "0.1", "--average", "200ms"]) == 0
+    out = capsys.readouterr().out
+    assert "arm-carried" in out and "identified gap width" in out and "simulation truth" in out
+    document = json.loads(output.read_text())
+    assert document["version"] == 2 and document["procedure"] == "arm"
+    assert document["gaps"]["pan"] == pytest.approx(0.1428, rel=0.1)
+    assert document["report"]["preflight"]["min_intensity_source"] == "measured"
+    assert main(["calibrate", "--simulate", path, "--grid", "5,4", "--output", str(output)]) == 2
+    assert "--grid is an option of the arm procedure" in capsys.readouterr().err
+    assert main(["calibrate", "--simulate", path, "--procedure", "arm", "--grid", "5", "--output", str(output)]) == 2
+    assert "--grid must be NY,NZ" in capsys.readouterr().err
+    # the board stays the default of --simulate
+    assert main(["calibrate", "--simulate", path, "--output", str(output)]) == 0
+    assert json.loads(output.read_text())["procedure"] == "board"
+
+
+class _Emulated:
+    def __init__(self, cfg, **options):
+        self.plant = SimulatedPlant(cfg, workpiece=False)
+        self.endpoint = PtyEndpoint()
+        self.path = self.endpoint.path
+        self.emulator = DeviceEmulator(self.plant, FdTransport(self.endpoint.master_fd), EmulatorOptions(**options))
+        self.thread = threading.Thread(target=self.emulator.serve, daemon=True)
+        self.thread.start()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.emulator.stop()
+        self.thread.join(5.0)
+        self.endpoint.close()
+
+
+def test_calibrate_on_a_device_over_the_emulator(tmp_path, capsys):
+    sections = {"run": {"psd_mode": "fast", "seed": 3},
+                "robot": {"pan": {"deadband_plus": 0.04, "deadband_minus": -0.04}}}
+    path = write_toml(tmp_path / "robot.toml", sections)
+    output = tmp_path / "cal.json"
+    with _Emulated(config.load(path), lockstep=True) as device:
+        status = main(["calibrate", "--port", device.path, path, "--output", str(output),
+                       "--grid", "5,4", "--settle", "0.1", "--average", "0.2"])
+        assert status == 0, capsys.readouterr().err
+        assert not device.emulator.motors_enabled and not device.emulator.session
+    document = json.loads(output.read_text())
+    assert document["version"] == 2 and document["robot_hash"].startswith("sha256:")
+    assert document["gaps"]["pan"] == pytest.approx(0.08, rel=0.1)
+    assert document["gaps"]["tilt"] == pytest.approx(0.0174, rel=0.1)
+    assert document["report"]["device"]["device_id"] == "psdtrace-emulator"
+    assert "preflight:" in capsys.readouterr().out
+    # no device there: one line, exit 2
+    assert main(["calibrate", "--port", "/dev/psdtrace-none", path, "--output", str(output)]) == 2
+
+
+def test_a_run_records_its_preflight(tmp_path):
+    from psdtrace import recording
+
+    path = write_toml(tmp_path / "run.toml", {"run": {"psd_mode": "fast", "max_duration": 0.3}})
+    output = tmp_path / "run.h5"
+    cfg = config.load(path)
+    plant = SimulatedPlant(cfg)
+    endpoint = PtyEndpoint()
+    emulator = DeviceEmulator(plant, FdTransport(endpoint.master_fd), EmulatorOptions(lockstep=True))
+    thread = threading.Thread(target=emulator.serve, daemon=True)
+    thread.start()
+    try:
+        assert main(["run", path, "--port", endpoint.path, "--output", str(output)]) == 0
+    finally:
+        emulator.stop()
+        thread.join(5.0)
+        endpoint.close()
+    run = recording.load(str(output))
+    pre = run["preflight"]
+    assert pre["slots"][0] >= PreflightOptions().slots - 1 and pre["min_intensity"][0] > 0
+    assert pre["min_intensity"][0] == pytest.approx(pre["led_off_intensity"][0] + 6 * pre["led_off_intensity"][1])
+    assert np.all(run["psd"]["valid"][-100:])  # the LEDs are lit again for the run
+
+
+# ---------------------------------------------------------------------------------------------
+# the goals: a device the host does not know (camera placement, gaps)
+
+
+@pytest.mark.parametrize("preset,map_goal", [("paper", 0.3e-3), ("typical", 0.05e-3)])
+def test_goals_on_a_device_unlike_the_nominal(preset, map_goal):
+    host_cfg = config.from_dict({"run": {"psd_mode": "fast"}, "robot": {"preset": preset}})
+    device_cfg = config.from_dict(device_dict(preset))
+    nominal = arm_procedure.nominal_from_config(host_cfg)
+    options = arm_procedure.ArmProcedureOptions(grid=(6, 4), settle=0.2, average=0.4)
+    calibration, points, host = arm_procedure.simulate(device_cfg, nominal=nominal, options=options)
+    error = arm_procedure.map_error_against(device_cfg.plant.camera, calibration, host.plan.box)
+    print(f"{preset}: map error RMS {1e3 * error['rms']:.4f} mm (goal {1e3 * map_goal:g}), gaps {calibration.gaps}")
+    assert error["rms"] <= map_goal
+    for name, drive in zip(("pan", "tilt"), (device_cfg.plant.pan, device_cfg.plant.tilt)):
+        truth = drive.deadband_plus - drive.deadband_minus
+        assert abs(calibration.gaps[name] - truth) <= 0.1 * truth, name
+    # a following run recovered with that map: the PSD contour's mean offset from the truth
+    from psdtrace import metrics
+    from psdtrace.recovery import recover
+    from psdtrace.simulate import simulate
+
+    run_cfg = config.from_dict({**device_dict(preset), "run": {**device_dict(preset)["run"], "max_duration": 25.0}})
+    recording = simulate(run_cfg, calibration=calibration)
+    contour = recover(recording, "psd").contour
+    from psdtrace.recovery import traced_truth
+
+    comparison = metrics.truth_comparison(traced_truth(recording))  # the part of the contour the run traced
+    values = metrics.as_dict(comparison.evaluate(np.ascontiguousarray(contour)))
+    offset = math.hypot(values["mean_offset_y"], values["mean_offset_z"])
+    print(f"{preset}: following run PSD contour mean offset {1e3 * offset:.3f} mm")
+    assert offset <= 0.5e-3
