@@ -38,9 +38,9 @@ class ArmProcedureOptions:
     settle: float = 0.3  #: rest after the approach before averaging [s]
     average: float = 0.5  #: PSD averaging window at each point [s]
     approach_distance: float = 0.2  #: each joint's final approach starts this far back [rad] (more than the largest gap)
-    approach_rate: float = 0.25  #: joint rate of the final approach [rad/s]
+    approach_rate: float = 0.4  #: joint rate of the final approach [rad/s]
     move_rate: float = 0.8  #: largest joint rate moving to the approach start [rad/s]
-    move_gain: float = 8.0  #: proportional gain of that move [1/s]
+    move_gain: float = 20.0  #: proportional gain of that move [1/s]
     move_tolerance: float = 1e-3  #: the approach start is reached within this [rad]
     direction: Tuple[int, int] = (1, 1)  #: +1: the fitted points are approached with each joint turning up
     field_fraction: float = 0.85  #: share of the camera's nominal field (and the limits) the grid spans [1]

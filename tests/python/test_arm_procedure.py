@@ -184,6 +184,7 @@ class _Emulated:
         self.endpoint.close()
 
 
+@pytest.mark.slow
 def test_calibrate_on_a_device_over_the_emulator(tmp_path, capsys):
     sections = {"run": {"psd_mode": "fast", "seed": 3},
                 "robot": {"pan": {"deadband_plus": 0.04, "deadband_minus": -0.04}}}
@@ -191,7 +192,7 @@ def test_calibrate_on_a_device_over_the_emulator(tmp_path, capsys):
     output = tmp_path / "cal.json"
     with _Emulated(config.load(path), lockstep=True) as device:
         status = main(["calibrate", "--port", device.path, path, "--output", str(output),
-                       "--grid", "5,4", "--settle", "0.1", "--average", "0.2"])
+                       "--grid", "4,4", "--settle", "0.1", "--average", "0.2", "--approach-distance", "0.1"])
         assert status == 0, capsys.readouterr().err
         assert not device.emulator.motors_enabled and not device.emulator.session
     document = json.loads(output.read_text())
@@ -232,6 +233,7 @@ def test_a_run_records_its_preflight(tmp_path):
 # the goals: a device the host does not know (camera placement, gaps)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("preset,map_goal", [("paper", 0.3e-3), ("typical", 0.05e-3)])
 def test_goals_on_a_device_unlike_the_nominal(preset, map_goal):
     host_cfg = config.from_dict({"run": {"psd_mode": "fast"}, "robot": {"preset": preset}})

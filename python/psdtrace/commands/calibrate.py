@@ -21,6 +21,9 @@ def register(commands) -> None:
     calibrate.add_argument("--grid", metavar="NY,NZ", help="arm procedure: fitted points across y and z (default 7,5)")
     calibrate.add_argument("--settle", metavar="S", help="arm procedure: rest at each point before averaging [s] (default 0.3)")
     calibrate.add_argument("--average", metavar="S", help="arm procedure: PSD averaging window per point [s] (default 0.5)")
+    calibrate.add_argument("--approach-distance", metavar="RAD",
+                           help="arm procedure: each joint's final approach starts this far back; more than the "
+                                "largest gap [rad] (default 0.2)")
     calibrate.add_argument("--output", required=True, metavar="FILE", help="calibration map to write (JSON)")
     calibrate.add_argument("--loss", help="linear, huber or cauchy (default: huber)")
     calibrate.add_argument("--loss-scale", type=float, metavar="S", help="robust loss scale [m] (scipy's f_scale)")
@@ -41,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("calibrate takes either POINTS.csv or --simulate CONFIG.toml")
     if args.procedure is not None and args.simulate is None:
         raise ValueError("--procedure needs --simulate CONFIG.toml")
-    for name in ("grid", "settle", "average"):
+    for name in ("grid", "settle", "average", "approach_distance"):
         if getattr(args, name) is not None and args.procedure != "arm":
             raise ValueError(f"--{name} is an option of the arm procedure (--port, or --simulate with --procedure arm)")
     if args.simulate is not None and args.procedure == "arm":
@@ -117,6 +120,14 @@ def procedure_options(args):
         value = _seconds(getattr(args, name, None), f"--{name}")
         if value is not None:
             values[name] = value
+    if getattr(args, "approach_distance", None) is not None:
+        try:
+            distance = float(args.approach_distance)
+        except ValueError:
+            raise ValueError(f"--approach-distance must be a number of radians (got {args.approach_distance!r})") from None
+        if not (math.isfinite(distance) and 0 < distance < 1.0):
+            raise ValueError(f"--approach-distance must be in (0, 1) rad (got {args.approach_distance!r})")
+        values["approach_distance"] = distance
     return _ap().ArmProcedureOptions(**values)
 
 
