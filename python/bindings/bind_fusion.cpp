@@ -25,7 +25,9 @@ void bind_fusion(py::module_& m) {
       .def_readwrite("min_valid_samples", &FusionOptions::min_valid_samples)
       .def_readwrite("reversal_threshold", &FusionOptions::reversal_threshold)
       .def_readwrite("smoother_lag", &FusionOptions::smoother_lag)
-      .def_readwrite("outlier_gate", &FusionOptions::outlier_gate);
+      .def_readwrite("outlier_gate", &FusionOptions::outlier_gate)
+      .def_readwrite("prior_deadband_plus", &FusionOptions::prior_deadband_plus)
+      .def_readwrite("prior_deadband_minus", &FusionOptions::prior_deadband_minus);
 
   py::enum_<FusionSource>(m, "FusionSource")
       .value("fused", FusionSource::fused)

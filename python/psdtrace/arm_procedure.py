@@ -86,12 +86,17 @@ class HostNominal:
 
     @property
     def robot_hash(self) -> str:
-        return "sha256:" + hashlib.sha256(self.description_text.encode("utf-8")).hexdigest()
+        return description_hash(self.description_text)
 
     def encoder_scale(self) -> np.ndarray:
         """rad per encoder count of each joint (motor-shaft encoder through the gear)."""
         return np.array([2 * math.pi / (d.encoder_counts_per_revolution * d.gear_ratio)
                          for d in (self.plant.pan, self.plant.tilt)])
+
+
+def description_hash(text: str) -> str:
+    """The robot-description hash a version-2 cal.json carries: SHA-256 of the file's text."""
+    return "sha256:" + hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def nominal_from_config(cfg) -> HostNominal:

@@ -312,6 +312,7 @@ def fit_arm(
         "gap_centre": dict(zip(ARM_JOINTS, map(float, arm_options.gap_centre))),
         "offset_prior_sigma": float(arm_options.offset_prior_sigma),
         "led_offset": list(led),
+        "holdout_residuals": np.asarray(report.holdout_residuals).tolist(),  # (M, 2) [m], map - reference
     }
     return CalibrationMap(
         cubic_map, result, joint_offsets=result["arm"]["edge_offset"],

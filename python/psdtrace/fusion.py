@@ -107,7 +107,13 @@ def fuse(recording, options: Mapping[str, Any] | None = None, config=None,
     weight = np.ascontiguousarray(np.clip(weight, 0.0, None))
 
     arm = _core.PanTiltArm(plant_options.arm)
-    fusion = _core.Fusion(arm, options_for(plant_options, options))
+    fusion_options = options_for(plant_options, options)
+    priors = calibration.deadband_priors() if hasattr(calibration, "deadband_priors") else None
+    if priors and not any(key.startswith("prior_deadband") for key in (options or {})):
+        # the arm-carried calibration's identified gaps (cal.json version 2) as one more start
+        fusion_options.prior_deadband_plus = [priors.get(name, {}).get("deadband_plus", math.nan) for name in JOINTS]
+        fusion_options.prior_deadband_minus = [priors.get(name, {}).get("deadband_minus", math.nan) for name in JOINTS]
+    fusion = _core.Fusion(arm, fusion_options)
     result = fusion.run(tick_time, encoder_joints, quantum, psd_time, led, weight)
 
     identified = {name: _estimate_dict(result.backlash[j]) for j, name in enumerate(JOINTS)}

@@ -32,6 +32,7 @@
 //!    unidentified (`*_observed` false, its value not meaningful).
 
 #include <array>
+#include <limits>
 #include <string>
 
 #include <Eigen/Core>
@@ -60,6 +61,13 @@ struct FusionOptions {
   double reversal_threshold = 1.0e-3; //!< encoder travel that counts a direction change [rad] (> 0)
   double smoother_lag = 2.0;          //!< long lag for the residual's random-walk rate [s] (> 0)
   double outlier_gate = 5.0;          //!< smoother skips samples this many stds off [1] (> 0)
+  //! Deadband priors per joint [rad], e.g. the arm-carried calibration's identified edges
+  //! (cal.json version 2): when both are finite (plus >= minus) that gap is one more start of
+  //! the multi-start search, alongside the fixed grid. NaN: none.
+  std::array<double, 2> prior_deadband_plus{{std::numeric_limits<double>::quiet_NaN(),
+                                             std::numeric_limits<double>::quiet_NaN()}};
+  std::array<double, 2> prior_deadband_minus{{std::numeric_limits<double>::quiet_NaN(),
+                                              std::numeric_limits<double>::quiet_NaN()}};
 };
 
 //! Throws InvalidArgument naming the field.

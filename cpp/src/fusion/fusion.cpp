@@ -132,6 +132,14 @@ std::array<detail::PlayParameters, 2> to_play(const std::array<JointBacklashEsti
 }  // namespace
 
 void validate(const FusionOptions& o) {
+  for (std::size_t j = 0; j < 2; ++j) {
+    const double plus = o.prior_deadband_plus[j], minus = o.prior_deadband_minus[j];
+    const std::string index = "[" + std::to_string(j) + "]";
+    if (std::isnan(plus) && std::isnan(minus)) continue;
+    check::finite(("prior_deadband_plus" + index).c_str(), plus);
+    check::finite(("prior_deadband_minus" + index).c_str(), minus);
+    if (!(plus >= minus)) check::fail("prior_deadband_minus" + index, "<= prior_deadband_plus", minus);
+  }
   check::finite("led_offset_y", o.led_offset_y);
   check::finite("led_offset_z", o.led_offset_z);
   check::positive("bin_duration", o.bin_duration);
@@ -332,10 +340,29 @@ FusionResult Fusion::run(const Eigen::Ref<const Eigen::VectorXd>& tick_time,
     }
     double best = std::numeric_limits<double>::infinity();
     const std::array<double, 3> widths{{10.0, 0.02, 0.1}};
-    for (std::size_t a = 0; a < widths.size(); ++a) {
-      for (std::size_t b = 0; b < widths.size(); ++b) {
-        double p[3] = {0.0, a == 0 ? 10.0 * encoder_quantum[0] + 1.0e-6 : widths[a], 0.5};
-        double t[3] = {0.0, b == 0 ? 10.0 * encoder_quantum[1] + 1.0e-6 : widths[b], 0.5};
+    // The calibration's deadbands (when given) are one more start: index widths.size().
+    const auto has_prior = [&](int j) {
+      return std::isfinite(options_.prior_deadband_plus[std::size_t(j)]) &&
+             std::isfinite(options_.prior_deadband_minus[std::size_t(j)]);
+    };
+    const auto start_of = [&](int j, std::size_t a, double* q) {
+      if (a == widths.size()) {
+        q[0] = 0.5 * (options_.prior_deadband_plus[std::size_t(j)] + options_.prior_deadband_minus[std::size_t(j)]);
+        q[1] = std::max(options_.prior_deadband_plus[std::size_t(j)] - options_.prior_deadband_minus[std::size_t(j)],
+                        10.0 * encoder_quantum[j] + 1.0e-6);
+      } else {
+        q[0] = 0.0;
+        q[1] = a == 0 ? 10.0 * encoder_quantum[j] + 1.0e-6 : widths[a];
+      }
+      q[2] = 0.5;
+    };
+    const std::size_t pan_starts = widths.size() + (has_prior(0) ? 1 : 0);
+    const std::size_t tilt_starts = widths.size() + (has_prior(1) ? 1 : 0);
+    for (std::size_t a = 0; a < pan_starts; ++a) {
+      for (std::size_t b = 0; b < tilt_starts; ++b) {
+        double p[3], t[3];
+        start_of(0, a, p);
+        start_of(1, b, t);
         double o[2] = {0.0, 0.0};
         const ceres::Solver::Summary summary = solve(coarse_encoder, coarse_bins, p, t, o);
         if (summary.IsSolutionUsable() && summary.final_cost < best) {

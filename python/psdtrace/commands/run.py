@@ -41,6 +41,15 @@ def run(args: argparse.Namespace) -> int:
 
     cfg = config_module.load(args.config)
     calibration = load_calibration(args.calibration)
+    robot_hash = getattr(calibration, "robot_hash", None)
+    if robot_hash:
+        from psdtrace.arm_procedure import description_hash
+
+        if robot_hash != description_hash(cfg.text or ""):
+            import sys
+
+            print(f"psdtrace: warning: {args.calibration} was calibrated with another robot description than "
+                  f"{args.config} (robot_hash differs)", file=sys.stderr)
     with realtime_scheduling(50) if args.realtime else contextlib.nullcontext(False):
         recording, result, status = run_experiment(cfg, args.port, args.output, log=args.log,
                                                    force_limit=args.force_limit, overwrite=args.overwrite,
