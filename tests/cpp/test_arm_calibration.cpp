@@ -70,7 +70,7 @@ TEST(ToolPointPosition, IsTheToolCentrePlusTheRotatedOffset) {
 TEST(ArmCalibration, RecoversEdgesAndGapsOnThePanTiltArm) {
   const PanTiltArm arm(PanTiltArmOptions{});
   const Eigen::Vector2d plus(0.06, 0.01), minus(-0.06, -0.01);
-  const Data d = make(arm, {0.0, 0.012}, plus, minus, {-0.35, -0.17}, {0.35, 0.17}, 1e-6, 4);
+  const Data d = make(arm, {0.0, 0.012}, plus, minus, {-0.35, -0.17}, {0.35, 0.17}, 1e-7, 4);  // 3 um in the plane
   ArmFitOptions options;
   const Eigen::VectorXd no_weights;
   const ArmFitResult result = fit_arm_calibration(arm, options, d.uv, d.joints, no_weights, d.holdout_uv, d.holdout_joints);
