@@ -67,6 +67,12 @@ pytest-fast: $(VENV)/.stamp-install
 	@$(PY) -m pytest -q -m "not slow"
 test-fast: ctest pytest-fast
 
+# Static checks of the Python package (configured in pyproject.toml).
+lint: $(VENV)/.stamp-deps
+	@echo "[lint] ruff + mypy"
+	@$(VENV)/bin/ruff check python/psdtrace tests/python
+	@$(VENV)/bin/mypy
+
 # The C++ tests again, built with AddressSanitizer + UndefinedBehaviorSanitizer (any report fails).
 SANITIZE := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 check-sanitizers: $(VENV)/.stamp-deps
