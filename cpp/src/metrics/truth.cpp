@@ -8,14 +8,16 @@
 #include "psdtrace/error.hpp"
 #include "psdtrace/metrics.hpp"
 #include "psdtrace/recovery.hpp"
+#include "common/detail/constants.hpp"
 
 namespace psdtrace {
 
 namespace {
 
+using detail::kPi;
+
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kMaxFrechetCells = 4.0e9;
-constexpr double kPi = 3.14159265358979323846;
 
 // max over the vertices of `points` (and, with densify, points along its segments) of the
 // distance to `curve`.

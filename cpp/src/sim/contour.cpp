@@ -7,11 +7,13 @@
 #include <string>
 
 #include "psdtrace/error.hpp"
+#include "common/detail/constants.hpp"
 
 namespace psdtrace {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using detail::kPi;
+
 
 Eigen::Vector2d rotate_ccw(const Eigen::Vector2d& v) { return {-v.y(), v.x()}; }
 Eigen::Vector2d rotate_cw(const Eigen::Vector2d& v) { return {v.y(), -v.x()}; }

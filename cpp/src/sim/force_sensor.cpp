@@ -5,10 +5,12 @@
 #include <string>
 
 #include "psdtrace/error.hpp"
+#include "common/detail/constants.hpp"
 
 namespace psdtrace {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
+
+using detail::kPi;
 
 const ForceSensorOptions& validated(const ForceSensorOptions& options) {
   check::non_negative("noise_std", options.noise_std);

@@ -7,16 +7,12 @@
 #include <Eigen/LU>
 
 #include "psdtrace/error.hpp"
+#include "common/detail/random.hpp"
 
 namespace psdtrace {
 namespace {
 
-std::uint64_t splitmix64(std::uint64_t x) noexcept {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
+using detail::splitmix64;
 
 // n = a / b when it is a whole number >= 1, else throws naming `field`.
 int whole_ratio(const char* field, double a, double b, const char* what) {

@@ -8,20 +8,17 @@
 #include <Eigen/LU>
 
 #include "psdtrace/error.hpp"
+#include "common/detail/constants.hpp"
+#include "common/detail/random.hpp"
 
 namespace psdtrace {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using detail::kPi;
+using detail::splitmix64;
+
 constexpr double kElementaryCharge = 1.602176634e-19;  // [C]
 constexpr std::size_t kMaxLeds = 64;
-
-inline std::uint64_t splitmix64(std::uint64_t z) noexcept {
-  z += 0x9e3779b97f4a7c15ULL;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
 
 //! Approximately standard normal from one 64-bit hash: the sum of its eight bytes (Irwin-Hall
 //! of 8 discrete uniforms), centred and scaled to unit variance.
