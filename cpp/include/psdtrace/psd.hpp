@@ -127,6 +127,15 @@ class PsdChain {
 
   const PsdChainOptions& options() const noexcept { return options_; }
 
+  //! The lock-in estimator over one slot's window (after the settle samples): the amplitude of a
+  //! channel is sum_n in_phase_coefficient(n) * x_n (and the same with quadrature), n in
+  //! [0, window_samples()). The window weight, the reference minus its weighted mean and the
+  //! normalisation by the weight sum are folded in; the noise model of the simulated camera
+  //! reads them from here so that the estimator is written once.
+  int window_samples() const noexcept { return window_samples_; }
+  double in_phase_coefficient(int n) const noexcept { return table_i_d_[4 * static_cast<std::size_t>(n)]; }
+  double quadrature_coefficient(int n) const noexcept { return table_q_d_[4 * static_cast<std::size_t>(n)]; }
+
   //! Feeds raw frames (frames x 4, row-major) and appends every completed output sample to
   //! `out`. Does not allocate when `out` has capacity (see max_outputs). Returns the number
   //! of samples appended.

@@ -391,42 +391,17 @@ void folded_normal(double mean, double sigma, double& folded_mean, double& folde
 
 PsdNoiseModel::PsdNoiseModel(const PsdCamera& camera, const PsdChainOptions& chain)
     : camera_(camera), chain_(chain) {
-  const PsdChain validated_chain(chain_);  // throws on options the chain would refuse
-  (void)validated_chain;
-  // The chain's linear estimator over one window (chain.cpp): periodic Hann or boxcar weights
-  // w_n, references r_n (square_wave or 2 cos / 2 sin of modulation_cycles), minus their
-  // weighted mean, divided by the weight sum. The LED is on where the camera's pattern is.
-  const int window = chain_.samples_per_slot - chain_.settle_samples;
+  const PsdChain lockin(chain_);  // throws on options the chain would refuse
+  // The chain's linear estimator over one window, read from the chain itself (chain.cpp):
+  // a_n = w_n (r_n - mean_w r) / sum w for the in-phase and the quadrature reference. The LED
+  // is on where the camera's pattern is.
   modulated_ = chain_.modulation_frequency > 0.0;
   square_ = chain_.reference == PsdReference::square;
-  std::vector<double> weight(static_cast<std::size_t>(window)), ref_i(weight.size()), ref_q(weight.size());
-  double weight_sum = 0.0, mean_i = 0.0, mean_q = 0.0;
-  for (int n = 0; n < window; ++n) {
-    const std::size_t k = static_cast<std::size_t>(n);
-    weight[k] = chain_.window == PsdWindow::hann ? 0.5 - 0.5 * std::cos(2.0 * kPi * n / window) : 1.0;
-    const double cycles = modulation_cycles(chain_.modulation_frequency, chain_.sample_rate, chain_.reference_phase,
-                                            chain_.settle_samples + n);
-    if (!modulated_) {
-      ref_i[k] = 1.0;
-      ref_q[k] = 0.0;
-    } else if (square_) {
-      ref_i[k] = square_wave(cycles);
-      ref_q[k] = square_wave(cycles - 0.25);
-    } else {
-      ref_i[k] = 2.0 * std::cos(2.0 * kPi * cycles);
-      ref_q[k] = 2.0 * std::sin(2.0 * kPi * cycles);
-    }
-    weight_sum += weight[k];
-    mean_i += weight[k] * ref_i[k];
-    mean_q += weight[k] * ref_q[k];
-  }
+  const std::size_t window = static_cast<std::size_t>(lockin.window_samples());
   const std::vector<std::uint8_t>& pattern = camera_.lit_pattern_;
-  for (std::size_t k = 0; k < weight.size(); ++k) {
-    if (modulated_) {
-      ref_i[k] -= mean_i / weight_sum;
-      ref_q[k] -= mean_q / weight_sum;
-    }
-    const double a = ref_i[k] * weight[k] / weight_sum, b = ref_q[k] * weight[k] / weight_sum;
+  for (std::size_t k = 0; k < window; ++k) {
+    const double a = lockin.in_phase_coefficient(static_cast<int>(k));
+    const double b = lockin.quadrature_coefficient(static_cast<int>(k));
     const bool lit = pattern[(static_cast<std::size_t>(chain_.settle_samples) + k) % pattern.size()] != 0;
     sum_i_ += a;
     sum_q_ += b;
