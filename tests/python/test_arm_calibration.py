@@ -206,3 +206,17 @@ def test_version_2_round_trip_and_version_1_still_loads(tmp_path):
     path.write_text(json.dumps(broken))
     with pytest.raises(ValueError, match="gaps must be null or an object"):
         calibration.load(path)
+
+
+def test_fusion_takes_the_identified_gaps_as_priors():
+    options = _core.FusionOptions()
+    assert all(math.isnan(x) for x in list(options.prior_deadband_plus) + list(options.prior_deadband_minus))
+    options.prior_deadband_plus = [0.05, 0.01]
+    options.prior_deadband_minus = [0.06, 0.0]
+    with pytest.raises(ValueError, match=r"prior_deadband_minus\[0\] must be <= prior_deadband_plus"):
+        _core.Fusion(arm(), options)
+    options.prior_deadband_minus = [-0.05, math.nan]
+    with pytest.raises(ValueError, match=r"prior_deadband_minus\[1\] must be finite"):
+        _core.Fusion(arm(), options)
+    options.prior_deadband_minus = [-0.05, -0.01]
+    _core.Fusion(arm(), options)  # accepted
