@@ -30,7 +30,7 @@
 
 #include "calibration/detail/kept_terms_residual.hpp"
 #include "calibration/detail/monomials.hpp"
-#include "calibration/detail/quiet_logging.hpp"
+#include "common/detail/quiet_logging.hpp"
 #include "psdtrace/calibration.hpp"
 #include "psdtrace/error.hpp"
 

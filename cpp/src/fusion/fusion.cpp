@@ -8,7 +8,7 @@
 
 #include <ceres/ceres.h>
 
-#include "calibration/detail/quiet_logging.hpp"
+#include "common/detail/quiet_logging.hpp"
 #include "fusion/detail/backlash_path.hpp"
 #include "psdtrace/error.hpp"
 

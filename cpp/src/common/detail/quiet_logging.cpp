@@ -1,4 +1,4 @@
-#include "calibration/detail/quiet_logging.hpp"
+#include "common/detail/quiet_logging.hpp"
 
 #include <glog/logging.h>
 
