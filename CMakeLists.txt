@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.18)
-project(psdtrace VERSION 0.1.0 LANGUAGES CXX)
+project(psdtrace VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -24,11 +24,13 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres REQUIRED)
 
 add_subdirectory(cpp)
+add_subdirectory(cpp/device)
 
 if(PSDTRACE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests/cpp)
+  add_subdirectory(tests/device)
 endif()
 
 if(PSDTRACE_BUILD_PYTHON)
@@ -36,9 +38,13 @@ if(PSDTRACE_BUILD_PYTHON)
   find_package(pybind11 2.12 CONFIG REQUIRED)
   file(GLOB PSDTRACE_BINDING_SOURCES CONFIGURE_DEPENDS python/bindings/*.cpp)
   pybind11_add_module(_core MODULE ${PSDTRACE_BINDING_SOURCES})
-  target_link_libraries(_core PRIVATE psdtrace::core)
+  target_link_libraries(_core PRIVATE psdtrace::core psdtrace_device_sim)
   target_compile_definitions(_core PRIVATE PSDTRACE_VERSION="${PROJECT_VERSION}")
   install(TARGETS _core LIBRARY DESTINATION psdtrace)
+  # The device library: its sources for firmware authors and `psdtrace bench device` (compiled
+  # at -Os there), and a host build with cycle-count helpers (ctypes).
+  install(TARGETS psdtrace_device_host LIBRARY DESTINATION psdtrace/device)
+  install(FILES cpp/device/psdtrace_device.h cpp/device/psdtrace_device.c DESTINATION psdtrace/device)
   # The example configs travel with the package (psdtrace demo runs them).
   install(DIRECTORY examples/ DESTINATION psdtrace/examples FILES_MATCHING PATTERN "*.toml")
 endif()

@@ -10,7 +10,7 @@ APT_PACKAGES := libeigen3-dev libceres-dev libgtest-dev
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 BUILD_DEPS := "scikit-build-core>=0.10" "pybind11>=2.12" ninja cmake
-CPP_SOURCES := $(shell find cpp python/bindings tests/cpp -name '*.cpp' -o -name '*.hpp' -o -name CMakeLists.txt 2>/dev/null)
+CPP_SOURCES := $(shell find cpp python/bindings tests/cpp tests/device -name '*.cpp' -o -name '*.hpp' -o -name '*.c' -o -name '*.h' -o -name CMakeLists.txt 2>/dev/null)
 PY_SOURCES := $(shell find python/psdtrace examples -name '*.py' -o -name '*.pyi' -o -name '*.toml' 2>/dev/null)
 
 .PHONY: all setup system-deps install demo test ctest pytest bench stubs clean
@@ -49,7 +49,8 @@ install: $(VENV)/.stamp-install
 ctest: $(VENV)/.stamp-deps
 	@echo "[ctest] C++ tests"
 	@$(VENV)/bin/cmake -S . -B $(BUILD)/cpp -G Ninja -DCMAKE_BUILD_TYPE=Release \
-	  -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV)/bin/ninja) -DPSDTRACE_BUILD_TESTS=ON >/dev/null
+	  -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV)/bin/ninja) -DPSDTRACE_BUILD_TESTS=ON \
+	  -DPSDTRACE_TEST_PYTHON=$(abspath $(PY)) >/dev/null
 	@$(VENV)/bin/cmake --build $(BUILD)/cpp -j $(JOBS)
 	@cd $(BUILD)/cpp && ../../$(VENV)/bin/ctest --output-on-failure -j $(JOBS)
 

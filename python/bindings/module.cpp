@@ -17,6 +17,7 @@ void bind_recovery(py::module_& m);
 void bind_metrics(py::module_& m);
 void bind_calibration(py::module_& m);
 void bind_fusion(py::module_& m);
+void bind_device(py::module_& m);
 }  // namespace psdtrace::bindings
 
 PYBIND11_MODULE(_core, m) {
@@ -33,4 +34,5 @@ PYBIND11_MODULE(_core, m) {
   psdtrace::bindings::bind_metrics(m);
   psdtrace::bindings::bind_calibration(m);
   psdtrace::bindings::bind_fusion(m);
+  psdtrace::bindings::bind_device(m);  // after plant: it serves a Plant
 }
