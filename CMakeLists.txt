@@ -44,7 +44,8 @@ if(PSDTRACE_BUILD_PYTHON)
   # The device library: its sources for firmware authors and `psdtrace bench device` (compiled
   # at -Os there), and a host build with cycle-count helpers (ctypes).
   install(TARGETS psdtrace_device_host LIBRARY DESTINATION psdtrace/device)
-  install(FILES cpp/device/psdtrace_device.h cpp/device/psdtrace_device.c DESTINATION psdtrace/device)
+  install(FILES cpp/device/psdtrace_device.h cpp/device/psdtrace_device.c cpp/device/host/psdtrace_device_host.c
+          DESTINATION psdtrace/device)
   # The example configs travel with the package (psdtrace demo runs them).
   install(DIRECTORY examples/ DESTINATION psdtrace/examples FILES_MATCHING PATTERN "*.toml")
 endif()

@@ -16,6 +16,7 @@ from psdtrace.bench import sim_world
 from psdtrace.bench import serial
 from psdtrace.bench import calibration
 from psdtrace.bench import fusion
+from psdtrace.bench import device
 
 
 # name on the command line -> (JSON key, function(quick) -> dict)
@@ -29,6 +30,7 @@ BENCHMARKS: Dict[str, tuple[str, Callable[[bool], dict]]] = {
     "serial": ("serial", serial.run),
     "calibration": ("calibration", calibration.run),
     "fusion": ("fusion", fusion.run),
+    "device": ("device", device.run),
 }
 
 
