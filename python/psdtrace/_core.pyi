@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'Controller', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'Drive', 'DriveOptions', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'MaterialSide', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'SinusoidContourOptions', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'align_to_ticks', 'arc_length', 'contact_path', 'contour_metrics', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'measure_dark_offsets', 'modulation_cycles', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'slot_time', 'square_wave', 'validate_recovery_options']
+__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'Controller', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'MaterialSide', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'SinusoidContourOptions', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'align_to_ticks', 'arc_length', 'contact_path', 'contour_metrics', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'measure_dark_offsets', 'modulation_cycles', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'slot_time', 'square_wave', 'validate_recovery_options']
 class PsdFormula:
     """
     Members:
@@ -2583,6 +2583,137 @@ class Fusion:
         """
     @property
     def options(self) -> FusionOptions:
+        ...
+class DeviceSimOptions:
+    device_id: str
+    firmware_version: str
+    force_limit_enabled: bool
+    lockstep: bool
+    def __init__(self) -> None:
+        ...
+    @property
+    def encoder_counts_per_revolution(self) -> list[int]:
+        ...
+    @encoder_counts_per_revolution.setter
+    def encoder_counts_per_revolution(self, arg0: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex]) -> None:
+        ...
+    @property
+    def force_adc_bits(self) -> int:
+        ...
+    @force_adc_bits.setter
+    def force_adc_bits(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def force_channel_count(self) -> int:
+        ...
+    @force_channel_count.setter
+    def force_channel_count(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def force_limit_adc(self) -> int:
+        ...
+    @force_limit_adc.setter
+    def force_limit_adc(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def led_modulation_frequency(self) -> float:
+        ...
+    @led_modulation_frequency.setter
+    def led_modulation_frequency(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def led_slot_count(self) -> int:
+        ...
+    @led_slot_count.setter
+    def led_slot_count(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def lockstep_timeout(self) -> float:
+        ...
+    @lockstep_timeout.setter
+    def lockstep_timeout(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def psd_adc_bits(self) -> int:
+        ...
+    @psd_adc_bits.setter
+    def psd_adc_bits(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def psd_sample_rate(self) -> float:
+        ...
+    @psd_sample_rate.setter
+    def psd_sample_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def psd_samples_per_slot(self) -> int:
+        ...
+    @psd_samples_per_slot.setter
+    def psd_samples_per_slot(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def psd_samples_per_telemetry(self) -> int:
+        ...
+    @psd_samples_per_telemetry.setter
+    def psd_samples_per_telemetry(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def watchdog_periods(self) -> int:
+        ...
+    @watchdog_periods.setter
+    def watchdog_periods(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class DeviceSimReport:
+    @property
+    def commands_received(self) -> int:
+        ...
+    @property
+    def error(self) -> str:
+        ...
+    @property
+    def force_limit_stops(self) -> int:
+        ...
+    @property
+    def host_stops(self) -> int:
+        ...
+    @property
+    def max_lateness(self) -> float:
+        ...
+    @property
+    def motors_enabled(self) -> bool:
+        ...
+    @property
+    def overruns(self) -> int:
+        ...
+    @property
+    def periods(self) -> int:
+        ...
+    @property
+    def plant_steps(self) -> int:
+        ...
+    @property
+    def rejected_commands(self) -> int:
+        ...
+    @property
+    def session(self) -> bool:
+        ...
+    @property
+    def telemetry_dropped(self) -> int:
+        ...
+    @property
+    def tx_overflows(self) -> int:
+        ...
+    @property
+    def watchdog_stops(self) -> int:
+        ...
+class DeviceSim:
+    def __init__(self, plant: Plant, options: DeviceSimOptions) -> None:
+        ...
+    def serve(self, fd: typing.SupportsInt | typing.SupportsIndex) -> DeviceSimReport:
+        """
+        Serve on fd until stop(), SIGINT or SIGTERM; the report.
+        """
+    def stop(self) -> None:
         ...
 def _position_from_currents(currents: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]", "flags.c_contiguous"], active_length_u: typing.SupportsFloat | typing.SupportsIndex, active_length_v: typing.SupportsFloat | typing.SupportsIndex, formula: PsdFormula) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
     ...

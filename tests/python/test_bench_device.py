@@ -31,5 +31,5 @@ def test_bench_device_reports_cycles_for_both_builds():
         receive, encode = figures["receive_cycles_per_byte"], figures["encode_cycles_per_1kB_telemetry"]
         assert 0 < receive["mean"] <= receive["worst"]
         assert encode["payload_bytes"] == 1020 and encode["frame_bytes"] >= 1020 + 12 + 1
-        assert 0 < encode["best"] <= encode["max_observed"]
+        assert 0 < encode["best"] <= encode["median"] <= encode["p99"] <= encode["max_observed"]
     assert result["context_bytes"]["psdtrace_device"] > result["context_bytes"]["psdtrace_receiver"] > 0

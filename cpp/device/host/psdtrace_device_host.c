@@ -125,12 +125,13 @@ void psdtrace_host_bench_receive(const uint8_t *stream, size_t length, int repet
 }
 
 /* Cycles to encode one telemetry frame of `rows` x 4 int16 PSD samples (3 joints, 2 force
- * channels) into a buffer: fewest and largest over the repetitions, and the frame's bytes. */
-void psdtrace_host_bench_encode(int rows, int repetitions, uint64_t out[4]) {
+ * channels) into a buffer, once per repetition into samples[0..repetitions); out: the frame's
+ * encoded bytes and its payload bytes. */
+void psdtrace_host_bench_encode(int rows, int repetitions, uint64_t *samples, uint64_t out[2]) {
   static int16_t psd[4 * 4096];
   static uint8_t wire[PSDTRACE_ENCODED_SIZE(65535)];
   psdtrace_telemetry t;
-  uint64_t best = (uint64_t)-1, worst = 0, t0, t1;
+  uint64_t t0, t1;
   size_t n = 0;
   int r, i;
   if (rows < 0) rows = 0;
@@ -151,11 +152,8 @@ void psdtrace_host_bench_encode(int rows, int repetitions, uint64_t out[4]) {
     t0 = cycles();
     n = psdtrace_encode_message(PSDTRACE_TELEMETRY, &t, (uint32_t)r, wire, sizeof wire);
     t1 = cycles();
-    if (t1 - t0 < best) best = t1 - t0;
-    if (t1 - t0 > worst) worst = t1 - t0;
+    samples[r] = t1 - t0;
   }
-  out[0] = best;
-  out[1] = worst;
-  out[2] = n;
-  out[3] = psdtrace_telemetry_payload_size(&t);
+  out[0] = n;
+  out[1] = psdtrace_telemetry_payload_size(&t);
 }

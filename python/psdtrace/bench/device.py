@@ -17,8 +17,8 @@ authors, measured on this host.
   (fewest cycles of back-to-back reads) is subtracted.
 * ``encode_cycles_per_1kB_telemetry``: ``psdtrace_encode_message`` of one telemetry frame with
   a 1020-byte payload (3 joints, 2 force channels, 122 rows of 4 int16 electrode samples):
-  ``best`` = fewest TSC cycles over the repetitions, ``max_observed`` = the most (it includes
-  whatever interrupted the host). Both libraries are built here, at -Os (what a firmware would
+  ``best`` = fewest TSC cycles over the repetitions (the code path's cost), ``median``, ``p99``
+  and ``max_observed`` (the latter include whatever preempted the host). Both libraries are built here, at -Os (what a firmware would
   ship) and at -O2, from the installed sources; without a C compiler the installed host build
   (CMake Release) is measured instead and ``build`` says so.
 """
@@ -111,7 +111,7 @@ def _load(path: str):
     lib.psdtrace_host_has_cycle_counter.restype = ctypes.c_int
     lib.psdtrace_host_bench_receive.argtypes = [ctypes.c_char_p, ctypes.c_size_t, ctypes.c_int, ctypes.c_void_p,
                                                 ctypes.c_void_p]
-    lib.psdtrace_host_bench_encode.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_void_p]
+    lib.psdtrace_host_bench_encode.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p]
     lib.psdtrace_host_receiver_size.restype = ctypes.c_size_t
     return lib
 
@@ -147,13 +147,17 @@ def _cycles(lib, repetitions: int, encode_repetitions: int) -> dict:
     scratch = np.zeros(len(stream), np.uint64)
     out = np.zeros(3, np.uint64)
     lib.psdtrace_host_bench_receive(stream, len(stream), repetitions, scratch.ctypes.data, out.ctypes.data)
-    encode = np.zeros(4, np.uint64)
-    lib.psdtrace_host_bench_encode(122, encode_repetitions, encode.ctypes.data)
+    samples = np.zeros(encode_repetitions, np.uint64)
+    sizes = np.zeros(2, np.uint64)
+    lib.psdtrace_host_bench_encode(122, encode_repetitions, samples.ctypes.data, sizes.ctypes.data)
+    best, median, p99 = (int(v) for v in np.percentile(samples, [0, 50, 99], method="lower"))
     return {
-        "receive_cycles_per_byte": {"worst": int(out[0]), "mean": int(out[1]), "stream_bytes": len(stream)},
-        "encode_cycles_per_1kB_telemetry": {"best": int(encode[0]), "max_observed": int(encode[1]),
-                                             "payload_bytes": int(encode[3]), "frame_bytes": int(encode[2]),
-                                             "best_per_payload_byte": round(int(encode[0]) / int(encode[3]), 2)},
+        "receive_cycles_per_byte": {"worst": int(out[0]), "mean": int(out[1]), "stream_bytes": len(stream),
+                                    "worst_byte_is_delimiter": stream[int(out[2])] == 0},
+        "encode_cycles_per_1kB_telemetry": {"best": best, "median": median, "p99": p99,
+                                             "max_observed": int(samples.max()), "repetitions": encode_repetitions,
+                                             "payload_bytes": int(sizes[1]), "frame_bytes": int(sizes[0]),
+                                             "best_per_payload_byte": round(best / int(sizes[1]), 2)},
     }
 
 

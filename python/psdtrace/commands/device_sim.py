@@ -8,8 +8,17 @@ import sys
 from typing import Optional, Sequence
 
 
+class _Parser(argparse.ArgumentParser):
+    """One-line usage errors, exit status 2 (as ``psdtrace``'s parser)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        from psdtrace.errors import UsageError
+
+        raise UsageError(f"{self.prog}: {message}")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="psdtrace-device-sim",
         description="Serve the simulated plant of PLANT.toml through the C device library (cpp/device) on a pty; "
                     "the first output line is the pty path.")
@@ -26,9 +35,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    from psdtrace.errors import PsdtraceError, UsageError
+
     parser = build_parser()
-    args = parser.parse_args(argv)
     try:
+        args = parser.parse_args(argv)
         from psdtrace.hardware import device_sim
         from psdtrace.hardware.sim_plant import SimulatedPlant
 
@@ -39,9 +50,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         report = device_sim.serve_pty(plant, options)
     except KeyboardInterrupt:
         return 130
-    except (ValueError, FileNotFoundError, RuntimeError) as error:
+    except UsageError as error:
+        print(error, file=sys.stderr)
+        return 2
+    except (PsdtraceError, ValueError, OSError) as error:
         print(f"psdtrace-device-sim: error: {error}", file=sys.stderr)
         return 2
+    except RuntimeError as error:  # the plant could not go on (e.g. encoder counts beyond int32)
+        print(f"psdtrace-device-sim: error: {error}", file=sys.stderr)
+        return 1
     if args.report:
         names = ("periods", "plant_steps", "commands_received", "rejected_commands", "watchdog_stops",
                  "force_limit_stops", "host_stops", "telemetry_dropped", "tx_overflows", "overruns")
