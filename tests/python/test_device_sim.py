@@ -188,3 +188,19 @@ def test_a_bad_config_is_one_line_naming_the_key_and_exit_2(tmp_path):
     result = subprocess.run([EXECUTABLE, str(path)], capture_output=True, text=True, timeout=60)
     assert result.returncode == 2 and result.stdout == "" and result.stderr.count("\n") == 1
     assert "no_such_key" in result.stderr
+
+
+def test_the_device_force_hard_limit_stops_the_run(tmp_path):
+    config = write_config(tmp_path, max_duration=0.8)
+    output = str(tmp_path / "run.h5")
+    with DeviceSimProcess(config, "--lockstep", "--force-limit", "0.5") as device:  # 0.5 N: reached in contact
+        assert main(["run", config, "--port", device.path, "--output", output]) == 3
+        report = report_values(device.close().strip().splitlines()[-1])
+    run = recording_module.load(output)
+    assert run.attrs["session_reason"] == "FORCE_LIMIT"
+    assert report["force_limit_stops"] == 1
+    status = run["device"]["status"]
+    assert status[-1] & TelemetryStatus.FORCE_LIMIT_STOPPED and not status[-1] & TelemetryStatus.MOTORS_ENABLED
+    first = int(np.argmax(status & TelemetryStatus.FORCE_LIMIT_STOPPED))
+    assert first > 0 and not np.any(status[:first] & TelemetryStatus.FORCE_LIMIT_STOPPED)  # latched from there on
+    assert np.all(status[first:] & TelemetryStatus.FORCE_LIMIT_STOPPED)

@@ -45,7 +45,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
         plant = SimulatedPlant(args.config)
         options = device_sim.device_options(plant, watchdog_periods=args.watchdog_periods,
-                                            force_limit=device_sim.force_limit_adc(plant, args.force_limit),
+                                            force_limit=plant.force_limit_adc(args.force_limit),
                                             lockstep=args.lockstep)
         report = device_sim.serve_pty(plant, options)
     except KeyboardInterrupt:

@@ -32,12 +32,7 @@ def run(args: argparse.Namespace) -> int:
     from psdtrace.hardware.sim_plant import SimulatedPlant
 
     plant = SimulatedPlant(args.config)
-    sensor = plant.config.plant.force_sensor
-    lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)  # [N per count]
-    limit_newtons = args.force_limit if args.force_limit is not None else 0.9 * sensor.full_scale
-    if not limit_newtons > 0:
-        raise ValueError(f"--force-limit must be > 0 N (got {limit_newtons:g})")
-    options = emulator.EmulatorOptions(watchdog_periods=args.watchdog_periods, force_limit_adc=int(limit_newtons / lsb),
+    options = emulator.EmulatorOptions(watchdog_periods=args.watchdog_periods, force_limit_adc=plant.force_limit_adc(args.force_limit),
                                        lockstep=bool(args.lockstep))
     try:
         with realtime_scheduling(60) if args.realtime else contextlib.nullcontext(False):

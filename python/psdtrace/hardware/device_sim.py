@@ -21,17 +21,6 @@ from psdtrace.hardware.emulator import PtyEndpoint
 from psdtrace.hardware.sim_plant import SimulatedPlant
 
 
-def force_limit_adc(plant: SimulatedPlant, newtons: Optional[float] = None) -> int:
-    """The device's force hard limit in ADC counts: ``newtons`` (default 90 % of the sensor's
-    full scale), as ``psdtrace emulate`` computes it."""
-    sensor = plant.config.plant.force_sensor
-    lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)  # [N per count]
-    limit = 0.9 * sensor.full_scale if newtons is None else float(newtons)
-    if not limit > 0:
-        raise ValueError(f"--force-limit must be > 0 N (got {limit:g})")
-    return int(limit / lsb)
-
-
 def device_options(plant: SimulatedPlant, watchdog_periods: int = 2, force_limit: Optional[int] = None,
                    lockstep: bool = False, lockstep_timeout: float = 1.0) -> "_core.DeviceSimOptions":
     """The C++ device's options from the plant's info (the one the emulator answers hello with)."""

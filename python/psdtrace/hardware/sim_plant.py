@@ -64,6 +64,16 @@ class SimulatedPlant(Plant):
     def info(self) -> p.Info:
         return self._info
 
+    def force_limit_adc(self, newtons=None) -> int:
+        """A device force hard limit of ``newtons`` (default: 90 % of the sensor's full scale) in
+        the force sensor's ADC counts (what ``psdtrace emulate`` and ``psdtrace-device-sim`` apply)."""
+        sensor = self.config.plant.force_sensor
+        lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)  # [N per count]
+        limit = 0.9 * sensor.full_scale if newtons is None else float(newtons)
+        if not limit > 0:
+            raise ValueError(f"--force-limit must be > 0 N (got {limit:g})")
+        return int(limit / lsb)
+
     def step(self, joint_rate_commands) -> p.Telemetry:
         rates = np.asarray(joint_rate_commands, dtype=np.float64)
         if rates.shape != (2,):
