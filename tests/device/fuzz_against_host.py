@@ -1,6 +1,8 @@
 """Differential fuzz: the C device receiver (through ctypes) against the host's FrameDecoder.
 
-A seeded stream of random and mutated frames is fed to both: the C receiver byte by byte, the
+A seeded stream of random and mutated frames (10^6 segments drawn from 10^5 generated ones: intact
+frames of every type, frames mutated before or after the CRC, foreign versions and types, short
+frames, garbage, lost delimiters, oversize runs) is fed to both: the C receiver byte by byte, the
 Python decoder in random chunks. Both must accept the same frames (sequence, type, payload) and
 end with the same counters. Run by ctest:
 
@@ -100,8 +102,8 @@ def frame_raw(type_: int, sequence: int, payload: bytes, version: int = 1) -> by
     return header + payload + struct.pack("<I", zlib.crc32(header + payload))
 
 
-def build_stream(p, frames: int, seed: int):
-    """The fuzz stream and the number of frames that went into it (random and mutated)."""
+def build_segments(p, frames: int, seed: int):
+    """``frames`` segments (random and mutated frames, garbage, each with what follows it)."""
     from cobs import cobs
 
     rng = random.Random(seed)
@@ -159,7 +161,26 @@ def build_stream(p, frames: int, seed: int):
         else:  # an oversize run
             parts.append(bytes(nprng.integers(1, 256, rng.choice([65806, 65807, 70000]), dtype=np.uint8)))
         parts.append(b"\x00" * (1 if rng.random() < 0.95 else rng.randint(2, 3)))
-    return b"".join(parts)
+    segments, segment = [], []
+    for part in parts:  # one segment = one generated frame and its delimiter(s), if any
+        segment.append(part)
+        if part.startswith(b"\x00") and part.strip(b"\x00") == b"":
+            segments.append(b"".join(segment))
+            segment = []
+    if segment:
+        segments.append(b"".join(segment))
+    return segments
+
+
+def build_stream(p, frames: int, seed: int, distinct: int = 100_000) -> bytes:
+    """A stream of ``frames`` segments drawn (seeded) from ``distinct`` generated ones: every
+    draw lands in another context (the segment before it may lack its delimiter), and the
+    sequence numbers jump, repeat and go back as the draws fall."""
+    segments = build_segments(p, min(frames, distinct), seed)
+    if frames <= len(segments):
+        return b"".join(segments)
+    picks = np.random.default_rng(seed + 7).integers(0, len(segments), frames)
+    return b"".join([segments[i] for i in picks])
 
 
 def main() -> int:

@@ -9,7 +9,6 @@
 
 static psdtrace_device device;     /* the only state: one context, statically allocated */
 static volatile int tx_busy = 0;   /* a UART transfer is running */
-static volatile size_t tx_length;  /* its length */
 
 static void start_tx_if_idle(void) {
   const uint8_t *data;
@@ -19,7 +18,6 @@ static void start_tx_if_idle(void) {
   if (n == 0) return;
   if (n > 256) n = 256; /* any chunk size the UART/DMA likes */
   tx_busy = 1;
-  tx_length = n;
   board_uart_start_tx(data, n);
 }
 
