@@ -57,10 +57,13 @@ device_test(device_session_small_buffers SANITIZE SOURCES test_device_session.c
 device_test(device_fuzz_plain SOURCES test_device_fuzz.c ARGS 1000000 1)
 device_test(device_fuzz_asan SANITIZE SOURCES test_device_fuzz.c ARGS 300000 2)
 
-# the receiver against the host's FrameDecoder: same frames accepted, same counters
-add_test(NAME device_fuzz_against_host
-         COMMAND ${PSDTRACE_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_against_host.py
-                 --library $<TARGET_FILE:psdtrace_device_host>
-                 --protocol ${PROJECT_SOURCE_DIR}/python/psdtrace/hardware/protocol.py
-                 --frames 1000000 --seed 1)
-set_tests_properties(device_fuzz_against_host PROPERTIES LABELS device TIMEOUT 600)
+# the receiver against the host's FrameDecoder: same frames accepted, same counters (not in a
+# sanitizer build: an ASan-built shared library cannot be loaded into an uninstrumented Python)
+if(NOT CMAKE_C_FLAGS MATCHES "-fsanitize")
+  add_test(NAME device_fuzz_against_host
+           COMMAND ${PSDTRACE_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_against_host.py
+                   --library $<TARGET_FILE:psdtrace_device_host>
+                   --protocol ${PROJECT_SOURCE_DIR}/python/psdtrace/hardware/protocol.py
+                   --frames 1000000 --seed 1)
+  set_tests_properties(device_fuzz_against_host PROPERTIES LABELS device TIMEOUT 600)
+endif()

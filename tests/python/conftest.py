@@ -13,6 +13,7 @@ import pytest
 SLOW_MODULES = {
     "test_hardware_run", "test_hardware_sim_plant", "test_hardware_session", "test_hardware_link",
     "test_hardware_emulator", "test_hardware_realtime", "test_bench_serial", "test_sim_bench", "test_recovery_cli",
+    "test_device_sim",
 }
 #: words in a test's name that mean a closed loop, a benchmark or the demo
 SLOW_WORDS = ("closed_loop", "bench", "demo", "lockstep", "real_time", "seeded_paper_runs", "large_problem",
