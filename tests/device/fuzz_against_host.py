@@ -113,7 +113,7 @@ def build_segments(p, frames: int, seed: int):
     parts = []
     sequence = rng.randrange(2**32)
     garbage = bytes(nprng.integers(0, 256, 1 << 20, dtype=np.uint8))
-    for index in range(frames):
+    for _ in range(frames):
         sequence += rng.choice((1, 1, 1, 1, 2, 5, 0, -3, 2**31))
         u = rng.random()
         t, payload = pool[rng.randrange(len(pool))]

@@ -33,8 +33,7 @@ def c_float(value: float) -> str:
 
 def build(index: int, vector: dict, out: list) -> None:
     kind, fields = vector["type"], vector["fields"]
-    name = f"m{index}"
-    lines = [f"static void build_{index}(message *m) {{", f"  memset(m, 0, sizeof *m);"]
+    lines = [f"static void build_{index}(message *m) {{", "  memset(m, 0, sizeof *m);"]
     if kind == "hello":
         text, n = c_string(fields["host"])
         lines += [f"  m->hello.host = (const uint8_t *){text};", f"  m->hello.host_length = {n};"]
@@ -89,7 +88,6 @@ def build(index: int, vector: dict, out: list) -> None:
         raise SystemExit(f"unknown message type {kind!r} in the golden vectors")
     lines.append("}")
     out.extend(lines)
-    del name
 
 
 def main() -> None:

@@ -57,10 +57,10 @@ def code_size() -> dict:
     """``size`` of the library object at -Os (host compiler, and Cortex-M4 when available)."""
     result: dict = {}
     source = os.path.join(SOURCE_DIR, "psdtrace_device.c")
-    targets = []
-    compiler = _compiler()
-    if compiler and shutil.which("size"):
-        targets.append(("host", compiler, [], shutil.which("size")))
+    targets: list[tuple[str, str, list[str], str]] = []
+    compiler, host_size = _compiler(), shutil.which("size")
+    if compiler and host_size:
+        targets.append(("host", compiler, [], host_size))
     arm = shutil.which("arm-none-eabi-gcc")
     arm_size = shutil.which("arm-none-eabi-size")
     if arm and arm_size:
@@ -69,7 +69,7 @@ def code_size() -> dict:
         return {"error": "no C compiler and size tool found"}
     with tempfile.TemporaryDirectory() as tmp:
         for name, cc, flags, size_tool in targets:
-            entry = {}
+            entry: dict = {}
             for variant, defines in (("crc_table", []), ("crc_bitwise", ["-DPSDTRACE_DEVICE_CRC_TABLE=0"])):
                 obj = os.path.join(tmp, f"{name}_{variant}.o")
                 command = [cc, "-Os", "-std=c99", "-c", *flags, *defines, source, "-o", obj]
@@ -122,6 +122,7 @@ def _stream(seed: int = 1) -> bytes:
     frames = []
     for sequence in range(200):
         kind = sequence % 8
+        message: p.Message
         if kind == 0:
             message = p.Hello(host="psdtrace 0.1.0")
         elif kind == 1:

@@ -22,7 +22,7 @@ from psdtrace.hardware.sim_plant import SimulatedPlant
 
 
 def device_options(plant: SimulatedPlant, watchdog_periods: int = 2, force_limit: Optional[int] = None,
-                   lockstep: bool = False, lockstep_timeout: float = 1.0) -> "_core.DeviceSimOptions":
+                   lockstep: bool = False, lockstep_timeout: float = 1.0) -> _core.DeviceSimOptions:
     """The C++ device's options from the plant's info (the one the emulator answers hello with)."""
     info = plant.info()
     if int(watchdog_periods) < 1:
@@ -47,8 +47,8 @@ def device_options(plant: SimulatedPlant, watchdog_periods: int = 2, force_limit
     return options
 
 
-def serve_pty(plant: SimulatedPlant, options: "_core.DeviceSimOptions", out: TextIO = sys.stdout,
-              devices: Optional[list] = None) -> "_core.DeviceSimReport":
+def serve_pty(plant: SimulatedPlant, options: _core.DeviceSimOptions, out: TextIO = sys.stdout,
+              devices: Optional[list] = None) -> _core.DeviceSimReport:
     """Print the pty path on the first line of ``out``, then serve until SIGINT/SIGTERM (or until
     the device appended to ``devices`` is stopped); the device's report."""
     endpoint = PtyEndpoint()
