@@ -10,6 +10,8 @@
 static psdtrace_device device;     /* the only state: one context, statically allocated */
 static volatile int tx_busy = 0;   /* a UART transfer is running */
 
+/* Called from the control interrupt and from the UART's transmit-complete interrupt: on a real
+ * MCU mask the UART interrupt around it (or run both at one priority) so tx_busy is not raced. */
 static void start_tx_if_idle(void) {
   const uint8_t *data;
   size_t n;
