@@ -20,7 +20,7 @@
 
 #include "calibration/detail/arm_point_residual.hpp"
 #include "calibration/detail/monomials.hpp"
-#include "calibration/detail/quiet_logging.hpp"
+#include "common/detail/quiet_logging.hpp"
 #include "psdtrace/arm_calibration.hpp"
 #include "psdtrace/error.hpp"
 
