@@ -76,7 +76,7 @@ def emulated_run(config, output):
     thread = threading.Thread(target=emulator.serve, daemon=True)
     thread.start()
     try:
-        assert main(["run", config, "--port", endpoint.path, "--output", output]) == 0
+        assert main(["run", config, "--port", endpoint.path, "--output", output, "--no-preflight"]) == 0
     finally:
         emulator.stop()
         thread.join(5.0)
@@ -87,8 +87,8 @@ def emulated_run(config, output):
 def test_a_lockstep_run_over_the_c_device_equals_the_run_over_the_python_emulator(tmp_path, psd_mode, duration):
     config = write_config(tmp_path, psd_mode=psd_mode, max_duration=duration)
     over_c, over_python = str(tmp_path / "c.h5"), str(tmp_path / "python.h5")
-    with DeviceSimProcess(config, "--lockstep") as device:
-        assert main(["run", config, "--port", device.path, "--output", over_c]) == 0
+    with DeviceSimProcess(config, "--lockstep") as device:  # no preflight: exact period counts below
+        assert main(["run", config, "--port", device.path, "--output", over_c, "--no-preflight"]) == 0
         report = report_values(device.close().strip().splitlines()[-1])
     emulated_run(config, over_python)
     a, b = recording_module.load(over_c), recording_module.load(over_python)
@@ -164,6 +164,9 @@ def test_a_real_time_session_completes_and_the_info_matches_the_emulators(tmp_pa
         assert main(["run", config, "--port", device.path, "--output", output]) == 0
     run = recording_module.load(output)
     assert run.attrs["stop_confirmed"] and len(run["telemetry"]["time"]) >= 300
+    # the preflight's LEDs-off slots were dark (the C device honours the LED enable mask), so its
+    # gate lets the lit LED through
+    assert run["preflight"]["min_intensity"][0] > 0 and np.mean(run["psd"]["valid"]) > 0.9
     mine = next(read_psdlog(log_paths(output)["received"])).message
     theirs = SimulatedPlant(config).info()
     assert isinstance(mine, p.Info)

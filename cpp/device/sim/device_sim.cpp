@@ -163,6 +163,8 @@ bool DeviceSim::tick(DeviceSimReport& report) {
   report.periods++;
   if (!setpoints.in_session) return true;  // no session: the plant waits (as the emulator's does)
   for (std::size_t j = 0; j < s.joints; ++j) s.rates[static_cast<Eigen::Index>(j)] = setpoints.joint_velocity[j];
+  // The LEDs the host asked for (as the emulator: every LED lit until the first command).
+  if (device.counters.commands_received > 0) plant_.set_led_enable_mask(setpoints.led_enable_mask);
   plant_.step(s.rates, s.frame, s.truth);
   report.plant_steps++;
 
