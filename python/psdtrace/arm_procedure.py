@@ -351,7 +351,16 @@ class ArmCalibrationHost:
         return p.Command(rates, led_enable_mask=self.led_mask)
 
     def __call__(self, frame: p.Frame) -> Optional[p.Command]:
-        return self.step(frame.message)
+        """``run_session``'s controller: an error inside the procedure (a point not reached, no
+        PSD data) ends the session normally — Stop is sent and confirmed — and is kept in
+        ``error`` for the caller to raise."""
+        try:
+            return self.step(frame.message)
+        except ValueError as error:
+            self.error = error
+            return None
+
+    error: Optional[ValueError] = None
 
     def points(self) -> dict:
         """The measured points: fitted and held-out uv, encoder joints, errors, counts."""

@@ -202,6 +202,9 @@ def _run_device(args) -> int:
         result = run_session(link, host, session_options, on_info=on_info)
     finally:
         link.close()
+    if host.error is not None:
+        raise ValueError(f"calibration stopped (motors stopped{', confirmed' if result.stop_confirmed else ''}): "
+                         f"{host.error}")
     if result.reason == StopReason.USER_INTERRUPT:
         print("psdtrace: calibration interrupted; motors stopped, nothing written", file=sys.stderr)
         return 130
