@@ -82,11 +82,11 @@ class CalibrationMap:
             "report": _json_safe(self.report),
         }
 
-    def save(self, path: str | os.PathLike) -> None:
-        """Write the map and its report as JSON (see ``to_dict``)."""
-        with open(os.fspath(path), "w", encoding="utf-8") as handle:
-            json.dump(self.to_dict(), handle, indent=2, allow_nan=False)
-            handle.write("\n")
+    def save(self, path: str | os.PathLike, inputs=()) -> None:
+        """Write the map and its report as JSON (see ``to_dict``), through the safe writer."""
+        from psdtrace import safe_write
+
+        safe_write.write_json(path, self.to_dict(), inputs=inputs, what="calibration map")
 
     def __repr__(self) -> str:
         return f"CalibrationMap(kept_terms={self.kept_terms}, normalization={self.normalization})"
@@ -275,15 +275,19 @@ def read_points_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, np
 def run(args: argparse.Namespace) -> int:
     """``psdtrace calibrate POINTS.csv --output cal.json``: fit, save, print the report.
     ``psdtrace calibrate --simulate CONFIG.toml --output cal.json``: the simulated procedure."""
+    from psdtrace import safe_write
+
     if (args.points is None) == (args.simulate is None):
         raise ValueError("calibrate takes either POINTS.csv or --simulate CONFIG.toml")
+    inputs = (args.points, args.simulate)
+    safe_write.check_output(args.output, inputs, "calibration map")
     if args.simulate is not None:
         from psdtrace import calibration_procedure, config
 
         calibration, points = calibration_procedure.board(
             config.load(args.simulate).plant, loss=args.loss or "huber", loss_scale=args.loss_scale,
             prune=not args.no_prune)
-        calibration.save(args.output)
+        calibration.save(args.output, inputs=inputs)
         print(format_report(calibration))
         print(calibration_procedure.summary_line(calibration, points))
         print(f"wrote {args.output}")
@@ -295,7 +299,7 @@ def run(args: argparse.Namespace) -> int:
     if args.seed is not None:
         options["seed"] = args.seed
     calibration = fit(uv, yz, weights, loss=args.loss, loss_scale=args.loss_scale, prune=not args.no_prune, **options)
-    calibration.save(args.output)
+    calibration.save(args.output, inputs=inputs)
     print(format_report(calibration))
     print(f"wrote {args.output}")
     return 0

@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import sys
 from typing import Callable, Sequence
 
 from psdtrace import __version__
+
+
+DISK_FULL_ERRNOS = (errno.ENOSPC, getattr(errno, "EDQUOT", errno.ENOSPC))
 
 
 class UsageError(Exception):
@@ -226,10 +230,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("psdtrace: interrupted", file=sys.stderr)
         return 130
-    except (RuntimeError, OSError) as error:  # the serial link and files: one line, status 2
+    except OSError as error:  # files and the serial link: one line; a full disk is status 1
+        from psdtrace.safe_write import DiskFullError, describe_os_error
+
+        print(f"psdtrace: error: {describe_os_error(error)}", file=sys.stderr)
+        return 1 if isinstance(error, DiskFullError) or error.errno in DISK_FULL_ERRNOS else 2
+    except RuntimeError as error:  # the serial link: one line, status 2
         from psdtrace.hardware.link import LinkError
 
-        if isinstance(error, (LinkError, FileExistsError)):
+        if isinstance(error, LinkError):
             print(f"psdtrace: error: {error}", file=sys.stderr)
             return 2
         raise

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import io
 import os
 
 import numpy as np
@@ -16,16 +17,33 @@ def read_named_columns(path: str | os.PathLike, required: tuple[str, ...], optio
     path = os.fspath(path)
     if not os.path.exists(path):
         raise FileNotFoundError(f"{path}: no such {what}")
-    with open(path, newline="", encoding="utf-8") as handle:
-        reader = csv.reader(handle)
+    if os.path.isdir(path):
+        raise ValueError(f"{path}: is a directory, not a {what}")
+    try:
+        with open(path, "rb") as handle:
+            data = handle.read()
+    except OSError as error:
+        raise ValueError(f"{path}: cannot read the {what} ({error.strerror or error})") from None
+    try:
+        text = data.decode("utf-8-sig")  # a UTF-8 byte-order mark is accepted
+    except UnicodeDecodeError as error:
+        raise ValueError(f"{path}: not a UTF-8 text {what} (byte 0x{data[error.start]:02x} at offset "
+                         f"{error.start}); expected CSV with a header {','.join(required)}") from None
+    if "\0" in text:
+        raise ValueError(f"{path}: not a text {what} (it contains NUL bytes); expected CSV with a header "
+                         f"{','.join(required)}")
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
         try:
             header = [name.strip() for name in next(reader)]
         except StopIteration:
             raise ValueError(f"{path}: empty file, expected a header '{','.join(required)}'") from None
         missing = [name for name in required if name not in header]
         if missing:
+            got = ",".join(header)
+            got = got if len(got) <= 80 else got[:77] + "..."
             raise ValueError(f"{path}: missing column {missing[0]!r} (header must contain "
-                             f"{','.join(required)}; got {','.join(header)})")
+                             f"{','.join(required)}; got {got!r})")
         names = list(required) + [name for name in optional if name in header]
         columns = [header.index(name) for name in names]
         rows = []
@@ -35,8 +53,12 @@ def read_named_columns(path: str | os.PathLike, required: tuple[str, ...], optio
             try:
                 rows.append([float(row[c]) for c in columns])
             except (ValueError, IndexError):
+                shown = ",".join(row)
+                shown = shown if len(shown) <= 80 else shown[:77] + "..."
                 raise ValueError(f"{path}:{line_number}: expected {expected or 'numbers ' + ','.join(names)} "
-                                 f"(got {','.join(row)})") from None
+                                 f"(got {shown!r})") from None
+    except csv.Error as error:
+        raise ValueError(f"{path}:{reader.line_num}: not valid CSV ({error})") from None
     return np.asarray(rows, dtype=float).reshape(-1, len(names)), names
 
 
@@ -50,12 +72,12 @@ def read_contour_csv(path: str | os.PathLike) -> np.ndarray:
     return points
 
 
-def write_contour_csv(path: str | os.PathLike, points) -> None:
-    """Write ``(N, 2)`` points [m] as CSV with header ``y,z``."""
+def write_contour_csv(path: str | os.PathLike, points, inputs=()) -> None:
+    """Write ``(N, 2)`` points [m] as CSV with header ``y,z``, through the safe writer
+    (``inputs``: the command's input files, which ``path`` must not be)."""
+    from psdtrace import safe_write
+
     points = np.asarray(points, dtype=float)
     if points.ndim != 2 or points.shape[1] != 2:
         raise ValueError(f"points must have shape (N, 2) (got {points.shape})")
-    with open(os.fspath(path), "w", encoding="utf-8", newline="") as handle:
-        handle.write("y,z\n")
-        for y, z in points:
-            handle.write(f"{y:.9g},{z:.9g}\n")
+    safe_write.write_csv(path, ("y", "z"), points.tolist(), inputs=inputs, what="contour file")

@@ -117,15 +117,14 @@ def run_experiments(output: str, seed: int = 1, fast: bool = False, log=print) -
         log(f"  {run.attrs.get('end_reason', '')}; {run.attrs.get('simulated_seconds', 0):.1f} s simulated; "
             f"wrote {stem}.png, {stem}_timeline.png, {stem}_calibration.png")
 
-    with open(os.path.join(output, "summary.json"), "w", encoding="utf-8") as handle:
-        json.dump(summary, handle, indent=2)
-        handle.write("\n")
+    from psdtrace import safe_write
+
+    safe_write.write_json(os.path.join(output, "summary.json"), summary, allow_nan=True)
     table = summary_table(summary)
-    with open(os.path.join(output, "summary.md"), "w", encoding="utf-8") as handle:
-        handle.write("# psdtrace demo: the paper's experiments on the `paper` preset\n\n")
-        handle.write(f"Seed {seed}, {'fast' if fast else 'full'} PSD simulation. Distances to the true contour "
-                     "over the traced span, in mm (summary.json has them in metres).\n\n")
-        handle.write(table + "\n")
+    safe_write.write_text(os.path.join(output, "summary.md"),
+                          "# psdtrace demo: the paper's experiments on the `paper` preset\n\n"
+                          f"Seed {seed}, {'fast' if fast else 'full'} PSD simulation. Distances to the true contour "
+                          "over the traced span, in mm (summary.json has them in metres).\n\n" + table + "\n")
     log(f"[demo {len(EXPERIMENTS) + 2}/{len(EXPERIMENTS) + 2}] results (mm), {time.perf_counter() - started:.1f} s")
     log(table)
     log(f"wrote {os.path.join(output, 'summary.json')} and summary.md")

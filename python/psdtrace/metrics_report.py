@@ -136,11 +136,17 @@ def plot_comparison(recovered, target, result: dict, path: str, title: str | Non
     along.set_xlim(station[0], station[-1])
     along.legend(loc="best", fontsize=9)
     figure.tight_layout()
-    figure.savefig(path, dpi=120)
+    from psdtrace import safe_write
+
+    safe_write.save_figure(figure, path, dpi=120)
     plt.close(figure)
 
 
 def run_compare(args: argparse.Namespace) -> int:
+    if args.plot:
+        from psdtrace import safe_write
+
+        safe_write.check_output(args.plot, (args.contour, args.target), "figure")
     recovered = read_contour_csv(args.contour)
     target = read_contour_csv(args.target)
     options = {}

@@ -17,6 +17,8 @@ from typing import Dict, Optional
 
 import numpy as np
 
+from psdtrace import safe_write
+
 #: colours of the paper's figures
 COLOURS = {"real": "#d62728", "encoder": "#1f77b4", "psd": "#2ca02c", "fused": "#9467bd"}
 LABELS = {"real": "real contour", "encoder": "encoder path", "psd": "PSD path", "fused": "fused path"}
@@ -66,7 +68,7 @@ def contour_figure(recording, contours: Dict[str, np.ndarray], path: str, title:
     axes.legend(loc="best", framealpha=0.9)
     if title:
         axes.set_title(title)
-    figure.savefig(path, dpi=DPI)
+    safe_write.save_figure(figure, path, dpi=DPI)
     plt.close(figure)
     return path
 
@@ -109,7 +111,7 @@ def timeline_figure(recording, path: str, title: Optional[str] = None) -> str:
     axes[2].grid(True, alpha=0.3)
     if title:
         axes[0].set_title(title)
-    figure.savefig(path, dpi=DPI)
+    safe_write.save_figure(figure, path, dpi=DPI)
     plt.close(figure)
     return path
 
@@ -170,7 +172,7 @@ def calibration_figure(recording, calibration, path: str, title: Optional[str] =
         ax.grid(True, alpha=0.3)
     if title:
         figure.suptitle(title)
-    figure.savefig(path, dpi=DPI)
+    safe_write.save_figure(figure, path, dpi=DPI)
     plt.close(figure)
     return path
 
@@ -226,6 +228,9 @@ def run_cli(args) -> int:
     from psdtrace import recording as recording_module
     from psdtrace import recovery
 
+    inputs = (args.recording, args.calibration)
+    for target in (args.output, suffixed(args.output, "timeline"), suffixed(args.output, "calibration")):
+        safe_write.check_output(target, inputs, "figure")
     run = recording_module.load(args.recording)
     calibration = recovery.calibration_of(run, args.calibration) if args.calibration else None
     for written in plot_recording(run, args.output, calibration):

@@ -36,15 +36,20 @@ class Recording:
         return group in self.groups
 
 
-def save(path: str | os.PathLike, recording: Recording) -> None:
-    """Write ``recording`` to ``path`` (HDF5), replacing it atomically."""
+def save(path: str | os.PathLike, recording: Recording, inputs=()) -> None:
+    """Write ``recording`` to ``path`` (HDF5) through the safe writer: the file image is built in
+    memory (so h5py never closes a file on a full disk) and renamed into place atomically;
+    ``inputs``: the command's input files, which the output must not be."""
+    import io
+
     import h5py
 
-    from psdtrace import __version__
+    from psdtrace import __version__, safe_write
 
     path = os.fspath(path)
-    temporary = path + ".partial"
-    with h5py.File(temporary, "w") as handle:
+    safe_write.check_output(path, inputs, "recording")
+    image = io.BytesIO()
+    with h5py.File(image, "w") as handle:
         handle.attrs["format"] = FORMAT
         handle.attrs["format_version"] = FORMAT_VERSION
         handle.attrs["psdtrace_version"] = __version__
@@ -60,7 +65,7 @@ def save(path: str | os.PathLike, recording: Recording) -> None:
                     array = array.astype(np.uint8)
                 compression = "gzip" if array.size > 4096 else None
                 group.create_dataset(name, data=array, compression=compression, compression_opts=1 if compression else None)
-    os.replace(temporary, path)
+    safe_write.write_bytes(path, image.getbuffer(), inputs=inputs, what="recording")
 
 
 def load(path: str | os.PathLike) -> Recording:

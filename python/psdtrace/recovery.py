@@ -238,12 +238,16 @@ def run_cli(args) -> int:
 
     if args.method not in METHODS:
         raise ValueError(f"--method must be one of {', '.join(METHODS)} (got {args.method!r})")
+    from psdtrace import safe_write
+
+    inputs = (args.recording, args.calibration)
+    safe_write.check_output(args.output, inputs, "contour file")
     run = recording_module.load(args.recording)
     calibration = calibration_of(run, args.calibration) if (args.method in NEEDS_CALIBRATION) else None
     path = recover(run, args.method, calibration=calibration)
     if len(path.contour) < 2:
         raise ValueError(f"{args.recording}: no contact with the contour was recorded (nothing to recover)")
-    write_contour_csv(args.output, path.contour)
+    write_contour_csv(args.output, path.contour, inputs=inputs)
     spacing = arc_length(path.contour)[-1] / (len(path.contour) - 1)
     print(f"{args.method} path: {len(path.contact_points)} contact points -> {len(path.contour)} points "
           f"{1e3 * spacing:.3g} mm apart along the path; wrote {args.output}")

@@ -103,13 +103,16 @@ def run_cli(args) -> int:
     """``psdtrace simulate CONFIG.toml --output run.h5``."""
     from psdtrace import recording
 
+    from psdtrace import safe_write
+
+    safe_write.check_output(args.output, (args.config,), "recording")
     cfg = config_module.load(args.config)
     bar = Progress(f"simulate {os.path.basename(args.config)}")
     try:
         result = simulate(cfg, progress=bar)
     finally:
         bar.close()
-    recording.save(args.output, result)
+    recording.save(args.output, result, inputs=(args.config,))
     attrs = result.attrs
     truth, follower = result["truth"], result["follower"]
     following = np.isin(follower["state"], [int(_core.FollowerState.__members__[name])

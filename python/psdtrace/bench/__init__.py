@@ -49,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
             with open(args.json, encoding="utf-8") as handle:
                 merged = json.load(handle)
         merged.update(results)
-        with open(args.json, "w", encoding="utf-8") as handle:
-            json.dump(merged, handle, indent=2)
-            handle.write("\n")
+        from psdtrace import safe_write
+
+        safe_write.write_json(args.json, merged, allow_nan=True)
     return 0

@@ -71,12 +71,30 @@ def log_paths(output: str, log: Optional[str] = None) -> Dict[str, str]:
 
 
 def _write_meta(path: str, meta: dict) -> None:
-    temporary = path + ".partial"
-    with open(temporary, "w", encoding="utf-8") as handle:
-        json.dump(meta, handle, indent=1)
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(temporary, path)
+    from psdtrace import safe_write
+
+    safe_write.write_json(path, meta, indent=1, allow_nan=True, what="log sidecar")
+
+
+def check_run_outputs(output: str, log: Optional[str], inputs=()) -> Dict[str, str]:
+    """The log paths of a run to ``output``, after refusing an output or log that is a directory,
+    a device, one of the run's ``inputs`` or another of its outputs (one line each)."""
+    from psdtrace import safe_write
+
+    paths = log_paths(output, log)
+    inputs = [path for path in inputs if path is not None]
+    safe_write.check_output(output, inputs, "recording")
+    named = {"recording": output, "raw log": paths["received"], "sent log": paths["sent"], "log sidecar": paths["meta"]}
+    for what, path in named.items():
+        if what != "recording":
+            safe_write.check_output(path, inputs + [output], what)
+    seen: Dict[str, str] = {}
+    for what, path in named.items():
+        key = os.path.realpath(path)
+        if key in seen:
+            raise safe_write.OutputRefused(f"{path}: the {what} and the {seen[key]} are the same file; give --log PATH")
+        seen[key] = what
+    return paths
 
 
 def config_from_meta(log_path: str):
@@ -412,7 +430,7 @@ def _remove(paths) -> None:
 
 def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force_limit: Optional[float] = None,
                    overwrite: bool = False, hello_timeout: float = 2.0, telemetry_timeout: float = 0.25,
-                   calibration=None):
+                   calibration=None, inputs=()):
     """``psdtrace run``: returns ``(recording, session_result, exit_status)`` (see the module
     docstring). ``force_limit`` [N]: host-side stop on any force channel beyond it (default 90 %
     of the force sensor's full scale); ``calibration``: the PSD camera's calibration map, kept
@@ -422,7 +440,7 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
     from psdtrace.hardware.psdlog import TO_DEVICE, PsdLogWriter
     from psdtrace.hardware.session import SessionOptions, run_session
 
-    paths = log_paths(output, log)
+    paths = check_run_outputs(output, log, inputs)
     for key in ("received", "sent"):
         if os.path.exists(paths[key]) and not overwrite:
             raise FileExistsError(f"{paths[key]} already exists (remove it, give --log PATH, or --overwrite)")
@@ -475,7 +493,7 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
                          device_watchdog_stops=int(result.device_watchdog_stops),
                          commands_sent=int(result.commands_sent), live_ticks=int(live.ticks))
             recording.texts["link_stats"] = json.dumps(result.link_stats)
-            recording_module.save(output, recording)
+            recording_module.save(output, recording, inputs=[*inputs, *paths.values()])
     finally:
         link.close()
         for writer in (received, sent):
@@ -511,7 +529,8 @@ def run_cli(args) -> int:
     with realtime_scheduling(50) if getattr(args, "realtime", False) else contextlib.nullcontext(False):
         recording, result, status = run_experiment(cfg, args.port, args.output, log=args.log,
                                                    force_limit=args.force_limit, overwrite=args.overwrite,
-                                                   calibration=calibration)
+                                                   calibration=calibration,
+                                                   inputs=(args.config, getattr(args, "calibration", None)))
     attrs = recording.attrs
     ticks = len(recording["telemetry"]["time"])
     why = attrs["end_reason"] if result.reason == StopReason.FINISHED else f"{result.reason.name.lower()}: {result.detail}"
@@ -527,9 +546,14 @@ def convert_cli(args) -> int:
     from psdtrace import config as config_module
     from psdtrace import recording as recording_module
 
+    from psdtrace import safe_write
+
+    inputs = (args.log, args.log + ".json", log_paths(args.log, args.log)["sent"], args.config,
+              getattr(args, "calibration", None))
+    safe_write.check_output(args.output, inputs, "recording")
     cfg = config_module.load(args.config) if args.config else None
     recording = replay(args.log, cfg, calibration=_calibration(args))
-    recording_module.save(args.output, recording)
+    recording_module.save(args.output, recording, inputs=inputs)
     attrs = recording.attrs
     print(f"converted {attrs['log_frames']} frames into {len(recording['telemetry']['time'])} ticks; "
           f"{attrs['log_rejected']} rejected, {attrs['log_truncated_tail_bytes']} bytes of a truncated last frame skipped")

@@ -52,7 +52,10 @@ class PsdLogWriter:
             raise ValueError(f"direction must be {FROM_DEVICE} (from device) or {TO_DEVICE} (to device) (got {direction})")
         if fsync_interval is not None and not fsync_interval > 0:
             raise ValueError(f"fsync_interval must be > 0 s or None (got {fsync_interval})")
+        from psdtrace import safe_write
+
         self.path = os.fspath(path)
+        safe_write.check_output(self.path, (), "raw log")  # never a directory, a device or a FIFO
         self._file: BinaryIO = open(self.path, "wb" if overwrite else "xb", buffering=0)
         self._file.write(FILE_HEADER.pack(MAGIC, LOG_FORMAT_VERSION, protocol.PROTOCOL_VERSION, direction, time.time_ns()))
         self.fsync_interval = fsync_interval
