@@ -172,7 +172,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--log", metavar="PATH", help="raw log of the frames received (default: RUN.psdlog beside RUN.h5)")
     run.add_argument("--force-limit", type=float, metavar="N",
                      help="host-side stop on any force channel beyond N newtons (default: 90%% of the sensor range)")
-    run.add_argument("--overwrite", action="store_true", help="replace existing raw logs")
+    run.add_argument("--overwrite", action="store_true",
+                     help="replace an existing recording and raw logs (only once the new run has started)")
     run.add_argument("--realtime", action="store_true", help="run the control loop under SCHED_FIFO when permitted")
     run.add_argument("--calibration", metavar="MAP.json", help="the PSD camera's calibration map, kept with the recording")
     run.set_defaults(handler=_run)
@@ -182,6 +183,8 @@ def build_parser() -> argparse.ArgumentParser:
     convert.add_argument("--output", required=True, metavar="RUN.h5", help="recording to write")
     convert.add_argument("--config", metavar="CONFIG.toml", help="run configuration (default: the one saved beside the log)")
     convert.add_argument("--calibration", metavar="MAP.json", help="calibration map (default: the run's, if it had one)")
+    convert.add_argument("--first-session", action="store_true",
+                         help="a log whose sequence or time runs backwards (a second session appended): convert the part before it")
     convert.set_defaults(handler=_convert)
 
     from psdtrace.bench import BENCHMARKS

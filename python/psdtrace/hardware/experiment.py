@@ -30,6 +30,7 @@ port or device, before anything moved.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -55,6 +56,11 @@ _FAULT_REASONS = (StopReason.FORCE_LIMIT, StopReason.LINK_LOST, StopReason.DEVIC
 
 class DeviceMismatchError(LinkError, ValueError):
     """The device's Info does not match the run configuration."""
+
+
+class LogOrderError(ValueError):
+    """A raw log whose sequence or device time runs backwards (a duplicated chunk, a second
+    session appended): refused unless the first part alone is asked for."""
 
 
 # ---------------------------------------------------------------------------------------------
@@ -97,6 +103,27 @@ def check_run_outputs(output: str, log: Optional[str], inputs=()) -> Dict[str, s
     return paths
 
 
+def read_meta(log_path: str, required: bool = False) -> dict:
+    """The log's sidecar ``RUN.psdlog.json`` ({} when absent); a damaged one is a ValueError
+    naming it when ``required`` (the config must come from it), else it is ignored."""
+    meta_path = os.fspath(log_path) + ".json"
+    if not os.path.exists(meta_path):
+        if required:
+            raise FileNotFoundError(f"{meta_path}: no such file (the run's config); give --config CONFIG.toml")
+        return {}
+    try:
+        with open(meta_path, encoding="utf-8") as handle:
+            meta = json.load(handle)
+        if not isinstance(meta, dict):
+            raise ValueError(f"expected a JSON object, got {type(meta).__name__}")
+    except (OSError, ValueError) as error:  # JSONDecodeError and UnicodeDecodeError are ValueErrors
+        if not required:
+            return {}
+        reason = str(error).splitlines()[0] if str(error) else type(error).__name__
+        raise ValueError(f"{meta_path}: damaged log sidecar ({reason}); give --config CONFIG.toml") from None
+    return meta
+
+
 def config_from_meta(log_path: str):
     """The Config a log was recorded with, from its ``.psdlog.json`` (relative contour files
     resolve against the original config's directory)."""
@@ -105,14 +132,33 @@ def config_from_meta(log_path: str):
     from psdtrace import config as config_module
 
     meta_path = os.fspath(log_path) + ".json"
-    if not os.path.exists(meta_path):
-        raise FileNotFoundError(f"{meta_path}: no such file (the run's config); give --config CONFIG.toml")
-    with open(meta_path, encoding="utf-8") as handle:
-        meta = json.load(handle)
-    text = meta["config_text"]
-    source = meta.get("config_path") or meta_path
-    data = tomllib.loads(text)
+    meta = read_meta(log_path, required=True)
+    text = meta.get("config_text")
+    if not isinstance(text, str):
+        raise ValueError(f"{meta_path}: damaged log sidecar (no string 'config_text'); give --config CONFIG.toml")
+    source = meta.get("config_path") if isinstance(meta.get("config_path"), str) else meta_path
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ValueError(f"{meta_path}: damaged log sidecar (its config_text is not valid TOML: {error}); "
+                         "give --config CONFIG.toml") from None
     return config_module.from_dict(data, source=source, text=text, base_dir=os.path.dirname(os.path.abspath(source)))
+
+
+def info_from_meta(meta: dict) -> Optional[p.Info]:
+    """The device's Info saved in a sidecar (``device_info``), or None if absent or damaged."""
+    values = meta.get("device_info")
+    if not isinstance(values, dict):
+        return None
+    try:
+        values = dict(values)
+        values["psd_format"] = p.PsdFormat[values["psd_format"]] if isinstance(values.get("psd_format"), str) \
+            else values.get("psd_format", p.PsdFormat.RAW_INT16)
+        values["encoder_counts_per_revolution"] = np.asarray(values["encoder_counts_per_revolution"], np.uint32)
+        known = {item.name for item in fields(p.Info)}
+        return p.Info(**{key: value for key, value in values.items() if key in known})
+    except (KeyError, TypeError, ValueError, OverflowError):
+        return None
 
 
 def info_dict(info: p.Info) -> dict:
@@ -189,6 +235,30 @@ class TickController:
         self.chain = self.core.chain_options
         self.led_count = max(1, int(self.chain.led_count))
         self.ticks = 0
+        self.info = info
+
+    def check(self, frame: p.Frame) -> None:
+        """Raise :class:`~psdtrace.hardware.session.MalformedFrame` (one line naming the frame)
+        unless the telemetry matches the device's Info: joint, force and PSD channel counts,
+        the PSD format, finite amplitudes."""
+        from psdtrace.hardware.session import MalformedFrame
+
+        message, info = frame.message, self.info
+        problems = []
+        if message.encoder_counts.shape[0] != info.joint_count:
+            problems.append(f"{message.encoder_counts.shape[0]} encoder counts, the Info says {info.joint_count} joints")
+        if message.force_adc.shape[0] != info.force_channel_count:
+            problems.append(f"{message.force_adc.shape[0]} force values, the Info says {info.force_channel_count} channels")
+        if message.psd.shape[0] and message.psd.shape[1] != info.psd_channel_count:
+            problems.append(f"{message.psd.shape[1]} PSD channels, the Info says {info.psd_channel_count}")
+        if message.psd.shape[0]:
+            want = np.float32 if self.fast else np.int16
+            if message.psd.dtype != want:
+                problems.append(f"PSD block of {message.psd.dtype}, the Info says {info.psd_format.name}")
+            elif self.fast and not np.all(np.isfinite(message.psd)):
+                problems.append("non-finite PSD amplitudes")
+        if problems:
+            raise MalformedFrame(f"malformed telemetry frame (sequence {frame.sequence}): " + "; ".join(problems))
 
     @property
     def finished(self) -> bool:
@@ -225,6 +295,7 @@ class TickController:
 
     def __call__(self, frame: p.Frame) -> Optional[p.Command]:
         """``run_session``'s controller: a Command answering ``frame``, or None once finished."""
+        self.check(frame)
         rates = self.step(frame.message)
         if self.finished:
             return None
@@ -242,7 +313,19 @@ class RecordingBuilder:
     (per tick: sequence, device time, status bits, LED slot, PSD first sample and rows, whether a
     command answered it and which) and ``device_stops`` (the device's Stop messages)."""
 
-    def __init__(self, cfg, port: str = "the device", sent_commands: Optional[Dict[int, np.ndarray]] = None):
+    def __init__(self, cfg, port: str = "the device", sent_commands: Optional[Dict[int, np.ndarray]] = None,
+                 backwards: str = "refuse", source: str = "log"):
+        if backwards not in ("refuse", "first"):
+            raise ValueError(f"backwards must be 'refuse' or 'first' (got {backwards!r})")
+        self.backwards = backwards  #: a log whose sequence or time runs backwards: refuse it, or keep the first part
+        self.source = source
+        self.frames_seen = 0
+        self.backwards_at: Optional[int] = None  # frame index where the log ran backwards
+        self.frames_after_break = 0
+        self.end_note = ""  # why the replay stopped early (a malformed frame, a host error, the log running backwards)
+        self._last_sequence: Optional[int] = None
+        self._last_time_us: Optional[int] = None
+        self._telemetry_seen = False
         self.cfg = cfg
         self.port = port
         self.sent_commands = sent_commands
@@ -263,10 +346,39 @@ class RecordingBuilder:
         self.info = info
         self.controller = TickController(self.cfg, info)
 
+    def _order_problem(self, frame: p.Frame) -> str:
+        """Why ``frame`` cannot follow the frames before it ("" if it can)."""
+        message = frame.message
+        if isinstance(message, p.Info):
+            return "a second session (a new Info) starts" if self._telemetry_seen else ""
+        if self._last_sequence is not None and frame.sequence <= self._last_sequence \
+                and self._last_sequence - frame.sequence < 2 ** 31:  # (not a 32-bit wrap)
+            return f"the sequence runs backwards ({frame.sequence} after {self._last_sequence})"
+        if isinstance(message, p.Telemetry) and self._last_time_us is not None \
+                and message.device_time_us < self._last_time_us:
+            return f"the device time runs backwards ({message.device_time_us} us after {self._last_time_us} us)"
+        return ""
+
     def append(self, frame: p.Frame) -> None:
+        index = self.frames_seen
+        self.frames_seen += 1
+        if self.backwards_at is not None:
+            self.frames_after_break += 1
+            return
+        problem = self._order_problem(frame)
+        if problem:
+            what = (f"{self.source}: {problem} at frame {index + 1} after the Info (a duplicated chunk or a second "
+                    "session appended)")
+            if self.backwards == "refuse":
+                raise LogOrderError(f"{what}; give --first-session to convert the frames before it")
+            self.backwards_at = index
+            self.frames_after_break = 1
+            self.end_note = f"{problem} at frame {index + 1}: the later frames are not in this recording"
+            return
+        self._last_sequence = frame.sequence
         message = frame.message
         controller = self.controller
-        if isinstance(message, p.Info):  # a new hello: a new session; this recording keeps the first
+        if isinstance(message, p.Info):  # hello answered twice before any telemetry
             return
         if isinstance(message, p.Stop):
             self.stops["after_tick"].append(controller.ticks)
@@ -277,13 +389,21 @@ class RecordingBuilder:
             return
         if not isinstance(message, p.Telemetry):
             return
-        if controller.finished:
+        self._telemetry_seen = True
+        self._last_time_us = int(message.device_time_us)
+        if controller.finished or self.end_note:
+            self.ignored_telemetry += 1
+            return
+        try:  # a frame the live run could not take ended it there: so does the replay
+            controller.check(frame)
+            controller.step(message)
+        except Exception as error:  # noqa: BLE001 - the recording keeps every tick before it
+            self.end_note = str(error).splitlines()[0] if str(error) else type(error).__name__
             self.ignored_telemetry += 1
             return
         if self._next_psd_sample is not None and message.psd_first_sample != self._next_psd_sample:
             self.psd_sample_gaps += 1
         self._next_psd_sample = int(message.psd_first_sample) + int(message.psd.shape[0])
-        controller.step(message)
         device = self.device
         device["sequence"].append(frame.sequence)
         device["device_time_us"].append(message.device_time_us)
@@ -327,7 +447,9 @@ class RecordingBuilder:
             "port": self.port,
             "seed": int(cfg.plant.seed),
             "contour": cfg.contour_name,
-            "end_reason": controller.end_reason or "log ended",
+            "end_reason": controller.end_reason or self.end_note or "log ended",
+            "replay_note": self.end_note,
+            "log_frames_after_break": int(self.frames_after_break),
             "control_rate": float(cfg.plant.control_rate),
             "psd_mode": "fast" if cfg.plant.fast_psd else "full",
             "follower_states": ",".join(state.name for state in _core.FollowerState.__members__.values()),
@@ -360,29 +482,34 @@ def sent_commands(path: str) -> Dict[int, np.ndarray]:
     return commands
 
 
-def replay(log_path, cfg=None, sent_log: Optional[str] = None, port: Optional[str] = None, calibration=None):
+def replay(log_path, cfg=None, sent_log: Optional[str] = None, port: Optional[str] = None, calibration=None,
+           backwards: str = "refuse"):
     """The Recording of a run, rebuilt from its ``.psdlog`` (a truncated last frame is skipped).
 
     ``cfg``: the run's Config (default: the log's ``.psdlog.json``); ``sent_log``: the frames
     sent (default: ``RUN.sent.psdlog`` beside it, if present) to mark which ticks were answered.
+    A damaged Info frame is replaced by the sidecar's copy of the device's Info. ``backwards``:
+    a log whose sequence or device time runs backwards (a duplicated chunk, a second session
+    appended) is refused with :class:`LogOrderError` (``"refuse"``), or only its part before
+    that point is converted (``"first"``; the recording's ``replay_note`` says so).
     """
     from psdtrace.hardware import psdlog
 
     log_path = os.fspath(log_path)
     if not os.path.exists(log_path):
         raise FileNotFoundError(f"{log_path}: no such log")
-    meta = {}
-    if os.path.exists(log_path + ".json"):
-        with open(log_path + ".json", encoding="utf-8") as handle:
-            meta = json.load(handle)
+    meta = read_meta(log_path, required=False)
     if cfg is None:
         cfg = config_from_meta(log_path)
     if sent_log is None:
         candidate = log_paths(log_path, log_path)["sent"]
         sent_log = candidate if os.path.exists(candidate) else None
     commands = sent_commands(sent_log) if sent_log is not None else None
-    builder = RecordingBuilder(cfg, port or meta.get("port", "the device"), commands)
-    psdlog.convert(log_path, builder)
+    builder = RecordingBuilder(cfg, port or meta.get("port", "the device"), commands, backwards=backwards,
+                               source=log_path)
+    summary = psdlog.convert(log_path, builder, info=info_from_meta(meta))
+    if summary.get("info_from_sidecar"):
+        builder.recording.attrs["info_from_sidecar"] = True
     document = calibration.to_dict() if calibration is not None else meta.get("calibration")
     if document is not None:
         builder.recording.texts["calibration"] = json.dumps(document)
@@ -393,18 +520,25 @@ def replay(log_path, cfg=None, sent_log: Optional[str] = None, port: Optional[st
 # psdtrace run
 
 
+EXIT_TERMINATED = 143  # SIGTERM: 128 + 15
+
+
 class _Signals:
-    """SIGINT and SIGTERM raise KeyboardInterrupt while the session runs; while the recording is
-    being written they only print a note (the write is not cut short)."""
+    """SIGINT and SIGTERM raise KeyboardInterrupt while the session runs (``received`` says
+    which came); while the recording is being written they only print a note (the write is not
+    cut short)."""
 
     def __init__(self):
         self.finalising = False
         self.previous = {}
+        self.received: Optional[int] = None
 
     def _handler(self, signum, frame):
         if self.finalising:
             print("psdtrace: writing the recording, please wait", file=sys.stderr, flush=True)
             return
+        if self.received is None:
+            self.received = signum
         raise KeyboardInterrupt
 
     def __enter__(self):
@@ -428,84 +562,190 @@ def _remove(paths) -> None:
             pass
 
 
+class RunFiles:
+    """The files of one run, written so that nothing of a previous run is lost before the new one
+    has started: the raw logs are written under temporary names in their directory until the
+    device has answered hello and matched the config (:meth:`started`); then they are renamed
+    into place (replacing a previous run's logs only with ``overwrite``), the sidecar is written,
+    and a previous recording at ``output`` is removed. A failed hello (:meth:`discard`) leaves
+    the previous files untouched. From then on the logs are kept on every way out."""
+
+    def __init__(self, output: str, log: Optional[str], overwrite: bool, inputs=()):
+        from psdtrace.hardware.psdlog import TO_DEVICE, PsdLogWriter
+
+        self.output = os.fspath(output)
+        self.paths = self.check(self.output, log, overwrite, inputs)
+        self.staging = {key: self._staging_name(self.paths[key]) for key in ("received", "sent")}
+        self.received = PsdLogWriter(self.staging["received"])
+        try:
+            self.sent = PsdLogWriter(self.staging["sent"], direction=TO_DEVICE)
+        except BaseException:
+            self.received.close()
+            _remove([self.staging["received"]])
+            raise
+        self.is_started = False
+
+    @staticmethod
+    def check(output: str, log: Optional[str], overwrite: bool, inputs=()) -> Dict[str, str]:
+        """The run's paths, after refusing bad outputs (:func:`check_run_outputs`) and, without
+        ``overwrite``, an existing recording or raw log (one line, before anything is opened)."""
+        paths = check_run_outputs(output, log, inputs)
+        if not overwrite:
+            for path in (output, paths["received"], paths["sent"]):
+                if os.path.lexists(path):
+                    raise FileExistsError(f"{path} already exists (remove it, give another --output or --log, "
+                                          "or --overwrite)")
+        return paths
+
+    @staticmethod
+    def _staging_name(path: str) -> str:
+        directory, name = os.path.split(os.path.abspath(path))
+        return os.path.join(directory, f".{name}.{os.getpid()}.starting")
+
+    def started(self, meta: dict) -> None:
+        """The device answered hello and matches: the new logs replace the previous run's."""
+        for key in ("received", "sent"):
+            os.replace(self.staging[key], self.paths[key])
+            getattr(self, key).path = self.paths[key]
+        self.is_started = True
+        _write_meta(self.paths["meta"], meta)
+        if os.path.lexists(self.output):  # the previous recording belongs to the logs just replaced
+            os.remove(os.path.realpath(self.output))
+
+    def close(self) -> None:
+        for writer in (self.received, self.sent):
+            try:
+                writer.close()
+            except OSError:
+                pass
+
+    def discard(self) -> None:
+        """Nothing moved (hello failed): remove the new, unstarted logs; keep everything else."""
+        self.close()
+        if not self.is_started:
+            _remove(self.staging.values())
+
+
+def _run_status(result, live: Optional["TickController"], signals: _Signals) -> int:
+    if result.reason == StopReason.USER_INTERRUPT:
+        return EXIT_TERMINATED if signals.received == signal.SIGTERM else EXIT_INTERRUPTED
+    if result.error or result.reason in _FAULT_REASONS or (live is not None and live.safety_stop):
+        return EXIT_FAULT
+    return EXIT_OK
+
+
+class RunOutcome:
+    """What ``run`` did: the recording (None if it could not be rebuilt from the log), the
+    session result, the exit status, and ``note``: why the recording is missing, if it is."""
+
+    def __init__(self, recording, result, status: int, note: str = ""):
+        self.recording, self.result, self.status, self.note = recording, result, status, note
+
+    def __iter__(self):  # (recording, result, status), as run_experiment always returned
+        return iter((self.recording, self.result, self.status))
+
+
 def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force_limit: Optional[float] = None,
                    overwrite: bool = False, hello_timeout: float = 2.0, telemetry_timeout: float = 0.25,
                    calibration=None, inputs=()):
-    """``psdtrace run``: returns ``(recording, session_result, exit_status)`` (see the module
-    docstring). ``force_limit`` [N]: host-side stop on any force channel beyond it (default 90 %
-    of the force sensor's full scale); ``calibration``: the PSD camera's calibration map, kept
-    beside the log and in the recording."""
+    """``psdtrace run``: returns a :class:`RunOutcome`, which unpacks as ``(recording,
+    session_result, exit_status)`` (see the module docstring). ``force_limit`` [N]: host-side
+    stop on any force channel beyond it (default 90 % of the force sensor's full scale);
+    ``calibration``: the PSD camera's calibration map, kept beside the log and in the recording;
+    ``inputs``: the command's input files, which no output may be.
+
+    Every way out after hello (the end of the run, a safety stop, Ctrl-C, SIGTERM, a lost link,
+    an exception in the controller) sends Stop, keeps the raw logs and writes the recording
+    rebuilt from them; a failed hello leaves no new file and the previous run's files intact."""
     from psdtrace import recording as recording_module
     from psdtrace.hardware.link import SerialLink
-    from psdtrace.hardware.psdlog import TO_DEVICE, PsdLogWriter
     from psdtrace.hardware.session import SessionOptions, run_session
 
-    paths = check_run_outputs(output, log, inputs)
-    for key in ("received", "sent"):
-        if os.path.exists(paths[key]) and not overwrite:
-            raise FileExistsError(f"{paths[key]} already exists (remove it, give --log PATH, or --overwrite)")
     sensor = cfg.plant.force_sensor
     lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)  # [N per count]
     limit_newtons = 0.9 * sensor.full_scale if force_limit is None else float(force_limit)
-    if not limit_newtons > 0:
-        raise ValueError(f"--force-limit must be > 0 N (got {limit_newtons:g})")
+    if not (math.isfinite(limit_newtons) and limit_newtons > 0):
+        raise ValueError(f"--force-limit must be > 0 N and finite (got {limit_newtons:g})")
     options = SessionOptions(hello_timeout=hello_timeout, telemetry_timeout=telemetry_timeout,
                              force_limit_adc=int(limit_newtons / lsb))
+    inputs = [path for path in inputs if path is not None]
+    RunFiles.check(output, log, overwrite, inputs)  # before the port: a bad output moves nothing
 
     link = SerialLink(port)  # a missing port raises here, before any file exists
-    received = sent = None
+    try:
+        files = RunFiles(output, log, overwrite, inputs)
+    except BaseException:
+        link.close()
+        raise
+    paths = files.paths
     holder: Dict[str, TickController] = {}
     started = time.perf_counter()
-    try:
-        received = PsdLogWriter(paths["received"], overwrite=overwrite)
-        sent = PsdLogWriter(paths["sent"], direction=TO_DEVICE, overwrite=overwrite)
-        _write_meta(paths["meta"], {"config_path": os.path.abspath(cfg.source) if os.path.exists(cfg.source) else cfg.source,
-                                    "config_text": cfg.text, "port": port, "started_unix": time.time(),
-                                    "calibration": calibration.to_dict() if calibration is not None else None})
-        link.frame_sink, link.sent_sink = received.append, sent.append
+    meta = {"config_path": os.path.abspath(cfg.source) if os.path.exists(cfg.source) else cfg.source,
+            "config_text": cfg.text, "port": port, "started_unix": time.time(),
+            "calibration": calibration.to_dict() if calibration is not None else None}
+    link.frame_sink, link.sent_sink = files.received.append, files.sent.append
 
-        def on_info(info: p.Info) -> None:
-            check_info(info, cfg, port)
-            holder["controller"] = TickController(cfg, info)
+    def on_info(info: p.Info) -> None:
+        check_info(info, cfg, port)
+        holder["controller"] = TickController(cfg, info)
+        files.started({**meta, "device_info": info_dict(info)})
 
-        def controller(frame: p.Frame) -> Optional[p.Command]:
-            return holder["controller"](frame)
-
-        with _Signals() as signals:
-            try:
-                result = run_session(link, controller, options, on_info=on_info)
-            except BaseException:
-                link.close()
-                received.close()
-                sent.close()
-                _remove(list(paths.values()))  # hello failed: nothing moved, nothing to keep
-                raise
-            signals.finalising = True
+    with _Signals() as signals:
+        try:
+            with steady_host_loop():
+                result = run_session(link, lambda frame: holder["controller"](frame), options, on_info=on_info)
+        except BaseException:
             link.close()
-            received.close()
-            sent.close()
-            wall = time.perf_counter() - started
-            recording = replay(paths["received"], cfg, paths["sent"], port)
-            live = holder["controller"]
-            attrs = recording.attrs
-            attrs.update(session_reason=result.reason.name, session_detail=result.detail,
-                         stop_confirmed=bool(result.stop_confirmed), wall_seconds=float(wall),
-                         device_watchdog_stops=int(result.device_watchdog_stops),
-                         commands_sent=int(result.commands_sent), live_ticks=int(live.ticks))
+            files.discard()  # hello failed: nothing moved; a previous run's files are untouched
+            raise
+        signals.finalising = True
+        link.close()
+        files.close()
+        wall = time.perf_counter() - started
+        live = holder.get("controller")
+        status = _run_status(result, live, signals)
+        try:
+            recording = replay(paths["received"], cfg, paths["sent"], port, backwards="first")
+            recording.attrs.update(
+                session_reason=result.reason_name, session_detail=result.detail,
+                stop_confirmed=bool(result.stop_confirmed), wall_seconds=float(wall),
+                device_watchdog_stops=int(result.device_watchdog_stops),
+                commands_sent=int(result.commands_sent), live_ticks=int(live.ticks if live else 0))
+            if result.error:
+                recording.attrs["session_error"] = result.error
             recording.texts["link_stats"] = json.dumps(result.link_stats)
             recording_module.save(output, recording, inputs=[*inputs, *paths.values()])
+        except Exception as error:  # noqa: BLE001 - the raw log is kept: convert it later
+            reason = str(error).splitlines()[0] if str(error) else type(error).__name__
+            note = (f"recording not written ({reason}); the raw log {paths['received']} is kept: "
+                    f"psdtrace convert {paths['received']} --output RUN.h5")
+            from psdtrace.safe_write import DiskFullError
+
+            return RunOutcome(None, result, 1 if isinstance(error, DiskFullError) else EXIT_FAULT, note)
+    return RunOutcome(recording, result, status)
+
+
+@contextlib.contextmanager
+def steady_host_loop():
+    """The host loop's timing guard: Python's garbage collector frozen and disabled (no
+    collection pause mid-run; what exists is moved out of its generations), and the process's
+    memory locked in RAM where permitted (``mlockall``: no page fault on a swapped-out page).
+    Both are restored afterwards. Yields whether the memory lock was granted."""
+    import gc
+
+    from psdtrace.hardware.realtime import lock_memory
+
+    gc.collect()
+    gc.freeze()
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        with lock_memory() as locked:
+            yield locked
     finally:
-        link.close()
-        for writer in (received, sent):
-            if writer is not None:
-                writer.close()
-    if result.reason == StopReason.USER_INTERRUPT:
-        status = EXIT_INTERRUPTED
-    elif result.reason in _FAULT_REASONS or live.safety_stop:
-        status = EXIT_FAULT
-    else:
-        status = EXIT_OK
-    return recording, result, status
+        if was_enabled:
+            gc.enable()
+        gc.unfreeze()
 
 
 def _calibration(args):
@@ -520,24 +760,32 @@ def run_cli(args) -> int:
     """``psdtrace run CONFIG.toml --port DEV --output run.h5 [--log PATH] [--force-limit N] [--realtime]``."""
     from psdtrace import config as config_module
 
-    import contextlib
-
     from psdtrace.hardware.realtime import realtime_scheduling
 
     cfg = config_module.load(args.config)
     calibration = _calibration(args)
     with realtime_scheduling(50) if getattr(args, "realtime", False) else contextlib.nullcontext(False):
-        recording, result, status = run_experiment(cfg, args.port, args.output, log=args.log,
-                                                   force_limit=args.force_limit, overwrite=args.overwrite,
-                                                   calibration=calibration,
-                                                   inputs=(args.config, getattr(args, "calibration", None)))
+        outcome = run_experiment(cfg, args.port, args.output, log=args.log, force_limit=args.force_limit,
+                                 overwrite=args.overwrite, calibration=calibration,
+                                 inputs=(args.config, getattr(args, "calibration", None)))
+    recording, result, status = outcome
+    stopped = "motors stopped" + (" (confirmed)" if result.stop_confirmed else " (not confirmed by the device)")
+    if result.reason == StopReason.FINISHED and not result.error:
+        why = recording.attrs["end_reason"] if recording is not None else "finished"
+    else:
+        why = f"{result.reason_name.lower()}: {result.detail}"
+    if recording is None:
+        print(f"end: {why}; {stopped}", flush=True)
+        print(f"psdtrace: error: {outcome.note}", file=sys.stderr)
+        return status
     attrs = recording.attrs
     ticks = len(recording["telemetry"]["time"])
-    why = attrs["end_reason"] if result.reason == StopReason.FINISHED else f"{result.reason.name.lower()}: {result.detail}"
     print(f"ran {ticks} ticks ({attrs['device_seconds']:.2f} s of device time) in {attrs['wall_seconds']:.2f} s; "
-          f"end: {why}; motors stopped{' (confirmed)' if result.stop_confirmed else ' (not confirmed by the device)'}; "
+          f"end: {why}; {stopped}; "
           f"link: {result.link_stats.get('errors', 0)} rejected frames, {result.link_stats.get('sequence_gaps', 0)} sequence gaps")
     print(f"wrote {args.output} (raw log {log_paths(args.output, args.log)['received']})")
+    if status == EXIT_FAULT:
+        print(f"psdtrace: stopped: {why}", file=sys.stderr)
     return status
 
 
@@ -552,9 +800,15 @@ def convert_cli(args) -> int:
               getattr(args, "calibration", None))
     safe_write.check_output(args.output, inputs, "recording")
     cfg = config_module.load(args.config) if args.config else None
-    recording = replay(args.log, cfg, calibration=_calibration(args))
+    recording = replay(args.log, cfg, calibration=_calibration(args),
+                       backwards="first" if getattr(args, "first_session", False) else "refuse")
     recording_module.save(args.output, recording, inputs=inputs)
     attrs = recording.attrs
+    if attrs.get("replay_note"):
+        print(f"psdtrace: note: {args.log}: {attrs['replay_note']}", file=sys.stderr)
+    if attrs.get("info_from_sidecar"):
+        print(f"psdtrace: note: {args.log}: the Info frame is damaged; used the device Info saved in "
+              f"{args.log}.json", file=sys.stderr)
     print(f"converted {attrs['log_frames']} frames into {len(recording['telemetry']['time'])} ticks; "
           f"{attrs['log_rejected']} rejected, {attrs['log_truncated_tail_bytes']} bytes of a truncated last frame skipped")
     print(f"wrote {args.output}")

@@ -136,27 +136,37 @@ def read_psdlog(path) -> Iterator[Frame]:
     return iter(PsdLogReader(path))
 
 
-def convert(path, writer) -> dict:
+def convert(path, writer, info: Optional[protocol.Info] = None) -> dict:
     """Replay a ``.psdlog`` into a recording writer (``psdtrace convert run.psdlog --output run.h5``).
 
     ``writer`` is duck-typed, so the HDF5 recording module plugs in without this module
     importing it: ``writer.begin(info, header)`` once with the device's :class:`Info` (the first
     Info frame of the log), then ``writer.append(frame)`` for every later valid frame in order
     (telemetry, stops, errors, heartbeats), then ``writer.finish(summary)``. Returns the summary:
-    frames read, sequence gaps, rejected chunks, truncated tail bytes. A log without an Info
-    frame is a ValueError (telemetry cannot be interpreted without the channel counts).
+    frames read, sequence gaps, rejected chunks, truncated tail bytes.
+
+    ``info``: the device's Info as saved beside the log (its sidecar), used when the log's own
+    Info frame is damaged (a telemetry frame comes before any Info). Without it, a log without
+    an Info frame is a ValueError (telemetry cannot be interpreted without the channel counts).
     """
     reader = PsdLogReader(path)
     frames = iter(reader)
     skipped = 0
+    pending = None
     for frame in frames:
         if isinstance(frame.message, protocol.Info):
             writer.begin(frame.message, reader.header)
+            break
+        if info is not None and isinstance(frame.message, protocol.Telemetry):
+            writer.begin(info, reader.header)  # the Info frame was lost: the sidecar's copy
+            pending = frame
             break
         skipped += 1
     else:
         raise ValueError(f"{reader.path} has no Info frame (the device's answer to hello): cannot convert")
     count = 1
+    if pending is not None:
+        writer.append(pending)
     for frame in frames:
         writer.append(frame)
         count += 1
@@ -165,5 +175,7 @@ def convert(path, writer) -> dict:
         "frames": count, "frames_before_info": skipped, "sequence_gaps": stats.sequence_gaps,
         "rejected": stats.errors, "truncated_tail_bytes": reader.truncated_tail_bytes,
     }
+    if pending is not None:
+        summary["info_from_sidecar"] = True
     writer.finish(summary)
     return summary

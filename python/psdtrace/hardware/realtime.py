@@ -33,3 +33,31 @@ def realtime_scheduling(priority: int = 50) -> Iterator[bool]:
         yield True
     finally:
         os.sched_setscheduler(0, previous[0], previous[1])
+
+
+_MCL_CURRENT, _MCL_FUTURE = 1, 2  # <sys/mman.h> on Linux
+
+
+@contextlib.contextmanager
+def lock_memory() -> Iterator[bool]:
+    """Lock the process's pages in RAM inside the block (``mlockall(MCL_CURRENT | MCL_FUTURE)``)
+    where permitted (root, ``CAP_IPC_LOCK`` or a large enough ``RLIMIT_MEMLOCK``), so the loop
+    never waits on a page fault; yields whether it was granted, and unlocks afterwards."""
+    import ctypes
+    import ctypes.util
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        yield False
+        return
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        granted = libc.mlockall(_MCL_CURRENT | _MCL_FUTURE) == 0
+    except (OSError, AttributeError):
+        yield False
+        return
+    try:
+        yield granted
+    finally:
+        if granted:
+            libc.munlockall()

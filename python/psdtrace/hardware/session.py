@@ -12,8 +12,13 @@ Every way the loop ends sends a Stop to the device and returns a :class:`Session
 ``FORCE_LIMIT``        a telemetry force ADC value beyond ``force_limit_adc`` (host side), or the
                        device reported its own force stop
 ``LINK_LOST``          no telemetry for ``telemetry_timeout`` seconds, or the port failed
-``DEVICE_FAULT``       the device sent an Error, or stopped for a reason the host did not ask for
+``DEVICE_FAULT``       the device sent an Error, or stopped for a reason the host did not ask for,
+                       or sent a frame the controller cannot take (:class:`MalformedFrame`)
 =====================  ===========================================================================
+
+Any other exception inside the loop (a bug in the controller, a failing frame sink) also ends
+it with a Stop: ``reason`` is ``HOST_REQUEST`` and ``error`` holds the one-line exception; the
+exception does not propagate, so the caller keeps and converts the raw log.
 
 A device watchdog stop (the host was late) is counted and, with ``continue_after_watchdog``,
 the loop goes on: the next command restarts the motors. The raw log (``frame_sink`` of the
@@ -32,6 +37,11 @@ import numpy as np
 from psdtrace.hardware import protocol as p
 from psdtrace.hardware.link import LinkError, LinkLost, SerialLink
 from psdtrace.hardware.protocol import StopReason, TelemetryStatus
+
+
+class MalformedFrame(ValueError):
+    """A CRC-valid frame whose contents do not match what the device announced (a telemetry frame
+    with another channel count than its Info, a non-finite value): a device fault."""
 
 
 @dataclass
@@ -63,6 +73,12 @@ class SessionResult:
     stop_confirmed: bool = False  #: the device confirmed the final stop
     detail: str = ""  #: a one-line explanation (the error text, the limit, ...)
     link_stats: dict = field(default_factory=dict)
+    error: str = ""  #: an exception inside the loop, as one line ("" if none)
+
+    @property
+    def reason_name(self) -> str:
+        """``reason.name``, or ``HOST_ERROR`` when an exception ended the loop."""
+        return "HOST_ERROR" if self.error and self.reason == StopReason.HOST_REQUEST else self.reason.name
 
 
 def _stop(link: SerialLink, reason: StopReason, timeout: float, attempts: int = 3) -> bool:
@@ -156,7 +172,18 @@ def run_session(link: SerialLink, controller: Callable[[p.Frame], Optional[p.Com
             result.commands_sent += 1
     except KeyboardInterrupt:
         result.reason, result.detail = StopReason.USER_INTERRUPT, "interrupted"
-    stop_reason = StopReason.HOST_REQUEST if result.reason == StopReason.FINISHED else result.reason
-    result.stop_confirmed = _stop(link, stop_reason, options.stop_timeout)
+    except MalformedFrame as error:
+        result.reason, result.detail = StopReason.DEVICE_FAULT, str(error).splitlines()[0]
+        result.error = f"{type(error).__name__}: {result.detail}"
+    except Exception as error:  # noqa: BLE001 - every way out sends Stop; the caller keeps the log
+        text = str(error).splitlines()[0] if str(error) else ""
+        result.reason = StopReason.HOST_REQUEST
+        result.error = f"{type(error).__name__}: {text}" if text else type(error).__name__
+        result.detail = f"host error: {result.error}"
+    stop_reason = StopReason.HOST_REQUEST if result.reason in (StopReason.FINISHED, StopReason.HOST_REQUEST) else result.reason
+    try:
+        result.stop_confirmed = _stop(link, stop_reason, options.stop_timeout)
+    except Exception:  # noqa: BLE001 - a sink failing during the stop: the stop was still sent or the link is gone
+        result.stop_confirmed = False
     result.link_stats = link.stats()
     return result
