@@ -1,0 +1,67 @@
+"""``psdtrace run CONFIG.toml --port DEV --output run.h5``: the experiment on a device."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+
+
+def register(commands) -> None:
+    run_parser = commands.add_parser("run", help="run the experiment on a device over a serial port, "
+                                                 "record it (raw log + HDF5)")
+    run_parser.add_argument("config", metavar="CONFIG.toml", help="run configuration; must match the device (see the README)")
+    run_parser.add_argument("--port", required=True, metavar="DEV", help="serial port of the device (/dev/ttyACM0, /dev/pts/N)")
+    run_parser.add_argument("--output", required=True, metavar="RUN.h5", help="recording to write")
+    run_parser.add_argument("--log", metavar="PATH", help="raw log of the frames received (default: RUN.psdlog beside RUN.h5)")
+    run_parser.add_argument("--force-limit", type=float, metavar="N",
+                            help="host-side stop on any force channel beyond N newtons (default: 90%% of the sensor range)")
+    run_parser.add_argument("--overwrite", action="store_true",
+                            help="replace an existing recording and raw logs (only once the new run has started)")
+    run_parser.add_argument("--realtime", action="store_true", help="run the control loop under SCHED_FIFO when permitted")
+    run_parser.add_argument("--calibration", metavar="MAP.json", help="the PSD camera's calibration map, kept with the recording")
+    run_parser.set_defaults(handler=run)
+
+
+def load_calibration(path):
+    """The calibration map of ``--calibration``, or None."""
+    if not path:
+        return None
+    from psdtrace import calibration as calibration_module
+
+    return calibration_module.load(path)
+
+
+def run(args: argparse.Namespace) -> int:
+    import sys
+
+    from psdtrace import config as config_module
+    from psdtrace.hardware.experiment import EXIT_FAULT, log_paths, run_experiment
+    from psdtrace.hardware.protocol import StopReason
+    from psdtrace.hardware.realtime import realtime_scheduling
+
+    cfg = config_module.load(args.config)
+    calibration = load_calibration(args.calibration)
+    with realtime_scheduling(50) if args.realtime else contextlib.nullcontext(False):
+        outcome = run_experiment(cfg, args.port, args.output, log=args.log, force_limit=args.force_limit,
+                                 overwrite=args.overwrite, calibration=calibration,
+                                 inputs=(args.config, args.calibration))
+    recording, result, status = outcome
+    confirmed = " (confirmed)" if result.stop_confirmed else " (not confirmed by the device)"
+    if result.reason == StopReason.FINISHED and not result.error:
+        why = recording.attrs["end_reason"] if recording is not None else "finished"
+    else:
+        why = f"{result.reason_name.lower()}: {result.detail}"
+    if recording is None:  # the raw log is kept; the note says how to convert it
+        print(f"end: {why}; motors stopped{confirmed}", flush=True)
+        print(f"psdtrace: error: {outcome.note}", file=sys.stderr)
+        return status
+    attrs = recording.attrs
+    ticks = len(recording["telemetry"]["time"])
+    print(f"ran {ticks} ticks ({attrs['device_seconds']:.2f} s of device time) in {attrs['wall_seconds']:.2f} s; "
+          f"end: {why}; motors stopped{confirmed}; "
+          f"link: {result.link_stats.get('errors', 0)} rejected frames, "
+          f"{result.link_stats.get('sequence_gaps', 0)} sequence gaps")
+    print(f"wrote {args.output} (raw log {log_paths(args.output, args.log)['received']})")
+    if status == EXIT_FAULT:
+        print(f"psdtrace: stopped: {why}", file=sys.stderr)
+    return status
