@@ -22,15 +22,18 @@ Sections::
 from __future__ import annotations
 
 import copy
+import math
+import os
+import re
 
 import numpy as np
-import os
 import sys
 from dataclasses import dataclass, field
 from typing import Any, Dict
 
 from psdtrace import _core
 from psdtrace._options import build, field_names
+from psdtrace.errors import InputError
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -75,18 +78,19 @@ class Config:
         return _core.Contour(self.contour_points)
 
 
-class ConfigError(ValueError):
+class ConfigError(InputError):
     """A bad configuration: the message names the file, the section and the key."""
 
 
 def _table(data: dict, key: str, where: str) -> dict:
     value = data.get(key, {})
     if not isinstance(value, dict):
-        raise ConfigError(f"{where}: [{key}] must be a table")
+        raise ConfigError(f"{where}: [{key}] must be a table (got {value!r})")
     return value
 
 
 def _apply(options_type, base, values: dict, where: str):
+    """``values`` onto ``base``; ``where`` names the section as written: ``run.toml: [psd]``."""
     try:
         return build(options_type, values, where=where, base=base)
     except ValueError as error:
@@ -97,7 +101,39 @@ def _check(what: str, construct) -> None:
     try:
         construct()
     except ValueError as error:
-        raise ConfigError(f"{what}: {error}") from None
+        raise ConfigError(f"{what} {error}") from None
+
+
+_FIELD = re.compile(r"^([A-Za-z_][\w.\[\]]*) (.*)$")
+
+
+def _check_plant(source: str, plant, contour, contour_section: dict) -> None:
+    """The C++ plant validation, its message naming the key where the user writes it:
+    ``control_rate`` -> [run], ``camera.x`` -> [psd] x, ``pan.x`` -> [robot.pan] x, ..."""
+    try:
+        _core.Plant(plant, contour)
+    except ValueError as error:
+        message = str(error)
+        match = _FIELD.match(message)
+        if not match:
+            raise ConfigError(f"{source}: {message}") from None
+        field_name, rest = match.groups()
+        head, _, tail = field_name.partition(".")
+        if field_name in _PLANT_RUN_KEYS:
+            where, key = "[run]", field_name
+        elif field_name in ("led_offset_y", "led_offset_z"):
+            where, key = "[robot]", field_name
+        elif head == "camera" and tail:
+            where, key = "[psd]", tail
+        elif head == "force_sensor" and tail:
+            where, key = "[force_sensor]", tail
+        elif head in ("arm", "pan", "tilt", "contact") and tail:
+            where, key = f"[robot.{head}]", tail
+            if head == "contact" and tail == "tool_radius" and "tip_radius" in contour_section:
+                where, key = "[contour]", "tip_radius"
+        else:  # a part's own check names its field alone: keep the part's section
+            raise ConfigError(f"{source}: {message}") from None
+        raise ConfigError(f"{source}: {where} {key} {rest}") from None
 
 
 def _contour(section: dict, where: str, base_dir: str):
@@ -110,9 +146,13 @@ def _contour(section: dict, where: str, base_dir: str):
     if "builtin" in section and "file" in section:
         raise ConfigError(f"{where} give either builtin or file, not both")
     if "file" in section:
+        for shape in ("sinusoid", "step90"):
+            if shape in section:
+                raise ConfigError(f"{where[:-len('[contour]')]}[contour.{shape}] is given but [contour] file "
+                                  f"sets the contour; remove [contour.{shape}]")
         path = section["file"]
-        if not isinstance(path, str):
-            raise ConfigError(f"{where} file must be a string path")
+        if not isinstance(path, str) or not path:
+            raise ConfigError(f"{where} file must be a string path (got {path!r})")
         path = path if os.path.isabs(path) else os.path.join(base_dir, path)
         try:
             points = read_contour_csv(path)
@@ -120,29 +160,57 @@ def _contour(section: dict, where: str, base_dir: str):
             raise ConfigError(f"{where} file: {error}") from None
         return points, os.path.basename(path)
     name = section.get("builtin", "sinusoid")
-    if name == "sinusoid":
-        options = _apply(_core.SinusoidContourOptions, None, _table(section, "sinusoid", where), "contour.sinusoid")
-        factory = _core.Contour.sinusoid
-    elif name == "step90":
-        options = _apply(_core.Step90ContourOptions, None, _table(section, "step90", where), "contour.step90")
-        factory = _core.Contour.step90
-    else:
+    if name not in ("sinusoid", "step90"):
         raise ConfigError(f"{where} builtin must be \"sinusoid\" or \"step90\" (got {name!r})")
+    other = "step90" if name == "sinusoid" else "sinusoid"
+    if other in section:
+        raise ConfigError(f"{where[:-len('[contour]')]}[contour.{other}] is given but [contour] builtin = "
+                          f"\"{name}\" uses [contour.{name}]; remove [contour.{other}] or set builtin = \"{other}\"")
+    prefix = where[:-len("[contour]")]
+    if name == "sinusoid":
+        options = _apply(_core.SinusoidContourOptions, None, _table(section, "sinusoid", where), f"{prefix}[contour.sinusoid]")
+        factory = _core.Contour.sinusoid
+    else:
+        options = _apply(_core.Step90ContourOptions, None, _table(section, "step90", where), f"{prefix}[contour.step90]")
+        factory = _core.Contour.step90
     try:
         contour = factory(options)
     except ValueError as error:
-        raise ConfigError(f"[contour.{name}] {error}") from None
+        raise ConfigError(f"{prefix}[contour.{name}] {error}") from None
     return np.asarray(contour.points), name
 
 
+def _run_value(source: str, key: str, value):
+    expected = RUN_KEYS[key][0]
+    name = f"{source}: [run] {key}"
+    if expected is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{name} must be float: a number (got {value!r})")
+        if not math.isfinite(float(value)):
+            raise ConfigError(f"{name} must be float: a finite number (got {value!r})")
+    elif expected is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{name} must be int: a whole number (got {value!r})")
+    elif expected is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{name} must be true or false (got {value!r})")
+    elif not isinstance(value, expected):
+        raise ConfigError(f"{name} must be a string (got {value!r})")
+
+
 def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base_dir: str = ".") -> Config:
-    """A Config from parsed TOML data; raises ConfigError with a one-line message."""
+    """A Config from parsed TOML data; raises ConfigError with one line naming the file, the
+    section and the key as written."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: expected a TOML document (got {type(data).__name__})")
     for key in data:
         if key not in SECTIONS:
             raise ConfigError(f"{source}: unknown section [{key}]; sections: {', '.join(SECTIONS)}")
 
     robot = dict(_table(data, "robot", source))
     preset = robot.pop("preset", "paper")
+    if not isinstance(preset, str):
+        raise ConfigError(f"{source}: [robot] preset must be \"paper\" or \"typical\" (got {preset!r})")
     try:
         plant = _core.PlantOptions.preset(preset)
     except ValueError as error:
@@ -150,71 +218,103 @@ def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base
     for part in ("arm", "pan", "tilt", "contact"):
         values = robot.pop(part, {})
         if not isinstance(values, dict):
-            raise ConfigError(f"{source}: [robot.{part}] must be a table")
-        _apply(type(getattr(plant, part)), getattr(plant, part), values, f"robot.{part}")
-    _apply(_core.PlantOptions, plant, {k: v for k, v in robot.items() if k in ("led_offset_y", "led_offset_z")},
-           "robot")
+            raise ConfigError(f"{source}: [robot.{part}] must be a table (got {values!r})")
+        _apply(type(getattr(plant, part)), getattr(plant, part), values, f"{source}: [robot.{part}]")
     for key in robot:
         if key not in ("led_offset_y", "led_offset_z"):
-            raise ConfigError(
-                f"unknown key robot.{key}; allowed keys: preset, led_offset_y, led_offset_z, arm, pan, tilt, contact"
-            )
-    _apply(_core.ForceSensorOptions, plant.force_sensor, _table(data, "force_sensor", source), "force_sensor")
-    _apply(_core.PsdCameraOptions, plant.camera, _table(data, "psd", source), "psd")
+            raise ConfigError(f"{source}: [robot] unknown key {key!r}; allowed keys: preset, led_offset_y, "
+                              "led_offset_z, arm, pan, tilt, contact")
+    _apply(_core.PlantOptions, plant, robot, f"{source}: [robot]")
+    _apply(_core.ForceSensorOptions, plant.force_sensor, _table(data, "force_sensor", source), f"{source}: [force_sensor]")
+    _apply(_core.PsdCameraOptions, plant.camera, _table(data, "psd", source), f"{source}: [psd]")
 
     run = _table(data, "run", source)
     for key, value in run.items():
         if key not in RUN_KEYS:
-            raise ConfigError(f"unknown key run.{key}; allowed keys: {', '.join(RUN_KEYS)}")
-        expected = RUN_KEYS[key][0]
-        if expected is float and isinstance(value, int) and not isinstance(value, bool):
-            continue
-        if not isinstance(value, expected) or (expected is int and isinstance(value, bool)):
-            raise ConfigError(f"run.{key} must be {expected.__name__} (got {type(value).__name__} {value!r})")
-    _apply(_core.PlantOptions, plant, {k: run[k] for k in _PLANT_RUN_KEYS if k in run}, "run")
+            raise ConfigError(f"{source}: [run] unknown key {key!r}; allowed keys: {', '.join(RUN_KEYS)}")
+        _run_value(source, key, value)
+    _apply(_core.PlantOptions, plant, {k: run[k] for k in _PLANT_RUN_KEYS if k in run}, f"{source}: [run]")
     psd_mode = run.get("psd_mode", "full")
     if psd_mode not in ("full", "fast"):
-        raise ConfigError(f"run.psd_mode must be \"full\" or \"fast\" (got {psd_mode!r})")
+        raise ConfigError(f"{source}: [run] psd_mode must be \"full\" or \"fast\" (got {psd_mode!r})")
     plant.fast_psd = psd_mode == "fast"
-    loop = _apply(_core.ClosedLoopOptions, None, {k: run[k] for k in _LOOP_RUN_KEYS if k in run}, "run")
+    loop = _apply(_core.ClosedLoopOptions, None, {k: run[k] for k in _LOOP_RUN_KEYS if k in run}, f"{source}: [run]")
 
     contour_section = _table(data, "contour", source)
     points, contour_name = _contour(contour_section, f"{source}: [contour]", base_dir)
     if "tip_radius" in contour_section:
-        _apply(_core.ContactOptions, plant.contact, {"tool_radius": contour_section["tip_radius"]}, "contour")
+        try:
+            build(_core.ContactOptions, {"tool_radius": contour_section["tip_radius"]}, base=plant.contact,
+                  where=f"{source}: [contour]")
+        except ValueError as error:
+            raise ConfigError(str(error).replace("tool_radius", "tip_radius", 1)) from None
+    contour = _core.Contour(points)
+    # The parts first (each names its own section), then the plant as a whole: control_rate must
+    # be sound before the follower's period is derived from it.
+    _check(f"{source}: [robot.arm]", lambda: _core.PanTiltArm(plant.arm))
+    _check(f"{source}: [robot.pan]", lambda: _core.Drive(plant.pan))
+    _check(f"{source}: [robot.tilt]", lambda: _core.Drive(plant.tilt))
+    _check(f"{source}: [force_sensor]", lambda: _core.ForceSensor(plant.force_sensor))
+    _check(f"{source}: [psd]", lambda: _core.PsdCamera(plant.camera))
+    try:
+        _core.ContactModel(contour, plant.contact)
+    except ValueError as error:
+        message = str(error)
+        if "tip_radius" in contour_section and message.startswith("tool_radius"):
+            raise ConfigError(f"{source}: [contour] tip_radius{message[len('tool_radius'):]}") from None
+        raise ConfigError(f"{source}: [robot.contact] {message}") from None
+    _check_plant(source, plant, contour, contour_section)
 
     follower_values = dict(_table(data, "follower", source))
-    follower = _apply(_core.FollowerOptions, None, follower_values, "follower")
+    if "control_period" in follower_values:
+        raise ConfigError(f"{source}: [follower] control_period is set from [run] control_rate "
+                          f"(1 / control_rate); remove it and set [run] control_rate")
+    if "end_y" in follower_values and "end_y" in run:
+        raise ConfigError(f"{source}: [follower] end_y is overridden by [run] end_y; give end_y once, in [run]")
+    follower = _apply(_core.FollowerOptions, None, follower_values, f"{source}: [follower]")
     follower.control_period = 1.0 / plant.control_rate
     if "end_y" in run:
         follower.end_y = float(run["end_y"])
+    end_where = "[run]" if "end_y" in run else "[follower]"
 
-    # Range checks by the C++ constructors, reported with their section.
-    _check("[robot.arm]", lambda: _core.PanTiltArm(plant.arm))
-    _check("[robot.pan]", lambda: _core.Drive(plant.pan))
-    _check("[robot.tilt]", lambda: _core.Drive(plant.tilt))
-    _check("[force_sensor]", lambda: _core.ForceSensor(plant.force_sensor))
-    _check("[psd]", lambda: _core.PsdCamera(plant.camera))
-    _check("[follower]", lambda: _core.ForceFollower(follower))
-    contour = _core.Contour(points)
-    _check("[robot.contact]", lambda: _core.ContactModel(contour, plant.contact))
-    _check("[run]", lambda: _core.ClosedLoop(plant, contour, follower, loop))
+    try:
+        _core.ForceFollower(follower)
+    except ValueError as error:
+        message = str(error)
+        where = end_where if message.startswith("end_y ") else "[follower]"
+        raise ConfigError(f"{source}: {where} {message}") from None
+    try:
+        _core.ClosedLoop(plant, contour, follower, loop)
+    except ValueError as error:
+        message = str(error)
+        if message.startswith("start_y ") and "end_y" in message:
+            raise ConfigError(f"{source}: [run] {message.replace('end_y', f'{end_where} end_y', 1)}") from None
+        raise ConfigError(f"{source}: [run] {message}") from None
     return Config(plant=plant, loop=loop, follower=follower, contour_points=points, contour_name=contour_name,
                   calibrate=bool(run.get("calibrate", True)), text=text, source=source, raw=copy.deepcopy(data))
 
 
 def load(path: str | os.PathLike) -> Config:
-    """Read a TOML config file (see the module docstring and the README)."""
+    """Read a TOML config file (see the module docstring and the README); a UTF-8 BOM is accepted."""
     path = os.fspath(path)
     if not os.path.exists(path):
         raise FileNotFoundError(f"{path}: no such config file")
-    with open(path, "rb") as handle:
-        raw = handle.read()
+    if os.path.isdir(path):
+        raise ConfigError(f"{path}: is a directory, not a config file")
     try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+        with open(path, "rb") as handle:
+            raw = handle.read()
+    except OSError as error:
+        raise ConfigError(f"{path}: cannot read the config file ({error.strerror or error})") from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as error:
+        raise ConfigError(f"{path}: not a UTF-8 text file (byte 0x{raw[error.start]:02x} at offset {error.start})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"{path}: not valid TOML ({error})") from None
-    return from_dict(data, source=path, text=raw.decode("utf-8"), base_dir=os.path.dirname(os.path.abspath(path)))
+    return from_dict(data, source=path, text=text, base_dir=os.path.dirname(os.path.abspath(path)))
 
 
 def _toml_value(value) -> str:

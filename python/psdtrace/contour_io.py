@@ -8,6 +8,8 @@ import os
 
 import numpy as np
 
+from psdtrace.errors import InputError
+
 
 def read_named_columns(path: str | os.PathLike, required: tuple[str, ...], optional: tuple[str, ...] = (),
                        what: str = "file", expected: str | None = None) -> tuple[np.ndarray, list[str]]:
@@ -18,31 +20,31 @@ def read_named_columns(path: str | os.PathLike, required: tuple[str, ...], optio
     if not os.path.exists(path):
         raise FileNotFoundError(f"{path}: no such {what}")
     if os.path.isdir(path):
-        raise ValueError(f"{path}: is a directory, not a {what}")
+        raise InputError(f"{path}: is a directory, not a {what}")
     try:
         with open(path, "rb") as handle:
             data = handle.read()
     except OSError as error:
-        raise ValueError(f"{path}: cannot read the {what} ({error.strerror or error})") from None
+        raise InputError(f"{path}: cannot read the {what} ({error.strerror or error})") from None
     try:
         text = data.decode("utf-8-sig")  # a UTF-8 byte-order mark is accepted
     except UnicodeDecodeError as error:
-        raise ValueError(f"{path}: not a UTF-8 text {what} (byte 0x{data[error.start]:02x} at offset "
+        raise InputError(f"{path}: not a UTF-8 text {what} (byte 0x{data[error.start]:02x} at offset "
                          f"{error.start}); expected CSV with a header {','.join(required)}") from None
     if "\0" in text:
-        raise ValueError(f"{path}: not a text {what} (it contains NUL bytes); expected CSV with a header "
+        raise InputError(f"{path}: not a text {what} (it contains NUL bytes); expected CSV with a header "
                          f"{','.join(required)}")
     reader = csv.reader(io.StringIO(text, newline=""))
     try:
         try:
             header = [name.strip() for name in next(reader)]
         except StopIteration:
-            raise ValueError(f"{path}: empty file, expected a header '{','.join(required)}'") from None
+            raise InputError(f"{path}: empty file, expected a header '{','.join(required)}'") from None
         missing = [name for name in required if name not in header]
         if missing:
             got = ",".join(header)
             got = got if len(got) <= 80 else got[:77] + "..."
-            raise ValueError(f"{path}: missing column {missing[0]!r} (header must contain "
+            raise InputError(f"{path}: missing column {missing[0]!r} (header must contain "
                              f"{','.join(required)}; got {got!r})")
         names = list(required) + [name for name in optional if name in header]
         columns = [header.index(name) for name in names]
@@ -55,10 +57,10 @@ def read_named_columns(path: str | os.PathLike, required: tuple[str, ...], optio
             except (ValueError, IndexError):
                 shown = ",".join(row)
                 shown = shown if len(shown) <= 80 else shown[:77] + "..."
-                raise ValueError(f"{path}:{line_number}: expected {expected or 'numbers ' + ','.join(names)} "
+                raise InputError(f"{path}:{line_number}: expected {expected or 'numbers ' + ','.join(names)} "
                                  f"(got {shown!r})") from None
     except csv.Error as error:
-        raise ValueError(f"{path}:{reader.line_num}: not valid CSV ({error})") from None
+        raise InputError(f"{path}:{reader.line_num}: not valid CSV ({error})") from None
     return np.asarray(rows, dtype=float).reshape(-1, len(names)), names
 
 
@@ -66,9 +68,9 @@ def read_contour_csv(path: str | os.PathLike) -> np.ndarray:
     """Points ``(N, 2)`` [m] of a contour CSV with header ``y,z`` (extra columns are ignored)."""
     points, _ = read_named_columns(path, ("y", "z"), what="contour file", expected="two numbers y,z")
     if len(points) < 2:
-        raise ValueError(f"{os.fspath(path)}: a contour needs at least 2 points (got {len(points)})")
+        raise InputError(f"{os.fspath(path)}: a contour needs at least 2 points (got {len(points)})")
     if not np.all(np.isfinite(points)):
-        raise ValueError(f"{os.fspath(path)}: contour coordinates must be finite")
+        raise InputError(f"{os.fspath(path)}: contour coordinates must be finite")
     return points
 
 
@@ -79,5 +81,5 @@ def write_contour_csv(path: str | os.PathLike, points, inputs=()) -> None:
 
     points = np.asarray(points, dtype=float)
     if points.ndim != 2 or points.shape[1] != 2:
-        raise ValueError(f"points must have shape (N, 2) (got {points.shape})")
+        raise InputError(f"points must have shape (N, 2) (got {points.shape})")
     safe_write.write_csv(path, ("y", "z"), points.tolist(), inputs=inputs, what="contour file")

@@ -12,4 +12,9 @@ class UsageError(PsdtraceError):
     """A bad argument, config or input file: one line on stderr, exit status 2."""
 
 
-__all__ = ["PsdtraceError", "UsageError"]
+class InputError(PsdtraceError, ValueError):
+    """A bad input file or value (a config, a contour or points CSV, a log): one line naming the
+    file and, where it has them, the section, key or line. Also a ValueError."""
+
+
+__all__ = ["InputError", "PsdtraceError", "UsageError"]

@@ -25,6 +25,7 @@ class Recording:
         self.groups: Dict[str, Dict[str, np.ndarray]] = groups or {}
         self.attrs: Dict[str, Any] = attrs or {}
         self.texts: Dict[str, str] = texts or {}
+        self.source = "the recording"  #: the file it was loaded from (for messages)
 
     def __getitem__(self, group: str) -> Dict[str, np.ndarray]:
         try:
@@ -86,6 +87,7 @@ def load(path: str | os.PathLike) -> Recording:
         if version > FORMAT_VERSION:
             raise ValueError(f"{path}: recording format {version} is newer than this psdtrace reads ({FORMAT_VERSION})")
         recording = Recording(attrs={key: _plain(value) for key, value in handle.attrs.items()})
+        recording.source = path
         for name, item in handle.items():
             if isinstance(item, h5py.Group):
                 recording.groups[name] = {key: item[key][()] for key in item}

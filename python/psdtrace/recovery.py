@@ -156,12 +156,17 @@ def calibration_of(recording, path: str | os.PathLike | None = None):
         from psdtrace import calibration
 
         return calibration.load(path)
+    source = getattr(recording, "source", "the recording")
     text = recording.texts.get("calibration")
     if not text:
-        raise ValueError("the recording has no calibration; pass --calibration cal.json")
+        raise ValueError(f"{source}: the recording has no calibration; pass --calibration cal.json")
     from psdtrace import calibration
 
-    return calibration.from_dict(json.loads(text), where="recording calibration")
+    try:
+        document = json.loads(text)
+    except ValueError as error:
+        raise ValueError(f"{source}: the recording's calibration is not valid JSON ({error})") from None
+    return calibration.from_dict(document, where=f"{source}: calibration")
 
 
 def led_positions(recording, calibration) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -32,6 +32,8 @@ import stat
 import tempfile
 from typing import IO, Any, Iterable, Iterator, Sequence
 
+from psdtrace.errors import PsdtraceError
+
 __all__ = [
     "OutputRefused", "WriteError", "DiskFullError", "check_output", "describe_os_error", "atomic_output",
     "write_bytes", "write_text", "write_json", "write_csv", "save_figure",
@@ -39,7 +41,7 @@ __all__ = [
 
 _DISK_FULL = {errno.ENOSPC, getattr(errno, "EDQUOT", errno.ENOSPC)}
 
-class OutputRefused(ValueError):
+class OutputRefused(PsdtraceError, ValueError):
     """The output path is not a place psdtrace writes to (a directory, a device, an input)."""
 
 

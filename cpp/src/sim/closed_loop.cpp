@@ -52,6 +52,13 @@ ClosedLoop::ClosedLoop(const PlantOptions& plant, const Contour& contour, const 
     check::fail("follower.control_period", "1 / control_rate = " + std::to_string(1.0 / plant.control_rate),
                 follower.control_period);
   }
+  if (!(follower.travel_direction * (follower.end_y - options_.start_y) > 0.0)) {
+    check::fail("start_y",
+                std::string(follower.travel_direction > 0 ? "< end_y = " : "> end_y = ") +
+                    std::to_string(follower.end_y) + " m (the tool travels toward " +
+                    (follower.travel_direction > 0 ? "+y" : "-y") + "; a run from start_y to end_y must have length)",
+                options_.start_y);
+  }
   const double radius = plant.contact.tool_radius;
   start_ = Eigen::Vector2d(options_.start_y,
                            highest_under(contour, options_.start_y, radius) + radius + options_.start_clearance);

@@ -107,6 +107,9 @@ PlantOptions PlantOptions::preset(const std::string& name) {
 void validate(const PlantOptions& o) {
   check::positive("control_rate", o.control_rate);
   check::positive("physics_rate", o.physics_rate);
+  if (o.control_rate > o.physics_rate) {
+    check::fail("control_rate", "<= physics_rate (" + std::to_string(o.physics_rate) + " Hz)", o.control_rate);
+  }
   whole_ratio("physics_rate", o.physics_rate, o.control_rate, "control_rate");
   check::finite("led_offset_y", o.led_offset_y);
   check::finite("led_offset_z", o.led_offset_z);

@@ -43,6 +43,7 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from psdtrace import _core
+from psdtrace.errors import InputError
 from psdtrace.hardware import protocol as p
 from psdtrace.hardware.link import LinkError
 from psdtrace.hardware.protocol import StopReason
@@ -58,7 +59,7 @@ class DeviceMismatchError(LinkError, ValueError):
     """The device's Info does not match the run configuration."""
 
 
-class LogOrderError(ValueError):
+class LogOrderError(InputError):
     """A raw log whose sequence or device time runs backwards (a duplicated chunk, a second
     session appended): refused unless the first part alone is asked for."""
 

@@ -34,12 +34,13 @@ from typing import Callable, Optional
 
 import numpy as np
 
+from psdtrace.errors import PsdtraceError
 from psdtrace.hardware import protocol as p
 from psdtrace.hardware.link import LinkError, LinkLost, SerialLink
 from psdtrace.hardware.protocol import StopReason, TelemetryStatus
 
 
-class MalformedFrame(ValueError):
+class MalformedFrame(PsdtraceError, ValueError):
     """A CRC-valid frame whose contents do not match what the device announced (a telemetry frame
     with another channel count than its Info, a non-finite value): a device fault."""
 
