@@ -1,5 +1,7 @@
 // Bindings of the backlash area: thin adapters, no computation.
 #include <pybind11/numpy.h>
+#include <cmath>
+#include <string>
 #include <pybind11/pybind11.h>
 
 #include "psdtrace/backlash.hpp"
@@ -9,6 +11,12 @@ namespace py = pybind11;
 namespace psdtrace::bindings {
 
 namespace {
+
+// The per-sample calls stay noexcept in C++; the binding refuses what would poison their state.
+double finite_argument(const char* name, double value) {
+  if (!std::isfinite(value)) throw py::value_error(std::string(name) + " must be finite (got " + std::to_string(value) + ")");
+  return value;
+}
 
 using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
@@ -20,8 +28,14 @@ py::array_t<double> map_1d(Object& object, const DoubleArray& values, const char
                           std::to_string(values.ndim()) + " dimensions)");
   }
   const auto n = static_cast<std::size_t>(values.shape(0));
-  py::array_t<double> out(static_cast<py::ssize_t>(n));
   const double* in = values.data();
+  for (std::size_t row = 0; row < n; ++row) {  // a NaN would poison the state and every later output
+    if (!std::isfinite(in[row])) {
+      throw py::value_error(std::string(name) + "[" + std::to_string(row) + "] must be finite (got " +
+                            std::to_string(in[row]) + ")");
+    }
+  }
+  py::array_t<double> out(static_cast<py::ssize_t>(n));
   double* result = out.mutable_data();
   {
     py::gil_scoped_release release;
@@ -43,7 +57,8 @@ void bind_backlash(py::module_& m) {
   py::class_<Backlash>(m, "Backlash", "Gear backlash (paper eq. 1) as a play operator.")
       .def(py::init<const BacklashOptions&>(), py::arg("options"))
       .def_property_readonly("options", &Backlash::options)
-      .def("step", &Backlash::step, py::arg("input"), "One sample: the new output.")
+      .def("step", [](Backlash& b, double input) { return b.step(finite_argument("input", input)); },
+           py::arg("input"), "One sample: the new output.")
       .def(
           "apply",
           [](Backlash& self, const DoubleArray& inputs) {
@@ -53,14 +68,17 @@ void bind_backlash(py::module_& m) {
                           });
           },
           py::arg("inputs"), "Outputs for a 1-D array of inputs; the state carries over.")
-      .def("reset", &Backlash::reset, py::arg("initial_output") = 0.0)
+      .def("reset", [](Backlash& b, double initial) { b.reset(finite_argument("initial_output", initial)); },
+           py::arg("initial_output") = 0.0)
       .def_property_readonly("output", &Backlash::output);
 
   py::class_<BacklashCompensator>(m, "BacklashCompensator",
                                   "Inverse of a Backlash: the input that makes it follow a target.")
       .def(py::init<const BacklashOptions&>(), py::arg("options"))
       .def_property_readonly("options", &BacklashCompensator::options)
-      .def("step", &BacklashCompensator::step, py::arg("target_output"))
+      .def("step",
+           [](BacklashCompensator& c, double target) { return c.step(finite_argument("target_output", target)); },
+           py::arg("target_output"))
       .def(
           "apply",
           [](BacklashCompensator& self, const DoubleArray& targets) {
@@ -70,7 +88,9 @@ void bind_backlash(py::module_& m) {
                           });
           },
           py::arg("targets"), "Input commands for a 1-D array of wanted outputs.")
-      .def("reset", &BacklashCompensator::reset, py::arg("initial_output") = 0.0)
+      .def("reset",
+           [](BacklashCompensator& c, double initial) { c.reset(finite_argument("initial_output", initial)); },
+           py::arg("initial_output") = 0.0)
       .def_property_readonly("output", &BacklashCompensator::output)
       .def_property_readonly("command", &BacklashCompensator::command);
 }

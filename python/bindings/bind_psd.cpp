@@ -81,7 +81,14 @@ void bind_psd(py::module_& m) {
       .def("max_outputs", &PsdChain::max_outputs, py::arg("frames"))
       .def("process", &process_frames<std::int16_t>, py::arg("raw").noconvert())
       .def("process", &process_frames<float>, py::arg("raw").noconvert())
-      .def("process", &process_frames<double>, py::arg("raw").noconvert());
+      .def("process", &process_frames<double>, py::arg("raw").noconvert())
+      .def(
+          "process",
+          [](PsdChain&, const py::object& raw) -> py::dict {
+            throw py::type_error("raw must be a C-contiguous (N, 4) array of dtype int16, float32 or float64 (got " +
+                                 describe_array(raw) + ")");
+          },
+          py::arg("raw"));
 
   m.def("square_wave", py::vectorize(&square_wave), py::arg("cycles"),
         "The LED modulation at a number of cycles: +1 on [-1/4, 1/4) mod 1, else -1.");

@@ -4,6 +4,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <string>
 #include <vector>
 
 #include "psdtrace/psd.hpp"
@@ -16,6 +17,22 @@ pybind11::array_t<T> to_numpy(std::vector<T>&& values, std::vector<pybind11::ssi
   auto* owner = new std::vector<T>(std::move(values));
   pybind11::capsule release(owner, [](void* pointer) { delete static_cast<std::vector<T>*>(pointer); });
   return pybind11::array_t<T>(shape, owner->data(), release);
+}
+
+// "dtype int32, shape (3, 4)" or the Python type of a non-array: for one-line TypeErrors that
+// replace pybind11's "incompatible function arguments" listing of every overload.
+inline std::string describe_array(const pybind11::object& value) {
+  if (pybind11::isinstance<pybind11::array>(value)) {
+    const auto array = pybind11::reinterpret_borrow<pybind11::array>(value);
+    std::string shape;
+    for (pybind11::ssize_t axis = 0; axis < array.ndim(); ++axis) {
+      shape += (axis ? ", " : "") + std::to_string(array.shape(axis));
+    }
+    const bool contiguous = (array.flags() & pybind11::array::c_style) != 0;
+    return "dtype " + pybind11::str(array.dtype()).cast<std::string>() + ", shape (" + shape + ")" +
+           (contiguous ? "" : ", not C-contiguous");
+  }
+  return pybind11::str(pybind11::type::of(value).attr("__name__")).cast<std::string>();
 }
 
 // The PSD chain's output as the dict of arrays PsdOutput and the recordings use (moved).

@@ -129,7 +129,8 @@ class PsdChain {
 
   //! Feeds raw frames (frames x 4, row-major) and appends every completed output sample to
   //! `out`. Does not allocate when `out` has capacity (see max_outputs). Returns the number
-  //! of samples appended.
+  //! of samples appended. Float input must be finite: a NaN or infinity throws InvalidArgument
+  //! naming the row (nothing is consumed).
   std::size_t process(const std::int16_t* raw, std::size_t frames, PsdSamples& out);
   std::size_t process(const float* raw, std::size_t frames, PsdSamples& out);
   std::size_t process(const double* raw, std::size_t frames, PsdSamples& out);

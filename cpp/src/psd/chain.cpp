@@ -268,10 +268,28 @@ std::size_t PsdChain::max_outputs(std::size_t frames) const noexcept {
 std::size_t PsdChain::process(const std::int16_t* raw, std::size_t frames, PsdSamples& out) {
   return process_impl<std::int16_t, float>(raw, frames, table_i_f_, table_q_f_, lanes_i_f_, lanes_q_f_, out);
 }
+namespace {
+// Float input: a NaN or an infinity would poison every window it falls in; refuse the batch.
+template <typename Sample>
+void require_finite_rows(const Sample* raw, std::size_t frames) {
+  for (std::size_t row = 0; row < frames; ++row) {
+    for (std::size_t channel = 0; channel < 4; ++channel) {
+      const double value = static_cast<double>(raw[4 * row + channel]);
+      if (!std::isfinite(value)) {
+        throw InvalidArgument("raw row " + std::to_string(row) + " channel " + std::to_string(channel) +
+                              " must be finite (got " + std::to_string(value) + ")");
+      }
+    }
+  }
+}
+}  // namespace
+
 std::size_t PsdChain::process(const float* raw, std::size_t frames, PsdSamples& out) {
+  require_finite_rows(raw, frames);
   return process_impl<float, float>(raw, frames, table_i_f_, table_q_f_, lanes_i_f_, lanes_q_f_, out);
 }
 std::size_t PsdChain::process(const double* raw, std::size_t frames, PsdSamples& out) {
+  require_finite_rows(raw, frames);
   return process_impl<double, double>(raw, frames, table_i_d_, table_q_d_, lanes_i_d_, lanes_q_d_, out);
 }
 

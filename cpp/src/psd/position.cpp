@@ -10,6 +10,7 @@ bool position_from_currents(const std::array<double, 4>& currents, double active
                             double active_length_v, PsdFormula formula, double& u,
                             double& v) noexcept {
   const double i1 = currents[0], i2 = currents[1], i3 = currents[2], i4 = currents[3];
+  if (!(std::isfinite(i1) && std::isfinite(i2) && std::isfinite(i3) && std::isfinite(i4))) return false;
   const double half_u = 0.5 * active_length_u, half_v = 0.5 * active_length_v;
   switch (formula) {
     case PsdFormula::duo_lateral: {
@@ -51,6 +52,12 @@ void position_from_currents(const Eigen::Ref<const RowMatrixX4d>& currents, doub
     const std::array<double, 4> sample{{currents(row, 0), currents(row, 1), currents(row, 2),
                                         currents(row, 3)}};
     double u = 0.0, v = 0.0;
+    for (const double current : sample) {
+      if (!std::isfinite(current)) {
+        throw InvalidArgument("currents row " + std::to_string(row) + " must be finite (got " +
+                              std::to_string(current) + ")");
+      }
+    }
     if (!position_from_currents(sample, active_length_u, active_length_v, formula, u, v)) {
       throw InvalidArgument("currents row " + std::to_string(row) +
                             ": the electrode sum of an axis must be > 0 (no light?)");
