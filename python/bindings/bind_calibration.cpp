@@ -72,6 +72,7 @@ void bind_calibration(py::module_& m) {
       .def_readwrite("prune_relative_tolerance", &FitOptions::prune_relative_tolerance)
       .def_readwrite("prune_absolute_tolerance", &FitOptions::prune_absolute_tolerance)
       .def_readwrite("holdout_fraction", &FitOptions::holdout_fraction)
+      .def_readwrite("holdout_outlier_threshold", &FitOptions::holdout_outlier_threshold)
       .def_readwrite("seed", &FitOptions::seed)
       .def_readwrite("max_iterations", &FitOptions::max_iterations)
       .def_readwrite("function_tolerance", &FitOptions::function_tolerance)
@@ -88,6 +89,14 @@ void bind_calibration(py::module_& m) {
       .def_readonly("holdout_error_before", &PrunedTerm::holdout_error_before)
       .def_readonly("holdout_error_after", &PrunedTerm::holdout_error_after)
       .def_readonly("holdout_rms_after", &PrunedTerm::holdout_rms_after);
+
+  py::class_<SetAsidePoint>(m, "SetAsidePoint", "A held-out calibration point set aside as an outlier.")
+      .def_readonly("index", &SetAsidePoint::index)
+      .def_readonly("u", &SetAsidePoint::u)
+      .def_readonly("v", &SetAsidePoint::v)
+      .def_readonly("y", &SetAsidePoint::y)
+      .def_readonly("z", &SetAsidePoint::z)
+      .def_readonly("residual", &SetAsidePoint::residual);
 
   py::class_<FitReport>(m, "FitReport")
       .def_readonly("iterations", &FitReport::iterations)
@@ -111,7 +120,9 @@ void bind_calibration(py::module_& m) {
       .def_readonly("holdout_error_full", &FitReport::holdout_error_full)
       .def_readonly("prune_limit", &FitReport::prune_limit)
       .def_readonly("pruned", &FitReport::pruned)
-      .def_readonly("prune_rejected", &FitReport::prune_rejected);
+      .def_readonly("prune_rejected", &FitReport::prune_rejected)
+      .def_readonly("holdout_set_aside", &FitReport::holdout_set_aside)
+      .def_readonly("holdout_outlier_limit", &FitReport::holdout_outlier_limit);
 
   py::class_<CubicMapFitter>(m, "CubicMapFitter")
       .def(py::init<const FitOptions&>(), py::arg("options"))

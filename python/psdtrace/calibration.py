@@ -119,7 +119,10 @@ def from_dict(document: Mapping[str, Any], where: str = "calibration") -> Calibr
         if not (isinstance(mask, list) and len(mask) == len(TERMS) and all(isinstance(m, bool) for m in mask)):
             raise ValueError(f"{where}.{out}.mask must be a list of {len(TERMS)} true/false")
         arrays[out] = ([_number(coefficients, k, f"{where}.{out}.coefficients") for k in range(len(TERMS))], mask)
-    cubic_map = _core.CubicMap(arrays["y"][0], arrays["z"][0], arrays["y"][1], arrays["z"][1], normalization)
+    try:
+        cubic_map = _core.CubicMap(arrays["y"][0], arrays["z"][0], arrays["y"][1], arrays["z"][1], normalization)
+    except ValueError as error:
+        raise ValueError(f"{where}: {error}") from None
     report = document.get("report")
     return CalibrationMap(cubic_map, dict(report) if isinstance(report, Mapping) else None)
 
@@ -129,11 +132,15 @@ def load(path: str | os.PathLike) -> CalibrationMap:
     path = os.fspath(path)
     if not os.path.exists(path):
         raise FileNotFoundError(f"{path}: no such calibration file")
-    with open(path, encoding="utf-8") as handle:
-        try:
-            document = json.load(handle)
-        except json.JSONDecodeError as error:
-            raise ValueError(f"{path}: not valid JSON ({error})") from None
+    if os.path.isdir(path):
+        raise ValueError(f"{path}: is a directory, not a calibration file")
+    try:
+        with open(path, "rb") as handle:
+            document = json.loads(handle.read().decode("utf-8-sig"))
+    except UnicodeDecodeError as error:
+        raise ValueError(f"{path}: not a UTF-8 JSON calibration file (byte at offset {error.start})") from None
+    except json.JSONDecodeError as error:
+        raise ValueError(f"{path}: not valid JSON ({error})") from None
     return from_dict(document, where=path)
 
 
@@ -187,6 +194,7 @@ def report_dict(report: _core.FitReport, options: _core.FitOptions | None = None
         "iterations", "converged", "solver_message", "initial_cost", "final_cost", "training_points",
         "holdout_points", "rms_residual", "max_residual", "holdout_rms_residual", "holdout_max_residual",
         "holdout_error", "holdout_error_full", "prune_limit", "condition_number", "kept_terms",
+        "holdout_outlier_limit",
     ]
     result: dict[str, Any] = {name: getattr(report, name) for name in scalars}
     kept = {"y": list(report.kept_y), "z": list(report.kept_z)}
@@ -198,6 +206,9 @@ def report_dict(report: _core.FitReport, options: _core.FitOptions | None = None
     result["pruned"] = [_pruned_dict(term) for term in report.pruned]
     rejected = report.prune_rejected
     result["prune_rejected"] = _pruned_dict(rejected) if rejected.output >= 0 else None
+    result["holdout_set_aside"] = [
+        {"index": point.index, "u": point.u, "v": point.v, "y": point.y, "z": point.z, "residual": point.residual}
+        for point in report.holdout_set_aside]
     if options is not None:
         result["options"] = {name: _plain(getattr(options, name)) for name in field_names(_core.FitOptions)}
     return result
@@ -248,6 +259,13 @@ def format_report(calibration: CalibrationMap) -> str:
             )
     elif _finite(report.get("prune_limit")):
         lines.append(f"  pruned: none (limit {mm(report['prune_limit'])})")
+    set_aside = report.get("holdout_set_aside") or []
+    if set_aside:
+        lines.append(f"  set aside: {len(set_aside)} held-out point(s) beyond {mm(report.get('holdout_outlier_limit'))} "
+                     "(median + robust spread of the held-out residuals), not used to judge pruning:")
+        for point in set_aside:
+            lines.append(f"    point {point['index']}: u,v = {mm(point['u'])}, {mm(point['v'])}; "
+                         f"y,z = {mm(point['y'])}, {mm(point['z'])}; residual {mm(point['residual'])}")
     rejected = report.get("prune_rejected")
     if rejected:
         lines.append(
@@ -266,7 +284,9 @@ def read_points_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, np
     values, names = read_named_columns(path, ("u", "v", "y", "z"), ("weight",), what="points file")
     if not np.all(np.isfinite(values)):
         bad = int(np.argwhere(~np.all(np.isfinite(values), axis=1))[0, 0])
-        raise ValueError(f"{path}: values must be finite (data row {bad + 1} is not)")
+        from psdtrace.errors import InputError
+
+        raise InputError(f"{path}: values must be finite (data row {bad + 1} is not)")
     weights = values[:, 4].copy() if len(names) == 5 else None
     return np.ascontiguousarray(values[:, 0:2]), np.ascontiguousarray(values[:, 2:4]), weights
 

@@ -99,6 +99,10 @@ struct FitOptions {
   double prune_relative_tolerance = 0.05;  //!< allowed held-out error growth, fraction of the full model's [1]
   double prune_absolute_tolerance = 1.0e-9;  //!< allowed held-out error growth on top of that [m] (rounding on exact data)
   double holdout_fraction = 0.2;   //!< share of the points held out when pruning without a held-out set [1]
+  //! Held-out points whose full-model residual |(dy, dz)| lies beyond median + this many robust
+  //! standard deviations (1.4826 x MAD) are set aside: pruning judges by the others, so one gross
+  //! outlier among the held-out points cannot license dropping a real term. 0 = keep all [1]
+  double holdout_outlier_threshold = 5.0;
   std::uint64_t seed = 1;          //!< seed of that random split
   int max_iterations = 100;        //!< Ceres iterations per output fit
   double function_tolerance = 1.0e-12;   //!< Ceres: relative cost change to stop [1]
@@ -120,6 +124,14 @@ struct PrunedTerm {
   double holdout_error_before = 0.0;  //!< held-out error with it [m] (see FitReport)
   double holdout_error_after = 0.0;   //!< held-out error without it [m]
   double holdout_rms_after = 0.0;     //!< plain held-out RMS of |(dy, dz)| without it [m]
+};
+
+//! A held-out point set aside as an outlier (see FitOptions::holdout_outlier_threshold).
+struct SetAsidePoint {
+  int index = 0;          //!< row in holdout_uv, or in uv when the held-out points were drawn from it
+  double u = 0.0, v = 0.0;  //!< its sensor position [m]
+  double y = 0.0, z = 0.0;  //!< its robot position [m]
+  double residual = 0.0;  //!< |(dy, dz)| of the full model there [m]
 };
 
 struct FitReport {
@@ -154,6 +166,10 @@ struct FitReport {
   //! The term that stopped pruning: removing it would have raised the held-out error past
   //! prune_limit (its holdout_error_after). output = -1 when pruning did not stop on a term.
   PrunedTerm prune_rejected{-1, -1, 0.0, 0.0, 0.0, 0.0};
+  //! Held-out points set aside as outliers before pruning; the held-out figures above are of
+  //! the remaining points.
+  std::vector<SetAsidePoint> holdout_set_aside;
+  double holdout_outlier_limit = 0.0;  //!< residual beyond which a held-out point was set aside [m] (NaN: none tested)
 };
 
 struct FitResult {

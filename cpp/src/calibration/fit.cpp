@@ -250,6 +250,7 @@ CubicMapFitter::CubicMapFitter(const FitOptions& options) : options_(options) {
   check::non_negative("prune_relative_tolerance", options.prune_relative_tolerance);
   check::non_negative("prune_absolute_tolerance", options.prune_absolute_tolerance);
   check::in_open("holdout_fraction", options.holdout_fraction, 0.0, 1.0);
+  check::non_negative("holdout_outlier_threshold", options.holdout_outlier_threshold);  // 0: keep all
   check::at_least("max_iterations", options.max_iterations, 1);
   check::positive("function_tolerance", options.function_tolerance);
   check::positive("parameter_tolerance", options.parameter_tolerance);
@@ -299,6 +300,8 @@ FitResult CubicMapFitter::fit(const Eigen::Ref<const RowMatrixX2d>& uv, const Ei
   std::vector<Eigen::Index> training(static_cast<std::size_t>(count));
   std::iota(training.begin(), training.end(), Eigen::Index{0});
   RowMatrixX2d holdout_sensor = holdout_uv, holdout_robot = holdout_yz;
+  std::vector<Eigen::Index> holdout_rows(static_cast<std::size_t>(holdout_uv.rows()));  // row in the caller's points
+  std::iota(holdout_rows.begin(), holdout_rows.end(), Eigen::Index{0});
   if (options.prune && holdout_uv.rows() == 0) {
     const auto held = static_cast<Eigen::Index>(std::llround(options.holdout_fraction * double(count)));
     if (held < 1 || held >= count) {
@@ -314,6 +317,7 @@ FitResult CubicMapFitter::fit(const Eigen::Ref<const RowMatrixX2d>& uv, const Ei
       holdout_sensor.row(i) = uv.row(training[std::size_t(i)]);
       holdout_robot.row(i) = yz.row(training[std::size_t(i)]);
     }
+    holdout_rows.assign(training.begin(), training.begin() + held);
     training.erase(training.begin(), training.begin() + held);
     std::sort(training.begin(), training.end());
   }
@@ -349,7 +353,7 @@ FitResult CubicMapFitter::fit(const Eigen::Ref<const RowMatrixX2d>& uv, const Ei
   }
   points.monomials = monomials_of(training_uv, normalization);
   points.monomial_rms = (points.monomials.colwise().squaredNorm() / double(training_count)).cwiseSqrt();
-  const RowMatrixX10d holdout_monomials = monomials_of(holdout_sensor, normalization);
+  RowMatrixX10d holdout_monomials = monomials_of(holdout_sensor, normalization);
 
   const std::unique_ptr<ceres::LossFunction> loss = make_loss(options);
   std::array<OutputFit, 2> fits;
@@ -370,6 +374,51 @@ FitResult CubicMapFitter::fit(const Eigen::Ref<const RowMatrixX2d>& uv, const Ei
        residual_of(holdout_monomials, holdout_robot, 1, fits[1].coefficients)}};
 
   FitReport report;
+  report.holdout_outlier_limit = not_a_number;
+  if (options.prune && holdout_sensor.rows() >= 3 && options.holdout_outlier_threshold > 0.0) {
+    // A robust held-out score: gross outliers (median + k robust sigmas of the full model's
+    // residuals) are set aside and listed; pruning judges by the rest.
+    const Eigen::Index n = holdout_sensor.rows();
+    const Eigen::VectorXd norm = (holdout_residual[0].array().square() + holdout_residual[1].array().square()).sqrt();
+    auto median_of = [](std::vector<double> values) {
+      const std::size_t mid = values.size() / 2;
+      std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid), values.end());
+      double upper = values[mid];
+      if (values.size() % 2 == 1) return upper;
+      const double lower = *std::max_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid));
+      return 0.5 * (lower + upper);
+    };
+    const double median = median_of(std::vector<double>(norm.data(), norm.data() + n));
+    std::vector<double> deviation(static_cast<std::size_t>(n));
+    for (Eigen::Index i = 0; i < n; ++i) deviation[std::size_t(i)] = std::abs(norm[i] - median);
+    const double sigma = 1.4826 * median_of(deviation);
+    const double limit = std::max(median + options.holdout_outlier_threshold * sigma,
+                                  10.0 * options.prune_absolute_tolerance);
+    report.holdout_outlier_limit = limit;
+    std::vector<Eigen::Index> kept;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (norm[i] > limit) {
+        report.holdout_set_aside.push_back(SetAsidePoint{static_cast<int>(holdout_rows[std::size_t(i)]),
+                                                         holdout_sensor(i, 0), holdout_sensor(i, 1),
+                                                         holdout_robot(i, 0), holdout_robot(i, 1), norm[i]});
+      } else {
+        kept.push_back(i);
+      }
+    }
+    if (!report.holdout_set_aside.empty()) {
+      const auto m = static_cast<Eigen::Index>(kept.size());
+      RowMatrixX2d sensor(m, 2), robot(m, 2);
+      for (Eigen::Index j = 0; j < m; ++j) {
+        sensor.row(j) = holdout_sensor.row(kept[std::size_t(j)]);
+        robot.row(j) = holdout_robot.row(kept[std::size_t(j)]);
+      }
+      holdout_sensor = std::move(sensor);
+      holdout_robot = std::move(robot);
+      holdout_monomials = monomials_of(holdout_sensor, normalization);
+      holdout_residual = {{residual_of(holdout_monomials, holdout_robot, 0, fits[0].coefficients),
+                           residual_of(holdout_monomials, holdout_robot, 1, fits[1].coefficients)}};
+    }
+  }
   report.holdout_error_full = not_a_number;
   report.prune_limit = not_a_number;
   if (options.prune) {
@@ -421,7 +470,7 @@ FitResult CubicMapFitter::fit(const Eigen::Ref<const RowMatrixX2d>& uv, const Ei
   out.initial_cost = fits[0].initial_cost + fits[1].initial_cost;
   out.final_cost = fits[0].final_cost + fits[1].final_cost;
   out.training_points = static_cast<int>(training_count);
-  out.holdout_points = static_cast<int>(holdout_sensor.rows());
+  out.holdout_points = static_cast<int>(holdout_sensor.rows() + static_cast<Eigen::Index>(out.holdout_set_aside.size()));
   const Eigen::VectorXd residual_y = residual_of(points.monomials, points.targets, 0, fits[0].coefficients);
   const Eigen::VectorXd residual_z = residual_of(points.monomials, points.targets, 1, fits[1].coefficients);
   out.rms_residual = rms_of(residual_y, residual_z);
