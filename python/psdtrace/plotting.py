@@ -40,20 +40,42 @@ def suffixed(path: str, suffix: str) -> str:
     return f"{root}_{suffix}{ext or '.png'}"
 
 
-def contour_figure(recording, contours: Dict[str, np.ndarray], path: str, title: Optional[str] = None) -> str:
-    """Real contour and the recovered ``contours`` ({method: (N, 2) [m]}) in mm, saved to ``path``."""
+def _real_contour(recording, contours: Dict[str, np.ndarray], truth: Optional[np.ndarray]) -> Optional[np.ndarray]:
+    """The true contour to draw: ``truth`` (a contour file, cut to the recovered span + 10 mm),
+    else the recording's own (simulated runs), else None (a run on hardware: no truth)."""
     from psdtrace import recovery
 
+    if truth is None:
+        return recovery.traced_truth(recording, margin=0.01) if "contour" in recording else None
+    truth = np.asarray(truth, dtype=float)
+    recovered = [c for c in contours.values() if len(c)]
+    if recovered:
+        y = np.concatenate([c[:, 0] for c in recovered])
+        inside = (truth[:, 0] >= y.min() - 0.01) & (truth[:, 0] <= y.max() + 0.01)
+        if inside.sum() >= 2:
+            return truth[inside]
+    return truth
+
+
+def contour_figure(recording, contours: Dict[str, np.ndarray], path: str, title: Optional[str] = None,
+                   truth: Optional[np.ndarray] = None) -> str:
+    """Real contour and the recovered ``contours`` ({method: (N, 2) [m]}) in mm, saved to ``path``.
+    The real contour is ``truth`` (N, 2) [m] when given, else the recording's own; a recording
+    without one (``run``, ``convert``) shows the recovered paths alone."""
     plt = _pyplot()
-    real = recovery.traced_truth(recording, margin=0.01)
-    every = [real] + [c for c in contours.values() if len(c)]
+    real = _real_contour(recording, contours, truth)
+    every = ([real] if real is not None else []) + [c for c in contours.values() if len(c)]
+    if not every:
+        raise ValueError(f"{getattr(recording, 'source', 'the recording')}: nothing to draw (no contact recorded "
+                         "and no true contour; give --truth CONTOUR.csv)")
     y = np.concatenate([c[:, 0] for c in every]) * 1e3
     z = np.concatenate([c[:, 1] for c in every]) * 1e3
     span_y, span_z = np.ptp(y), max(np.ptp(z), 1.0)
     width = 12.0
     height = float(np.clip(width * (span_z + 30) / (span_y + 20), 3.2, 8.0)) + 1.0
     figure, axes = plt.subplots(figsize=(width, height), constrained_layout=True)
-    axes.plot(real[:, 0] * 1e3, real[:, 1] * 1e3, color=COLOURS["real"], lw=2.2, label=LABELS["real"], zorder=4)
+    if real is not None:
+        axes.plot(real[:, 0] * 1e3, real[:, 1] * 1e3, color=COLOURS["real"], lw=2.2, label=LABELS["real"], zorder=4)
     for method, contour in contours.items():
         if len(contour) == 0:
             continue
@@ -203,7 +225,8 @@ def _binned_residual(ax, where, residual, width: float = 0.005) -> None:
     ax.grid(True, alpha=0.3)
 
 
-def plot_recording(recording, path: str, calibration=None, title: Optional[str] = None) -> list[str]:
+def plot_recording(recording, path: str, calibration=None, title: Optional[str] = None,
+                   truth: Optional[np.ndarray] = None) -> list[str]:
     """All figures of a recording: the contours (``path``), the timeline (``*_timeline``), the
     calibration residuals (``*_calibration``, when a calibration is available). The PSD path is
     drawn only with a calibration. Returns the files written."""
@@ -214,7 +237,7 @@ def plot_recording(recording, path: str, calibration=None, title: Optional[str] 
     contours = {"encoder": recovery.recover(recording, "encoder").contour}
     if calibration is not None:
         contours["psd"] = recovery.recover(recording, "psd", calibration=calibration).contour
-    written = [contour_figure(recording, contours, path, title),
+    written = [contour_figure(recording, contours, path, title, truth=truth),
                timeline_figure(recording, suffixed(path, "timeline"), title)]
     if calibration is not None:
         extra = calibration_figure(recording, calibration, suffixed(path, "calibration"), title)

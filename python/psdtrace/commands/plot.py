@@ -11,6 +11,8 @@ def register(commands) -> None:
     plot.add_argument("--output", required=True, metavar="FIG.png",
                       help="contour figure; the timeline goes to FIG_timeline.png, residuals to FIG_calibration.png")
     plot.add_argument("--calibration", metavar="CAL.json", help="calibration map (default: the recording's own)")
+    plot.add_argument("--truth", metavar="CONTOUR.csv",
+                      help="true contour to draw (header y,z, metres; default: the recording's own, if simulated)")
     plot.set_defaults(handler=run)
 
 
@@ -21,11 +23,16 @@ def run(args: argparse.Namespace) -> int:
 
     from psdtrace import safe_write
 
-    inputs = (args.recording, args.calibration)
+    inputs = (args.recording, args.calibration, args.truth)
     for target in (args.output, plotting.suffixed(args.output, "timeline"), plotting.suffixed(args.output, "calibration")):
         safe_write.check_output(target, inputs, "figure")
     run_recording = recording_module.load(args.recording)
     calibration = recovery.calibration_of(run_recording, args.calibration) if args.calibration else None
-    for written in plotting.plot_recording(run_recording, args.output, calibration):
+    truth = None
+    if args.truth:
+        from psdtrace.contour_io import read_contour_csv
+
+        truth = read_contour_csv(args.truth)
+    for written in plotting.plot_recording(run_recording, args.output, calibration, truth=truth):
         print(f"wrote {written}")
     return 0
