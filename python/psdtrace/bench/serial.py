@@ -24,6 +24,10 @@ USB serial port, logs every frame to a ``.psdlog`` (the real path) and consumes 
 * ``jitter_ms_emulator``: the same loop against ``psdtrace emulate --pty --realtime`` (the
   simulated plant of the default config in its own process, paced by the emulator's own clock),
   the host answering each telemetry frame with a zero command.
+* ``watchdog_trips``: device watchdog stops (the host answered too late: the emulator's motors
+  stopped) during the emulator loop; the goal is 0. Both host loops run with Python's garbage
+  collector frozen and the process's memory locked where permitted, as ``psdtrace run`` does
+  (:func:`psdtrace.hardware.experiment.steady_host_loop`; ``memory_locked`` says whether).
 * ``decode_mb_per_s``: the :class:`FrameDecoder` alone on an in-memory stream (no pty, no thread).
 """
 
@@ -45,7 +49,7 @@ from psdtrace.hardware import protocol as p
 
 MAX_RATE_SECONDS = (0.5, 2.0)  # (quick, full)
 PACED_SECONDS = (0.5, 3.0)
-JITTER_TICKS = (500, 5000)
+JITTER_TICKS = (500, 10000)  # (quick, full): the full run is 10 s at 1 kHz
 WARMUP_TICKS = 100  # the first 100 control periods (start-up) are not in the jitter figures
 PACED_BYTES_PER_S = 1.2e6  # the paced stream for cpu_fraction: above the 1 MB/s goal
 PSD_ROWS = 120  # 120 x 4 int16 = 960 B of PSD per frame: ~1 kB frames, ~1 MB/s at 1 kHz
@@ -220,10 +224,13 @@ def _control(ticks: int, period: float, rows: int, realtime: bool) -> dict:
     from psdtrace.hardware.link import SerialLink
     from psdtrace.hardware.realtime import realtime_scheduling
 
+    from psdtrace.hardware.experiment import steady_host_loop
+
     device = _Device("control", ticks, period, rows, int(realtime))
     sends = []
     try:
-        with realtime_scheduling(50) if realtime else contextlib.nullcontext(False) as granted, SerialLink(device.path) as link:
+        with realtime_scheduling(50) if realtime else contextlib.nullcontext(False) as granted, \
+                steady_host_loop(), SerialLink(device.path) as link:
             device.start()
             command = p.Command(joint_velocity=np.zeros(3), led_enable_mask=1)
             while True:
@@ -255,23 +262,28 @@ def _control_emulator(ticks: int, realtime: bool) -> dict:
     config, in its own process), answering each telemetry frame with a zero command."""
     import signal
 
+    from psdtrace.hardware.experiment import steady_host_loop
     from psdtrace.hardware.link import SerialLink
     from psdtrace.hardware.realtime import realtime_scheduling
 
     process = subprocess.Popen([sys.executable, "-m", "psdtrace", "emulate", "--pty", *(["--realtime"] if realtime else [])],
                                stdout=subprocess.PIPE, text=True)
     sends = []
+    watchdog_trips = 0
     try:
         path = process.stdout.readline().strip()
         if not path.startswith("/dev/"):
             raise RuntimeError(f"bench serial: psdtrace emulate did not print a pty path (got {path!r})")
-        with realtime_scheduling(50) if realtime else contextlib.nullcontext(False) as granted, SerialLink(path) as link:
+        with realtime_scheduling(50) if realtime else contextlib.nullcontext(False) as granted, \
+                steady_host_loop() as locked, SerialLink(path) as link:
             info = link.hello(timeout=30.0)
             command = p.Command(joint_velocity=np.zeros(info.joint_count))
             while len(sends) < ticks + WARMUP_TICKS:
                 frame = link.receive(timeout=5.0)
                 if frame is None:
                     raise RuntimeError("bench serial: the emulator stopped sending")
+                if isinstance(frame.message, p.Stop) and frame.message.reason == p.StopReason.WATCHDOG:
+                    watchdog_trips += 1
                 if isinstance(frame.message, p.Telemetry):
                     command.reference_sequence = frame.sequence
                     link.send(command)
@@ -290,7 +302,8 @@ def _control_emulator(ticks: int, realtime: bool) -> dict:
     periods = np.diff(np.asarray(sends[WARMUP_TICKS:])) * 1e3
     return {"jitter_ms": {"p50": float(np.percentile(periods, 50)), "p99": float(np.percentile(periods, 99)),
                           "max": float(periods.max())},
-            "realtime": bool(granted), "errors": stats["errors"], "gaps": stats["sequence_gaps"]}
+            "realtime": bool(granted), "errors": stats["errors"], "gaps": stats["sequence_gaps"],
+            "watchdog_trips": watchdog_trips, "memory_locked": bool(locked)}
 
 
 def _decode_only(rows: int, frames: int) -> float:
@@ -326,6 +339,8 @@ def run(quick: bool) -> dict:
         "jitter_ms_default_scheduling": default["jitter_ms"],
         "latency_ms_default_scheduling": default["latency_ms"],
         "jitter_ms_emulator": emulated["jitter_ms"],
+        "watchdog_trips": emulated["watchdog_trips"],
+        "memory_locked": emulated["memory_locked"],
         "decode_mb_per_s": _decode_only(PSD_ROWS, 500 if quick else 5000),
         "frame_bytes": frame_bytes,
         "frames_lost": (fast["frames_sent"] - fast["frames"]) + (paced["frames_sent"] - paced["frames"]) + control["unanswered"] + default["unanswered"],
