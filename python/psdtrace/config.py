@@ -163,7 +163,7 @@ def _contour(section: dict, where: str, base_dir: str):
     if name not in ("sinusoid", "step90"):
         raise ConfigError(f"{where} builtin must be \"sinusoid\" or \"step90\" (got {name!r})")
     other = "step90" if name == "sinusoid" else "sinusoid"
-    if other in section:
+    if other in section and _differs_from_defaults(section[other], other):  # (defaults, as printed by ``config``, are harmless)
         raise ConfigError(f"{where[:-len('[contour]')]}[contour.{other}] is given but [contour] builtin = "
                           f"\"{name}\" uses [contour.{name}]; remove [contour.{other}] or set builtin = \"{other}\"")
     prefix = where[:-len("[contour]")]
@@ -178,6 +178,19 @@ def _contour(section: dict, where: str, base_dir: str):
     except ValueError as error:
         raise ConfigError(f"{prefix}[contour.{name}] {error}") from None
     return np.asarray(contour.points), name
+
+
+def _differs_from_defaults(table, shape: str) -> bool:
+    """Whether a ``[contour.<shape>]`` table sets anything other than that shape's defaults."""
+    if not isinstance(table, dict):
+        return True
+    options_type = _core.SinusoidContourOptions if shape == "sinusoid" else _core.Step90ContourOptions
+    defaults = options_type()
+    for key, value in table.items():
+        if not hasattr(defaults, key) or isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or float(value) != float(getattr(defaults, key)):
+            return True
+    return False
 
 
 def _run_value(source: str, key: str, value):
@@ -266,11 +279,16 @@ def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base
     _check_plant(source, plant, contour, contour_section)
 
     follower_values = dict(_table(data, "follower", source))
-    if "control_period" in follower_values:
+    # A key another section overrides is refused naming the one that wins (the same value, as
+    # ``psdtrace config`` prints it, is harmless).
+    period = follower_values.get("control_period")
+    if period is not None and not (isinstance(period, (int, float)) and not isinstance(period, bool)
+                                   and abs(float(period) * plant.control_rate - 1.0) <= 1e-9):
         raise ConfigError(f"{source}: [follower] control_period is set from [run] control_rate "
-                          f"(1 / control_rate); remove it and set [run] control_rate")
-    if "end_y" in follower_values and "end_y" in run:
-        raise ConfigError(f"{source}: [follower] end_y is overridden by [run] end_y; give end_y once, in [run]")
+                          f"(1 / {plant.control_rate:g} Hz); remove it and set [run] control_rate (got {period!r})")
+    if "end_y" in follower_values and "end_y" in run and follower_values["end_y"] != run["end_y"]:
+        raise ConfigError(f"{source}: [follower] end_y = {follower_values['end_y']!r} is overridden by [run] end_y = "
+                          f"{run['end_y']!r}; give end_y once, in [run]")
     follower = _apply(_core.FollowerOptions, None, follower_values, f"{source}: [follower]")
     follower.control_period = 1.0 / plant.control_rate
     if "end_y" in run:

@@ -95,7 +95,7 @@ def test_options_come_from_the_cpp_struct():
     ],
 )
 def test_bad_options_raise_value_error_naming_the_field(field, value):
-    with pytest.raises(ValueError, match=f"^{field} must be"):
+    with pytest.raises(ValueError, match=f"^(follower\\.)?{field} must be"):
         fl.ForceFollower({field: value})
 
 

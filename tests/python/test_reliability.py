@@ -510,7 +510,7 @@ def test_overwrite_replaces_the_previous_run_once_the_new_one_has_started(tmp_pa
 def a_run(tmp_path_factory):
     """One short lockstep run: its directory (run.toml, run.h5, run.psdlog, ...)."""
     folder = tmp_path_factory.mktemp("a_run")
-    config = _device_config(folder)
+    config = _device_config(folder, max_duration=1.2)  # contact after ~0.4 s
     with Device(_plant(config), lockstep=True) as device:
         assert main(["run", config, "--port", device.path, "--output", str(folder / "run.h5")]) == 0
     return folder
@@ -571,3 +571,360 @@ def test_convert_refuses_a_log_that_runs_backwards_and_converts_its_first_part_o
     original_ticks = len(recording.load(a_run / "run.h5")["telemetry"]["time"])
     assert len(converted["telemetry"]["time"]) == min(expected, original_ticks)
     assert np.all(np.diff(converted["telemetry"]["time"]) > 0)
+
+
+# ---------------------------------------------------------------------------------------------
+# every input checked where it enters: one line naming the file, the section and the key
+
+
+def _config_error(tmp_path, text, capsys, command="check"):
+    path = tmp_path / "cfg.toml"
+    path.write_text(text)
+    argv = {"check": ["config", "--check", path], "simulate": ["simulate", path, "--output", tmp_path / "o.h5"],
+            "calibrate": ["calibrate", "--simulate", path, "--output", tmp_path / "cal.json"],
+            "emulate": ["emulate", "--port", tmp_path / "no-such-port", path]}[command]
+    status, out, err = run_cli(argv, capsys)
+    assert status == 2, (status, out, err)
+    line = one_line(err)
+    assert str(path) in line, line
+    return line
+
+
+@pytest.mark.parametrize("command", ["check", "simulate", "calibrate", "emulate"])
+def test_control_rate_zero_is_one_line_naming_run_control_rate(tmp_path, capsys, command):
+    line = _config_error(tmp_path, "[run]\ncontrol_rate = 0\n", capsys, command)
+    assert "[run] control_rate" in line and "ZeroDivision" not in line
+
+
+@pytest.mark.parametrize("value, blamed", [("nan", "[run] control_rate"), ("inf", "[run] control_rate"),
+                                           ("1e9", "[run] control_rate"), ("-5.0", "[run] control_rate"),
+                                           ("true", "[run] control_rate")])
+def test_bad_control_rates_blame_control_rate(tmp_path, capsys, value, blamed):
+    line = _config_error(tmp_path, f"[run]\ncontrol_rate = {value}\n", capsys)
+    assert blamed in line and "control_period" not in line and "physics_rate must" not in line, line
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("[robot]\nled_offset_z = nan\n", "[robot] led_offset_z must be float: a finite number (got nan)"),
+    ("[follower]\nforce_setpoint = true\n", "[follower] force_setpoint must be float: a number (got true)"),
+    ("[psd]\nfocal_length = inf\n", "[psd] focal_length must be float: a finite number (got inf)"),
+    ("[run]\nseed = 1.5\n", "[run] seed must be int: a whole number (got 1.5)"),
+    ("[run]\ncalibrate = 1\n", "[run] calibrate must be true or false (got 1)"),
+    ("[follower]\ncontrol_period = 0.002\n", "[follower] control_period is set from [run] control_rate"),
+    ("[run]\nend_y = -0.05\n[follower]\nend_y = -0.08\n", "[follower] end_y = -0.08 is overridden by [run] end_y"),
+    ('[contour]\nbuiltin = "step90"\n[contour.sinusoid]\namplitude = 0.0123\n',
+     '[contour.sinusoid] is given but [contour] builtin = "step90" uses [contour.step90]'),
+    ("[run]\nstart_y = -0.1\nend_y = 0.05\n", "[run] start_y must be > [run] end_y"),
+    ("[run]\nstart_y = 0.05\n[follower]\nend_y = 0.05\n", "[run] start_y must be > [follower] end_y"),
+    ("[run]\nmax_duration = 0\n", "[run] max_duration must be"),
+    ("[contour]\ntip_radius = -0.001\n", "[contour] tip_radius must be"),
+    ("[robot.pan]\nencoder_counts_per_revolution = -1\n", "[robot.pan] encoder_counts_per_revolution must be"),
+    ("[force_sensor]\nbias = [1.0, 2.0, 3.0]\n", "[force_sensor] bias must be a list of 2 numbers (got [1.0, 2.0, 3.0])"),
+    ("[force_sensor]\nbias = [1.0, nan]\n", "[force_sensor] bias[1] must be a finite number (got nan)"),
+    ("[run]\ncontrol_rate = 1000.0\nphysics_rate = 1500.0\n", "[run] physics_rate must be a whole multiple"),
+])
+def test_config_errors_name_file_section_and_key_as_written(tmp_path, capsys, text, expected):
+    line = _config_error(tmp_path, text, capsys)
+    assert expected in line, line
+    for contradiction in ("must be list (got list", "must be int (got int", "must be float (got float"):
+        assert contradiction not in line
+
+
+def test_a_config_with_a_utf8_bom_is_accepted(tmp_path, capsys):
+    path = tmp_path / "cfg.toml"
+    path.write_bytes(b"\xef\xbb\xbf[run]\nmax_duration = 0.5\n")
+    status, out, err = run_cli(["config", "--check", path], capsys)
+    assert status == 0, err
+
+
+@pytest.mark.parametrize("content", [b"\x89PNG\r\n\x1a\n\x00\x00binary", "y,z\n0,caf\xe9\n".encode("latin-1"),
+                                     b"y,z\n0,0\n\x00\x01\n"])
+def test_binary_or_latin1_contour_files_name_the_file(tmp_path, capsys, content):
+    (tmp_path / "shape.csv").write_bytes(content)
+    line = _config_error(tmp_path, '[contour]\nfile = "shape.csv"\n', capsys)
+    assert "shape.csv" in line and "[contour] file" in line
+
+
+def test_a_contour_csv_with_a_utf8_bom_is_accepted(tmp_path):
+    from psdtrace.contour_io import read_contour_csv
+
+    path = tmp_path / "c.csv"
+    path.write_bytes(b"\xef\xbb\xbfy,z\n0,0\n0.001,0.002\n")
+    np.testing.assert_array_equal(read_contour_csv(path), [[0, 0], [0.001, 0.002]])
+
+
+def test_a_damaged_log_sidecar_names_the_file(a_run, tmp_path, capsys):
+    shutil.copy(a_run / "run.psdlog", tmp_path / "run.psdlog")
+    for damage in (b"{not json", b"\xff\xfe\x00", b"[1, 2]", b'{"config_text": 3}', b'{"config_text": "[run"}'):
+        (tmp_path / "run.psdlog.json").write_bytes(damage)
+        status, out, err = run_cli(["convert", tmp_path / "run.psdlog", "--output", tmp_path / "o.h5"], capsys)
+        assert status == 2
+        assert "run.psdlog.json: damaged log sidecar" in one_line(err), err
+
+
+def test_a_bad_calibration_inside_a_recording_names_the_file(tmp_path, capsys):
+    from psdtrace import recording
+
+    config = small_config(tmp_path)
+    assert main(["simulate", config, "--output", str(tmp_path / "run.h5")]) == 0
+    run = recording.load(tmp_path / "run.h5")
+    for text in ("{broken", json.dumps({"format": "psdtrace.calibration", "version": 99})):
+        run.texts["calibration"] = text
+        recording.save(tmp_path / "bad.h5", run)
+        capsys.readouterr()
+        status, out, err = run_cli(["recover", tmp_path / "bad.h5", "--method", "psd", "--output", tmp_path / "c.csv"],
+                                   capsys)
+        assert status == 2 and "bad.h5" in one_line(err), err
+
+
+# ---------------------------------------------------------------------------------------------
+# the C++ boundary: no NaN passed on, wrong dtypes one line
+
+
+@pytest.mark.parametrize("bad", [np.inf, -np.inf, np.nan])
+def test_position_from_currents_refuses_non_finite_currents_naming_the_row(bad):
+    from psdtrace.psd import position_from_currents
+
+    currents = np.abs(np.random.default_rng(3).normal(1.0, 0.1, size=(5, 4)))
+    assert np.all(np.isfinite(position_from_currents(currents, 0.01)))
+    currents[3, 1] = bad
+    with pytest.raises(ValueError, match="row 3"):
+        position_from_currents(currents, 0.01)
+
+
+@pytest.mark.parametrize("cls", ["Backlash", "BacklashCompensator"])
+def test_backlash_refuses_nan_in_reset_step_and_apply_and_its_state_survives(cls):
+    from psdtrace import backlash
+
+    model = getattr(backlash, cls)(slope=1.0, deadband_plus=0.01, deadband_minus=-0.01)
+    inputs = np.sin(np.linspace(0, 6, 50)) * 0.1
+    reference = getattr(backlash, cls)(slope=1.0, deadband_plus=0.01, deadband_minus=-0.01).apply(inputs)
+    with pytest.raises(ValueError, match="initial_output must be finite"):
+        model.reset(float("nan"))
+    with pytest.raises(ValueError, match="must be finite"):
+        model.step(float("inf"))
+    with pytest.raises(ValueError, match=r"\[7\] must be finite"):
+        model.apply(np.where(np.arange(20) == 7, np.nan, 0.0))
+    np.testing.assert_array_equal(model.apply(inputs), reference)  # nothing was poisoned
+
+
+def test_psd_chain_refuses_non_finite_float_frames_and_names_the_row():
+    from psdtrace import _core, psd
+
+    chain = psd.PsdChain()
+    raw = np.ones((200, 4), np.float32)
+    raw[150, 2] = np.nan
+    with pytest.raises(ValueError, match="raw row 150 channel 2 must be finite"):
+        chain.process(raw)
+    assert chain.samples_seen == 0
+    core = _core.PsdChain(chain.options)
+    with pytest.raises(ValueError, match="row 150"):
+        core.process(raw.astype(np.float64))
+
+
+@pytest.mark.parametrize("array", [np.ones((10, 4), np.int32), np.ones((10, 4), np.uint8), "text",
+                                   np.ones((10, 4), np.float64)[:, ::1][::2]])
+def test_psd_chain_wrong_dtype_is_one_line_naming_the_dtypes(array):
+    from psdtrace import _core, psd
+
+    core = _core.PsdChain(psd.chain_options())
+    with pytest.raises(TypeError) as caught:
+        core.process(array)
+    message = str(caught.value)
+    assert "\n" not in message and "incompatible function arguments" not in message
+    assert "int16, float32 or float64" in message
+
+
+# ---------------------------------------------------------------------------------------------
+# calibration: a gross outlier among the held-out points does not license dropping a real term
+
+
+def _cubic_truth(uv):
+    u, v = uv[:, 0], uv[:, 1]
+    y = 0.01 + 8.0 * u + 0.3 * v + 40.0 * u**2 - 25.0 * u * v + 900.0 * u**3 + 600.0 * u * v**2
+    z = -0.02 + 0.2 * u + 7.5 * v + 30.0 * v**2 + 15.0 * u**2 + 700.0 * v**3 + 650.0 * u**2 * v
+    return np.column_stack([y, z])
+
+
+@pytest.mark.parametrize("loss", ["linear", "huber"])
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_one_gross_outlier_in_the_held_out_set_is_set_aside_and_listed(loss, seed):
+    from psdtrace import calibration
+
+    rng = np.random.default_rng(seed)
+    uv = rng.uniform(-0.006, 0.006, (800, 2))
+    yz = _cubic_truth(uv) + rng.normal(0, 1e-5, (800, 2))
+    held_uv = rng.uniform(-0.006, 0.006, (200, 2))
+    held_yz = _cubic_truth(held_uv) + rng.normal(0, 1e-5, (200, 2))
+    clean = calibration.fit(uv, yz, loss=loss, holdout=(held_uv, held_yz))
+    bad_row = int(rng.integers(200))
+    held_yz[bad_row] += [0.05, -0.03]  # a 58 mm blunder
+    robust = calibration.fit(uv, yz, loss=loss, holdout=(held_uv, held_yz))
+    assert robust.masks == clean.masks  # the same terms kept as with a clean held-out set
+    probe = rng.uniform(-0.006, 0.006, (2000, 2))
+    error = np.max(np.linalg.norm(robust.evaluate(probe) - _cubic_truth(probe), axis=1))
+    assert error < 3e-5
+    set_aside = robust.report["holdout_set_aside"]
+    assert [point["index"] for point in set_aside] == [bad_row]
+    assert set_aside[0]["residual"] == pytest.approx(np.hypot(0.05, 0.03), rel=1e-2)
+    assert robust.report["holdout_points"] == 200
+    assert "set aside: 1 held-out point" in calibration.format_report(robust)
+    # without the robust score (threshold 0: off) the old defect shows: the blunder moves the limit
+    naive = calibration.fit(uv, yz, loss=loss, holdout=(held_uv, held_yz), holdout_outlier_threshold=0.0)
+    assert naive.report["holdout_set_aside"] == []
+    assert naive.report["prune_limit"] > 10 * robust.report["prune_limit"]
+
+
+# ---------------------------------------------------------------------------------------------
+# psdtrace plot on recordings of run and convert (no true contour inside)
+
+
+def test_plot_works_on_run_and_convert_recordings_with_and_without_truth(a_run, tmp_path, capsys):
+    from psdtrace import _core
+    from psdtrace.contour_io import write_contour_csv
+
+    status, out, err = run_cli(["convert", a_run / "run.psdlog", "--output", tmp_path / "converted.h5"], capsys)
+    assert status == 0, err
+    truth = tmp_path / "truth.csv"
+    write_contour_csv(truth, np.asarray(_core.Contour.sinusoid().points))
+    for recording_path in (a_run / "run.h5", tmp_path / "converted.h5"):
+        for extra in ([], ["--truth", truth]):
+            figure = tmp_path / f"{recording_path.stem}{'_truth' if extra else ''}.png"
+            status, out, err = run_cli(["plot", recording_path, "--output", figure, *extra], capsys)
+            assert status == 0, err
+            assert figure.read_bytes().startswith(b"\x89PNG") and figure.stat().st_size > 5000
+            assert os.path.exists(str(figure).replace(".png", "_timeline.png"))
+    status, out, err = run_cli(["plot", a_run / "run.h5", "--output", tmp_path / "x.png", "--truth",
+                                tmp_path / "missing.csv"], capsys)
+    assert status == 2 and "missing.csv" in one_line(err)
+
+
+# ---------------------------------------------------------------------------------------------
+# seeded fuzzing: the TOML reader and the CSV readers raise nothing but psdtrace's own errors
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+FUZZ = settings(max_examples=150, deadline=None, derandomize=True, database=None,
+                suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+
+
+def _known_keys():
+    from psdtrace import config
+
+    keys: dict[str, list[str]] = {}
+    for section, key, _ in config.defaults_table("paper"):
+        keys.setdefault(section, []).append(key)
+    keys.setdefault("contour", []).extend(["builtin", "file"])
+    keys.setdefault("robot", []).append("preset")
+    return keys
+
+
+_KEYS = None
+
+
+def _toml_scalar():
+    return st.one_of(
+        st.integers(min_value=-2**70, max_value=2**70), st.booleans(),
+        st.floats(allow_nan=True, allow_infinity=True),
+        st.floats(min_value=-1e3, max_value=1e3),
+        st.sampled_from([0, 1, -1, 0.0, 1e-12, 1e12, 1000.0, 0.001]),
+        st.text(max_size=12), st.sampled_from(["sinusoid", "step90", "paper", "typical", "fast", "full", "huber"]),
+    )
+
+
+def _toml_value():
+    return st.one_of(_toml_scalar(), st.lists(_toml_scalar(), max_size=5),
+                     st.dictionaries(st.text(max_size=6), _toml_scalar(), max_size=3))
+
+
+@st.composite
+def config_documents(draw):
+    global _KEYS
+    if _KEYS is None:
+        _KEYS = _known_keys()
+    document: dict = {}
+    sections = draw(st.lists(st.sampled_from(sorted(_KEYS) + ["bogus"]), max_size=4, unique=True))
+    for section in sections:
+        table: dict = {}
+        known = _KEYS.get(section, [])
+        for key in draw(st.lists(st.sampled_from(known + ["nonsense"]) if known else st.just("nonsense"),
+                                 max_size=4, unique=True)):
+            table[key] = draw(_toml_value())
+        parts = section.split(".")
+        target = document
+        for part in parts[:-1]:
+            existing = target.get(part)
+            if not isinstance(existing, dict):
+                existing = target[part] = {}
+            target = existing
+        target.setdefault(parts[-1], {})
+        if isinstance(target[parts[-1]], dict):
+            target[parts[-1]].update(table)
+    if draw(st.booleans()):
+        document[draw(st.sampled_from(["run", "psd", "contour"]))] = draw(_toml_scalar())  # a section that is no table
+    return document
+
+
+@FUZZ
+@given(document=config_documents())
+def test_fuzz_config_from_dict_raises_only_psdtrace_errors(document):
+    from psdtrace import config
+    from psdtrace.errors import PsdtraceError
+
+    try:
+        config.from_dict(document, source="fuzz.toml")
+    except PsdtraceError as error:
+        assert "\n" not in str(error) and str(error).startswith("fuzz.toml"), str(error)
+
+
+@FUZZ
+@given(data=st.one_of(st.binary(max_size=300),
+                      st.text(max_size=300).map(lambda text: text.encode("utf-8")),
+                      st.sampled_from([b"[run]\ncontrol_rate = 0\n", b"[run\n", b"\xef\xbb\xbf[psd]\nx = 1\n",
+                                       b"[contour]\nfile = \"/\"\n", b"[contour]\nfile = \"\\u0000\"\n"])))
+def test_fuzz_config_load_of_any_bytes_raises_only_psdtrace_errors(tmp_path, data):
+    from psdtrace import config
+    from psdtrace.errors import PsdtraceError
+
+    path = tmp_path / "fuzz.toml"
+    path.write_bytes(data)
+    try:
+        config.load(path)
+    except PsdtraceError as error:
+        assert "\n" not in str(error) and str(path) in str(error), str(error)
+
+
+_CELL = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), st.integers().map(str),
+                  st.text(max_size=6), st.sampled_from(["", " ", "1e400", "nan", "-0", '"1"', "0x10", "1,2"]))
+
+
+@st.composite
+def csv_files(draw):
+    header = draw(st.one_of(st.just(["y", "z"]), st.just(["u", "v", "y", "z"]), st.just(["u", "v", "y", "z", "weight"]),
+                            st.lists(st.sampled_from(["y", "z", "u", "v", "weight", "x", " y", ""]), max_size=6)))
+    rows = draw(st.lists(st.lists(_CELL, min_size=0, max_size=len(header) + 1), max_size=8))
+    text = "\n".join([",".join(header)] + [",".join(row) for row in rows])
+    encoded = text.encode("utf-8")
+    prefix = draw(st.sampled_from([b"", b"\xef\xbb\xbf", b"\xff\xfe", b"\x00"]))
+    suffix = draw(st.sampled_from([b"", b"\n", b"\r\n", b"\x00", b"\xe9"]))
+    return prefix + encoded + suffix
+
+
+@FUZZ
+@given(data=st.one_of(csv_files(), st.binary(max_size=200)))
+def test_fuzz_csv_readers_raise_only_psdtrace_errors(tmp_path, data):
+    from psdtrace.calibration import read_points_csv
+    from psdtrace.contour_io import read_contour_csv
+    from psdtrace.errors import PsdtraceError
+
+    path = tmp_path / "fuzz.csv"
+    path.write_bytes(data)
+    for reader in (read_contour_csv, read_points_csv):
+        try:
+            result = reader(path)
+        except PsdtraceError as error:
+            assert "\n" not in str(error) and str(path) in str(error), str(error)
+        else:
+            arrays = result if isinstance(result, tuple) else (result,)
+            assert all(array is None or np.all(np.isfinite(array)) for array in arrays)
