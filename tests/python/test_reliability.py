@@ -305,6 +305,7 @@ def _files(tmp_path):
     return sorted(name for name in os.listdir(tmp_path))
 
 
+@pytest.mark.slow
 def test_a_malformed_crc_valid_frame_mid_run_stops_keeps_the_logs_and_writes_the_recording(tmp_path, capsys):
     from psdtrace import recording
     from psdtrace.hardware import protocol as p
@@ -344,6 +345,7 @@ def test_a_malformed_crc_valid_frame_mid_run_stops_keeps_the_logs_and_writes_the
                                   run["telemetry"]["encoder_counts"])
 
 
+@pytest.mark.slow
 def test_an_exception_in_the_controller_sends_stop_keeps_the_logs_and_exits_3(tmp_path, capsys, monkeypatch):
     from psdtrace import recording
     from psdtrace.hardware import experiment
@@ -371,6 +373,7 @@ def test_an_exception_in_the_controller_sends_stop_keeps_the_logs_and_exits_3(tm
     assert os.path.getsize(log_paths(str(output))["received"]) > 1000
 
 
+@pytest.mark.slow
 def test_the_emulator_killed_with_sigkill_is_a_lost_link_with_the_recording_written(tmp_path, capsys):
     import signal
     import threading
@@ -405,6 +408,7 @@ def test_the_emulator_killed_with_sigkill_is_a_lost_link_with_the_recording_writ
     assert run.attrs["session_reason"] == "LINK_LOST" and len(run["telemetry"]["time"]) > 50
 
 
+@pytest.mark.slow
 def test_the_port_vanishing_mid_run_is_a_lost_link_with_the_recording_written(tmp_path, capsys):
     import threading
 
@@ -430,6 +434,7 @@ def test_the_port_vanishing_mid_run_is_a_lost_link_with_the_recording_written(tm
     assert run.attrs["session_reason"] == "LINK_LOST" and len(run["telemetry"]["time"]) > 100
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("signal_name, expected", [("SIGINT", 130), ("SIGTERM", 143)])
 def test_sigint_and_sigterm_write_the_recording_and_exit_130_and_143(tmp_path, signal_name, expected):
     import signal
@@ -475,6 +480,7 @@ def test_run_log_equal_to_output_or_input_is_refused(tmp_path, capsys):
     assert _files(tmp_path) == ["run.toml"]
 
 
+@pytest.mark.slow
 def test_overwrite_keeps_the_previous_run_when_the_new_device_fails_hello(tmp_path, capsys):
     device_config = _device_config(tmp_path, "device.toml", extra="control_rate = 500.0")
     config = _device_config(tmp_path)
@@ -491,6 +497,7 @@ def test_overwrite_keeps_the_previous_run_when_the_new_device_fails_hello(tmp_pa
     assert _files(tmp_path) == sorted([*previous, "device.toml", "run.toml"])  # no temporary left
 
 
+@pytest.mark.slow
 def test_overwrite_replaces_the_previous_run_once_the_new_one_has_started(tmp_path, capsys):
     from psdtrace import recording
 
@@ -524,6 +531,7 @@ def _frames(path):
     return data[:24], p.decode(data[24:])
 
 
+@pytest.mark.slow
 def test_a_damaged_info_frame_is_recovered_from_the_sidecar(a_run, tmp_path, capsys):
     from psdtrace import recording
 
@@ -542,6 +550,7 @@ def test_a_damaged_info_frame_is_recovered_from_the_sidecar(a_run, tmp_path, cap
     assert again.attrs["info_from_sidecar"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("damage", ["duplicated_chunk", "second_session"])
 def test_convert_refuses_a_log_that_runs_backwards_and_converts_its_first_part_on_request(a_run, tmp_path, capsys, damage):
     from psdtrace import recording
@@ -653,6 +662,7 @@ def test_a_contour_csv_with_a_utf8_bom_is_accepted(tmp_path):
     np.testing.assert_array_equal(read_contour_csv(path), [[0, 0], [0.001, 0.002]])
 
 
+@pytest.mark.slow
 def test_a_damaged_log_sidecar_names_the_file(a_run, tmp_path, capsys):
     shutil.copy(a_run / "run.psdlog", tmp_path / "run.psdlog")
     for damage in (b"{not json", b"\xff\xfe\x00", b"[1, 2]", b'{"config_text": 3}', b'{"config_text": "[run"}'):
@@ -779,6 +789,7 @@ def test_one_gross_outlier_in_the_held_out_set_is_set_aside_and_listed(loss, see
 # psdtrace plot on recordings of run and convert (no true contour inside)
 
 
+@pytest.mark.slow
 def test_plot_works_on_run_and_convert_recordings_with_and_without_truth(a_run, tmp_path, capsys):
     from psdtrace import _core
     from psdtrace.contour_io import write_contour_csv
