@@ -77,7 +77,7 @@ def _same_file(a: str, b: str) -> bool:
         return os.path.realpath(a) == os.path.realpath(b)
 
 
-def check_output(path: "str | os.PathLike[str]", inputs: Iterable[Any] = (), what: str = "output") -> str:
+def check_output(path: str | os.PathLike[str], inputs: Iterable[Any] = (), what: str = "output") -> str:
     """The path to write for ``path`` (a symlink resolved to its target), after refusing a
     directory, a device node, a missing directory or one of ``inputs`` (``None`` entries are
     skipped) with one :class:`OutputRefused` line."""
@@ -142,7 +142,7 @@ def _fsync_directory(directory: str) -> None:
 
 
 @contextlib.contextmanager
-def atomic_output(path: "str | os.PathLike[str]", *, inputs: Iterable[Any] = (), binary: bool = True,
+def atomic_output(path: str | os.PathLike[str], *, inputs: Iterable[Any] = (), binary: bool = True,
                   as_path: bool = False, what: str = "output") -> Iterator[Any]:
     """Write ``path`` atomically. Yields a file object (``binary`` or UTF-8 text with ``\\n``
     newlines) or, with ``as_path=True``, the path of the temporary (same directory and suffix as

@@ -627,7 +627,7 @@ class RunFiles:
             _remove(self.staging.values())
 
 
-def _run_status(result, live: Optional["TickController"], signals: _Signals) -> int:
+def _run_status(result, live: Optional[TickController], signals: _Signals) -> int:
     if result.reason == StopReason.USER_INTERRUPT:
         return EXIT_TERMINATED if signals.received == signal.SIGTERM else EXIT_INTERRUPTED
     if result.error or result.reason in _FAULT_REASONS or (live is not None and live.safety_stop):
