@@ -28,14 +28,33 @@ def _vector(name: str, values) -> np.ndarray:
     return np.ascontiguousarray(array, dtype=np.float64)
 
 
+#: material sides a contour can have (the free space is the other side)
+MATERIAL_SIDES = ("below", "above", "right", "left")
+
+
+def _material_side(value) -> "_core.MaterialSide":
+    if isinstance(value, _core.MaterialSide):
+        return value
+    if value not in MATERIAL_SIDES:
+        raise ValueError(f"material_side must be one of {', '.join(MATERIAL_SIDES)} (got {value!r})")
+    return getattr(_core.MaterialSide, value)
+
+
 def metrics_options(**options) -> "_core.ContourMetricsOptions":
-    """A ``ContourMetricsOptions`` with the given fields set over the C++ defaults."""
+    """A ``ContourMetricsOptions`` with the given fields set over the C++ defaults.
+
+    Units as the C++ struct (``corner_angle`` in radians here); :func:`contour_metrics` takes
+    ``corner_angle`` in degrees like the CLI."""
+    if "material_side" in options:
+        options["material_side"] = _material_side(options["material_side"])
     return build(_core.ContourMetricsOptions, options, where="metrics")
 
 
 def target_options(**options) -> "_core.TargetDeviationOptions":
     """A ``TargetDeviationOptions`` with the given fields set over the C++ defaults
-    (``material_side`` as ``"below"``, ``"right"`` or ``"left"``)."""
+    (``material_side`` as ``"below"``, ``"above"``, ``"right"`` or ``"left"``)."""
+    if "material_side" in options:
+        options["material_side"] = _material_side(options["material_side"])
     return build(_core.TargetDeviationOptions, options, where="compare")
 
 
@@ -44,19 +63,81 @@ def as_dict(metrics: "_core.ContourMetrics") -> dict:
     return {key: float(getattr(metrics, key)) for key in METRIC_KEYS}
 
 
-def truth_comparison(truth, **options) -> "_core.TruthComparison":
-    """The true contour indexed once, to ``evaluate(recovered)`` several recovered contours."""
-    return _core.TruthComparison(as_rows("truth", truth, 2), metrics_options(**options))
+def stretch_dict(stretch) -> dict:
+    """An ``UnreachableStretch`` as a dict [m]: ``start``, ``end``, ``length`` (arc length along
+    the contour), ``start_point``, ``end_point`` ([y, z]), ``depth``."""
+    return {"start": float(stretch.start), "end": float(stretch.end), "length": float(stretch.length),
+            "start_point": [float(stretch.start_y), float(stretch.start_z)],
+            "end_point": [float(stretch.end_y), float(stretch.end_z)], "depth": float(stretch.depth)}
 
 
-def contour_metrics(recovered, truth, **options) -> dict:
+def detail_dict(result: "_core.ContourMetrics") -> dict:
+    """What a ``ContourMetrics`` says beyond METRIC_KEYS: whether the recovered contour was
+    reversed for Fréchet, the compared span of the truth, its corners, the unreachable stretches."""
+    return {
+        "reversed": bool(result.reversed),
+        "span": {"start": float(result.span_start), "end": float(result.span_end)},
+        "truth_length": float(result.truth_length),
+        "point_count": int(result.point_count),
+        "corners": [[float(y), float(z)] for y, z in np.asarray(result.corner_point).reshape(-1, 2)],
+        "unreachable": [stretch_dict(stretch) for stretch in result.unreachable],
+    }
+
+
+def _comparison_options(corner_angle, options: dict) -> dict:
+    if corner_angle is not None:
+        angle = float(corner_angle)
+        if not (math.isfinite(angle) and 0.0 < angle < 180.0):
+            raise ValueError(f"corner_angle must be in (0, 180) degrees (got {corner_angle!r})")
+        options["corner_angle"] = math.radians(angle)
+    return options
+
+
+def truth_comparison(truth, traced=None, margin: float = 0.0, corner_angle: float | None = None,
+                     **options) -> "_core.TruthComparison":
+    """The true contour prepared once (probe-reachable, cut to the span ``traced`` covers) to
+    ``evaluate(recovered)`` several recovered contours. Options as :func:`contour_metrics`."""
+    built = metrics_options(**_comparison_options(corner_angle, options))
+    truth_rows = as_rows("truth", truth, 2)
+    if traced is None:
+        return _core.TruthComparison(truth_rows, built)
+    return _core.TruthComparison(truth_rows, built, as_rows("traced", traced, 2), float(margin))
+
+
+def contour_metrics(recovered, truth, traced=None, margin: float = 0.0, corner_angle: float | None = None,
+                    detail: bool = False, **options) -> dict:
     """Every metric of ``recovered`` against ``truth``: a dict with METRIC_KEYS [m].
 
-    Options (C++ ``ContourMetricsOptions``): ``frechet_spacing`` [m], ``hausdorff_densify``,
-    ``corner_angle`` [rad], ``corner_window`` [m].
+    ``traced``: points of what the tool traced ((K, 2) [m], e.g. a run's true contact points):
+    every metric is then over the span of the truth they cover (widened by ``margin`` [m]);
+    without it, over the whole truth. ``corner_angle`` [degrees] (default 60, as ``psdtrace
+    metrics --corner-angle``): a truth vertex turning by more than this is a corner. Other options
+    (C++ ``ContourMetricsOptions``): ``probe_radius`` [m] (compare with the truth as a disc of this
+    radius can touch it, see ``probe_reachable``; 0 = the sharp truth), ``material_side``
+    (``"below"``, ``"above"``, ...), ``frechet_spacing`` [m], ``hausdorff_densify``,
+    ``corner_window`` [m], ``probe_min_depth`` [m], ``orient_frechet``. The Fréchet distance
+    compares both curves in the same direction. ``detail=True`` adds :func:`detail_dict`'s keys.
     """
-    comparison = truth_comparison(truth, **options)
-    return as_dict(comparison.evaluate(as_rows("recovered", recovered, 2)))
+    comparison = truth_comparison(truth, traced=traced, margin=margin, corner_angle=corner_angle, **options)
+    result = comparison.evaluate(as_rows("recovered", recovered, 2))
+    values = as_dict(result)
+    if detail:
+        values.update(detail_dict(result))
+    return values
+
+
+def probe_reachable(contour, probe_radius: float, material_side: str = "below", min_depth: float | None = None) -> dict:
+    """The contour as a disc probe of radius ``probe_radius`` [m] can touch it (C++
+    ``probe_reachable``: the free space opened by the disc; concave corners sharper than the
+    radius become fillets). Returns ``curve`` (M, 2) [m] and ``unreachable``: a list of
+    :func:`stretch_dict` (stretches shallower than ``min_depth`` [m], default 1 µm, not listed)."""
+    options = _core.ProbeReachOptions()
+    options.material_side = _material_side(material_side)
+    if min_depth is not None:
+        options.min_depth = float(min_depth)
+    reach = _core.probe_reachable(as_rows("contour", contour, 2), float(probe_radius), options)
+    return {"curve": np.asarray(reach.curve), "unreachable": [stretch_dict(s) for s in reach.unreachable],
+            "probe_radius": float(reach.probe_radius)}
 
 
 def fit_translation(recovered, truth, translate_z: bool = True) -> dict:
@@ -96,20 +177,36 @@ def frechet_distance(a, b, spacing: float | None = None) -> float:
 
 def find_corners(polyline, corner_angle: float | None = None) -> np.ndarray:
     """Indices of the interior vertices where the direction turns by more than ``corner_angle``
-    [rad] (default: ``ContourMetricsOptions.corner_angle``, 60°)."""
-    if corner_angle is None:
-        corner_angle = _core.ContourMetricsOptions().corner_angle
-    return np.asarray(_core.find_corners(as_rows("polyline", polyline, 2), float(corner_angle)), dtype=np.int64)
+    [degrees] (default 60, as ``psdtrace metrics --corner-angle``)."""
+    angle = _core.ContourMetricsOptions().corner_angle
+    if corner_angle is not None:
+        angle = _comparison_options(corner_angle, {})["corner_angle"]
+    return np.asarray(_core.find_corners(as_rows("polyline", polyline, 2), angle), dtype=np.int64)
 
 
-def _interval_dict(interval) -> dict:
-    return {
-        "kind": "material_left" if interval.peak > 0 else "removed",
+#: interval kinds: what the deviation beyond the tolerance means
+INTERVAL_KINDS = {
+    "material_left": "material left",
+    "removed": "removed too much",
+    "not_reachable": "not reachable by a probe of radius r",
+}
+
+
+def _interval_dict(interval, with_points: bool = False) -> dict:
+    reachable = bool(getattr(interval, "reachable", True))
+    kind = ("material_left" if interval.peak > 0 else "removed") if reachable else "not_reachable"
+    values = {
+        "kind": kind,
         "start": float(interval.start),
         "end": float(interval.end),
         "peak": float(interval.peak),
         "peak_station": float(interval.peak_station),
     }
+    if with_points:
+        values["length"] = float(interval.end - interval.start)
+        values["start_point"] = [float(interval.start_y), float(interval.start_z)]
+        values["end_point"] = [float(interval.end_y), float(interval.end_z)]
+    return values
 
 
 def deviation_intervals(station, deviation, tolerance: float, merge_gap: float = 0.0) -> list[dict]:
@@ -126,10 +223,14 @@ def deviation_along_target(recovered, target, **options) -> dict:
     """Signed normal deviation of ``recovered`` along ``target`` (positive = material left).
 
     Options (C++ ``TargetDeviationOptions``): ``station_spacing`` [m], ``tolerance`` [m],
-    ``max_normal_distance`` [m], ``merge_gap`` [m], ``material_side`` (``"below"``, ``"right"``, ``"left"``).
+    ``max_normal_distance`` [m], ``merge_gap`` [m], ``material_side`` (``"below"``, ``"above"``,
+    ``"right"``, ``"left"``), ``probe_radius`` [m] (the tool's radius: intervals inside a stretch
+    of the target it cannot touch are of kind ``"not_reachable"``, not material left).
     Returns ``station`` (N,) [m] along the target, ``point`` (N, 2), ``normal`` (N, 2) towards
     free space, ``deviation`` (N,) [m] (NaN where the normal misses the recovered contour),
-    ``intervals`` (see deviation_intervals) and ``tolerance``.
+    ``intervals`` (see deviation_intervals, plus ``length``, ``start_point`` and ``end_point``
+    [y, z]), ``unreachable`` (stretch dicts, see :func:`stretch_dict`), ``tolerance``,
+    ``probe_radius``.
     """
     built = target_options(**options)
     result = _core.deviation_along_target(as_rows("recovered", recovered, 2), as_rows("target", target, 2), built)
@@ -138,7 +239,10 @@ def deviation_along_target(recovered, target, **options) -> dict:
         "point": np.array(result.point),
         "normal": np.array(result.normal),
         "deviation": np.array(result.deviation),
-        "intervals": [_interval_dict(interval) for interval in result.intervals],
+        "intervals": [_interval_dict(interval, with_points=True) for interval in result.intervals],
+        "unreachable": [stretch_dict(stretch) for stretch in result.unreachable],
+        "probe_radius": built.probe_radius,
+        "material_side": built.material_side.name,
         "tolerance": built.tolerance,
         "station_spacing": built.station_spacing,
     }
@@ -153,3 +257,8 @@ def json_ready(value):
     if isinstance(value, float) and math.isnan(value):
         return None
     return value
+
+
+from psdtrace._callable import make_callable  # noqa: E402  psdtrace.metrics(contour, truth) runs contour_metrics()
+
+make_callable(__name__, "contour_metrics")

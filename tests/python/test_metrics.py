@@ -154,7 +154,7 @@ def test_corners_of_a_step_and_none_on_a_smooth_curve():
     # A 50° turn is not a corner at the default 60°, but is at 45°.
     bend = np.array([[0.0, 0.0], [1.0, 0.0], [1.0 + np.cos(np.radians(50)), np.sin(np.radians(50))]])
     assert len(metrics.find_corners(bend)) == 0
-    np.testing.assert_array_equal(metrics.find_corners(bend, corner_angle=np.radians(45)), [1])
+    np.testing.assert_array_equal(metrics.find_corners(bend, corner_angle=45.0), [1])
 
 
 def test_corner_overshoot_is_the_largest_excursion_near_a_corner():
@@ -304,7 +304,7 @@ LINE = np.array([[0.0, 0.0], [1.0, 0.0]])
         (lambda: metrics.contour_metrics(LINE, np.ones(4)), r"truth must have shape \(N, 2\)"),
         (lambda: metrics.contour_metrics(LINE, LINE, frechet_spacing=0.0), "frechet_spacing must be > 0"),
         (lambda: metrics.contour_metrics(LINE, LINE, corner_window=-1.0), "corner_window must be > 0"),
-        (lambda: metrics.contour_metrics(LINE, LINE, corner_angle=4.0), "corner_angle must be in"),
+        (lambda: metrics.contour_metrics(LINE, LINE, corner_angle=200.0), "corner_angle must be in"),
         (lambda: metrics.contour_metrics(LINE, LINE, hausdorff_densify=2.0), "hausdorff_densify must be"),
         (lambda: metrics.contour_metrics(LINE, LINE, frechet_spacing=1e-9), "frechet_spacing must be large enough"),
         (lambda: metrics.contour_metrics(LINE, LINE, spacing=1.0), "unknown key metrics.spacing"),
@@ -312,7 +312,7 @@ LINE = np.array([[0.0, 0.0], [1.0, 0.0]])
         (lambda: metrics.deviation_along_target(LINE, LINE, tolerance=-1e-3), "tolerance must be > 0"),
         (lambda: metrics.deviation_along_target(LINE, LINE, station_spacing=0.0), "station_spacing must be > 0"),
         (lambda: metrics.deviation_along_target(LINE, LINE[:1]), "target must have at least 2 points"),
-        (lambda: metrics.deviation_along_target(LINE, LINE, material_side="above"), "material_side must be one of"),
+        (lambda: metrics.deviation_along_target(LINE, LINE, material_side="sideways"), "material_side must be one of"),
         (lambda: metrics.deviation_intervals([0, 1], [0.0], 1.0), "same length"),
         (lambda: metrics.deviation_intervals([0, 1], [0.0, 1.0], 0.0), "tolerance must be > 0"),
         (lambda: metrics.hausdorff_distance(LINE, LINE[:1]), "b must have at least 2 points"),

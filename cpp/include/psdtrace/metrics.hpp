@@ -105,11 +105,81 @@ double frechet_distance(const Eigen::Ref<const RowMatrixX2d>& a,
 //! zero-length segments skipped. Indices into `polyline`, increasing.
 std::vector<Eigen::Index> find_corners(const Eigen::Ref<const RowMatrixX2d>& polyline, double angle);
 
+//! Where the material is, relative to a contour: decides which side is free space (where a
+//! probe can be) and the sign of a deviation.
+enum class MaterialSide {
+  below,  //!< material on the -z side (the paper's surfaces): the free-space normal is the left
+          //!< normal of the contour traversed towards +y, i.e. the left normal when the
+          //!< contour's last point has a larger y than its first, the right normal otherwise
+  right,  //!< material on the right of the contour in its point order: left normal = free space
+  left,   //!< material on the left in its point order: right normal = free space
+  above,  //!< material on the +z side (a ceiling): the mirror of `below`
+};
+
+//! +1 when the free space is on the left of `polyline` in its point order, -1 on the right.
+double free_side_orientation(const Eigen::Ref<const RowMatrixX2d>& polyline, MaterialSide side) noexcept;
+
+// ---- What a disc probe can touch -----------------------------------------------------------
+
+//! A stretch of a contour that a disc probe of the given radius cannot touch.
+struct UnreachableStretch {
+  double start = 0.0;        //!< arc length along the contour where it begins [m]
+  double end = 0.0;          //!< arc length where it ends [m]
+  double start_y = 0.0;      //!< contour point at `start`, y [m]
+  double start_z = 0.0;      //!< ... z [m]
+  double end_y = 0.0;        //!< contour point at `end`, y [m]
+  double end_z = 0.0;        //!< ... z [m]
+  double depth = 0.0;        //!< largest gap between the contour and the probe's envelope in it [m]
+  double length() const noexcept { return end - start; }  //!< [m]
+};
+
+struct ProbeReachOptions {
+  MaterialSide material_side = MaterialSide::below;  //!< the free space is the other side
+  double min_depth = 1.0e-6;     //!< stretches shallower than this are filleted but not listed [m] (>= 0)
+  double arc_step = 0.017453292519943295;  //!< largest angle between points of a fillet arc [rad] (1°), in (0, pi/4]
+  double sample_fraction = 0.125;  //!< contour sampled every sample_fraction * radius to find stretches, in (0, 1]
+};
+
+//! The contour as a disc probe of radius r can touch it, and what it cannot reach.
+struct ProbeReach {
+  RowMatrixX2d curve;  //!< the reachable curve (y, z) [m], in the contour's point order
+  std::vector<UnreachableStretch> unreachable;  //!< stretches deeper than min_depth, increasing start
+  double probe_radius = 0.0;  //!< [m]
+};
+
+//! The contour as a probe (a disc of radius `probe_radius` [m], >= 0) can touch it: the
+//! boundary of the morphological opening, by the disc, of the free space on the free side of
+//! the contour (the union of every disc position that does not penetrate the contour). A convex
+//! stretch is kept as it is; a concave corner sharper than the radius (curvature radius below
+//! r) becomes an arc of the disc touching both sides (a fillet). Where the probe cannot touch the
+//! contour, the curve follows the disc: the contour point of a reachable stretch is kept, an
+//! unreachable stretch is replaced by arcs (points every `arc_step`). Near the ends the disc may
+//! hang beyond the contour; a stretch that reaches an end is left out of the curve.
+//! `probe_radius` 0 gives the contour itself and no stretch. Throws InvalidArgument on a bad
+//! contour or option, or when no point of the contour can be touched.
+ProbeReach probe_reachable(const Eigen::Ref<const RowMatrixX2d>& contour, double probe_radius,
+                           const ProbeReachOptions& options = {});
+
+// ---- The traced span -----------------------------------------------------------------------
+
+//! The polyline cut to the arc lengths [start, end] [m] (clamped to [0, L]): the points at
+//! the cuts, and the polyline's own points strictly between. Throws unless start < end after
+//! clamping.
+RowMatrixX2d cut_to_span(const Eigen::Ref<const RowMatrixX2d>& polyline, double start, double end);
+
+//! Smallest and largest arc length along `curve` [m] of the closest points of `points`
+//! (the span of `curve` that `points` cover). Throws on empty or non-finite points.
+Eigen::Vector2d covered_span(const PolylineIndex& curve, const Eigen::Ref<const RowMatrixX2d>& points);
+
 struct ContourMetricsOptions {
   double frechet_spacing = 2.0e-4;  //!< common arc-length spacing for the discrete Fréchet distance [m]
   double hausdorff_densify = 0.0;   //!< 0 = vertices only (shapely default), else in (0, 1] [-]
   double corner_angle = 1.0471975511965976;  //!< turn above which a truth vertex is a corner [rad] (60°)
   double corner_window = 5.0e-3;    //!< arc-length half-width of the window around a corner [m]
+  double probe_radius = 0.0;        //!< compare with the truth as a disc of this radius touches it (probe_reachable) [m]; 0 = the sharp truth
+  MaterialSide material_side = MaterialSide::below;  //!< free side of the truth, for probe_radius
+  double probe_min_depth = 1.0e-6;  //!< unreachable stretches shallower than this are not listed [m]
+  bool orient_frechet = true;       //!< reverse the recovered contour for the Fréchet distance when it runs against the truth
 };
 
 struct ContourMetrics {
@@ -123,13 +193,27 @@ struct ContourMetrics {
   std::vector<double> corner_excursion;   //!< per corner [m] (NaN: no point in its window)
   std::vector<Eigen::Index> corner_index;  //!< truth vertex of each corner
   Eigen::Index point_count = 0;   //!< recovered points used
+  bool reversed = false;          //!< the recovered contour ran against the truth (reversed for Fréchet)
+  double span_start = 0.0;        //!< arc length along the sharp truth where the compared truth begins [m]
+  double span_end = 0.0;          //!< ... where it ends [m] (the truth's length when not trimmed)
+  double truth_length = 0.0;      //!< length of the compared truth (trimmed, probe-reachable) [m]
+  RowMatrixX2d corner_point;      //!< (y, z) of each corner of the sharp truth [m]
+  std::vector<UnreachableStretch> unreachable;  //!< stretches of the truth the probe cannot touch (arc length along the sharp truth)
 };
 
 //! The true contour, indexed once, against which recovered contours are measured.
+//! The truth is prepared once: made probe-reachable (options.probe_radius, on the whole truth,
+//! so its ends are right), then cut to the traced span when one is given, corners found on the
+//! sharp truth. Every metric is then over the traced span only.
 class TruthComparison {
  public:
   //! Validates the options and the truth (field names "truth", "frechet_spacing", ...).
   TruthComparison(const Eigen::Ref<const RowMatrixX2d>& truth, const ContourMetricsOptions& options = {});
+
+  //! As above, with the truth cut to the arc-length span covered by `traced` (>= 1 finite
+  //! point, e.g. the true contact points of a run: what the tool traced), widened by `margin` [m].
+  TruthComparison(const Eigen::Ref<const RowMatrixX2d>& truth, const ContourMetricsOptions& options,
+                  const Eigen::Ref<const RowMatrixX2d>& traced, double margin = 0.0);
 
   //! Every metric of `recovered` (>= 2 finite points, positive length; field "recovered").
   ContourMetrics evaluate(const Eigen::Ref<const RowMatrixX2d>& recovered) const;
@@ -137,11 +221,22 @@ class TruthComparison {
   const ContourMetricsOptions& options() const noexcept { return options_; }
   const PolylineIndex& truth() const noexcept { return truth_; }
   const std::vector<Eigen::Index>& corners() const noexcept { return corners_; }
+  //! The compared truth (probe-reachable, trimmed) (y, z) [m].
+  const RowMatrixX2d& compared_truth() const noexcept { return truth_.points(); }
 
  private:
+  struct Prepared;
+  static Prepared prepare(const Eigen::Ref<const RowMatrixX2d>& truth, const ContourMetricsOptions& options,
+                          const Eigen::Ref<const RowMatrixX2d>* traced, double margin);
+  TruthComparison(const ContourMetricsOptions& options, Prepared&& prepared);
+
   ContourMetricsOptions options_;
   PolylineIndex truth_;
-  std::vector<Eigen::Index> corners_;
+  std::vector<Eigen::Index> corners_;       // vertices of the sharp, trimmed truth
+  RowMatrixX2d corner_point_;               // their (y, z)
+  std::vector<double> corner_station_;      // arc length of each along the compared truth
+  std::vector<UnreachableStretch> unreachable_;
+  double span_start_ = 0.0, span_end_ = 0.0;
 };
 
 //! TruthComparison(truth, options).evaluate(recovered).
@@ -149,16 +244,6 @@ ContourMetrics contour_metrics(const Eigen::Ref<const RowMatrixX2d>& recovered,
                                const Eigen::Ref<const RowMatrixX2d>& truth,
                                const ContourMetricsOptions& options = {});
 
-// ---- Against a target contour ------------------------------------------------------------
-
-//! Where the material is, relative to the target contour: decides the sign of the deviation.
-enum class MaterialSide {
-  below,  //!< material on the -z side (the paper's surfaces): the free-space normal is the left
-          //!< normal of the target traversed towards +y, i.e. the left normal when the target's
-          //!< last point has a larger y than its first, the right normal otherwise
-  right,  //!< material on the right of the target in its point order: left normal = free space
-  left,   //!< material on the left in its point order: right normal = free space
-};
 
 struct TargetDeviationOptions {
   double station_spacing = 1.0e-4;     //!< arc-length spacing of the target stations [m]
@@ -166,6 +251,8 @@ struct TargetDeviationOptions {
   double max_normal_distance = 0.05;   //!< search range along the normal, each side [m]
   double merge_gap = 0.0;              //!< same-sign intervals less than this apart are merged [m]
   MaterialSide material_side = MaterialSide::below;
+  double probe_radius = 0.0;           //!< radius of the tool that made the recovered contour [m]: where it cannot reach the target (probe_reachable), intervals are marked not reachable; 0 = no such marking
+  double probe_min_depth = 1.0e-6;     //!< unreachable stretches shallower than this are ignored [m]
 };
 
 //! A run of stations where the deviation exceeds the tolerance with one sign.
@@ -174,6 +261,9 @@ struct DeviationInterval {
   double end = 0.0;           //!< arc length where it ends [m]
   double peak = 0.0;          //!< signed deviation of largest magnitude in it [m]
   double peak_station = 0.0;  //!< arc length of the peak [m]
+  double start_y = 0.0, start_z = 0.0;  //!< target point at `start` [m] (deviation_along_target only)
+  double end_y = 0.0, end_z = 0.0;      //!< target point at `end` [m]
+  bool reachable = true;      //!< false: inside a stretch of the target a probe of radius probe_radius cannot touch
 };
 
 //! Signed deviation of the recovered contour along the target.
@@ -188,7 +278,8 @@ struct TargetDeviation {
   RowMatrixX2d point;          //!< station points on the target [m]
   RowMatrixX2d normal;         //!< unit normals towards free space
   Eigen::VectorXd deviation;   //!< signed deviation [m], NaN where not covered
-  std::vector<DeviationInterval> intervals;  //!< where |deviation| > tolerance
+  std::vector<DeviationInterval> intervals;  //!< where |deviation| > tolerance, split at the unreachable stretches
+  std::vector<UnreachableStretch> unreachable;  //!< stretches of the target the probe cannot touch (probe_radius > 0)
 };
 
 //! Throws InvalidArgument naming the field ("recovered", "target", "tolerance", ...).

@@ -93,6 +93,8 @@ TargetDeviation deviation_along_target(const Eigen::Ref<const RowMatrixX2d>& rec
   check::positive("tolerance", options.tolerance);
   check::positive("max_normal_distance", options.max_normal_distance);
   check::non_negative("merge_gap", options.merge_gap);
+  check::non_negative("probe_radius", options.probe_radius);
+  check::non_negative("probe_min_depth", options.probe_min_depth);
   detail::check_polyline_points("target", target);
   const PolylineIndex recovered_curve(recovered, "recovered");
   detail::check_positive_length("recovered", recovered_curve.length());
@@ -115,12 +117,7 @@ TargetDeviation deviation_along_target(const Eigen::Ref<const RowMatrixX2d>& rec
   }
 
   // Unit left normals of the segments (zero for zero-length ones); the free-space side.
-  double orientation = 1.0;
-  switch (options.material_side) {
-    case MaterialSide::below: orientation = target(target_points - 1, 0) >= target(0, 0) ? 1.0 : -1.0; break;
-    case MaterialSide::right: orientation = 1.0; break;
-    case MaterialSide::left: orientation = -1.0; break;
-  }
+  const double orientation = free_side_orientation(target, options.material_side);
   RowMatrixX2d segment_normal(target_points - 1, 2);
   for (Eigen::Index i = 0; i + 1 < target_points; ++i) {
     const double ty = target(i + 1, 0) - target(i, 0), tz = target(i + 1, 1) - target(i, 1);
@@ -161,7 +158,68 @@ TargetDeviation deviation_along_target(const Eigen::Ref<const RowMatrixX2d>& rec
       result.deviation[k] = outward <= inward ? outward : -inward;
     }
   }
-  result.intervals = deviation_intervals(result.station, result.deviation, options.tolerance, options.merge_gap);
+  const std::vector<DeviationInterval> intervals =
+      deviation_intervals(result.station, result.deviation, options.tolerance, options.merge_gap);
+  if (options.probe_radius > 0.0) {
+    ProbeReachOptions reach_options;
+    reach_options.material_side = options.material_side;
+    reach_options.min_depth = options.probe_min_depth;
+    result.unreachable = probe_reachable(target, options.probe_radius, reach_options).unreachable;
+  }
+  auto unreachable_at = [&](double s) {
+    for (const UnreachableStretch& stretch : result.unreachable) {
+      if (s >= stretch.start && s <= stretch.end) return true;
+    }
+    return false;
+  };
+  // Split each interval where it enters or leaves an unreachable stretch.
+  for (const DeviationInterval& interval : intervals) {
+    std::vector<double> cuts{interval.start};
+    for (const UnreachableStretch& stretch : result.unreachable) {
+      for (double edge : {stretch.start, stretch.end}) {
+        if (edge > interval.start && edge < interval.end) cuts.push_back(edge);
+      }
+    }
+    cuts.push_back(interval.end);
+    std::sort(cuts.begin(), cuts.end());
+    for (std::size_t c = 0; c + 1 < cuts.size(); ++c) {
+      DeviationInterval piece = interval;
+      piece.start = cuts[c];
+      piece.end = cuts[c + 1];
+      if (cuts.size() > 2) {
+        if (!(piece.end > piece.start)) continue;
+        piece.peak = 0.0;
+        piece.peak_station = 0.5 * (piece.start + piece.end);
+        for (Eigen::Index k = 0; k < count; ++k) {
+          const double s = result.station[k];
+          if (s >= piece.start && s <= piece.end && std::isfinite(result.deviation[k]) &&
+              std::abs(result.deviation[k]) > std::abs(piece.peak)) {
+            piece.peak = result.deviation[k];
+            piece.peak_station = s;
+          }
+        }
+        if (piece.peak == 0.0) piece.peak = interval.peak;  // no station inside: keep the sign
+      }
+      piece.reachable = !unreachable_at(0.5 * (piece.start + piece.end));
+      result.intervals.push_back(piece);
+    }
+  }
+  if (!result.intervals.empty()) {
+    Eigen::VectorXd ends(2 * static_cast<Eigen::Index>(result.intervals.size()));
+    for (std::size_t j = 0; j < result.intervals.size(); ++j) {
+      ends[2 * static_cast<Eigen::Index>(j)] = result.intervals[j].start;
+      ends[2 * static_cast<Eigen::Index>(j) + 1] = result.intervals[j].end;
+    }
+    RowMatrixX2d where(ends.size(), 2);
+    points_at_arc_length(target, cumulative, ends, where);
+    for (std::size_t j = 0; j < result.intervals.size(); ++j) {
+      DeviationInterval& interval = result.intervals[j];
+      interval.start_y = where(2 * static_cast<Eigen::Index>(j), 0);
+      interval.start_z = where(2 * static_cast<Eigen::Index>(j), 1);
+      interval.end_y = where(2 * static_cast<Eigen::Index>(j) + 1, 0);
+      interval.end_z = where(2 * static_cast<Eigen::Index>(j) + 1, 1);
+    }
+  }
   return result;
 }
 

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include "metrics/detail/polyline_check.hpp"
 #include "psdtrace/error.hpp"
@@ -166,16 +167,99 @@ std::vector<Eigen::Index> find_corners(const Eigen::Ref<const RowMatrixX2d>& pol
   return corners;
 }
 
-TruthComparison::TruthComparison(const Eigen::Ref<const RowMatrixX2d>& truth,
-                                 const ContourMetricsOptions& options)
-    : options_(options), truth_(truth, "truth") {
+struct TruthComparison::Prepared {
+  RowMatrixX2d compared;
+  std::vector<Eigen::Index> corners;
+  RowMatrixX2d corner_point;
+  std::vector<UnreachableStretch> unreachable;
+  double span_start = 0.0, span_end = 0.0;
+};
+
+namespace {
+
+void check_metrics_options(const ContourMetricsOptions& options) {
   check::positive("frechet_spacing", options.frechet_spacing);
   check_densify(options.hausdorff_densify);
   check::in_open("corner_angle", options.corner_angle, 0.0, kPi);
   check::positive("corner_window", options.corner_window);
-  detail::check_positive_length("truth", truth_.length());
-  corners_ = find_corners(truth, options.corner_angle);
+  check::non_negative("probe_radius", options.probe_radius);
+  check::non_negative("probe_min_depth", options.probe_min_depth);
 }
+
+}  // namespace
+
+// The compared truth: probe-reachable on the whole truth, then cut to the span (arc lengths
+// along the sharp truth); corners on the sharp truth cut to the same span.
+TruthComparison::Prepared TruthComparison::prepare(const Eigen::Ref<const RowMatrixX2d>& truth, const ContourMetricsOptions& options,
+                                                             const Eigen::Ref<const RowMatrixX2d>* traced, double margin) {
+  check_metrics_options(options);
+  const PolylineIndex sharp(truth, "truth");
+  detail::check_positive_length("truth", sharp.length());
+  TruthComparison::Prepared prepared;
+  prepared.span_start = 0.0;
+  prepared.span_end = sharp.length();
+  if (traced != nullptr) {
+    check::non_negative("margin", margin);
+    const Eigen::Vector2d span = covered_span(sharp, *traced);
+    prepared.span_start = std::max(0.0, span[0] - margin);
+    prepared.span_end = std::min(sharp.length(), span[1] + margin);
+    if (!(prepared.span_end > prepared.span_start)) {
+      throw InvalidArgument("traced: the traced points cover no length of the truth (all project to arc length " +
+                            std::to_string(span[0]) + " m)");
+    }
+  }
+  const bool whole = prepared.span_start == 0.0 && prepared.span_end == sharp.length();
+  const RowMatrixX2d sharp_span = whole ? RowMatrixX2d(truth) : cut_to_span(truth, prepared.span_start, prepared.span_end);
+  prepared.corners = find_corners(sharp_span, options.corner_angle);
+  prepared.corner_point.resize(static_cast<Eigen::Index>(prepared.corners.size()), 2);
+  for (std::size_t c = 0; c < prepared.corners.size(); ++c) {
+    prepared.corner_point.row(static_cast<Eigen::Index>(c)) = sharp_span.row(prepared.corners[c]);
+  }
+  if (options.probe_radius > 0.0) {
+    ProbeReachOptions reach_options;
+    reach_options.material_side = options.material_side;
+    reach_options.min_depth = options.probe_min_depth;
+    const ProbeReach reach = probe_reachable(truth, options.probe_radius, reach_options);
+    for (const UnreachableStretch& stretch : reach.unreachable) {
+      if (stretch.end > prepared.span_start && stretch.start < prepared.span_end) prepared.unreachable.push_back(stretch);
+    }
+    if (whole) {
+      prepared.compared = reach.curve;
+    } else {
+      const PolylineIndex reachable(reach.curve, "reachable truth");
+      const Eigen::Index last = sharp_span.rows() - 1;
+      const double s0 = reachable.arc_length_at(reachable.closest(sharp_span(0, 0), sharp_span(0, 1)));
+      const double s1 = reachable.arc_length_at(reachable.closest(sharp_span(last, 0), sharp_span(last, 1)));
+      prepared.compared = cut_to_span(reach.curve, std::min(s0, s1), std::max(s0, s1));
+    }
+  } else {
+    prepared.compared = sharp_span;
+  }
+  return prepared;
+}
+
+TruthComparison::TruthComparison(const ContourMetricsOptions& options, Prepared&& prepared)
+    : options_(options), truth_(prepared.compared, "truth") {
+  detail::check_positive_length("truth", truth_.length());
+  corners_ = std::move(prepared.corners);
+  corner_point_ = std::move(prepared.corner_point);
+  unreachable_ = std::move(prepared.unreachable);
+  span_start_ = prepared.span_start;
+  span_end_ = prepared.span_end;
+  double previous = 0.0;
+  for (Eigen::Index c = 0; c < corner_point_.rows(); ++c) {
+    const double s = truth_.arc_length_at(truth_.closest(corner_point_(c, 0), corner_point_(c, 1)));
+    previous = std::max(previous, s);  // non-decreasing, for the window search
+    corner_station_.push_back(previous);
+  }
+}
+
+TruthComparison::TruthComparison(const Eigen::Ref<const RowMatrixX2d>& truth, const ContourMetricsOptions& options)
+    : TruthComparison(options, prepare(truth, options, nullptr, 0.0)) {}
+
+TruthComparison::TruthComparison(const Eigen::Ref<const RowMatrixX2d>& truth, const ContourMetricsOptions& options,
+                                 const Eigen::Ref<const RowMatrixX2d>& traced, double margin)
+    : TruthComparison(options, prepare(truth, options, &traced, margin)) {}
 
 ContourMetrics TruthComparison::evaluate(const Eigen::Ref<const RowMatrixX2d>& recovered) const {
   const PolylineIndex recovered_curve(recovered, "recovered");
@@ -191,8 +275,12 @@ ContourMetrics TruthComparison::evaluate(const Eigen::Ref<const RowMatrixX2d>& r
   const Eigen::Index count = recovered.rows();
   result.point_count = count;
   result.corner_index = corners_;
-  std::vector<double> corner_station;
-  for (Eigen::Index corner : corners_) corner_station.push_back(truth_.cumulative_length()[corner]);
+  result.corner_point = corner_point_;
+  result.unreachable = unreachable_;
+  result.span_start = span_start_;
+  result.span_end = span_end_;
+  result.truth_length = truth_.length();
+  const std::vector<double>& corner_station = corner_station_;
   result.corner_excursion.assign(corners_.size(), kNaN);
 
   double sum_squared = 0.0, sum_y = 0.0, sum_z = 0.0, worst = 0.0;
@@ -224,8 +312,15 @@ ContourMetrics TruthComparison::evaluate(const Eigen::Ref<const RowMatrixX2d>& r
   result.hausdorff =
       std::max(oriented_hausdorff(recovered, truth_, options_.hausdorff_densify),
                oriented_hausdorff(truth_.points(), recovered_curve, options_.hausdorff_densify));
-  result.frechet = discrete_frechet_distance(resample_by_spacing(recovered, options_.frechet_spacing),
-                                             resample_by_spacing(truth_.points(), options_.frechet_spacing));
+  // Both curves the same way: the recovered one runs against the truth when its last point
+  // projects to a smaller arc length along the truth than its first.
+  const Eigen::Index last = count - 1;
+  const double s_first = truth_.arc_length_at(truth_.closest(recovered(0, 0), recovered(0, 1)));
+  const double s_last = truth_.arc_length_at(truth_.closest(recovered(last, 0), recovered(last, 1)));
+  result.reversed = options_.orient_frechet && s_last < s_first;
+  RowMatrixX2d resampled = resample_by_spacing(recovered, options_.frechet_spacing);
+  if (result.reversed) resampled = resampled.colwise().reverse().eval();
+  result.frechet = discrete_frechet_distance(resampled, resample_by_spacing(truth_.points(), options_.frechet_spacing));
   return result;
 }
 
