@@ -195,6 +195,13 @@ void bind_plant(py::module_& m) {
       .def_property_readonly("max_ticks", &ClosedLoop::max_ticks)
       .def_property_readonly("end_reason", &ClosedLoop::end_reason)
       .def_property_readonly("start_position", &ClosedLoop::start_position)
+      .def_property_readonly(
+          "measured_tip",
+          [](const ClosedLoop& loop) {  // the controller's tool centre (encoders) at the last tick
+            const std::vector<double>& tip = loop.record().encoder_tip;
+            if (tip.size() < 2) return Eigen::Vector2d(loop.start_position());
+            return Eigen::Vector2d(tip[tip.size() - 2], tip[tip.size() - 1]);
+          })
       .def_property_readonly("chain_options", [](const ClosedLoop& loop) { return loop.plant().chain_options(); })
       .def("record", [](const ClosedLoop& loop) { return record_dict(loop.record(), loop.truth()); },
            "Per-tick record as {group: {name: array}} (copies).");

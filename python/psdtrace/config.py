@@ -31,6 +31,7 @@ from typing import Any, Dict
 
 from psdtrace import _core
 from psdtrace._options import build, field_names
+from psdtrace.units import check_contour_scale
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -116,6 +117,7 @@ def _contour(section: dict, where: str, base_dir: str):
         path = path if os.path.isabs(path) else os.path.join(base_dir, path)
         try:
             points = read_contour_csv(path)
+            check_contour_scale(points, where=path)
         except (OSError, ValueError) as error:
             raise ConfigError(f"{where} file: {error}") from None
         return points, os.path.basename(path)
@@ -135,8 +137,50 @@ def _contour(section: dict, where: str, base_dir: str):
     return np.asarray(contour.points), name
 
 
+def to_toml(data: Dict[str, Any]) -> str:
+    """``data`` (sections of key = value, nested tables) as TOML text that tomllib reads back
+    to the same dict (what a recording stores for a config given as a dict)."""
+
+    def scalar(value, where: str) -> str:
+        if isinstance(value, bool):
+            return "true" if value else "false"
+        if isinstance(value, int):
+            return str(value)
+        if isinstance(value, float):
+            if value != value or value in (float("inf"), float("-inf")):
+                raise ConfigError(f"{where} must be finite (got {value!r})")
+            return repr(value)
+        if isinstance(value, str):
+            return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        if isinstance(value, (list, tuple)):
+            return "[" + ", ".join(scalar(item, where) for item in value) + "]"
+        if hasattr(value, "tolist"):  # a NumPy scalar or array
+            return scalar(value.tolist(), where)
+        raise ConfigError(f"{where}: a {type(value).__name__} cannot be written as TOML")
+
+    lines: list = []
+
+    def table(name: str, values: Dict[str, Any]) -> None:
+        plain = [(k, v) for k, v in values.items() if not isinstance(v, dict)]
+        nested = [(k, v) for k, v in values.items() if isinstance(v, dict)]
+        if name:
+            lines.append(f"[{name}]")
+        for key, value in plain:
+            lines.append(f"{key} = {scalar(value, f'[{name}] {key}' if name else key)}")
+        if plain or name:
+            lines.append("")
+        for key, value in nested:
+            table(f"{name}.{key}" if name else key, value)
+
+    table("", data)
+    return "\n".join(lines).rstrip("\n") + "\n"
+
+
 def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base_dir: str = ".") -> Config:
-    """A Config from parsed TOML data; raises ConfigError with a one-line message."""
+    """A Config from parsed TOML data; raises ConfigError with a one-line message. Without
+    ``text`` the data is written as TOML (:func:`to_toml`) so a recording keeps the config."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: a config must be a dict of sections (got {type(data).__name__})")
     for key in data:
         if key not in SECTIONS:
             raise ConfigError(f"{source}: unknown section [{key}]; sections: {', '.join(SECTIONS)}")
@@ -199,6 +243,8 @@ def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base
     contour = _core.Contour(points)
     _check("[robot.contact]", lambda: _core.ContactModel(contour, plant.contact))
     _check("[run]", lambda: _core.ClosedLoop(plant, contour, follower, loop))
+    if not text:
+        text = to_toml(data)
     return Config(plant=plant, loop=loop, follower=follower, contour_points=points, contour_name=contour_name,
                   calibrate=bool(run.get("calibrate", True)), text=text, source=source, raw=copy.deepcopy(data))
 
@@ -217,6 +263,68 @@ def load(path: str | os.PathLike) -> Config:
     return from_dict(data, source=path, text=raw.decode("utf-8"), base_dir=os.path.dirname(os.path.abspath(path)))
 
 
+def check_reach(cfg: Config) -> list:
+    """What would make the run fail or mislead, as one line each (empty when none): the
+    contour does not cover ``[run] start_y`` (the tool would start beside it), or a point of the
+    traced part of the contour, lifted by the tool radius, is out of the arm's reach within the
+    joint limits. ``psdtrace config --check`` prints these."""
+    problems = []
+    points = np.asarray(cfg.contour_points, dtype=float)
+    start_y, end_y = float(cfg.loop.start_y), float(cfg.follower.end_y)
+    low, high = float(points[:, 0].min()), float(points[:, 0].max())
+    where = f"{cfg.source}: [contour] {cfg.contour_name}"
+    if not (low <= start_y <= high):
+        problems.append(f"{cfg.source}: [run] start_y = {start_y:g} m is outside the contour's y range "
+                        f"[{low:g}, {high:g}] m: the tool would start beside the contour")
+    arm = _core.PanTiltArm(cfg.plant.arm)
+    radius = float(cfg.plant.contact.tool_radius)
+    first, last = sorted((start_y, end_y))
+    traced = points[(points[:, 0] >= first) & (points[:, 0] <= last)]
+    if len(traced) == 0:
+        traced = points
+    for y, z in traced:
+        try:
+            arm.inverse(np.array([y, z + radius]))
+        except ValueError:
+            problems.append(f"{where}: the point (y, z) = ({y:g}, {z:g}) m is out of the arm's reach "
+                            f"(tool centre {radius:g} m above it; [robot.arm] sets the reach)")
+            break
+    return problems
+
+
+#: the keys `psdtrace config` prints set (uncommented); every other key is shown commented
+USER_KEYS = {
+    "run": ("seed", "start_y", "end_y", "max_duration", "psd_mode", "calibrate"),
+    "contour": ("builtin",),
+    "robot": ("preset",),
+}
+
+
+def user_toml(preset: str = "paper") -> str:
+    """A config to start from (``psdtrace config``): the keys a user sets, and every other key
+    commented out with the value it takes from ``preset`` (or the C++ default), so that editing
+    ``preset =`` changes them all. ``psdtrace config --full`` prints :func:`defaults_toml`."""
+    sections: Dict[str, list] = {}
+    for name, key, value in defaults_table(preset):
+        sections.setdefault(name, []).append((key, value))
+    sections["contour"].insert(0, ("builtin", "sinusoid"))
+    sections["robot"].insert(0, ("preset", preset))
+    order = ["run", "contour", "contour.sinusoid", "contour.step90", "robot", "robot.arm", "robot.pan",
+             "robot.tilt", "robot.contact", "force_sensor", "psd", "follower"]
+    lines = [f"# psdtrace run configuration, SI units (m, s, N, rad). Preset {preset!r}.",
+             "# Uncommented keys are set by this file. A commented key shows the value it takes from the",
+             "# preset (or the default): uncomment it to set it. Changing `preset =` changes every commented",
+             "# value. [contour] takes builtin = \"sinusoid\" | \"step90\" or file = \"contour.csv\" (header y,z, metres).",
+             "# psdtrace config --full prints every value; psdtrace config --check FILE checks a file."]
+    for name in order:
+        chosen = USER_KEYS.get(name, ())
+        lines += ["", f"[{name}]"]
+        for key, value in sections[name]:
+            prefix = "" if key in chosen else "# "
+            lines.append(f"{prefix}{key} = {_toml_value(value)}")
+    return "\n".join(lines) + "\n"
+
+
 def _toml_value(value) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
@@ -230,7 +338,8 @@ def _toml_value(value) -> str:
 
 
 def defaults_toml(preset: str = "paper") -> str:
-    """A complete config with every key at its default for ``preset`` (``psdtrace config``)."""
+    """A complete config with every key at its default for ``preset`` (``psdtrace config --full``).
+    Every value is pinned: changing its ``preset =`` line alone changes nothing."""
     sections: Dict[str, list] = {}
     for name, key, value in defaults_table(preset):
         sections.setdefault(name, []).append((key, value))

@@ -4,14 +4,16 @@ On the ``paper`` preset: calibrate the PSD camera (``calibration_procedure.board
 board of LEDs lit one at a time, through the camera model and the PSD chain), run both
 experiments (``examples/paper_sinusoid.toml``, ``examples/paper_step90.toml``, bundled in the
 package), recover the encoder and PSD paths, compare each with the true contour, and write
-into ``--output DIR``: ``fig5_sinusoid.png``, ``fig6_step.png`` (with ``*_timeline.png`` and
-``*_calibration.png`` beside them), ``calibration.json``, ``summary.json`` and ``summary.md``.
+into ``--output DIR``: ``fig5_sinusoid.png``, ``fig6_step.png`` (with ``fig6_step_zoom.png``
+around the step's corner, ``*_timeline.png`` and ``*_calibration.png`` beside them),
+``calibration.json``, ``summary.json`` and ``summary.md``.
 
 ``summary.json``: ``{experiment: {method: {rms, max, hausdorff, frechet, mean_offset_y,
 mean_offset_z, corner_overshoot, shift_y, shift_z, rms_after_shift,
 corner_overshoot_after_shift}}}`` in metres (a corner value is null without corners). The
-truth is the recording's ``contour/points`` over the arc-length span the tool touched, so the
-untouched ends of the contour do not count as errors. ``shift_y``/``shift_z`` are the best
+truth is the recording's ``contour/points`` as the tool's disc can touch it (``probe_reachable``
+with the run's tool radius) over the arc-length span the tool touched, so neither the untouched
+ends nor the inside of a concave corner the disc cannot enter count as errors. ``shift_y``/``shift_z`` are the best
 translation of the recovered contour onto the whole true contour (translation-only ICP,
 ``psdtrace.metrics.fit_translation``), reported as recovered minus truth; ``rms_after_shift``
 and ``corner_overshoot_after_shift`` are measured after removing it: the shape error and noise
@@ -97,7 +99,8 @@ def run_experiments(output: str, seed: int = 1, fast: bool = False, log=print) -
         # One calibration for both runs: its board readings go with each recording.
         run.groups["calibration_points"] = {name: np.ascontiguousarray(value) for name, value in points.items()}
         recording_module.save(os.path.join(output, f"{key}.h5"), run)
-        truth = recovery.traced_truth(run)
+        # The truth as the tool's disc touches it (concave corners filleted), over the traced span.
+        truth, probe_radius = plotting.compared_truth(run)
         comparison = metrics.truth_comparison(truth)
         whole_truth = np.ascontiguousarray(run["contour"]["points"])
         contours, summary[key] = {}, {}
@@ -112,10 +115,17 @@ def run_experiments(output: str, seed: int = 1, fast: bool = False, log=print) -
                           corner_overshoot_after_shift=moved["corner_overshoot"])
             summary[key][method] = {name: _json_number(values[name]) for name in KEYS + SHIFT_KEYS}
         plotting.contour_figure(run, contours, os.path.join(output, f"{stem}.png"), title)
+        zoom = plotting.corner_zoom(run)
+        figures = [f"{stem}.png"]
+        if zoom is not None:  # around the first corner, where the fused and true contours separate
+            plotting.contour_figure(run, contours, os.path.join(output, f"{stem}_zoom.png"),
+                                    f"{title} — around the corner", zoom=zoom)
+            figures.append(f"{stem}_zoom.png")
         plotting.timeline_figure(run, os.path.join(output, f"{stem}_timeline.png"), title)
         plotting.calibration_figure(run, calibration, os.path.join(output, f"{stem}_calibration.png"), title)
         log(f"  {run.attrs.get('end_reason', '')}; {run.attrs.get('simulated_seconds', 0):.1f} s simulated; "
-            f"wrote {stem}.png, {stem}_timeline.png, {stem}_calibration.png")
+            f"truth as a {1e3 * probe_radius:g} mm probe touches it; "
+            f"wrote {', '.join(figures)}, {stem}_timeline.png, {stem}_calibration.png")
 
     with open(os.path.join(output, "summary.json"), "w", encoding="utf-8") as handle:
         json.dump(summary, handle, indent=2)
@@ -124,6 +134,7 @@ def run_experiments(output: str, seed: int = 1, fast: bool = False, log=print) -
     with open(os.path.join(output, "summary.md"), "w", encoding="utf-8") as handle:
         handle.write("# psdtrace demo: the paper's experiments on the `paper` preset\n\n")
         handle.write(f"Seed {seed}, {'fast' if fast else 'full'} PSD simulation. Distances to the true contour "
+                     "as the tool's disc touches it (concave corners sharper than the tool radius filleted), "
                      "over the traced span, in mm (summary.json has them in metres).\n\n")
         handle.write(table + "\n")
     log(f"[demo {len(EXPERIMENTS) + 2}/{len(EXPERIMENTS) + 2}] results (mm), {time.perf_counter() - started:.1f} s")

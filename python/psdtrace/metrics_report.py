@@ -22,26 +22,128 @@ _LABELS = {
 }
 
 
-def metrics_table(values: dict) -> str:
-    """The metrics dict [m] as a text table in mm."""
+def metrics_table(values: dict, corner_angle: float | None = None) -> str:
+    """The metrics dict [m] as a text table in mm (``corner_angle`` [degrees] for the n/a note)."""
     width = max(len(label) for label in _LABELS.values())
     lines = [f"{'metric':<{width}}  {'[mm]':>10}", "-" * (width + 12)]
+    angle = 60.0 if corner_angle is None else float(corner_angle)
     for key in metrics.METRIC_KEYS:
         value = values[key]
-        shown = "n/a (no corner)" if key == "corner_overshoot" and math.isnan(value) else f"{value * 1e3:10.4f}"
-        lines.append(f"{_LABELS[key]:<{width}}  {shown:>10}")
+        if key == "corner_overshoot" and math.isnan(value):
+            shown = f"n/a (no corner turning > {angle:g}°; see --corner-angle)"
+            lines.append(f"{_LABELS[key]:<{width}}  {shown}")
+            continue
+        lines.append(f"{_LABELS[key]:<{width}}  {value * 1e3:10.4f}")
     return "\n".join(lines)
 
 
+def stretches_text(stretches: list, probe_radius: float) -> list:
+    """Lines listing the stretches a probe of ``probe_radius`` [m] cannot reach, in mm."""
+    mm = 1e3
+    if probe_radius <= 0:
+        return []
+    if not stretches:
+        return [f"a probe of radius {probe_radius * mm:g} mm reaches all of the compared truth"]
+    lines = [f"{len(stretches)} stretch(es) of the truth not reachable by a probe of radius {probe_radius * mm:g} mm "
+             "(compared with its fillet instead):",
+             f"  {'start s':>9} {'(y, z) [mm]':>20} {'end s':>9} {'(y, z) [mm]':>20} {'length':>8} {'depth':>8}"]
+    for stretch in stretches:
+        (y0, z0), (y1, z1) = stretch["start_point"], stretch["end_point"]
+        lines.append(f"  {stretch['start'] * mm:9.3f} {f'({y0 * mm:.3f}, {z0 * mm:.3f})':>20} {stretch['end'] * mm:9.3f} "
+                     f"{f'({y1 * mm:.3f}, {z1 * mm:.3f})':>20} {stretch['length'] * mm:8.3f} {stretch['depth'] * mm:8.4f}")
+    return lines
+
+
+def _is_recording(path: str) -> bool:
+    """True for an HDF5 file (a recording), by its signature."""
+    try:
+        with open(path, "rb") as handle:
+            return handle.read(8) == b"\x89HDF\r\n\x1a\n"
+    except OSError:
+        return False
+
+
+def read_truth(path: str):
+    """(truth points, traced points or None, tool radius or None) from a contour CSV or a
+    recording (its ``contour/points``, true contact points and tool radius)."""
+    from psdtrace import recording as recording_module
+    from psdtrace import recovery
+    from psdtrace.units import check_contour_scale
+
+    if _is_recording(path):
+        run = recording_module.load(path)
+        truth = np.ascontiguousarray(run["contour"]["points"], dtype=np.float64)
+        radius = run.attrs.get("tool_radius")
+        return truth, recovery.traced_points(run), (None if radius is None else float(radius))
+    truth = read_contour_csv(path)
+    check_contour_scale(truth, where=path)
+    return truth, None, None
+
+
+def metrics_of_files(contour: str, truth: str, traced_from: str | None = None, corner_angle: float | None = None,
+                     probe_radius: float | None = None, material_side: str = "below",
+                     whole_truth: bool = False) -> dict:
+    """Every metric of the contour file against the truth (a CSV or a recording), as
+    ``psdtrace metrics`` computes it: over the traced span when the truth or ``traced_from`` is a
+    recording (unless ``whole_truth``), against the truth as a probe of ``probe_radius`` [m]
+    touches it (default: the recording's tool radius, else 0). A dict in metres: METRIC_KEYS and
+    ``metrics.detail_dict``'s keys, ``probe_radius``, ``traced``."""
+    from psdtrace import recording as recording_module
+    from psdtrace import recovery
+    from psdtrace.units import check_contour_scale
+
+    recovered = read_contour_csv(contour)
+    check_contour_scale(recovered, where=contour)
+    truth_points, traced, radius = read_truth(truth)
+    if traced_from is not None:
+        if not _is_recording(traced_from):
+            raise ValueError(f"--traced-from {traced_from}: not a recording (HDF5 written by psdtrace simulate or run)")
+        run = recording_module.load(traced_from)
+        traced = recovery.traced_points(run)
+        if traced is None:
+            raise ValueError(f"--traced-from {traced_from}: the recording has no true contact points (a simulated run "
+                             "records them; a hardware run has none)")
+        if radius is None and run.attrs.get("tool_radius") is not None:
+            radius = float(run.attrs["tool_radius"])
+    if whole_truth:
+        traced = None
+    if probe_radius is None:
+        probe_radius = radius if radius is not None else 0.0
+    values = metrics.contour_metrics(recovered, truth_points, traced=traced, corner_angle=corner_angle,
+                                     probe_radius=float(probe_radius), material_side=material_side, detail=True)
+    values["probe_radius"] = float(probe_radius)
+    values["traced"] = traced is not None
+    values["point_count_truth"] = int(len(truth_points))
+    return values
+
+
 def run_metrics(args: argparse.Namespace) -> int:
-    recovered = read_contour_csv(args.contour)
-    truth = read_contour_csv(args.truth)
-    values = metrics.contour_metrics(recovered, truth)
+    """``psdtrace metrics CONTOUR.csv --truth TRUTH.csv|RUN.h5 [--traced-from RUN.h5]
+    [--corner-angle DEG] [--probe-radius R] [--material-side below|above] [--whole-truth] [--json]``."""
+    corner_angle = getattr(args, "corner_angle", None)
+    values = metrics_of_files(args.contour, args.truth, traced_from=getattr(args, "traced_from", None),
+                              corner_angle=corner_angle, probe_radius=getattr(args, "probe_radius", None),
+                              material_side=getattr(args, "material_side", None) or "below",
+                              whole_truth=bool(getattr(args, "whole_truth", False)))
     if args.json:
         print(json.dumps(metrics.json_ready(values), indent=2))
+        return 0
+    mm = 1e3
+    print(f"{args.contour} against {args.truth} ({values['point_count']} points, truth {values['point_count_truth']} points)")
+    span = values["span"]
+    if values["traced"]:
+        print(f"over the traced span only: arc length {span['start'] * mm:.2f} to {span['end'] * mm:.2f} mm along the truth")
     else:
-        print(f"{args.contour} against {args.truth} ({len(recovered)} points, truth {len(truth)} points)")
-        print(metrics_table(values))
+        print(f"over the whole truth ({span['end'] * mm:.2f} mm; --traced-from RUN.h5 limits it to what the tool traced)")
+    if values["probe_radius"] > 0:
+        print(f"truth as a probe of radius {values['probe_radius'] * mm:g} mm touches it (--probe-radius 0: the sharp truth)")
+    else:
+        print("sharp truth (probe radius 0)")
+    if values["reversed"]:
+        print("the contour runs against the truth: reversed for the Fréchet distance")
+    print(metrics_table(values, corner_angle))
+    for line in stretches_text(values["unreachable"], values["probe_radius"]):
+        print(line)
     return 0
 
 
@@ -57,24 +159,35 @@ def _summary(result: dict) -> dict:
         "max_material_left": None,
         "max_removed": None,
         "intervals": result["intervals"],
+        "probe_radius": result.get("probe_radius", 0.0),
+        "material_side": result.get("material_side", "below"),
+        "unreachable": result.get("unreachable", []),
     }
     if covered.any():
-        summary["max_material_left"] = float(max(0.0, np.max(deviation[covered])))
+        reachable = covered.copy()
+        for stretch in summary["unreachable"]:
+            reachable &= ~((result["station"] >= stretch["start"]) & (result["station"] <= stretch["end"]))
+        left = deviation[reachable] if reachable.any() else np.zeros(1)
+        summary["max_material_left"] = float(max(0.0, np.max(left)))
         summary["max_removed"] = float(max(0.0, -np.min(deviation[covered])))
     return summary
 
 
 def compare_text(summary: dict) -> str:
-    """The comparison summary [m] as text in mm."""
+    """The comparison summary [m] as text in mm: each interval's start and end as arc length
+    along the target and as (y, z)."""
     mm = 1e3
+    side = summary.get("material_side", "below")
     lines = [
         f"target length {summary['target_length'] * mm:.2f} mm, {summary['stations']} stations every "
         f"{summary['station_spacing'] * mm:.3f} mm, {summary['covered_stations']} covered by the recovered contour",
-        f"tolerance ±{summary['tolerance'] * mm:.3f} mm (positive deviation = material left)",
+        f"tolerance ±{summary['tolerance'] * mm:.3f} mm (positive deviation = material left; material {side} the target)",
     ]
+    radius = summary.get("probe_radius", 0.0) or 0.0
     if summary["max_material_left"] is not None:
         lines.append(
-            f"largest material left {summary['max_material_left'] * mm:.4f} mm, "
+            f"largest material left {summary['max_material_left'] * mm:.4f} mm"
+            f"{' (where a probe of radius %g mm reaches)' % (radius * mm) if radius > 0 else ''}, "
             f"largest removed too much {summary['max_removed'] * mm:.4f} mm"
         )
     intervals = summary["intervals"]
@@ -82,14 +195,24 @@ def compare_text(summary: dict) -> str:
         lines.append("no interval beyond the tolerance")
         return "\n".join(lines)
     lines.append(f"{len(intervals)} interval(s) beyond the tolerance:")
-    lines.append(f"  {'kind':<16}{'start [mm]':>12}{'end [mm]':>12}{'length [mm]':>13}{'peak [mm]':>12}{'at s [mm]':>12}")
+    lines.append(f"  {'kind':<16}{'start s':>10}{'start (y, z)':>22}{'end s':>10}{'end (y, z)':>22}"
+                 f"{'length':>9}{'peak':>10}{'at s':>10}   [mm]")
     for interval in intervals:
-        kind = "material left" if interval["kind"] == "material_left" else "removed too much"
-        lines.append(
-            f"  {kind:<16}{interval['start'] * mm:12.3f}{interval['end'] * mm:12.3f}"
-            f"{(interval['end'] - interval['start']) * mm:13.3f}{interval['peak'] * mm:+12.4f}"
-            f"{interval['peak_station'] * mm:12.3f}"
-        )
+        kind = metrics.INTERVAL_KINDS.get(interval["kind"], interval["kind"])
+        if interval["kind"] == "not_reachable":
+            kind = f"not reachable by a probe of radius {radius * mm:g} mm"
+        start_point = interval.get("start_point", [math.nan, math.nan])
+        end_point = interval.get("end_point", [math.nan, math.nan])
+        start_text = f"({start_point[0] * mm:.3f}, {start_point[1] * mm:.3f})"
+        end_text = f"({end_point[0] * mm:.3f}, {end_point[1] * mm:.3f})"
+        row = (f"  {'':<16}{interval['start'] * mm:10.3f}{start_text:>22}{interval['end'] * mm:10.3f}{end_text:>22}"
+               f"{(interval['end'] - interval['start']) * mm:9.3f}{interval['peak'] * mm:+10.4f}"
+               f"{interval['peak_station'] * mm:10.3f}")
+        if len(kind) <= 16:
+            lines.append(f"  {kind:<16}" + row[18:])
+        else:
+            lines.append(f"  {kind}:")
+            lines.append(row)
     return "\n".join(lines)
 
 
@@ -108,14 +231,15 @@ def plot_comparison(recovered, target, result: dict, path: str, title: str | Non
     figure, (shape, along) = plt.subplots(2, 1, figsize=(10, 7.5), gridspec_kw={"height_ratios": [1.2, 1]})
     shape.plot(target[:, 0] * mm, target[:, 1] * mm, color="black", linewidth=1.6, label="target")
     shape.plot(recovered[:, 0] * mm, recovered[:, 1] * mm, color="tab:blue", linewidth=1.0, label="recovered")
-    colors = {"material_left": "tab:red", "removed": "tab:purple"}
+    colors = {"material_left": "tab:red", "removed": "tab:purple", "not_reachable": "0.55"}
     labelled = set()
     for interval in result["intervals"]:
         inside = (result["station"] >= interval["start"]) & (result["station"] <= interval["end"])
         points = result["point"][inside] * mm
         label = None
         if interval["kind"] not in labelled:
-            label = "material left > tolerance" if interval["kind"] == "material_left" else "removed > tolerance"
+            label = {"material_left": "material left > tolerance", "removed": "removed > tolerance",
+                     "not_reachable": "not reachable by the probe"}.get(interval["kind"], interval["kind"])
             labelled.add(interval["kind"])
         if len(points):
             shape.plot(points[:, 0], points[:, 1], color=colors[interval["kind"]], linewidth=4, alpha=0.6, label=label)
@@ -140,16 +264,33 @@ def plot_comparison(recovered, target, result: dict, path: str, title: str | Non
     plt.close(figure)
 
 
-def run_compare(args: argparse.Namespace) -> int:
-    recovered = read_contour_csv(args.contour)
-    target = read_contour_csv(args.target)
+def compare_files(contour: str, target: str, **options) -> tuple:
+    """(recovered, target, result, summary) of ``psdtrace compare``: the signed deviation of the
+    contour file along the target file (``metrics.deviation_along_target`` options, metres)."""
+    from psdtrace.units import check_contour_scale
+
+    recovered = read_contour_csv(contour)
+    check_contour_scale(recovered, where=contour)
+    target_points = read_contour_csv(target)
+    check_contour_scale(target_points, where=target)
+    result = metrics.deviation_along_target(recovered, target_points, **options)
+    return recovered, target_points, result, _summary(result)
+
+
+def compare_options(args: argparse.Namespace) -> dict:
+    """The ``deviation_along_target`` options of the compare command line (lengths in metres)."""
     options = {}
-    if args.tolerance is not None:
-        options["tolerance"] = args.tolerance
-    if args.merge_gap is not None:
-        options["merge_gap"] = args.merge_gap
-    result = metrics.deviation_along_target(recovered, target, **options)
-    summary = _summary(result)
+    for name in ("tolerance", "merge_gap", "probe_radius", "material_side"):
+        value = getattr(args, name, None)
+        if value is not None:
+            options[name] = value
+    return options
+
+
+def run_compare(args: argparse.Namespace) -> int:
+    """``psdtrace compare CONTOUR.csv --target TARGET.csv [--tolerance 0.5mm] [--merge-gap L]
+    [--probe-radius R] [--material-side below|above] [--plot PNG] [--json]``."""
+    recovered, target, result, summary = compare_files(args.contour, args.target, **compare_options(args))
     if args.plot:
         plot_comparison(recovered, target, result, args.plot, title=f"{args.contour} against {args.target}")
     if args.json:

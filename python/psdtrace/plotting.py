@@ -1,13 +1,15 @@
 """Figures of a recording (matplotlib, Agg backend), in millimetres.
 
-* ``contour_figure``: the real contour (red), the encoder path (blue) and the PSD path (green),
-  as in the paper's Fig. 5 and 6; equal aspect.
+* ``contour_figure``: the true contour (red, as the tool's disc touches it), the encoder path
+  (blue), the PSD path (green, thin), the fused path (purple, dashed, above the truth), each
+  method's RMS in the legend, the travel direction, and a lower panel of each method's signed
+  deviation from the truth along y; as in the paper's Fig. 5 and 6, equal aspect.
 * ``timeline_figure``: measured forces, follower state and velocity commands over time.
 * ``calibration_figure``: calibration residuals over the field of view (board readings
   through the map against the board positions, and the run's LED track against the truth).
 
-``psdtrace plot run.h5 --output fig.png`` writes ``fig.png``, ``fig_timeline.png`` and, when
-the recording has a calibration, ``fig_calibration.png``.
+``psdtrace plot run.h5 --output fig.png [--methods encoder,psd,fused] [--zoom Y0:Y1]`` writes
+``fig.png``, ``fig_timeline.png`` and, when the recording has a calibration, ``fig_calibration.png``.
 """
 
 from __future__ import annotations
@@ -38,37 +40,137 @@ def suffixed(path: str, suffix: str) -> str:
     return f"{root}_{suffix}{ext or '.png'}"
 
 
-def contour_figure(recording, contours: Dict[str, np.ndarray], path: str, title: Optional[str] = None) -> str:
-    """Real contour and the recovered ``contours`` ({method: (N, 2) [m]}) in mm, saved to ``path``."""
-    from psdtrace import recovery
+#: drawing order and style of each path: the PSD cloud at the bottom, the truth under the
+#: encoder path, the fused and online paths above the truth in a style of their own
+STYLES = {
+    "psd": dict(lw=0.5, alpha=0.55, zorder=1),
+    "real": dict(lw=3.0, alpha=0.45, zorder=2),
+    "encoder": dict(lw=1.3, alpha=1.0, zorder=3),
+    "fused": dict(lw=1.4, alpha=1.0, zorder=6, ls=(0, (6, 2))),
+    "online": dict(lw=1.2, alpha=1.0, zorder=5, ls=(0, (2, 1.5))),
+}
+COLOURS.setdefault("online", "#ff7f0e")
+LABELS.setdefault("online", "online estimate")
+
+
+def parse_zoom(text: str) -> tuple[float, float]:
+    """``"Y0:Y1"`` in mm (``psdtrace plot --zoom``) -> (y0, y1) in metres, y0 < y1."""
+    parts = str(text).split(":")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        y0, y1 = (float(part) * 1e-3 for part in parts)
+    except ValueError:
+        raise ValueError(f"--zoom must be Y0:Y1 in mm, e.g. -20:5 (got {text!r})") from None
+    if not (np.isfinite(y0) and np.isfinite(y1) and y0 != y1):
+        raise ValueError(f"--zoom must be two different finite y values in mm (got {text!r})")
+    return (min(y0, y1), max(y0, y1))
+
+
+def compared_truth(recording, probe_radius: Optional[float] = None) -> tuple[np.ndarray, float]:
+    """The truth the figures and metrics compare with: the recording's contour as a disc of
+    ``probe_radius`` [m] (default: the run's tool radius) can touch it, cut to the traced span.
+    Returns (points (N, 2) [m], the radius used)."""
+    from psdtrace import metrics, recovery
+
+    radius = float(recording.attrs.get("tool_radius", 0.0)) if probe_radius is None else float(probe_radius)
+    truth = np.ascontiguousarray(recording["contour"]["points"], dtype=np.float64)
+    traced = recovery.traced_points(recording)
+    comparison = metrics.truth_comparison(truth, traced=traced, probe_radius=radius)
+    return np.asarray(comparison.compared_truth), radius
+
+
+def _travel_arrow(axes, contour: np.ndarray, colour: str) -> None:
+    """An arrow along ``contour`` near its start, in the direction of travel (point order)."""
+    from psdtrace.recovery import arc_length
+
+    if len(contour) < 2:
+        return
+    s = arc_length(contour)
+    if s[-1] <= 0:
+        return
+    k0 = int(np.searchsorted(s, 0.08 * s[-1]))
+    k1 = int(np.searchsorted(s, 0.08 * s[-1] + max(0.01 * s[-1], 0.004)))
+    k0, k1 = min(k0, len(contour) - 2), min(max(k1, k0 + 1), len(contour) - 1)
+    a, b = contour[k0] * 1e3, contour[k1] * 1e3
+    axes.annotate("", xy=b, xytext=a, arrowprops=dict(arrowstyle="-|>", color=colour, lw=1.5), zorder=7)
+    axes.annotate("travel", xy=a, xytext=(0, 10), textcoords="offset points", color=colour, fontsize=9,
+                  ha="center", zorder=7)
+
+
+def contour_figure(recording, contours: Dict[str, np.ndarray], path: str, title: Optional[str] = None,
+                   zoom: Optional[tuple[float, float]] = None, probe_radius: Optional[float] = None) -> str:
+    """The true contour and the recovered ``contours`` ({method: (N, 2) [m]}) in mm, saved to
+    ``path``. Upper panel: the paths over the truth (the fused and online paths drawn above it),
+    each method's RMS distance to the truth in the legend, the travel direction marked. Lower
+    panel: each method's signed deviation from the truth along y (+ = outside the material).
+    The truth is the recording's contour as a disc of ``probe_radius`` [m] (default: the run's
+    tool radius) touches it, over the traced span; the title says so. ``zoom`` = (y0, y1) [m]
+    limits both panels to that range of y."""
+    from psdtrace import metrics
 
     plt = _pyplot()
-    real = recovery.traced_truth(recording, margin=0.01)
-    every = [real] + [c for c in contours.values() if len(c)]
-    y = np.concatenate([c[:, 0] for c in every]) * 1e3
-    z = np.concatenate([c[:, 1] for c in every]) * 1e3
-    span_y, span_z = np.ptp(y), max(np.ptp(z), 1.0)
-    width = 12.0
-    height = float(np.clip(width * (span_z + 30) / (span_y + 20), 3.2, 8.0)) + 1.0
-    figure, axes = plt.subplots(figsize=(width, height), constrained_layout=True)
-    axes.plot(real[:, 0] * 1e3, real[:, 1] * 1e3, color=COLOURS["real"], lw=2.2, label=LABELS["real"], zorder=4)
+    truth, radius = compared_truth(recording, probe_radius)
+    comparison = metrics.truth_comparison(truth)
+    figure, (upper, lower) = plt.subplots(2, 1, figsize=(12, 8.5), sharex=True, constrained_layout=True,
+                                          gridspec_kw={"height_ratios": [2.2, 1]})
+    truth_label = (f"true contour as a {1e3 * radius:g} mm probe touches it" if radius > 0 else "true contour (sharp)")
+    upper.plot(truth[:, 0] * 1e3, truth[:, 1] * 1e3, color=COLOURS["real"], label=truth_label, **STYLES["real"])
+    drawn = [truth]
     for method, contour in contours.items():
-        if len(contour) == 0:
+        contour = np.asarray(contour)
+        if len(contour) < 2:
             continue
-        noisy = method == "psd"  # under the others, thin: its noise must not hide them
-        axes.plot(contour[:, 0] * 1e3, contour[:, 1] * 1e3, color=COLOURS.get(method, "k"),
-                  lw=0.5 if noisy else 1.6, alpha=0.8 if noisy else 1.0, label=LABELS.get(method, method),
-                  zorder=2 if noisy else 3)
-    axes.set_aspect("equal", adjustable="datalim")
-    axes.set_xlabel("y [mm]")
-    axes.set_ylabel("z [mm]")
-    axes.grid(True, alpha=0.3)
-    axes.legend(loc="best", framealpha=0.9)
-    if title:
-        axes.set_title(title)
+        rms = comparison.evaluate(np.ascontiguousarray(contour, dtype=np.float64)).rms
+        style = STYLES.get(method, dict(lw=1.2, zorder=4))
+        colour = COLOURS.get(method, "k")
+        label = f"{LABELS.get(method, method)} (RMS {1e3 * rms:.2f} mm)"
+        upper.plot(contour[:, 0] * 1e3, contour[:, 1] * 1e3, color=colour, label=label, **style)
+        deviation = metrics.deviation_along_target(contour, truth, max_normal_distance=0.05)
+        lower.plot(deviation["point"][:, 0] * 1e3, deviation["deviation"] * 1e3, color=colour,
+                   label=LABELS.get(method, method), **{k: v for k, v in style.items() if k != "lw"},
+                   lw=min(style.get("lw", 1.0), 1.2))
+        drawn.append(contour)
+    arrow_on = next((m for m in ("fused", "encoder", "online", "psd") if m in contours and len(contours[m]) > 1), None)
+    if arrow_on is not None:
+        _travel_arrow(upper, np.asarray(contours[arrow_on]), COLOURS.get(arrow_on, "k"))
+    upper.set_aspect("equal", adjustable="datalim")
+    if zoom is not None:
+        y0, y1 = zoom
+        inside = np.concatenate([c[(c[:, 0] >= y0) & (c[:, 0] <= y1), 1] for c in drawn])
+        upper.set_xlim(y0 * 1e3, y1 * 1e3)
+        if len(inside):
+            pad = max(0.1 * np.ptp(inside), 0.5e-3)
+            upper.set_ylim((inside.min() - pad) * 1e3, (inside.max() + pad) * 1e3)
+        upper.set_aspect("equal", adjustable="box")
+    upper.set_ylabel("z [mm]")
+    upper.grid(True, alpha=0.3)
+    upper.legend(loc="best", framealpha=0.9, fontsize=9)
+    lower.axhline(0.0, color=COLOURS["real"], lw=1.0, alpha=0.6)
+    lower.set_xlabel("y [mm]")
+    lower.set_ylabel("signed deviation\nfrom the truth [mm]\n(+ outside the material)")
+    lower.grid(True, alpha=0.3)
+    lower.legend(loc="best", fontsize=8, ncol=4)
+    if zoom is not None:
+        lower.set_xlim(zoom[0] * 1e3, zoom[1] * 1e3)
+    heading = title or "Recovered contours"
+    upper.set_title(f"{heading}\ncompared with the {truth_label} (traced span)", fontsize=10)
     figure.savefig(path, dpi=DPI)
     plt.close(figure)
     return path
+
+
+def corner_zoom(recording, half_width: float = 0.008, corner_angle: float = 60.0) -> Optional[tuple[float, float]]:
+    """A zoom range (y0, y1) [m] of ``half_width`` around the first corner of the traced truth
+    (a vertex turning by more than ``corner_angle`` degrees), or None without a corner."""
+    from psdtrace import metrics, recovery
+
+    truth = recovery.traced_truth(recording)
+    corners = metrics.find_corners(truth, corner_angle)
+    if len(corners) == 0:
+        return None
+    y = float(truth[corners[0], 0])
+    return (y - half_width, y + half_width)
 
 
 def timeline_figure(recording, path: str, title: Optional[str] = None) -> str:
@@ -201,18 +303,43 @@ def _binned_residual(ax, where, residual, width: float = 0.005) -> None:
     ax.grid(True, alpha=0.3)
 
 
-def plot_recording(recording, path: str, calibration=None, title: Optional[str] = None) -> list[str]:
-    """All figures of a recording: the contours (``path``), the timeline (``*_timeline``), the
-    calibration residuals (``*_calibration``, when a calibration is available). The PSD path is
-    drawn only with a calibration. Returns the files written."""
+def recovered_contours(recording, methods=None, calibration=None) -> Dict[str, np.ndarray]:
+    """{method: contour (N, 2) [m]} of ``methods`` (default: every method the recording allows:
+    the PSD and fused paths need a calibration). A method asked for that cannot be recovered is
+    an error naming it."""
     from psdtrace import recovery
 
     if calibration is None and recording.texts.get("calibration"):
         calibration = recovery.calibration_of(recording)
-    contours = {"encoder": recovery.recover(recording, "encoder").contour}
-    if calibration is not None:
-        contours["psd"] = recovery.recover(recording, "psd", calibration=calibration).contour
-    written = [contour_figure(recording, contours, path, title),
+    asked = methods is not None
+    if methods is None:
+        methods = [m for m in recovery.METHODS if calibration is not None or m not in recovery.NEEDS_CALIBRATION]
+    contours = {}
+    for method in methods:
+        if method not in recovery.METHODS:
+            raise ValueError(f"--methods: unknown method {method!r} (methods: {', '.join(recovery.METHODS)})")
+        if method in recovery.NEEDS_CALIBRATION and calibration is None:
+            raise ValueError(f"--methods {method}: the recording has no calibration; pass --calibration cal.json")
+        try:
+            contours[method] = recovery.recover(recording, method, calibration=calibration).contour
+        except (ValueError, RuntimeError) as error:
+            if asked:
+                raise ValueError(f"method {method}: {error}") from None
+    return contours
+
+
+def plot_recording(recording, path: str, calibration=None, title: Optional[str] = None, methods=None,
+                   zoom: Optional[tuple[float, float]] = None) -> list[str]:
+    """All figures of a recording: the contours (``path``, see :func:`contour_figure`), the
+    timeline (``*_timeline``), the calibration residuals (``*_calibration``, when a calibration is
+    available). ``methods``: which paths (default: every one the recording allows). Returns the
+    files written."""
+    from psdtrace import recovery
+
+    if calibration is None and recording.texts.get("calibration"):
+        calibration = recovery.calibration_of(recording)
+    contours = recovered_contours(recording, methods, calibration)
+    written = [contour_figure(recording, contours, path, title, zoom=zoom),
                timeline_figure(recording, suffixed(path, "timeline"), title)]
     if calibration is not None:
         extra = calibration_figure(recording, calibration, suffixed(path, "calibration"), title)
@@ -222,12 +349,17 @@ def plot_recording(recording, path: str, calibration=None, title: Optional[str] 
 
 
 def run_cli(args) -> int:
-    """``psdtrace plot run.h5 --output fig.png [--calibration cal.json]``."""
+    """``psdtrace plot run.h5 --output fig.png [--methods encoder,psd,fused] [--zoom Y0:Y1]
+    [--calibration cal.json]`` (zoom in mm)."""
     from psdtrace import recording as recording_module
     from psdtrace import recovery
 
     run = recording_module.load(args.recording)
     calibration = recovery.calibration_of(run, args.calibration) if args.calibration else None
-    for written in plot_recording(run, args.output, calibration):
+    methods = None
+    if getattr(args, "methods", None):
+        methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    zoom = parse_zoom(args.zoom) if getattr(args, "zoom", None) else None
+    for written in plot_recording(run, args.output, calibration, methods=methods, zoom=zoom):
         print(f"wrote {written}")
     return 0

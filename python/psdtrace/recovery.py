@@ -82,7 +82,10 @@ def plant_options(recording):
     from psdtrace import config as config_module
 
     text = recording.texts.get("config", "")
-    data = tomllib.loads(text) if text else {}
+    if not text:
+        raise ValueError("the recording has no config text (texts['config']): the arm, LED offset and tool radius "
+                         "of the run are unknown; record it with psdtrace simulate / run, or store the config TOML")
+    data = tomllib.loads(text)
     # The contour of the run is in the recording; do not read its file again.
     contour = data.get("contour", {}) if isinstance(data.get("contour", {}), dict) else {}
     data["contour"] = {"tip_radius": contour["tip_radius"]} if "tip_radius" in contour else {}
@@ -126,23 +129,31 @@ def _ticks(recording):
     return time, joints, force, following_mask(follower["state"])
 
 
+def traced_points(recording) -> Optional[np.ndarray]:
+    """The true contact points ``(K, 2)`` [m] of a simulated run (what the tool traced), or None
+    when the recording has fewer than two (a hardware run has no truth)."""
+    if "truth" not in recording:
+        return None
+    truth = recording["truth"]
+    if "in_contact" not in truth or "contact_point" not in truth:
+        return None
+    in_contact = np.asarray(truth["in_contact"]).astype(bool)
+    if in_contact.sum() < 2:
+        return None
+    return np.ascontiguousarray(np.asarray(truth["contact_point"], dtype=np.float64)[in_contact])
+
+
 def traced_truth(recording, margin: float = 0.0) -> np.ndarray:
     """The true contour (``contour/points``) cut to the arc-length span of the true contact
     points (what the tool traced; simulated recordings), widened by ``margin`` [m] of arc length
-    at both ends, with the contour's own points at the cuts. The whole contour when the
-    recording has no true contact."""
+    at both ends, with the contour's own points at the cuts (C++ ``covered_span`` and
+    ``cut_to_span``). The whole contour when the recording has no true contact."""
     truth = np.ascontiguousarray(recording["contour"]["points"], dtype=np.float64)
-    if "truth" not in recording or np.asarray(recording["truth"]["in_contact"]).sum() < 2:
+    traced = traced_points(recording)
+    if traced is None:
         return truth
-    in_contact = np.asarray(recording["truth"]["in_contact"]).astype(bool)
-    contour = _core.Contour(truth)
-    touched = np.asarray(recording["truth"]["contact_point"])[in_contact]
-    touched = touched[:: max(1, len(touched) // 2000)]
-    s = np.array([contour.closest(np.asarray(p)).arc_length for p in touched])
-    vertices = arc_length(truth)
-    s0, s1 = max(0.0, float(s.min()) - margin), min(float(vertices[-1]), float(s.max()) + margin)
-    inside = truth[(vertices > s0) & (vertices < s1)]
-    return np.ascontiguousarray(np.vstack([np.asarray(contour.point_at(s0)), inside, np.asarray(contour.point_at(s1))]))
+    start, end = _core.covered_span(_core.PolylineIndex(truth, "truth"), traced)
+    return np.asarray(_core.cut_to_span(truth, float(start) - margin, float(end) + margin))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -251,4 +262,4 @@ def run_cli(args) -> int:
 
 
 __all__ = ["METHODS", "RecoveredPath", "arc_length", "arm_of", "calibration_of", "following_mask", "led_positions",
-           "options_for", "plant_options", "recover", "resample", "traced_truth"]
+           "options_for", "plant_options", "recover", "resample", "traced_points", "traced_truth"]

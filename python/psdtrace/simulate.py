@@ -17,28 +17,60 @@ CHUNK_TICKS = 2000
 
 
 class Progress:
-    """A one-line progress bar on stderr, shown only once a job has run for a second."""
+    """Progress of a job on stderr: on a terminal a one-line bar redrawn in place (shown once the
+    job has run for ``delay`` seconds); otherwise (a pipe, a log file, CI) one plain line per
+    10 %, never a carriage return. ``progress(fraction, detail)`` with fraction in [0, 1];
+    ``progress.say(text)`` prints a line of what the job does."""
 
-    def __init__(self, label: str, stream=None, delay: float = 1.0):
+    def __init__(self, label: str, stream=None, delay: float = 1.0, tty: Optional[bool] = None):
         self.label, self.stream, self.delay = label, stream or sys.stderr, delay
+        if tty is None:
+            isatty = getattr(self.stream, "isatty", None)
+            tty = bool(isatty()) if callable(isatty) else False
+        self.tty = tty
         self.start = time.perf_counter()
         self.shown = False
+        self.decile = -1
 
     def __call__(self, fraction: float, detail: str = "") -> None:
+        fraction = min(max(float(fraction), 0.0), 1.0) if fraction == fraction else 0.0
         elapsed = time.perf_counter() - self.start
+        if not self.tty:
+            decile = int(fraction * 10 + 1e-9)
+            if decile > self.decile:
+                self.decile = decile
+                self.stream.write(f"{self.label}: {10 * decile:3d} % {elapsed:6.1f} s {detail}".rstrip() + "\n")
+                self.stream.flush()
+            return
         if elapsed < self.delay:
             return
         self.shown = True
         width = 30
-        filled = int(round(width * min(max(fraction, 0.0), 1.0)))
+        filled = int(round(width * fraction))
         self.stream.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f} % "
                           f"{elapsed:5.1f} s {detail}")
         self.stream.flush()
 
+    def say(self, text: str) -> None:
+        """One line of what the job does (ends a bar being drawn first)."""
+        if self.tty and self.shown:
+            self.stream.write("\n")
+            self.shown = False
+        self.stream.write(f"{self.label}: {text}\n")
+        self.stream.flush()
+
     def close(self) -> None:
-        if self.shown:
+        if self.tty and self.shown:
             self.stream.write("\n")
             self.stream.flush()
+
+
+def travel_fraction(tool_y: float, start_y: float, end_y: float) -> float:
+    """How far the tool has come from ``start_y`` towards ``end_y`` [m], in [0, 1]."""
+    span = end_y - start_y
+    if not (span == span) or span == 0.0:
+        return 0.0
+    return min(max((tool_y - start_y) / span, 0.0), 1.0)
 
 
 def _config(config) -> config_module.Config:
@@ -60,17 +92,31 @@ def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
     """
     cfg = _config(config)
     points = None
+    say = getattr(progress, "say", None)
     if calibration is None and cfg.calibrate:
         from psdtrace import calibration_procedure
 
+        if say is not None:
+            say("calibrating the simulated PSD camera: an LED board of 9 x 7 points (and 8 x 6 held out), "
+                "a cubic map fitted to them ([run] calibrate = false skips this)")
         calibration, points = calibration_procedure.board(cfg.plant)
+        if say is not None:
+            say(f"calibration map fitted to {len(points['fit_yz'])} points")
     contour = cfg.contour()
     loop = _core.ClosedLoop(cfg.plant, contour, cfg.follower, cfg.loop)
+    start_y, end_y = float(loop.start_position[0]), float(cfg.follower.end_y)
+    if say is not None:
+        say(f"following the contour from y = {1e3 * start_y:.1f} mm to y = {1e3 * end_y:.1f} mm "
+            f"(at most {cfg.loop.max_duration:g} s simulated)")
     started = time.perf_counter()
     while not loop.finished:
         loop.advance(CHUNK_TICKS)
         if progress is not None:
-            progress(min(1.0, loop.time / cfg.loop.max_duration), f"t = {loop.time:6.2f} s")
+            tool_y = float(loop.measured_tip[0])  # travel as the controller measures it
+            progress(travel_fraction(tool_y, start_y, end_y),
+                     f"y = {1e3 * tool_y:7.1f} mm, t = {loop.time:6.2f} s of at most {cfg.loop.max_duration:g} s")
+    if progress is not None and loop.end_reason == "end of travel":
+        progress(1.0, f"end of travel at t = {loop.time:6.2f} s")
     wall = time.perf_counter() - started
     groups = loop.record()
     groups["contour"] = {"points": np.asarray(contour.points)}
@@ -121,3 +167,8 @@ def run_cli(args) -> int:
           f"end: {attrs['end_reason']}; in contact {100 * contact_fraction:.1f} % of the following time")
     print(f"wrote {args.output}")
     return 0
+
+
+from psdtrace._callable import make_callable  # noqa: E402  psdtrace.simulate(config) runs simulate()
+
+make_callable(__name__, "simulate")
