@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 
@@ -117,37 +116,8 @@ def metrics_of_files(contour: str, truth: str, traced_from: str | None = None, c
     return values
 
 
-def run_metrics(args: argparse.Namespace) -> int:
-    """``psdtrace metrics CONTOUR.csv --truth TRUTH.csv|RUN.h5 [--traced-from RUN.h5]
-    [--corner-angle DEG] [--probe-radius R] [--material-side below|above] [--whole-truth] [--json]``."""
-    corner_angle = getattr(args, "corner_angle", None)
-    values = metrics_of_files(args.contour, args.truth, traced_from=getattr(args, "traced_from", None),
-                              corner_angle=corner_angle, probe_radius=getattr(args, "probe_radius", None),
-                              material_side=getattr(args, "material_side", None) or "below",
-                              whole_truth=bool(getattr(args, "whole_truth", False)))
-    if args.json:
-        print(json.dumps(metrics.json_ready(values), indent=2))
-        return 0
-    mm = 1e3
-    print(f"{args.contour} against {args.truth} ({values['point_count']} points, truth {values['point_count_truth']} points)")
-    span = values["span"]
-    if values["traced"]:
-        print(f"over the traced span only: arc length {span['start'] * mm:.2f} to {span['end'] * mm:.2f} mm along the truth")
-    else:
-        print(f"over the whole truth ({span['end'] * mm:.2f} mm; --traced-from RUN.h5 limits it to what the tool traced)")
-    if values["probe_radius"] > 0:
-        print(f"truth as a probe of radius {values['probe_radius'] * mm:g} mm touches it (--probe-radius 0: the sharp truth)")
-    else:
-        print("sharp truth (probe radius 0)")
-    if values["reversed"]:
-        print("the contour runs against the truth: reversed for the Fréchet distance")
-    print(metrics_table(values, corner_angle))
-    for line in stretches_text(values["unreachable"], values["probe_radius"]):
-        print(line)
-    return 0
-
-
-def _summary(result: dict) -> dict:
+def compare_summary(result: dict) -> dict:
+    """What ``psdtrace compare`` reports of a ``deviation_along_target`` result (metres)."""
     deviation = result["deviation"]
     covered = np.isfinite(deviation)
     summary = {
@@ -274,29 +244,4 @@ def compare_files(contour: str, target: str, **options) -> tuple:
     target_points = read_contour_csv(target)
     check_contour_scale(target_points, where=target)
     result = metrics.deviation_along_target(recovered, target_points, **options)
-    return recovered, target_points, result, _summary(result)
-
-
-def compare_options(args: argparse.Namespace) -> dict:
-    """The ``deviation_along_target`` options of the compare command line (lengths in metres)."""
-    options = {}
-    for name in ("tolerance", "merge_gap", "probe_radius", "material_side"):
-        value = getattr(args, name, None)
-        if value is not None:
-            options[name] = value
-    return options
-
-
-def run_compare(args: argparse.Namespace) -> int:
-    """``psdtrace compare CONTOUR.csv --target TARGET.csv [--tolerance 0.5mm] [--merge-gap L]
-    [--probe-radius R] [--material-side below|above] [--plot PNG] [--json]``."""
-    recovered, target, result, summary = compare_files(args.contour, args.target, **compare_options(args))
-    if args.plot:
-        plot_comparison(recovered, target, result, args.plot, title=f"{args.contour} against {args.target}")
-    if args.json:
-        print(json.dumps(metrics.json_ready(summary), indent=2))
-    else:
-        print(compare_text(summary))
-        if args.plot:
-            print(f"figure written to {args.plot}")
-    return 0
+    return recovered, target_points, result, compare_summary(result)

@@ -346,20 +346,3 @@ def plot_recording(recording, path: str, calibration=None, title: Optional[str] 
         if extra:
             written.append(extra)
     return written
-
-
-def run_cli(args) -> int:
-    """``psdtrace plot run.h5 --output fig.png [--methods encoder,psd,fused] [--zoom Y0:Y1]
-    [--calibration cal.json]`` (zoom in mm)."""
-    from psdtrace import recording as recording_module
-    from psdtrace import recovery
-
-    run = recording_module.load(args.recording)
-    calibration = recovery.calibration_of(run, args.calibration) if args.calibration else None
-    methods = None
-    if getattr(args, "methods", None):
-        methods = [m.strip() for m in args.methods.split(",") if m.strip()]
-    zoom = parse_zoom(args.zoom) if getattr(args, "zoom", None) else None
-    for written in plot_recording(run, args.output, calibration, methods=methods, zoom=zoom):
-        print(f"wrote {written}")
-    return 0

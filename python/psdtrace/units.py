@@ -4,15 +4,14 @@
 ``um`` (or ``µm``), ``nm``; a bare number is metres, as everywhere in psdtrace. A length that is
 out of scale for what it sets (a tolerance over 50 mm, a contour spanning more than 1 m) is
 refused with a hint about units, because the usual mistake is a millimetre value typed without
-its unit.
+its unit. (The command line's argparse adapter is ``psdtrace.commands.length_type``.)
 """
 
 from __future__ import annotations
 
-import argparse
 import math
 import re
-from typing import Callable, Optional
+from typing import Optional
 
 #: metres per unit
 UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "µm": 1e-6, "μm": 1e-6, "nm": 1e-9}
@@ -67,20 +66,6 @@ def parse_length(text, name: str = "length", maximum: Optional[float] = None, mi
     return value
 
 
-def length_type(name: str, maximum: Optional[float] = None, allow_zero: bool = True) -> Callable[[str], float]:
-    """An argparse ``type=`` for a length option: parse_length with the option's name and limit.
-    The error becomes argparse's one-line usage error (exit status 2)."""
-
-    def parse(text: str) -> float:
-        try:
-            return parse_length(text, name=name, maximum=maximum, allow_zero=allow_zero)
-        except ValueError as error:
-            raise argparse.ArgumentTypeError(str(error)) from None
-
-    parse.__name__ = "length"
-    return parse
-
-
 def check_contour_scale(points, where: str = "contour", limit: float = LIMITS["contour_span"]) -> None:
     """ValueError when a contour spans more than ``limit`` [m] in y or z — most often a file
     written in millimetres: the message says so."""
@@ -95,4 +80,4 @@ def check_contour_scale(points, where: str = "contour", limit: float = LIMITS["c
                          f"it looks like millimetres: divide by 1000 (or set the contour's scale, e.g. 0.001)")
 
 
-__all__ = ["LIMITS", "UNITS", "check_contour_scale", "length_type", "parse_length"]
+__all__ = ["LIMITS", "UNITS", "check_contour_scale", "parse_length"]

@@ -6,7 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from psdtrace.units import LIMITS, check_contour_scale, length_type, parse_length
+from psdtrace.commands import length_type
+from psdtrace.units import LIMITS, check_contour_scale, parse_length
 
 
 @pytest.mark.parametrize(

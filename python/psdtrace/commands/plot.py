@@ -1,0 +1,32 @@
+"""``psdtrace plot run.h5 --output fig.png [--methods encoder,psd,fused] [--zoom Y0:Y1]``:
+figures of a recording (zoom in mm)."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(commands) -> None:
+    plot = commands.add_parser("plot", help="figures of a recording: contours, timeline, calibration residuals")
+    plot.add_argument("recording", metavar="RUN.h5", help="recording")
+    plot.add_argument("--output", required=True, metavar="FIG.png",
+                      help="contour figure; the timeline goes to FIG_timeline.png, residuals to FIG_calibration.png")
+    plot.add_argument("--calibration", metavar="CAL.json", help="calibration map (default: the recording's own)")
+    plot.add_argument("--methods", metavar="M1,M2",
+                      help="paths to draw, comma-separated: encoder, psd, fused (default: every one the recording allows)")
+    plot.add_argument("--zoom", metavar="Y0:Y1", help="draw only y from Y0 to Y1, in mm (e.g. -20:5)")
+    plot.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from psdtrace import plotting
+    from psdtrace import recording as recording_module
+    from psdtrace import recovery
+
+    zoom = plotting.parse_zoom(args.zoom) if args.zoom else None
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()] if args.methods else None
+    run_recording = recording_module.load(args.recording)
+    calibration = recovery.calibration_of(run_recording, args.calibration) if args.calibration else None
+    for written in plotting.plot_recording(run_recording, args.output, calibration, methods=methods, zoom=zoom):
+        print(f"wrote {written}")
+    return 0
