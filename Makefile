@@ -15,7 +15,7 @@ BUILD_DEPS := "scikit-build-core>=0.10" "pybind11>=2.12" ninja cmake
 CPP_SOURCES := $(shell find cpp python/bindings tests/cpp -name '*.cpp' -o -name '*.hpp' -o -name CMakeLists.txt 2>/dev/null)
 PY_SOURCES := $(shell find python/psdtrace examples -name '*.py' -o -name '*.pyi' -o -name '*.toml' 2>/dev/null)
 
-.PHONY: all setup system-deps install demo test test-fast ctest pytest pytest-fast lint check-sanitizers bench stubs clean
+.PHONY: all setup system-deps install demo test test-fast ctest pytest pytest-fast lint check-sanitizers bench stubs docs clean
 all: test
 
 system-deps:
@@ -88,6 +88,11 @@ check-sanitizers: $(VENV)/.stamp-deps
 demo: $(VENV)/.stamp-install
 	@$(VENV)/bin/psdtrace demo
 
+# The documentation site (mkdocs-material, mkdocs.yml): site/. The strict build fails on a broken link.
+docs: $(VENV)/.stamp-install
+	@NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet
+	@echo "[docs] site/index.html"
+
 bench: $(VENV)/.stamp-install
 	@$(VENV)/bin/psdtrace bench --json bench.json
 
@@ -99,4 +104,4 @@ stubs: $(VENV)/.stamp-install
 	@echo "[stubs] python/psdtrace/_core.pyi"
 
 clean:
-	rm -rf $(BUILD) $(VENV) demo-output bench.json
+	rm -rf $(BUILD) $(VENV) demo-output bench.json site

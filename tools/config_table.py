@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""Print the README's configuration tables: every key, its default and the `//!` comment of its
+"""Print the configuration reference tables: every key, its default and the `//!` comment of its
 C++ field (unit and meaning). Run after changing an options struct:
-    .venv/bin/python tools/config_table.py --write   (rewrites the README's tables in place)"""
+    .venv/bin/python tools/config_table.py --write   (rewrites docs/reference/configuration.md's tables)"""
 
 import pathlib
 import re
@@ -65,7 +65,7 @@ def main() -> None:
     if "--write" not in sys.argv:
         print(table())
         return
-    readme = ROOT / "README.md"
+    readme = ROOT / "docs" / "reference" / "configuration.md"
     text = readme.read_text()
     begin = text.index("<!-- config-table:begin")
     begin = text.index("\n", begin) + 1

@@ -114,7 +114,7 @@ def run_experiments(output: str, seed: int = 1, fast: bool = False, log=print) -
                           corner_overshoot_after_shift=moved["corner_overshoot"])
             summary[key][method] = {name: _json_number(values[name]) for name in KEYS + SHIFT_KEYS}
         plotting.contour_figure(run, contours, os.path.join(output, f"{stem}.png"), title)
-        zoom = plotting.corner_zoom(run)
+        zoom = plotting.corner_zoom(run, contours.get("fused"))  # where the fused path strays most
         figures = [f"{stem}.png"]
         if zoom is not None:  # around the first corner, where the fused and true contours separate
             plotting.contour_figure(run, contours, os.path.join(output, f"{stem}_zoom.png"),

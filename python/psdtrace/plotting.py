@@ -80,10 +80,13 @@ def compared_truth(recording, probe_radius: Optional[float] = None) -> tuple[np.
     return np.asarray(comparison.compared_truth), radius
 
 
-def _travel_arrow(axes, contour: np.ndarray, colour: str) -> None:
-    """An arrow along ``contour`` near its start, in the direction of travel (point order)."""
+def _travel_arrow(axes, contour: np.ndarray, colour: str, zoom: Optional[tuple[float, float]] = None) -> None:
+    """An arrow along ``contour`` near its start (within ``zoom`` (y0, y1) [m] when given), in the
+    direction of travel (point order)."""
     from psdtrace.recovery import arc_length
 
+    if zoom is not None:
+        contour = contour[(contour[:, 0] >= zoom[0]) & (contour[:, 0] <= zoom[1])]
     if len(contour) < 2:
         return
     s = arc_length(contour)
@@ -117,6 +120,7 @@ def contour_figure(recording, contours: Dict[str, np.ndarray], path: str, title:
     truth_label = (f"true contour as a {1e3 * radius:g} mm probe touches it" if radius > 0 else "true contour (sharp)")
     upper.plot(truth[:, 0] * 1e3, truth[:, 1] * 1e3, color=COLOURS["real"], label=truth_label, **STYLES["real"])
     drawn = [truth]
+    deviations = []
     for method, contour in contours.items():
         contour = np.asarray(contour)
         if len(contour) < 2:
@@ -127,22 +131,23 @@ def contour_figure(recording, contours: Dict[str, np.ndarray], path: str, title:
         label = f"{LABELS.get(method, method)} (RMS {1e3 * rms:.2f} mm)"
         upper.plot(contour[:, 0] * 1e3, contour[:, 1] * 1e3, color=colour, label=label, **style)
         deviation = metrics.deviation_along_target(contour, truth, max_normal_distance=0.05)
+        deviations.append((deviation["point"][:, 0], deviation["deviation"]))
         lower.plot(deviation["point"][:, 0] * 1e3, deviation["deviation"] * 1e3, color=colour,
                    label=LABELS.get(method, method), **{k: v for k, v in style.items() if k != "lw"},
                    lw=min(style.get("lw", 1.0), 1.2))
         drawn.append(contour)
     arrow_on = next((m for m in ("fused", "encoder", "online", "psd") if m in contours and len(contours[m]) > 1), None)
     if arrow_on is not None:
-        _travel_arrow(upper, np.asarray(contours[arrow_on]), COLOURS.get(arrow_on, "k"))
+        _travel_arrow(upper, np.asarray(contours[arrow_on]), COLOURS.get(arrow_on, "k"), zoom)
     upper.set_aspect("equal", adjustable="datalim")
     if zoom is not None:
         y0, y1 = zoom
         inside = np.concatenate([c[(c[:, 0] >= y0) & (c[:, 0] <= y1), 1] for c in drawn])
+        upper.set_aspect("auto")  # the window's own scale: equal aspect would squeeze it
         upper.set_xlim(y0 * 1e3, y1 * 1e3)
         if len(inside):
             pad = max(0.1 * np.ptp(inside), 0.5e-3)
             upper.set_ylim((inside.min() - pad) * 1e3, (inside.max() + pad) * 1e3)
-        upper.set_aspect("equal", adjustable="box")
     upper.set_ylabel("z [mm]")
     upper.grid(True, alpha=0.3)
     upper.legend(loc="best", framealpha=0.9, fontsize=9)
@@ -153,6 +158,9 @@ def contour_figure(recording, contours: Dict[str, np.ndarray], path: str, title:
     lower.legend(loc="best", fontsize=8, ncol=4)
     if zoom is not None:
         lower.set_xlim(zoom[0] * 1e3, zoom[1] * 1e3)
+        seen = np.concatenate([d[(y >= zoom[0]) & (y <= zoom[1]) & np.isfinite(d)] for y, d in deviations] + [[0.0]])
+        spread = max(float(np.max(np.abs(seen))), 0.05e-3)
+        lower.set_ylim(-1.1 * spread * 1e3, 1.1 * spread * 1e3)
     heading = title or "Recovered contours"
     upper.set_title(f"{heading}\ncompared with the {truth_label} (traced span)", fontsize=10)
     figure.savefig(path, dpi=DPI)
@@ -160,16 +168,29 @@ def contour_figure(recording, contours: Dict[str, np.ndarray], path: str, title:
     return path
 
 
-def corner_zoom(recording, half_width: float = 0.008, corner_angle: float = 60.0) -> Optional[tuple[float, float]]:
-    """A zoom range (y0, y1) [m] of ``half_width`` around the first corner of the traced truth
-    (a vertex turning by more than ``corner_angle`` degrees), or None without a corner."""
+def corner_zoom(recording, contour=None, half_width: float = 0.005,
+                corner_angle: float = 60.0) -> Optional[tuple[float, float]]:
+    """A zoom range (y0, y1) [m] of ``half_width`` either side of a corner of the traced truth (a
+    vertex turning by more than ``corner_angle`` degrees): the corner where ``contour`` (N, 2)
+    [m] strays furthest from the truth (the probe's truth, the run's tool radius), or the first
+    corner without a contour; None when the truth has no corner."""
     from psdtrace import metrics, recovery
 
-    truth = recovery.traced_truth(recording)
-    corners = metrics.find_corners(truth, corner_angle)
+    truth = np.ascontiguousarray(recording["contour"]["points"], dtype=np.float64)
+    radius = float(recording.attrs.get("tool_radius", 0.0))
+    comparison = metrics.truth_comparison(truth, traced=recovery.traced_points(recording), probe_radius=radius,
+                                          corner_angle=corner_angle)
+    corners = np.asarray(comparison.corners)
     if len(corners) == 0:
         return None
-    y = float(truth[corners[0], 0])
+    pick = 0
+    if contour is not None and len(contour) >= 2:
+        result = comparison.evaluate(np.ascontiguousarray(contour, dtype=np.float64))
+        excursion = np.nan_to_num(np.asarray(result.corner_excursion, dtype=float), nan=-1.0)
+        pick = int(np.argmax(excursion))
+        y = float(np.asarray(result.corner_point)[pick, 0])
+    else:
+        y = float(recovery.traced_truth(recording)[corners[0], 0])
     return (y - half_width, y + half_width)
 
 

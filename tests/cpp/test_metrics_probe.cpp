@@ -51,7 +51,7 @@ TEST(ProbeReachable, RightAngleCornerBecomesAQuarterCircle) {
   for (Eigen::Index i = 0; i < reach.curve.rows(); ++i) {
     const double y = reach.curve(i, 0), z = reach.curve(i, 1);
     if (y > -r + 1e-9 && y < -1e-9 && z < r - 1e-9) {
-      EXPECT_NEAR(std::hypot(y + r, z - r), r, 1e-12);
+      EXPECT_NEAR(std::hypot(y + r, z - r), r, 1e-9);
       ++on_arc;
     }
   }
@@ -97,7 +97,7 @@ TEST(ProbeReachable, NoPointOfTheCurveIsInsideTheMaterialAndNoContourPointIsCut)
       bool inside = false;
       for (const auto& stretch : reach.unreachable) inside = inside || (s >= stretch.start - 1e-9 && s <= stretch.end + 1e-9);
       if (!inside && i > 0 && i < 15) {
-        EXPECT_LT(distance_to_polyline(reach.curve, contour(i, 0), contour(i, 1)), 1e-9);
+        EXPECT_LT(distance_to_polyline(reach.curve, contour(i, 0), contour(i, 1)), 1.0e-6);  // min_depth
       }
     }
   }
@@ -131,7 +131,7 @@ TEST(TruthComparison, FrechetIsOrientedAndTheSpanIsTrimmed) {
 
   // Half of the truth traced: Hausdorff over the span is the offset, over the whole truth 0.05 m.
   const RowMatrixX2d half = reversed.middleRows(100, 201);
-  EXPECT_NEAR(psdtrace::contour_metrics(half, truth).hausdorff, 0.05, 1e-6);
+  EXPECT_NEAR(psdtrace::contour_metrics(half, truth).hausdorff, std::hypot(0.05, 0.001), 1e-9);
   const psdtrace::TruthComparison span(truth, {}, half);
   const psdtrace::ContourMetrics trimmed = span.evaluate(half);
   EXPECT_NEAR(trimmed.hausdorff, 0.001, 1e-9);

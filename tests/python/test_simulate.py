@@ -144,12 +144,12 @@ def test_simulate_cli_bad_config_is_one_line_exit_2(tmp_path):
     assert missing.returncode == 2 and "no such config file" in missing.stderr
 
 
-def test_every_config_key_is_documented_in_the_readme_and_defaults_round_trip(tmp_path):
+def test_every_config_key_is_documented_and_defaults_round_trip(tmp_path):
     import pathlib
 
-    readme = (pathlib.Path(__file__).resolve().parents[2] / "README.md").read_text()
+    reference = (pathlib.Path(__file__).resolve().parents[2] / "docs" / "reference" / "configuration.md").read_text()
     for section, key, _ in config.defaults_table():
-        assert f"| `{key}` |" in readme, f"[{section}] {key} missing from the README"
+        assert f"| `{key}` |" in reference, f"[{section}] {key} missing from docs/reference/configuration.md"
     path = tmp_path / "defaults.toml"
     path.write_text(config.defaults_toml("typical"))
     cfg = config.load(path)

@@ -97,17 +97,14 @@ def test_check_reach_finds_start_outside_and_unreachable_points(tmp_path):
     (tmp_path / "run.toml").write_text('[run]\nstart_y = 0.1\n[contour]\nfile = "short.csv"\n')
     problems = config.check_reach(config.load(tmp_path / "run.toml"))
     assert any("start_y" in p for p in problems)
-    (tmp_path / "far.csv").write_text("y,z\n" + "\n".join(f"{a},-3.0" for a in np.linspace(0.12, -0.12, 50)))
+    # a contour dipping out of the 0.35 m arm's reach near its end (the start is fine)
+    (tmp_path / "far.csv").write_text("y,z\n0.12,0\n-0.05,0\n-0.09,-0.345\n-0.12,-0.345\n")
     (tmp_path / "far.toml").write_text('[contour]\nfile = "far.csv"\n')
-    try:
-        far = config.load(tmp_path / "far.toml")
-    except config.ConfigError:
-        far = None  # the loop itself already refuses it
-    if far is not None:
-        assert any("reach" in p for p in config.check_reach(far))
-    good = config.load(psdtrace.demo.example_config("paper_step90.toml")) if hasattr(psdtrace, "demo") else None
-    if good is not None:
-        assert config.check_reach(good) == []
+    problems = config.check_reach(config.load(tmp_path / "far.toml"))
+    assert len(problems) == 1 and "out of the arm's reach" in problems[0] and "-0.345" in problems[0]
+    from psdtrace import demo
+
+    assert config.check_reach(config.load(demo.example_config("paper_step90.toml"))) == []
 
 
 def test_contour_in_millimetres_says_so(tmp_path):
