@@ -8,6 +8,9 @@ from psdtrace import plotting
 from psdtrace.commands import main
 
 
+pytestmark = pytest.mark.slow  # a short closed-loop run behind every plot test
+
+
 @pytest.fixture(scope="module")
 def recording_path(tmp_path_factory):
     run = psdtrace.simulate({"run": {"psd_mode": "fast", "max_duration": 12.0}, "contour": {"builtin": "step90"}})

@@ -129,6 +129,7 @@ def test_progress_without_a_terminal_prints_one_line_per_ten_percent():
     assert lines[-1] == "simulate: calibrating"
 
 
+@pytest.mark.slow
 def test_progress_measures_travel_not_time():
     assert travel_fraction(0.1, 0.1, -0.1) == 0.0
     assert travel_fraction(0.0, 0.1, -0.1) == pytest.approx(0.5)

@@ -14,6 +14,7 @@
 #include <limits>
 #include <vector>
 
+#include "common/detail/constants.hpp"
 #include "metrics/detail/polyline_check.hpp"
 #include "psdtrace/error.hpp"
 #include "psdtrace/metrics.hpp"
@@ -22,7 +23,7 @@ namespace psdtrace {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using detail::kPi;
 
 struct Vec {
   double y = 0.0, z = 0.0;
