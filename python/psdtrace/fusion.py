@@ -136,10 +136,7 @@ def fuse(recording, options: Mapping[str, Any] | None = None, config=None,
 
 
 def fused_tool_centres(recording, calibration=None) -> np.ndarray:
-    """The fused tool centres of every tick, (N, 2) [m]. A recording without config text uses the
-    default (paper) config, as the other recovery methods do."""
-    from psdtrace import config as config_module
-
-    cfg = _config(recording) or config_module.from_dict({}, source="defaults")
-    outcome = fuse(recording, config=cfg, calibration=calibration)
+    """The fused tool centres of every tick, (N, 2) [m]. A recording without config text is an
+    error naming it (never a silent preset)."""
+    outcome = fuse(recording, config=_config(recording), calibration=calibration)
     return np.ascontiguousarray(outcome.tool_centre)

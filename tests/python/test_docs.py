@@ -73,3 +73,17 @@ def test_recording_inventory_is_current():
     page = (DOCS / "reference" / "recording.md").read_text(encoding="utf-8")
     generated = recording_table.inventory()
     assert generated in page, "docs/reference/recording.md is stale: run tools/recording_table.py --write"
+
+
+@pytest.mark.slow
+def test_the_readme_python_walkthrough_runs(tmp_path, monkeypatch):
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    block = text.split("```python\n", 1)[1].split("```", 1)[0]
+    shutil.copytree(ROOT / "examples", tmp_path / "examples")
+    monkeypatch.chdir(tmp_path)
+    printed = []
+    namespace = {"print": lambda *args: printed.append(args)}
+    exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102 - the README's own example
+    rms, unreachable = printed[-1]
+    assert rms < 0.002 and len(unreachable) == 2  # the pocket's two concave corners
+    assert (tmp_path / "pocket.h5").exists()
