@@ -3,7 +3,6 @@ plant (all in C++), returned as a Recording."""
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from typing import Callable, Optional

@@ -115,8 +115,12 @@ def test_bad_options_name_the_field(paper_run):
         fusion.fuse(recording, options={"bin_duration": -1.0}, config=cfg)
     with pytest.raises(ValueError, match="fusion.no_such_key"):
         fusion.fuse(recording, options={"no_such_key": 1.0}, config=cfg)
+    bare = type(recording)(groups=recording.groups, attrs=recording.attrs,
+                           texts={k: v for k, v in recording.texts.items() if k != "config"})
     with pytest.raises(ValueError, match="config"):
-        fusion.fuse(recording)
+        fusion.fuse(bare)  # no config text: an error naming it, never a silent preset
+    with pytest.raises(ValueError, match="config"):
+        fusion.fused_tool_centres(bare)
 
 
 def test_bench_quick_has_the_keys():

@@ -1,7 +1,7 @@
 """The Python API as documented, configs that say what they do, progress without a terminal."""
 
 import io
-import sys
+import tomllib
 
 import numpy as np
 import pytest
@@ -9,11 +9,6 @@ import pytest
 import psdtrace
 from psdtrace import _core, config, recording
 from psdtrace.simulate import Progress, travel_fraction
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 SHORT = {"run": {"psd_mode": "fast", "calibrate": False, "max_duration": 1.5}, "contour": {"builtin": "step90"}}
 
