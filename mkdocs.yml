@@ -18,6 +18,8 @@ hooks:
   - tools/mkdocs_hooks.py
 nav:
   - Home: index.md
+  - Tasks:
+      - Device firmware: firmware.md
   - Reference:
       - PSD signal chain: reference/psd.md
       - Calibration map: reference/calibration-map.md
