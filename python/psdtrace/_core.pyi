@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'Controller', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'MaterialSide', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'SinusoidContourOptions', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'align_to_ticks', 'arc_length', 'contact_path', 'contour_metrics', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'measure_dark_offsets', 'modulation_cycles', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'slot_time', 'square_wave', 'validate_recovery_options']
+__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'Controller', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'MaterialSide', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'ProbeReach', 'ProbeReachOptions', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'SinusoidContourOptions', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'UnreachableStretch', 'align_to_ticks', 'arc_length', 'contact_path', 'contour_metrics', 'covered_span', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'cut_to_span', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'measure_dark_offsets', 'modulation_cycles', 'probe_reachable', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'slot_time', 'square_wave', 'validate_recovery_options']
 class PsdFormula:
     """
     Members:
@@ -1825,6 +1825,9 @@ class ClosedLoop:
     def max_ticks(self) -> int:
         ...
     @property
+    def measured_tip(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
     def start_position(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         ...
     @property
@@ -1885,75 +1888,6 @@ class PolylineIndex:
     @property
     def segment_count(self) -> int:
         ...
-class ContourMetricsOptions:
-    def __init__(self) -> None:
-        ...
-    @property
-    def corner_angle(self) -> float:
-        ...
-    @corner_angle.setter
-    def corner_angle(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def corner_window(self) -> float:
-        ...
-    @corner_window.setter
-    def corner_window(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def frechet_spacing(self) -> float:
-        ...
-    @frechet_spacing.setter
-    def frechet_spacing(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def hausdorff_densify(self) -> float:
-        ...
-    @hausdorff_densify.setter
-    def hausdorff_densify(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-class ContourMetrics:
-    @property
-    def corner_excursion(self) -> list[float]:
-        ...
-    @property
-    def corner_index(self) -> list[int]:
-        ...
-    @property
-    def corner_overshoot(self) -> float:
-        ...
-    @property
-    def frechet(self) -> float:
-        ...
-    @property
-    def hausdorff(self) -> float:
-        ...
-    @property
-    def max(self) -> float:
-        ...
-    @property
-    def mean_offset_y(self) -> float:
-        ...
-    @property
-    def mean_offset_z(self) -> float:
-        ...
-    @property
-    def point_count(self) -> int:
-        ...
-    @property
-    def rms(self) -> float:
-        ...
-class TruthComparison:
-    def __init__(self, truth: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], options: ContourMetricsOptions = ...) -> None:
-        ...
-    def evaluate(self, recovered: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"]) -> ContourMetrics:
-        ...
-    @property
-    def corners(self) -> list[int]:
-        ...
-    @property
-    def options(self) -> ContourMetricsOptions:
-        ...
 class MaterialSide:
     """
     Members:
@@ -1963,8 +1897,11 @@ class MaterialSide:
       right
     
       left
+    
+      above
     """
     __members__: typing.ClassVar[dict[str, MaterialSide]]
+    above: typing.ClassVar[MaterialSide]
     below: typing.ClassVar[MaterialSide]
     left: typing.ClassVar[MaterialSide]
     right: typing.ClassVar[MaterialSide]
@@ -2002,6 +1939,171 @@ class MaterialSide:
     @property
     def value(self) -> int:
         ...
+class UnreachableStretch:
+    @property
+    def depth(self) -> float:
+        ...
+    @property
+    def end(self) -> float:
+        ...
+    @property
+    def end_y(self) -> float:
+        ...
+    @property
+    def end_z(self) -> float:
+        ...
+    @property
+    def length(self) -> float:
+        ...
+    @property
+    def start(self) -> float:
+        ...
+    @property
+    def start_y(self) -> float:
+        ...
+    @property
+    def start_z(self) -> float:
+        ...
+class ProbeReachOptions:
+    material_side: MaterialSide
+    def __init__(self) -> None:
+        ...
+    @property
+    def arc_step(self) -> float:
+        ...
+    @arc_step.setter
+    def arc_step(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_depth(self) -> float:
+        ...
+    @min_depth.setter
+    def min_depth(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def sample_fraction(self) -> float:
+        ...
+    @sample_fraction.setter
+    def sample_fraction(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ProbeReach:
+    @property
+    def curve(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def probe_radius(self) -> float:
+        ...
+    @property
+    def unreachable(self) -> list[UnreachableStretch]:
+        ...
+class ContourMetricsOptions:
+    material_side: MaterialSide
+    orient_frechet: bool
+    def __init__(self) -> None:
+        ...
+    @property
+    def corner_angle(self) -> float:
+        ...
+    @corner_angle.setter
+    def corner_angle(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def corner_window(self) -> float:
+        ...
+    @corner_window.setter
+    def corner_window(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def frechet_spacing(self) -> float:
+        ...
+    @frechet_spacing.setter
+    def frechet_spacing(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def hausdorff_densify(self) -> float:
+        ...
+    @hausdorff_densify.setter
+    def hausdorff_densify(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def probe_min_depth(self) -> float:
+        ...
+    @probe_min_depth.setter
+    def probe_min_depth(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def probe_radius(self) -> float:
+        ...
+    @probe_radius.setter
+    def probe_radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ContourMetrics:
+    @property
+    def corner_excursion(self) -> list[float]:
+        ...
+    @property
+    def corner_index(self) -> list[int]:
+        ...
+    @property
+    def corner_overshoot(self) -> float:
+        ...
+    @property
+    def corner_point(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def frechet(self) -> float:
+        ...
+    @property
+    def hausdorff(self) -> float:
+        ...
+    @property
+    def max(self) -> float:
+        ...
+    @property
+    def mean_offset_y(self) -> float:
+        ...
+    @property
+    def mean_offset_z(self) -> float:
+        ...
+    @property
+    def point_count(self) -> int:
+        ...
+    @property
+    def reversed(self) -> bool:
+        ...
+    @property
+    def rms(self) -> float:
+        ...
+    @property
+    def span_end(self) -> float:
+        ...
+    @property
+    def span_start(self) -> float:
+        ...
+    @property
+    def truth_length(self) -> float:
+        ...
+    @property
+    def unreachable(self) -> list[UnreachableStretch]:
+        ...
+class TruthComparison:
+    @typing.overload
+    def __init__(self, truth: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], options: ContourMetricsOptions = ...) -> None:
+        ...
+    @typing.overload
+    def __init__(self, truth: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], options: ContourMetricsOptions, traced: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], margin: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        ...
+    def evaluate(self, recovered: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"]) -> ContourMetrics:
+        ...
+    @property
+    def compared_truth(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def corners(self) -> list[int]:
+        ...
+    @property
+    def options(self) -> ContourMetricsOptions:
+        ...
 class TargetDeviationOptions:
     material_side: MaterialSide
     def __init__(self) -> None:
@@ -2017,6 +2119,18 @@ class TargetDeviationOptions:
         ...
     @merge_gap.setter
     def merge_gap(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def probe_min_depth(self) -> float:
+        ...
+    @probe_min_depth.setter
+    def probe_min_depth(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def probe_radius(self) -> float:
+        ...
+    @probe_radius.setter
+    def probe_radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def station_spacing(self) -> float:
@@ -2035,13 +2149,28 @@ class DeviationInterval:
     def end(self) -> float:
         ...
     @property
+    def end_y(self) -> float:
+        ...
+    @property
+    def end_z(self) -> float:
+        ...
+    @property
     def peak(self) -> float:
         ...
     @property
     def peak_station(self) -> float:
         ...
     @property
+    def reachable(self) -> bool:
+        ...
+    @property
     def start(self) -> float:
+        ...
+    @property
+    def start_y(self) -> float:
+        ...
+    @property
+    def start_z(self) -> float:
         ...
 class TargetDeviation:
     @property
@@ -2058,6 +2187,9 @@ class TargetDeviation:
         ...
     @property
     def station(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    @property
+    def unreachable(self) -> list[UnreachableStretch]:
         ...
 class TranslationFit:
     @property
@@ -2729,6 +2861,8 @@ def contact_path(time: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m
     ...
 def contour_metrics(recovered: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], truth: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], options: ContourMetricsOptions = ...) -> ContourMetrics:
     ...
+def covered_span(curve: PolylineIndex, points: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    ...
 def cubic_term_names() -> list[str]:
     """
     Names of the 10 terms in storage order: 1, u, v, u^2, u*v, v^2, u^3, u^2*v, u*v^2, v^3.
@@ -2737,6 +2871,8 @@ def cubic_term_powers() -> typing.Annotated[list[typing.Annotated[list[int], "Fi
     """
     (power of u, power of v) of the 10 terms, in storage order.
     """
+def cut_to_span(polyline: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], start: typing.SupportsFloat | typing.SupportsIndex, end: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+    ...
 def deviation_along_target(recovered: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], target: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], options: TargetDeviationOptions = ...) -> TargetDeviation:
     ...
 def deviation_intervals(station: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], deviation: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], tolerance: typing.SupportsFloat | typing.SupportsIndex, merge_gap: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> list[DeviationInterval]:
@@ -2781,6 +2917,10 @@ def measure_dark_offsets(dark_frames: typing.Annotated[numpy.typing.NDArray[nump
     """
 def modulation_cycles(modulation_frequency: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], sample_rate: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], phase: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], sample: typing.Annotated[numpy.typing.ArrayLike, numpy.int64]) -> typing.Any:
     ...
+def probe_reachable(points: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], probe_radius: typing.SupportsFloat | typing.SupportsIndex, options: ProbeReachOptions = ...) -> ProbeReach:
+    """
+    The contour as a disc probe of radius probe_radius [m] can touch it (the morphological opening of the free space), and the stretches it cannot reach.
+    """
 def psd_tool_centres(arm: Arm, led_position: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], encoder_joints: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], led_offset_y: typing.SupportsFloat | typing.SupportsIndex, led_offset_z: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
     """
     Tool centres of LED positions through the LED offset.
