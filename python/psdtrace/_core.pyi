@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'ArmFitOptions', 'ArmFitReport', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'Controller', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'MaterialSide', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'SinusoidContourOptions', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'align_to_ticks', 'arc_length', 'contact_path', 'contour_metrics', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_arm_calibration', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'measure_dark_offsets', 'modulation_cycles', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'slot_time', 'square_wave', 'tool_point_position', 'validate_recovery_options']
+__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'Controller', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'MaterialSide', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'ProbeReach', 'ProbeReachOptions', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'SinusoidContourOptions', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'UnreachableStretch', 'align_to_ticks', 'arc_length', 'contact_path', 'contour_metrics', 'covered_span', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'cut_to_span', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'measure_dark_offsets', 'modulation_cycles', 'probe_reachable', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'slot_time', 'square_wave', 'validate_recovery_options']
 class PsdFormula:
     """
     Members:
@@ -1724,10 +1724,6 @@ class Plant:
         ...
     def reset_at(self, tool_centre: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], gap_position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = ...) -> None:
         ...
-    def set_led_enable_mask(self, mask: typing.SupportsInt | typing.SupportsIndex) -> None:
-        """
-        LEDs lit from the next tick on (bit k: LED slot k); all lit after reset.
-        """
     def step(self, joint_rate_command: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> dict:
         """
         One control tick with the joint-rate command [rad/s]: the device frame and the truth.
@@ -1737,9 +1733,6 @@ class Plant:
         ...
     @property
     def camera(self) -> PsdCamera:
-        ...
-    @property
-    def led_enable_mask(self) -> int:
         ...
     @property
     def options(self) -> PlantOptions:
@@ -1759,10 +1752,6 @@ class Controller:
     def record(self) -> dict:
         """
         Per-tick record {telemetry, follower, psd} in the recording's layout (copies).
-        """
-    def set_chain_options(self, options: PsdChainOptions) -> None:
-        """
-        Replace the PSD chain's options (e.g. measured dark offsets and min_intensity) before the first tick.
         """
     def step(self, time: typing.SupportsFloat | typing.SupportsIndex, encoder_counts: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(2)"], force_counts: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(2)"], psd_raw: typing.Annotated[numpy.typing.ArrayLike, numpy.int16] | None = None, psd_amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None, psd_led: typing.Annotated[numpy.typing.ArrayLike, numpy.int32] | None = None, psd_time: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         """
@@ -1836,6 +1825,9 @@ class ClosedLoop:
     def max_ticks(self) -> int:
         ...
     @property
+    def measured_tip(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
     def start_position(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         ...
     @property
@@ -1896,75 +1888,6 @@ class PolylineIndex:
     @property
     def segment_count(self) -> int:
         ...
-class ContourMetricsOptions:
-    def __init__(self) -> None:
-        ...
-    @property
-    def corner_angle(self) -> float:
-        ...
-    @corner_angle.setter
-    def corner_angle(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def corner_window(self) -> float:
-        ...
-    @corner_window.setter
-    def corner_window(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def frechet_spacing(self) -> float:
-        ...
-    @frechet_spacing.setter
-    def frechet_spacing(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def hausdorff_densify(self) -> float:
-        ...
-    @hausdorff_densify.setter
-    def hausdorff_densify(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-class ContourMetrics:
-    @property
-    def corner_excursion(self) -> list[float]:
-        ...
-    @property
-    def corner_index(self) -> list[int]:
-        ...
-    @property
-    def corner_overshoot(self) -> float:
-        ...
-    @property
-    def frechet(self) -> float:
-        ...
-    @property
-    def hausdorff(self) -> float:
-        ...
-    @property
-    def max(self) -> float:
-        ...
-    @property
-    def mean_offset_y(self) -> float:
-        ...
-    @property
-    def mean_offset_z(self) -> float:
-        ...
-    @property
-    def point_count(self) -> int:
-        ...
-    @property
-    def rms(self) -> float:
-        ...
-class TruthComparison:
-    def __init__(self, truth: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], options: ContourMetricsOptions = ...) -> None:
-        ...
-    def evaluate(self, recovered: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"]) -> ContourMetrics:
-        ...
-    @property
-    def corners(self) -> list[int]:
-        ...
-    @property
-    def options(self) -> ContourMetricsOptions:
-        ...
 class MaterialSide:
     """
     Members:
@@ -1974,8 +1897,11 @@ class MaterialSide:
       right
     
       left
+    
+      above
     """
     __members__: typing.ClassVar[dict[str, MaterialSide]]
+    above: typing.ClassVar[MaterialSide]
     below: typing.ClassVar[MaterialSide]
     left: typing.ClassVar[MaterialSide]
     right: typing.ClassVar[MaterialSide]
@@ -2013,6 +1939,171 @@ class MaterialSide:
     @property
     def value(self) -> int:
         ...
+class UnreachableStretch:
+    @property
+    def depth(self) -> float:
+        ...
+    @property
+    def end(self) -> float:
+        ...
+    @property
+    def end_y(self) -> float:
+        ...
+    @property
+    def end_z(self) -> float:
+        ...
+    @property
+    def length(self) -> float:
+        ...
+    @property
+    def start(self) -> float:
+        ...
+    @property
+    def start_y(self) -> float:
+        ...
+    @property
+    def start_z(self) -> float:
+        ...
+class ProbeReachOptions:
+    material_side: MaterialSide
+    def __init__(self) -> None:
+        ...
+    @property
+    def arc_step(self) -> float:
+        ...
+    @arc_step.setter
+    def arc_step(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_depth(self) -> float:
+        ...
+    @min_depth.setter
+    def min_depth(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def sample_fraction(self) -> float:
+        ...
+    @sample_fraction.setter
+    def sample_fraction(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ProbeReach:
+    @property
+    def curve(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def probe_radius(self) -> float:
+        ...
+    @property
+    def unreachable(self) -> list[UnreachableStretch]:
+        ...
+class ContourMetricsOptions:
+    material_side: MaterialSide
+    orient_frechet: bool
+    def __init__(self) -> None:
+        ...
+    @property
+    def corner_angle(self) -> float:
+        ...
+    @corner_angle.setter
+    def corner_angle(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def corner_window(self) -> float:
+        ...
+    @corner_window.setter
+    def corner_window(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def frechet_spacing(self) -> float:
+        ...
+    @frechet_spacing.setter
+    def frechet_spacing(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def hausdorff_densify(self) -> float:
+        ...
+    @hausdorff_densify.setter
+    def hausdorff_densify(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def probe_min_depth(self) -> float:
+        ...
+    @probe_min_depth.setter
+    def probe_min_depth(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def probe_radius(self) -> float:
+        ...
+    @probe_radius.setter
+    def probe_radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ContourMetrics:
+    @property
+    def corner_excursion(self) -> list[float]:
+        ...
+    @property
+    def corner_index(self) -> list[int]:
+        ...
+    @property
+    def corner_overshoot(self) -> float:
+        ...
+    @property
+    def corner_point(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def frechet(self) -> float:
+        ...
+    @property
+    def hausdorff(self) -> float:
+        ...
+    @property
+    def max(self) -> float:
+        ...
+    @property
+    def mean_offset_y(self) -> float:
+        ...
+    @property
+    def mean_offset_z(self) -> float:
+        ...
+    @property
+    def point_count(self) -> int:
+        ...
+    @property
+    def reversed(self) -> bool:
+        ...
+    @property
+    def rms(self) -> float:
+        ...
+    @property
+    def span_end(self) -> float:
+        ...
+    @property
+    def span_start(self) -> float:
+        ...
+    @property
+    def truth_length(self) -> float:
+        ...
+    @property
+    def unreachable(self) -> list[UnreachableStretch]:
+        ...
+class TruthComparison:
+    @typing.overload
+    def __init__(self, truth: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], options: ContourMetricsOptions = ...) -> None:
+        ...
+    @typing.overload
+    def __init__(self, truth: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], options: ContourMetricsOptions, traced: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], margin: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        ...
+    def evaluate(self, recovered: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"]) -> ContourMetrics:
+        ...
+    @property
+    def compared_truth(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def corners(self) -> list[int]:
+        ...
+    @property
+    def options(self) -> ContourMetricsOptions:
+        ...
 class TargetDeviationOptions:
     material_side: MaterialSide
     def __init__(self) -> None:
@@ -2028,6 +2119,18 @@ class TargetDeviationOptions:
         ...
     @merge_gap.setter
     def merge_gap(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def probe_min_depth(self) -> float:
+        ...
+    @probe_min_depth.setter
+    def probe_min_depth(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def probe_radius(self) -> float:
+        ...
+    @probe_radius.setter
+    def probe_radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def station_spacing(self) -> float:
@@ -2046,13 +2149,28 @@ class DeviationInterval:
     def end(self) -> float:
         ...
     @property
+    def end_y(self) -> float:
+        ...
+    @property
+    def end_z(self) -> float:
+        ...
+    @property
     def peak(self) -> float:
         ...
     @property
     def peak_station(self) -> float:
         ...
     @property
+    def reachable(self) -> bool:
+        ...
+    @property
     def start(self) -> float:
+        ...
+    @property
+    def start_y(self) -> float:
+        ...
+    @property
+    def start_z(self) -> float:
         ...
 class TargetDeviation:
     @property
@@ -2069,6 +2187,9 @@ class TargetDeviation:
         ...
     @property
     def station(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    @property
+    def unreachable(self) -> list[UnreachableStretch]:
         ...
 class TranslationFit:
     @property
@@ -2376,83 +2497,6 @@ class CubicMapFitter:
     @property
     def options(self) -> FitOptions:
         ...
-class ArmFitOptions:
-    fit: FitOptions
-    def __init__(self) -> None:
-        ...
-    @property
-    def approach_direction(self) -> typing.Annotated[list[int], "FixedSize(2)"]:
-        ...
-    @approach_direction.setter
-    def approach_direction(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(2)"]) -> None:
-        ...
-    @property
-    def gap_centre(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
-        ...
-    @gap_centre.setter
-    def gap_centre(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
-        ...
-    @property
-    def gap_tolerance(self) -> float:
-        ...
-    @gap_tolerance.setter
-    def gap_tolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def initial_gap_width(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
-        ...
-    @initial_gap_width.setter
-    def initial_gap_width(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
-        ...
-    @property
-    def led_offset_y(self) -> float:
-        ...
-    @led_offset_y.setter
-    def led_offset_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def led_offset_z(self) -> float:
-        ...
-    @led_offset_z.setter
-    def led_offset_z(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def max_gap_iterations(self) -> int:
-        ...
-    @max_gap_iterations.setter
-    def max_gap_iterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def offset_prior_sigma(self) -> float:
-        ...
-    @offset_prior_sigma.setter
-    def offset_prior_sigma(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-class ArmFitReport:
-    @property
-    def edge_offset(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
-        ...
-    @property
-    def gap_iterations(self) -> int:
-        ...
-    @property
-    def gap_width(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
-        ...
-    @property
-    def gaps_converged(self) -> bool:
-        ...
-    @property
-    def holdout_edge_offset(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
-        ...
-    @property
-    def holdout_residuals(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
-        ...
-    @property
-    def map(self) -> FitReport:
-        ...
-    @property
-    def residuals(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
-        ...
 class FusionOptions:
     """
     Options of the encoder/PSD fusion (SI units).
@@ -2514,18 +2558,6 @@ class FusionOptions:
         ...
     @outlier_gate.setter
     def outlier_gate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def prior_deadband_minus(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
-        ...
-    @prior_deadband_minus.setter
-    def prior_deadband_minus(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
-        ...
-    @property
-    def prior_deadband_plus(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
-        ...
-    @prior_deadband_plus.setter
-    def prior_deadband_plus(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
         ...
     @property
     def reversal_threshold(self) -> float:
@@ -2829,6 +2861,8 @@ def contact_path(time: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m
     ...
 def contour_metrics(recovered: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], truth: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], options: ContourMetricsOptions = ...) -> ContourMetrics:
     ...
+def covered_span(curve: PolylineIndex, points: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    ...
 def cubic_term_names() -> list[str]:
     """
     Names of the 10 terms in storage order: 1, u, v, u^2, u*v, v^2, u^3, u^2*v, u*v^2, v^3.
@@ -2837,6 +2871,8 @@ def cubic_term_powers() -> typing.Annotated[list[typing.Annotated[list[int], "Fi
     """
     (power of u, power of v) of the 10 terms, in storage order.
     """
+def cut_to_span(polyline: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], start: typing.SupportsFloat | typing.SupportsIndex, end: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+    ...
 def deviation_along_target(recovered: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], target: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], options: TargetDeviationOptions = ...) -> TargetDeviation:
     ...
 def deviation_intervals(station: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], deviation: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], tolerance: typing.SupportsFloat | typing.SupportsIndex, merge_gap: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> list[DeviationInterval]:
@@ -2853,10 +2889,6 @@ def encoder_tool_centres(arm: Arm, encoder_joints: typing.Annotated[numpy.typing
     """
 def find_corners(polyline: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], corner_angle: typing.SupportsFloat | typing.SupportsIndex) -> list[int]:
     ...
-def fit_arm_calibration(arm: Arm, options: ArmFitOptions, uv: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], joints: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], weights: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], holdout_uv: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], holdout_joints: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"]) -> tuple[CubicMap, ArmFitReport]:
-    """
-    Arm-carried calibration: the cubic map jointly with one edge offset per joint (fitted points uv, encoder joints (N, 2)), gap widths from the other-direction points (M, 2); returns (CubicMap, ArmFitReport).
-    """
 def fit_translation(recovered: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], truth: PolylineIndex, translate_z: bool = True, max_iterations: typing.SupportsInt | typing.SupportsIndex = 200, tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-08) -> TranslationFit:
     ...
 def follower_is_following(state: FollowerState) -> bool:
@@ -2885,6 +2917,10 @@ def measure_dark_offsets(dark_frames: typing.Annotated[numpy.typing.NDArray[nump
     """
 def modulation_cycles(modulation_frequency: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], sample_rate: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], phase: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], sample: typing.Annotated[numpy.typing.ArrayLike, numpy.int64]) -> typing.Any:
     ...
+def probe_reachable(points: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], probe_radius: typing.SupportsFloat | typing.SupportsIndex, options: ProbeReachOptions = ...) -> ProbeReach:
+    """
+    The contour as a disc probe of radius probe_radius [m] can touch it (the morphological opening of the free space), and the stretches it cannot reach.
+    """
 def psd_tool_centres(arm: Arm, led_position: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], encoder_joints: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], led_offset_y: typing.SupportsFloat | typing.SupportsIndex, led_offset_z: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
     """
     Tool centres of LED positions through the LED offset.
@@ -2908,10 +2944,6 @@ def slot_time(options: PsdChainOptions, slots: typing.Annotated[numpy.typing.Arr
 def square_wave(cycles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> typing.Any:
     """
     The LED modulation at a number of cycles: +1 on [-1/4, 1/4) mod 1, else -1.
-    """
-def tool_point_position(arm: Arm, joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], tool_offset: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
-    """
-    Position (y, z) [m] of a point at tool_offset (y, z) in the tool frame (the LED): forward(joints) + R(tool_angle) tool_offset.
     """
 def validate_recovery_options(options: RecoveryOptions) -> None:
     ...

@@ -100,17 +100,17 @@ def test_same_seed_same_recording():
     "data, message",
     [
         ({"rnu": {}}, r"unknown section \[rnu\]"),
-        ({"run": {"sed": 1}}, "unknown key run.sed"),
-        ({"run": {"seed": "one"}}, "run.seed must be int"),
-        ({"run": {"psd_mode": "slow"}}, "run.psd_mode must be"),
-        ({"follower": {"force_setpoint": -1.0}}, r"\[follower\]: force_setpoint"),
-        ({"follower": {"gain": 1.0}}, "unknown key follower.gain"),
+        ({"run": {"sed": 1}}, r"\[run\] unknown key 'sed'"),
+        ({"run": {"seed": "one"}}, r"\[run\] seed must be int"),
+        ({"run": {"psd_mode": "slow"}}, r"\[run\] psd_mode must be"),
+        ({"follower": {"force_setpoint": -1.0}}, r"\[follower\] force_setpoint"),
+        ({"follower": {"gain": 1.0}}, r"\[follower\] unknown key 'gain'"),
         ({"robot": {"preset": "cheap"}}, "preset must be"),
-        ({"robot": {"pan": {"gear_ratio": 0.0}}}, r"\[robot.pan\]: gear_ratio"),
-        ({"psd": {"focal_length": "long"}}, "psd.focal_length must be float"),
+        ({"robot": {"pan": {"gear_ratio": 0.0}}}, r"\[robot.pan\] gear_ratio"),
+        ({"psd": {"focal_length": "long"}}, r"\[psd\] focal_length must be float"),
         ({"contour": {"builtin": "circle"}}, "builtin must be"),
-        ({"contour": {"tip_radius": -0.001}}, "tool_radius"),
-        ({"run": {"control_rate": 1000.0, "physics_rate": 1500.0}}, "physics_rate"),
+        ({"contour": {"tip_radius": -0.001}}, r"\[contour\] tip_radius"),
+        ({"run": {"control_rate": 1000.0, "physics_rate": 1500.0}}, r"\[run\] physics_rate"),
     ],
 )
 def test_config_errors_name_the_key(data, message):
@@ -144,12 +144,12 @@ def test_simulate_cli_bad_config_is_one_line_exit_2(tmp_path):
     assert missing.returncode == 2 and "no such config file" in missing.stderr
 
 
-def test_every_config_key_is_documented_in_the_readme_and_defaults_round_trip(tmp_path):
+def test_every_config_key_is_documented_and_defaults_round_trip(tmp_path):
     import pathlib
 
-    readme = (pathlib.Path(__file__).resolve().parents[2] / "README.md").read_text()
+    reference = (pathlib.Path(__file__).resolve().parents[2] / "docs" / "reference" / "configuration.md").read_text()
     for section, key, _ in config.defaults_table():
-        assert f"| `{key}` |" in readme, f"[{section}] {key} missing from the README"
+        assert f"| `{key}` |" in reference, f"[{section}] {key} missing from docs/reference/configuration.md"
     path = tmp_path / "defaults.toml"
     path.write_text(config.defaults_toml("typical"))
     cfg = config.load(path)

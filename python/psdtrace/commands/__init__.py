@@ -22,6 +22,22 @@ class Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
+def length_type(name: str, maximum: float | None = None, allow_zero: bool = True) -> Callable[[str], float]:
+    """An argparse ``type=`` for a length option: ``psdtrace.units.parse_length`` (``0.5mm``,
+    ``500um``, a bare number = metres) with the option's name and largest sensible value; a bad
+    value is argparse's one-line error (exit status 2)."""
+    from psdtrace.units import parse_length
+
+    def parse(text: str) -> float:
+        try:
+            return parse_length(text, name=name, maximum=maximum, allow_zero=allow_zero)
+        except ValueError as error:
+            raise argparse.ArgumentTypeError(str(error)) from None
+
+    parse.__name__ = "length"
+    return parse
+
+
 def build_parser() -> argparse.ArgumentParser:
     import importlib
 

@@ -26,7 +26,10 @@ def register(commands) -> None:
                                 "largest gap [rad] (default 0.2)")
     calibrate.add_argument("--output", required=True, metavar="FILE", help="calibration map to write (JSON)")
     calibrate.add_argument("--loss", help="linear, huber or cauchy (default: huber)")
-    calibrate.add_argument("--loss-scale", type=float, metavar="S", help="robust loss scale [m] (scipy's f_scale)")
+    from psdtrace.commands import length_type
+
+    calibrate.add_argument("--loss-scale", type=length_type("--loss-scale", 0.05, allow_zero=False), metavar="S",
+                           help="robust loss scale, e.g. 0.5mm (scipy's f_scale; a bare number is metres)")
     calibrate.add_argument("--no-prune", action="store_true", help="keep every term (no held-out pruning)")
     calibrate.add_argument("--holdout-fraction", type=float, metavar="F", help="share of points held out for pruning")
     calibrate.add_argument("--seed", type=int, help="seed of the held-out split")
@@ -36,12 +39,14 @@ def register(commands) -> None:
 def run(args: argparse.Namespace) -> int:
     """``psdtrace calibrate POINTS.csv --output cal.json``: fit, save, print the report.
     ``psdtrace calibrate --simulate CONFIG.toml --output cal.json``: the simulated procedure."""
-    from psdtrace import calibration
+    from psdtrace import calibration, safe_write
 
     if args.port is not None:
         return _run_device(args)
     if (args.points is None) == (args.simulate is None):
         raise ValueError("calibrate takes either POINTS.csv or --simulate CONFIG.toml")
+    inputs = (args.points, args.simulate)
+    safe_write.check_output(args.output, inputs, "calibration map")
     if args.procedure is not None and args.simulate is None:
         raise ValueError("--procedure needs --simulate CONFIG.toml")
     for name in ("grid", "settle", "average", "approach_distance"):
@@ -56,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
             config.load(args.simulate).plant, loss=args.loss or "huber", loss_scale=args.loss_scale,
             prune=not args.no_prune)
         result.procedure = "board"
-        result.save(args.output)
+        result.save(args.output, inputs=inputs)
         print(calibration.format_report(result))
         print(calibration_procedure.summary_line(result, points))
         print(f"wrote {args.output}")
@@ -70,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
     result = calibration.fit(uv, yz, weights, loss=args.loss, loss_scale=args.loss_scale, prune=not args.no_prune,
                              **options)
     result.procedure = "points"
-    result.save(args.output)
+    result.save(args.output, inputs=inputs)
     print(calibration.format_report(result))
     print(f"wrote {args.output}")
     return 0
@@ -154,12 +159,15 @@ def _run_simulated(args) -> int:
     config's nominal values; the truth is only used for the comparison lines)."""
     from psdtrace import config
 
+    from psdtrace import safe_write
+
+    safe_write.check_output(args.output, (args.simulate,), "calibration map")
     cfg = config.load(args.simulate)
     options = procedure_options(args)
     calibration, points, host = _ap().simulate(cfg, options=options, loss=args.loss or "huber",
                                                       loss_scale=args.loss_scale, prune=not args.no_prune,
                                                       progress=_progress)
-    calibration.save(args.output)
+    calibration.save(args.output, inputs=(args.simulate,))
     _print(calibration, points, args.output)
     error = _ap().map_error_against(cfg.plant.camera, calibration, host.plan.box)
     truth = {name: d.deadband_plus - d.deadband_minus for name, d in zip(_ap().JOINTS, (cfg.plant.pan, cfg.plant.tilt))}
@@ -184,6 +192,9 @@ def _run_device(args) -> int:
         raise ValueError("calibrate takes --port or --simulate, not both")
     if getattr(args, "procedure", None) == "board":
         raise ValueError("--procedure board needs --simulate: on a device the arm carries its LED")
+    from psdtrace import safe_write
+
+    safe_write.check_output(args.output, (args.points,), "calibration map")  # before anything moves
     cfg = config.load(args.points)
     nominal = _ap().nominal_from_config(cfg)
     options = procedure_options(args)
@@ -216,6 +227,6 @@ def _run_device(args) -> int:
     calibration.report["device"] = {"port": args.port, "device_id": result.info.device_id,
                                     "firmware_version": result.info.firmware_version,
                                     "stop_confirmed": bool(result.stop_confirmed)}
-    calibration.save(args.output)
+    calibration.save(args.output, inputs=(args.points,))
     _print(calibration, points, args.output)
     return 0

@@ -23,13 +23,17 @@ def run(args: argparse.Namespace) -> int:
 
     if args.method not in recovery.METHODS:
         raise ValueError(f"--method must be one of {', '.join(recovery.METHODS)} (got {args.method!r})")
+    from psdtrace import safe_write
+
+    inputs = (args.recording, args.calibration)
+    safe_write.check_output(args.output, inputs, "contour file")
     run_recording = recording_module.load(args.recording)
     calibration = (recovery.calibration_of(run_recording, args.calibration)
                    if args.method in recovery.NEEDS_CALIBRATION else None)
     path = recovery.recover(run_recording, args.method, calibration=calibration)
     if len(path.contour) < 2:
         raise ValueError(f"{args.recording}: no contact with the contour was recorded (nothing to recover)")
-    write_contour_csv(args.output, path.contour)
+    write_contour_csv(args.output, path.contour, inputs=inputs)
     spacing = recovery.arc_length(path.contour)[-1] / (len(path.contour) - 1)
     print(f"{args.method} path: {len(path.contact_points)} contact points -> {len(path.contour)} points "
           f"{1e3 * spacing:.3g} mm apart along the path; wrote {args.output}")
