@@ -20,6 +20,7 @@ nav:
   - Home: index.md
   - Tasks:
       - Device firmware: firmware.md
+      - Reliability (nothing lost): reliability.md
   - Reference:
       - PSD signal chain: reference/psd.md
       - Calibration map: reference/calibration-map.md

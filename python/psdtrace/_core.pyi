@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'Controller', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'MaterialSide', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'ProbeReach', 'ProbeReachOptions', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'SinusoidContourOptions', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'UnreachableStretch', 'align_to_ticks', 'arc_length', 'contact_path', 'contour_metrics', 'covered_span', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'cut_to_span', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'measure_dark_offsets', 'modulation_cycles', 'probe_reachable', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'slot_time', 'square_wave', 'validate_recovery_options']
+__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'Controller', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'MaterialSide', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'ProbeReach', 'ProbeReachOptions', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'SetAsidePoint', 'SinusoidContourOptions', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'UnreachableStretch', 'align_to_ticks', 'arc_length', 'contact_path', 'contour_metrics', 'covered_span', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'cut_to_span', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'measure_dark_offsets', 'modulation_cycles', 'probe_reachable', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'slot_time', 'square_wave', 'validate_recovery_options']
 class PsdFormula:
     """
     Members:
@@ -242,6 +242,9 @@ class PsdChain:
         ...
     @typing.overload
     def process(self, raw: numpy.typing.NDArray[numpy.float64]) -> dict:
+        ...
+    @typing.overload
+    def process(self, raw: typing.Any) -> dict:
         ...
     def reset(self) -> None:
         ...
@@ -2336,6 +2339,12 @@ class FitOptions:
     def holdout_fraction(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def holdout_outlier_threshold(self) -> float:
+        ...
+    @holdout_outlier_threshold.setter
+    def holdout_outlier_threshold(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def loss_scale(self) -> float:
         ...
     @loss_scale.setter
@@ -2420,6 +2429,28 @@ class PrunedTerm:
     @property
     def term(self) -> int:
         ...
+class SetAsidePoint:
+    """
+    A held-out calibration point set aside as an outlier.
+    """
+    @property
+    def index(self) -> int:
+        ...
+    @property
+    def residual(self) -> float:
+        ...
+    @property
+    def u(self) -> float:
+        ...
+    @property
+    def v(self) -> float:
+        ...
+    @property
+    def y(self) -> float:
+        ...
+    @property
+    def z(self) -> float:
+        ...
 class FitReport:
     @property
     def condition_number(self) -> float:
@@ -2440,10 +2471,16 @@ class FitReport:
     def holdout_max_residual(self) -> float:
         ...
     @property
+    def holdout_outlier_limit(self) -> float:
+        ...
+    @property
     def holdout_points(self) -> int:
         ...
     @property
     def holdout_rms_residual(self) -> float:
+        ...
+    @property
+    def holdout_set_aside(self) -> list[SetAsidePoint]:
         ...
     @property
     def initial_cost(self) -> float:

@@ -46,6 +46,8 @@ def _checked_value(name: str, current: Any, value: Any) -> Any:
     when it is of another kind (a bool for a number, a NaN, a list of the wrong length, ...)."""
     members = getattr(type(current), "__members__", None)
     if members is not None:
+        if isinstance(value, type(current)):  # already the enum (from Python code, not a file)
+            return value
         if not isinstance(value, str) or value not in members:
             raise ValueError(f"{name} must be one of {', '.join(members)} (got {_show(value)})")
         return members[value]

@@ -39,7 +39,8 @@ def small_config(tmp_path, name="run.toml", max_duration=0.3, extra=""):
 
 
 def one_line(text: str) -> str:
-    lines = [line for line in text.splitlines() if line.strip()]
+    """The one line of an error, the progress lines of a run (``simulate NAME: ...``) set aside."""
+    lines = [line for line in text.splitlines() if line.strip() and not line.startswith("simulate ")]
     assert len(lines) == 1, text
     assert "Traceback" not in text
     return lines[0]
