@@ -28,14 +28,16 @@ void check_ticks(const RecoveryTicks& ticks) {
   check_rows("following", static_cast<Eigen::Index>(ticks.following.size()), n);
 }
 
-// Indices 0..n-1 ordered by time (stable: equal times keep their order); non-finite times last.
+// Indices 0..n-1 ordered by time (equal times keep their order: ties broken by the index, the
+// same permutation as a stable sort, without libstdc++'s temporary buffer); non-finite times last.
 std::vector<Eigen::Index> time_order(const Eigen::Ref<const Eigen::VectorXd>& time) {
   std::vector<Eigen::Index> order(static_cast<std::size_t>(time.size()));
   std::iota(order.begin(), order.end(), Eigen::Index{0});
-  std::stable_sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index b) {
+  std::sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index b) {
     const bool fa = std::isfinite(time[a]), fb = std::isfinite(time[b]);
     if (fa != fb) return fa;
-    return fa && time[a] < time[b];
+    if (fa && time[a] != time[b]) return time[a] < time[b];
+    return a < b;
   });
   return order;
 }
