@@ -21,6 +21,7 @@ nav:
   - Tasks:
       - Device firmware: firmware.md
       - Reliability (nothing lost): reliability.md
+      - Calibrating on a real robot: calibration.md
   - Reference:
       - PSD signal chain: reference/psd.md
       - Calibration map: reference/calibration-map.md
