@@ -329,7 +329,7 @@ def test_a_malformed_crc_valid_frame_mid_run_stops_keeps_the_logs_and_writes_the
     config = _device_config(tmp_path)
     output = tmp_path / "run.h5"
     with Device(ThreeForces(config), lockstep=True) as device:
-        status, out, err = run_cli(["run", config, "--port", device.path, "--output", output], capsys)
+        status, out, err = run_cli(["run", config, "--port", device.path, "--output", output, "--no-preflight"], capsys)
         assert not device.emulator.motors_enabled and not device.emulator.session  # Stop was sent
     assert status == EXIT_FAULT
     assert "malformed telemetry frame" in one_line(err) and "3 force values" in err
@@ -363,7 +363,7 @@ def test_an_exception_in_the_controller_sends_stop_keeps_the_logs_and_exits_3(tm
     config = _device_config(tmp_path)
     output = tmp_path / "run.h5"
     with Device(_plant(config), lockstep=True) as device:
-        status, out, err = run_cli(["run", config, "--port", device.path, "--output", output], capsys)
+        status, out, err = run_cli(["run", config, "--port", device.path, "--output", output, "--no-preflight"], capsys)
         assert not device.emulator.motors_enabled and not device.emulator.session
     assert status == EXIT_FAULT
     assert "ZeroDivisionError: a bug in the controller" in one_line(err)
@@ -396,7 +396,7 @@ def test_the_emulator_killed_with_sigkill_is_a_lost_link_with_the_recording_writ
             emulator.send_signal(signal.SIGKILL)
 
         threading.Thread(target=kill_when_running, daemon=True).start()
-        status, out, err = run_cli(["run", config, "--port", port, "--output", output], capsys)
+        status, out, err = run_cli(["run", config, "--port", port, "--output", output, "--no-preflight"], capsys)
     finally:
         if emulator.poll() is None:
             emulator.kill()
@@ -425,7 +425,7 @@ def test_the_port_vanishing_mid_run_is_a_lost_link_with_the_recording_written(tm
             device.endpoint.close()  # both ends of the pty gone: the port no longer exists
 
         threading.Thread(target=unplug, daemon=True).start()
-        status, out, err = run_cli(["run", config, "--port", device.path, "--output", output], capsys)
+        status, out, err = run_cli(["run", config, "--port", device.path, "--output", output, "--no-preflight"], capsys)
     finally:
         device.emulator.stop()
         device.thread.join(5.0)
@@ -446,7 +446,7 @@ def test_sigint_and_sigterm_write_the_recording_and_exit_130_and_143(tmp_path, s
     output = tmp_path / "run.h5"
     with Device(_plant(config)) as device:
         process = subprocess.Popen([sys.executable, "-m", "psdtrace", "run", config, "--port", device.path,
-                                    "--output", str(output)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                                    "--output", str(output), "--no-preflight"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:
             assert _wait(lambda: device.emulator.commands_received > 150 or process.poll() is not None)
             assert process.poll() is None, process.communicate()
