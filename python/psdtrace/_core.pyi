@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'Controller', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'MaterialSide', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'ProbeReach', 'ProbeReachOptions', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'SetAsidePoint', 'SinusoidContourOptions', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'UnreachableStretch', 'align_to_ticks', 'arc_length', 'contact_path', 'contour_metrics', 'covered_span', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'cut_to_span', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'measure_dark_offsets', 'modulation_cycles', 'probe_reachable', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'slot_time', 'square_wave', 'validate_recovery_options']
+__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'ArmFitOptions', 'ArmFitReport', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'Controller', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'MaterialSide', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'ProbeReach', 'ProbeReachOptions', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'SetAsidePoint', 'SinusoidContourOptions', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'UnreachableStretch', 'align_to_ticks', 'arc_length', 'contact_path', 'contour_metrics', 'covered_span', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'cut_to_span', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_arm_calibration', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'measure_dark_offsets', 'modulation_cycles', 'probe_reachable', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'slot_time', 'square_wave', 'tool_point_position', 'validate_recovery_options']
 class PsdFormula:
     """
     Members:
@@ -1727,6 +1727,10 @@ class Plant:
         ...
     def reset_at(self, tool_centre: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], gap_position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = ...) -> None:
         ...
+    def set_led_enable_mask(self, mask: typing.SupportsInt | typing.SupportsIndex) -> None:
+        """
+        LEDs lit from the next tick on (bit k: LED slot k); all lit after reset.
+        """
     def step(self, joint_rate_command: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> dict:
         """
         One control tick with the joint-rate command [rad/s]: the device frame and the truth.
@@ -1736,6 +1740,9 @@ class Plant:
         ...
     @property
     def camera(self) -> PsdCamera:
+        ...
+    @property
+    def led_enable_mask(self) -> int:
         ...
     @property
     def options(self) -> PlantOptions:
@@ -1755,6 +1762,10 @@ class Controller:
     def record(self) -> dict:
         """
         Per-tick record {telemetry, follower, psd} in the recording's layout (copies).
+        """
+    def set_chain_options(self, options: PsdChainOptions) -> None:
+        """
+        Replace the PSD chain's options (e.g. measured dark offsets and min_intensity) before the first tick.
         """
     def step(self, time: typing.SupportsFloat | typing.SupportsIndex, encoder_counts: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(2)"], force_counts: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(2)"], psd_raw: typing.Annotated[numpy.typing.ArrayLike, numpy.int16] | None = None, psd_amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None, psd_led: typing.Annotated[numpy.typing.ArrayLike, numpy.int32] | None = None, psd_time: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         """
@@ -2534,6 +2545,83 @@ class CubicMapFitter:
     @property
     def options(self) -> FitOptions:
         ...
+class ArmFitOptions:
+    fit: FitOptions
+    def __init__(self) -> None:
+        ...
+    @property
+    def approach_direction(self) -> typing.Annotated[list[int], "FixedSize(2)"]:
+        ...
+    @approach_direction.setter
+    def approach_direction(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(2)"]) -> None:
+        ...
+    @property
+    def gap_centre(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
+        ...
+    @gap_centre.setter
+    def gap_centre(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
+        ...
+    @property
+    def gap_tolerance(self) -> float:
+        ...
+    @gap_tolerance.setter
+    def gap_tolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def initial_gap_width(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
+        ...
+    @initial_gap_width.setter
+    def initial_gap_width(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
+        ...
+    @property
+    def led_offset_y(self) -> float:
+        ...
+    @led_offset_y.setter
+    def led_offset_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def led_offset_z(self) -> float:
+        ...
+    @led_offset_z.setter
+    def led_offset_z(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_gap_iterations(self) -> int:
+        ...
+    @max_gap_iterations.setter
+    def max_gap_iterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def offset_prior_sigma(self) -> float:
+        ...
+    @offset_prior_sigma.setter
+    def offset_prior_sigma(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ArmFitReport:
+    @property
+    def edge_offset(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
+        ...
+    @property
+    def gap_iterations(self) -> int:
+        ...
+    @property
+    def gap_width(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
+        ...
+    @property
+    def gaps_converged(self) -> bool:
+        ...
+    @property
+    def holdout_edge_offset(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
+        ...
+    @property
+    def holdout_residuals(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def map(self) -> FitReport:
+        ...
+    @property
+    def residuals(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
 class FusionOptions:
     """
     Options of the encoder/PSD fusion (SI units).
@@ -2595,6 +2683,18 @@ class FusionOptions:
         ...
     @outlier_gate.setter
     def outlier_gate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def prior_deadband_minus(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
+        ...
+    @prior_deadband_minus.setter
+    def prior_deadband_minus(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
+        ...
+    @property
+    def prior_deadband_plus(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
+        ...
+    @prior_deadband_plus.setter
+    def prior_deadband_plus(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
         ...
     @property
     def reversal_threshold(self) -> float:
@@ -2926,6 +3026,10 @@ def encoder_tool_centres(arm: Arm, encoder_joints: typing.Annotated[numpy.typing
     """
 def find_corners(polyline: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], corner_angle: typing.SupportsFloat | typing.SupportsIndex) -> list[int]:
     ...
+def fit_arm_calibration(arm: Arm, options: ArmFitOptions, uv: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], joints: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], weights: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], holdout_uv: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], holdout_joints: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"]) -> tuple[CubicMap, ArmFitReport]:
+    """
+    Arm-carried calibration: the cubic map jointly with one edge offset per joint (fitted points uv, encoder joints (N, 2)), gap widths from the other-direction points (M, 2); returns (CubicMap, ArmFitReport).
+    """
 def fit_translation(recovered: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], truth: PolylineIndex, translate_z: bool = True, max_iterations: typing.SupportsInt | typing.SupportsIndex = 200, tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-08) -> TranslationFit:
     ...
 def follower_is_following(state: FollowerState) -> bool:
@@ -2981,6 +3085,10 @@ def slot_time(options: PsdChainOptions, slots: typing.Annotated[numpy.typing.Arr
 def square_wave(cycles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> typing.Any:
     """
     The LED modulation at a number of cycles: +1 on [-1/4, 1/4) mod 1, else -1.
+    """
+def tool_point_position(arm: Arm, joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], tool_offset: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    """
+    Position (y, z) [m] of a point at tool_offset (y, z) in the tool frame (the LED): forward(joints) + R(tool_angle) tool_offset.
     """
 def validate_recovery_options(options: RecoveryOptions) -> None:
     ...
