@@ -7,7 +7,10 @@ target_include_directories(psdtrace_core
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(psdtrace_core PUBLIC Eigen3::Eigen PRIVATE Ceres::ceres)
 target_compile_options(psdtrace_core PRIVATE
-  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>
+  # The core is linked statically into the extension: its own calls need no interposition
+  # (GCC otherwise calls even small member functions through the PLT, without inlining).
+  $<$<CXX_COMPILER_ID:GNU>:-fno-semantic-interposition>)
 target_compile_definitions(psdtrace_core PRIVATE PSDTRACE_VERSION_STRING="${PROJECT_VERSION}")
 # Built where it runs (make, pip install from source): use the machine's vector units.
 # PUBLIC: everything that includes Eigen and links the core (tests, the extension) must use the

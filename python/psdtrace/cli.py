@@ -205,6 +205,11 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--plot", metavar="PNG", help="write the comparison figure to this file")
     compare.add_argument("--json", action="store_true", help="print JSON in metres instead of text in mm")
     compare.set_defaults(handler=_compare)
+
+    from psdtrace.commands import sweep as sweep_command, sweep_plot as sweep_plot_command
+
+    sweep_command.register(commands)
+    sweep_plot_command.register(commands)
     return parser
 
 

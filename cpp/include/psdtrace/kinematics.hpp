@@ -8,6 +8,8 @@
 //! tool_angle = 0 means the sensor axes are the robot's y and z axes (for an arm whose tool
 //! hangs in the plane, the tool pointing straight down, -z).
 
+#include <cmath>
+
 #include <Eigen/Core>
 
 #include "psdtrace/types.hpp"
@@ -92,6 +94,29 @@ class PanTiltArm final : public Arm {
 
   //! Position of the linear x axis [m] that keeps the tool centre at x = plane_x.
   double linear_axis(const Eigen::Vector2d& joints) const noexcept;
+
+  //! sin and cos of both joints, computed once: the *_from functions below give exactly (bit for bit)
+  //! what forward, sensor_axes, tool_axis and tool_angle give for the same joints, without
+  //! evaluating them again (the simulated plant needs all four per physics substep).
+  struct Trig {
+    double ct = 1.0, st = 0.0;  //!< cos, sin of pan theta
+    double cp = 1.0, sp = 0.0;  //!< cos, sin of tilt phi
+  };
+  static Trig trig(const Eigen::Vector2d& joints) noexcept {
+    return {std::cos(joints[0]), std::sin(joints[0]), std::cos(joints[1]), std::sin(joints[1])};
+  }
+  Eigen::Vector2d forward_from(const Trig& t) const noexcept {
+    const double l = options_.link_length;
+    return {l * t.cp * t.st, options_.pivot_height + l * t.sp};
+  }
+  static Eigen::Matrix2d sensor_axes_from(const Trig& t) noexcept {
+    Eigen::Matrix2d axes;
+    axes << t.ct, -t.sp * t.st,  //
+        0.0, t.cp;
+    return axes;
+  }
+  static Eigen::Vector3d tool_axis_from(const Trig& t) noexcept { return {t.cp * t.ct, t.cp * t.st, t.sp}; }
+  static double tool_angle_from(const Trig& t) noexcept { return std::atan2(t.sp * t.st, t.ct + t.cp); }
 
  private:
   PanTiltArmOptions options_;

@@ -51,9 +51,7 @@ PanTiltArm::PanTiltArm(const PanTiltArmOptions& options) : options_(options) {
 }
 
 Eigen::Vector2d PanTiltArm::forward(const Eigen::Vector2d& joints) const noexcept {
-  const double l = options_.link_length;
-  return {l * std::cos(joints[1]) * std::sin(joints[0]),
-          options_.pivot_height + l * std::sin(joints[1])};
+  return forward_from(trig(joints));
 }
 
 Eigen::Matrix2d PanTiltArm::jacobian(const Eigen::Vector2d& joints) const noexcept {
@@ -84,22 +82,15 @@ bool PanTiltArm::inverse(const Eigen::Vector2d& tool_centre, Eigen::Vector2d& jo
 }
 
 double PanTiltArm::tool_angle(const Eigen::Vector2d& joints) const noexcept {
-  return std::atan2(std::sin(joints[1]) * std::sin(joints[0]),
-                    std::cos(joints[0]) + std::cos(joints[1]));
+  return tool_angle_from(trig(joints));
 }
 
 Eigen::Matrix2d PanTiltArm::sensor_axes(const Eigen::Vector2d& joints) const noexcept {
-  const double ct = std::cos(joints[0]), st = std::sin(joints[0]);
-  const double cp = std::cos(joints[1]), sp = std::sin(joints[1]);
-  Eigen::Matrix2d axes;
-  axes << ct, -sp * st,  //
-      0.0, cp;
-  return axes;
+  return sensor_axes_from(trig(joints));
 }
 
 Eigen::Vector3d PanTiltArm::tool_axis(const Eigen::Vector2d& joints) const noexcept {
-  const double cp = std::cos(joints[1]);
-  return {cp * std::cos(joints[0]), cp * std::sin(joints[0]), std::sin(joints[1])};
+  return tool_axis_from(trig(joints));
 }
 
 bool PanTiltArm::within_limits(const Eigen::Vector2d& joints) const noexcept {

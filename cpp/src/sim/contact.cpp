@@ -23,10 +23,21 @@ ContactModel::ContactModel(const Contour& contour, const ContactOptions& options
     : contour_(contour), options_(validated(options)) {}
 
 ContactResult ContactModel::evaluate(const Eigen::Vector2d& centre, const Eigen::Vector2d& velocity) const noexcept {
-  ContactResult result;
   std::array<ContourQuery, ContactResult::max_contacts> touches;
-  const std::size_t count =
-      contour_.touching(centre, options_.tool_radius, touches.data(), touches.size());
+  const std::size_t count = contour_.touching(centre, options_.tool_radius, touches.data(), touches.size());
+  return from_touches(touches.data(), count, velocity);
+}
+
+ContactResult ContactModel::evaluate_cached(const Eigen::Vector2d& centre, const Eigen::Vector2d& velocity,
+                                            TouchCache& cache) const noexcept {
+  std::array<ContourQuery, ContactResult::max_contacts> touches;
+  const std::size_t count = contour_.touching(centre, options_.tool_radius, touches.data(), touches.size(), cache);
+  return from_touches(touches.data(), count, velocity);
+}
+
+ContactResult ContactModel::from_touches(const ContourQuery* touches, std::size_t count,
+                                         const Eigen::Vector2d& velocity) const noexcept {
+  ContactResult result;
   const double eps2 = options_.friction_smoothing_velocity * options_.friction_smoothing_velocity;
   for (std::size_t k = 0; k < count; ++k) {
     const ContourQuery& touch = touches[k];

@@ -258,6 +258,26 @@ bool Contour::closest_within(const Eigen::Vector2d& p, double max_distance, Cont
   return true;
 }
 
+void Contour::touch_candidate(const Candidate& candidate, const Eigen::Vector2d& p, ContourQuery* minima,
+                              std::size_t& found, bool& inside) const noexcept {
+  const std::int64_t s = candidate.segment;
+  const std::int64_t last = static_cast<std::int64_t>(segment_count()) - 1;
+  const double length = lengths_[static_cast<std::size_t>(s)];
+  bool local_minimum = false;
+  if (candidate.along > 0.0 && candidate.along < length) {
+    local_minimum = true;  // interior foot: the distance along the segment is convex
+  } else if (candidate.along <= 0.0) {
+    // Vertex s: a minimum when the previous segment also ends there (or none exists).
+    local_minimum = (s == 0) || nearest_on_segment(s - 1, p).along >= lengths_[static_cast<std::size_t>(s) - 1];
+  } else {
+    local_minimum = (s == last);  // the far end; inner vertices belong to segment s + 1
+  }
+  if (!local_minimum) return;
+  const ContourQuery query = make_query(candidate, p);
+  inside = inside || query.signed_distance < 0.0;
+  if (found < kTouchBuffer) minima[found++] = query;
+}
+
 std::size_t Contour::touching(const Eigen::Vector2d& p, double radius, ContourQuery* out,
                               std::size_t capacity) const noexcept {
   if (!(radius > 0.0) || !p.allFinite()) return 0;
@@ -271,9 +291,7 @@ std::size_t Contour::touching(const Eigen::Vector2d& p, double radius, ContourQu
   const int qj0 = cell_of(p.y() - radius, grid_origin_.y(), cells_z_);
   const int qj1 = cell_of(p.y() + radius, grid_origin_.y(), cells_z_);
   const double radius2 = radius * radius;
-  const std::int64_t last = static_cast<std::int64_t>(segment_count()) - 1;
-  constexpr std::size_t kBuffer = 8;  // separate minima of one disc: a few at most
-  std::array<ContourQuery, kBuffer> minima;
+  std::array<ContourQuery, kTouchBuffer> minima;
   std::size_t found = 0;
   bool inside = false;
   for (int j = qj0; j <= qj1; ++j) {
@@ -285,25 +303,73 @@ std::size_t Contour::touching(const Eigen::Vector2d& p, double radius, ContourQu
         if (i != std::max(qi0, entry.first_i) || j != std::max(qj0, entry.first_j)) continue;
         const Candidate candidate = nearest_on_entry(entry, p);
         if (!(candidate.distance2 < radius2)) continue;
-        const std::int32_t s = entry.segment;
-        const double length = entry.length;
-        bool local_minimum = false;
-        if (candidate.along > 0.0 && candidate.along < length) {
-          local_minimum = true;  // interior foot: the distance along the segment is convex
-        } else if (candidate.along <= 0.0) {
-          // Vertex s: a minimum when the previous segment also ends there (or none exists).
-          local_minimum = (s == 0) || nearest_on_segment(s - 1, p).along >=
-                                          lengths_[static_cast<std::size_t>(s) - 1];
-        } else {
-          local_minimum = (s == last);  // the far end; inner vertices belong to segment s + 1
-        }
-        if (!local_minimum) continue;
-        const ContourQuery query = make_query(candidate, p);
-        inside = inside || query.signed_distance < 0.0;
-        if (found < kBuffer) minima[found++] = query;
+        touch_candidate(candidate, p, minima.data(), found, inside);
       }
     }
   }
+  return touching_result(p, radius, minima.data(), found, inside, out, capacity);
+}
+
+std::size_t Contour::touching(const Eigen::Vector2d& p, double radius, ContourQuery* out, std::size_t capacity,
+                              TouchCache& cache) const noexcept {
+  if (!(radius > 0.0) || !p.allFinite()) return 0;
+  if (!cache.valid || cache.radius != radius || !((p - cache.centre).squaredNorm() <= cache.margin * cache.margin)) {
+    // Gather every segment within radius + margin of p (a little more, for rounding).
+    ++cache.gathered;
+    cache.valid = false;
+    cache.radius = radius;
+    cache.margin = radius / 20.0;
+    cache.centre = p;
+    cache.count = 0;
+    const double reach = (radius + cache.margin) * (1.0 + 1e-9);
+    bool overflow = false;
+    auto cell_of = [&](double value, double origin, int cells) {
+      const double f = std::floor((value - origin) / cell_size_);
+      return static_cast<int>(std::min(std::max(f, 0.0), double(cells - 1)));
+    };
+    const int qi0 = cell_of(p.x() - reach, grid_origin_.x(), cells_y_);
+    const int qi1 = cell_of(p.x() + reach, grid_origin_.x(), cells_y_);
+    const int qj0 = cell_of(p.y() - reach, grid_origin_.y(), cells_z_);
+    const int qj1 = cell_of(p.y() + reach, grid_origin_.y(), cells_z_);
+    for (int j = qj0; j <= qj1 && !overflow; ++j) {
+      for (int i = qi0; i <= qi1 && !overflow; ++i) {
+        const std::size_t cell = static_cast<std::size_t>(j) * cells_y_ + i;
+        for (std::int32_t k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
+          const GridEntry& entry = cell_entries_[static_cast<std::size_t>(k)];
+          if (i != std::max(qi0, entry.first_i) || j != std::max(qj0, entry.first_j)) continue;
+          if (!(nearest_on_entry(entry, p).distance2 < reach * reach)) continue;
+          if (cache.count == TouchCache::capacity) {
+            overflow = true;
+            break;
+          }
+          cache.segments[cache.count++] = entry.segment;
+        }
+      }
+    }
+    if (overflow) return touching(p, radius, out, capacity);
+    sort_few(cache.segments.data(), cache.count, [](std::int32_t a, std::int32_t b) { return a < b; });
+    cache.valid = true;
+  }
+  const double radius2 = radius * radius;
+  std::array<ContourQuery, kTouchBuffer> minima;
+  std::size_t found = 0;
+  bool inside = false;
+  for (std::size_t k = 0; k < cache.count; ++k) {
+    const std::size_t s = static_cast<std::size_t>(cache.segments[k]);
+    // The grid entry's numbers (nearest_on_entry's arithmetic, bit for bit).
+    const GridEntry entry{points_[s].x(), points_[s].y(), directions_[s].x(), directions_[s].y(), lengths_[s],
+                          cache.segments[k], 0, 0};
+    const Candidate candidate = nearest_on_entry(entry, p);
+    if (!(candidate.distance2 < radius2)) continue;
+    touch_candidate(candidate, p, minima.data(), found, inside);
+  }
+  return touching_result(p, radius, minima.data(), found, inside, out, capacity);
+}
+
+std::size_t Contour::touching_result(const Eigen::Vector2d& p, double radius, ContourQuery* minima,
+                                     std::size_t found, bool inside, ContourQuery* out,
+                                     std::size_t capacity) const noexcept {
+  const double radius2 = radius * radius;
   if (found == 0 || capacity == 0) return 0;
   // A centre inside the material: the disc is through the surface, and only the closest
   // point (the way out) is a meaningful contact.
@@ -314,7 +380,7 @@ std::size_t Contour::touching(const Eigen::Vector2d& p, double radius, ContourQu
   // Merge minima of one contact patch: consecutive along the contour, joined by vertices
   // that are all inside the disc and none of them a sharp corner (discretisation ripples of
   // a concave stretch). Keep the closer one.
-  sort_few(minima.data(), found, [](const ContourQuery& a, const ContourQuery& b) { return a.arc_length < b.arc_length; });
+  sort_few(minima, found, [](const ContourQuery& a, const ContourQuery& b) { return a.arc_length < b.arc_length; });
   std::size_t kept = 0;
   for (std::size_t k = 0; k < found; ++k) {
     if (kept > 0) {
@@ -336,12 +402,12 @@ std::size_t Contour::touching(const Eigen::Vector2d& p, double radius, ContourQu
     minima[kept++] = minima[k];
   }
   // Deepest first.
-  sort_few(minima.data(), kept, [](const ContourQuery& a, const ContourQuery& b) {
+  sort_few(minima, kept, [](const ContourQuery& a, const ContourQuery& b) {
               return a.signed_distance < b.signed_distance ||
                      (a.signed_distance == b.signed_distance && a.arc_length < b.arc_length);
             });
   const std::size_t count = std::min(kept, capacity);
-  std::copy(minima.begin(), minima.begin() + static_cast<std::ptrdiff_t>(count), out);
+  std::copy(minima, minima + count, out);
   return count;
 }
 

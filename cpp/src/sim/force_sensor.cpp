@@ -55,15 +55,27 @@ void ForceSensor::measure(const Eigen::Vector2d& force_robot, double tool_angle,
 void ForceSensor::measure_with_axes(const Eigen::Vector2d& force_robot, const Eigen::Vector2d& axis_u,
                                     const Eigen::Vector2d& axis_v, double dt,
                                     std::array<std::int32_t, 2>& counts) noexcept {
+  filter_with_axes(force_robot, axis_u, axis_v, dt);
+  sample(counts);
+}
+
+void ForceSensor::filter_with_axes(const Eigen::Vector2d& force_robot, const Eigen::Vector2d& axis_u,
+                                   const Eigen::Vector2d& axis_v, double dt) noexcept {
   const Eigen::Vector2d force_sensor(axis_u.dot(force_robot), axis_v.dot(force_robot));
   if (options_.bandwidth > 0.0) {
     if (dt > 0.0) {
-      const double alpha = -std::expm1(-2.0 * kPi * options_.bandwidth * dt);
-      filtered_ += alpha * (force_sensor - filtered_);
+      if (dt != alpha_dt_) {
+        alpha_ = -std::expm1(-2.0 * kPi * options_.bandwidth * dt);
+        alpha_dt_ = dt;
+      }
+      filtered_ += alpha_ * (force_sensor - filtered_);
     }
   } else {
     filtered_ = force_sensor;
   }
+}
+
+void ForceSensor::sample(std::array<std::int32_t, 2>& counts) noexcept {
   for (int axis = 0; axis < 2; ++axis) {
     const double noise = options_.noise_std > 0.0 ? options_.noise_std * normal_(rng_) : 0.0;
     const double value = filtered_[axis] + options_.bias[static_cast<std::size_t>(axis)] + noise;

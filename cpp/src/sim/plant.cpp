@@ -155,7 +155,8 @@ void Plant::reset(const Eigen::Vector2d& joints, const Eigen::Vector2d& gap_posi
   tick_ = 0;
   raw_sample_ = 0;
   previous_centre_ = arm_.forward(joints);
-  last_contact_ = contact_.evaluate(previous_centre_, Eigen::Vector2d::Zero());
+  touch_cache_ = TouchCache();
+  last_contact_ = contact_.evaluate_cached(previous_centre_, Eigen::Vector2d::Zero(), touch_cache_);
 }
 
 void Plant::reset_at(const Eigen::Vector2d& tool_centre, const Eigen::Vector2d& gap_position) {
@@ -168,13 +169,17 @@ void Plant::reset_at(const Eigen::Vector2d& tool_centre, const Eigen::Vector2d& 
 }
 
 LedPose Plant::led_pose(const Eigen::Vector2d& joints) const noexcept {
-  const double angle = arm_.tool_angle(joints);
+  const PanTiltArm::Trig trig = PanTiltArm::trig(joints);
+  return led_pose(arm_.forward_from(trig), trig);
+}
+
+LedPose Plant::led_pose(const Eigen::Vector2d& centre, const PanTiltArm::Trig& trig) const noexcept {
+  const double angle = PanTiltArm::tool_angle_from(trig);
   const double c = std::cos(angle), s = std::sin(angle);
   LedPose led;
-  led.position = arm_.forward(joints) +
-                 Eigen::Vector2d(c * options_.led_offset_y - s * options_.led_offset_z,
-                                 s * options_.led_offset_y + c * options_.led_offset_z);
-  led.axis = arm_.tool_axis(joints);
+  led.position = centre + Eigen::Vector2d(c * options_.led_offset_y - s * options_.led_offset_z,
+                                          s * options_.led_offset_y + c * options_.led_offset_z);
+  led.axis = PanTiltArm::tool_axis_from(trig);
   return led;
 }
 
@@ -213,35 +218,46 @@ void Plant::step(const Eigen::Vector2d& joint_rate_command, PlantFrame& frame, P
   frame.psd_led.clear();
   frame.psd_time.clear();
 
+  // Each substep evaluates sin/cos of the joints once (PanTiltArm::Trig) for the kinematics,
+  // the sensor axes and the LED; the LED pose only where it is used (every substep for raw
+  // frames, at the substeps where a slot ends in fast mode); the force sensor's filter runs
+  // every substep and its ADC is sampled at the last one (the only sample a frame carries).
+  const bool dynamic = options_.pan.dynamic_gap || options_.tilt.dynamic_gap;
+  const std::int64_t slot_length = chain_.samples_per_slot;
   Eigen::Vector2d joints(pan_.joint_angle(), tilt_.joint_angle());
+  PanTiltArm::Trig trig = PanTiltArm::trig(joints);
   for (int substep = 0; substep < substeps_; ++substep) {
     // Contact torques of the last substep push the joints (dynamic gap option): tau = J^T F.
-    const bool dynamic = options_.pan.dynamic_gap || options_.tilt.dynamic_gap;
     const Eigen::Vector2d torque =
         dynamic ? Eigen::Vector2d(arm_.jacobian(joints).transpose() * last_contact_.force) : Eigen::Vector2d::Zero();
     pan_.step(joint_rate_command[0], dt, torque[0]);
     tilt_.step(joint_rate_command[1], dt, torque[1]);
     joints = Eigen::Vector2d(pan_.joint_angle(), tilt_.joint_angle());
-    const Eigen::Vector2d centre = arm_.forward(joints);
+    trig = PanTiltArm::trig(joints);
+    const Eigen::Vector2d centre = arm_.forward_from(trig);
     const Eigen::Vector2d velocity = (centre - previous_centre_) / dt;
     previous_centre_ = centre;
-    last_contact_ = contact_.evaluate(centre, velocity);
-    const Eigen::Matrix2d axes = arm_.sensor_axes(joints);
-    force_sensor_.measure_with_axes(last_contact_.force, axes.col(0), axes.col(1), dt, last_force_counts_);
+    last_contact_ = contact_.evaluate_cached(centre, velocity, touch_cache_);
+    const Eigen::Matrix2d axes = PanTiltArm::sensor_axes_from(trig);
+    force_sensor_.filter_with_axes(last_contact_.force, axes.col(0), axes.col(1), dt);
 
-    const LedPose led = led_pose(joints);
     const std::int64_t first = raw_sample_;
     raw_sample_ += raw_per_substep_;
     if (options_.fast_psd) {
-      const std::int64_t slot_length = chain_.samples_per_slot;
-      for (std::int64_t slot = first / slot_length; (slot + 1) * slot_length <= raw_sample_; ++slot) {
-        if ((slot + 1) * slot_length > first) fast_psd_slot(slot, led, frame);
+      std::int64_t slot = first / slot_length;
+      if ((slot + 1) * slot_length <= raw_sample_) {
+        const LedPose led = led_pose(centre, trig);
+        for (; (slot + 1) * slot_length <= raw_sample_; ++slot) {
+          if ((slot + 1) * slot_length > first) fast_psd_slot(slot, led, frame);
+        }
       }
     } else {
+      const LedPose led = led_pose(centre, trig);
       camera_.generate(&led, 1, first, static_cast<std::size_t>(raw_per_substep_),
                        frame.psd_raw.data() + 4 * static_cast<std::size_t>(substep * raw_per_substep_));
     }
   }
+  force_sensor_.sample(last_force_counts_);
   ++tick_;
   time_ = static_cast<double>(tick_) / options_.control_rate;
 
@@ -258,8 +274,8 @@ void Plant::step(const Eigen::Vector2d& joint_rate_command, PlantFrame& frame, P
   truth.contact_point = last_contact_.in_contact ? last_contact_.deepest().point : previous_centre_;
   truth.contact_normal = last_contact_.in_contact ? last_contact_.deepest().normal : Eigen::Vector2d(0.0, 1.0);
   truth.penetration = last_contact_.in_contact ? last_contact_.deepest().penetration : 0.0;
-  truth.tool_angle = arm_.tool_angle(joints);
-  truth.led_position = led_pose(joints).position;
+  truth.tool_angle = PanTiltArm::tool_angle_from(trig);
+  truth.led_position = led_pose(previous_centre_, trig).position;
 }
 
 PlantReplay Plant::replay(const Eigen::Ref<const RowMatrixX2d>& joint_rate_commands) {

@@ -18,6 +18,12 @@ from psdtrace.bench import calibration
 from psdtrace.bench import fusion
 
 
+def _sweep_run(quick: bool) -> dict:
+    from psdtrace.bench import sweep  # needs dask[distributed] and pyarrow
+
+    return sweep.run(quick)
+
+
 # name on the command line -> (JSON key, function(quick) -> dict)
 BENCHMARKS: Dict[str, tuple[str, Callable[[bool], dict]]] = {
     "psd": ("psd_chain", psd_chain.run),
@@ -29,6 +35,7 @@ BENCHMARKS: Dict[str, tuple[str, Callable[[bool], dict]]] = {
     "serial": ("serial", serial.run),
     "calibration": ("calibration", calibration.run),
     "fusion": ("fusion", fusion.run),
+    "sweep": ("sweep", _sweep_run),
 }
 
 

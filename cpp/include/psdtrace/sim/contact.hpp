@@ -67,6 +67,10 @@ class ContactModel {
 
   //! Force on the tool for tool-centre position [m] and velocity [m/s].
   ContactResult evaluate(const Eigen::Vector2d& centre, const Eigen::Vector2d& velocity) const noexcept;
+  //! The same result with the caller's candidate cache (Contour::touching with a TouchCache):
+  //! cheaper for a tool that moves little between calls.
+  ContactResult evaluate_cached(const Eigen::Vector2d& centre, const Eigen::Vector2d& velocity,
+                                TouchCache& cache) const noexcept;
 
   //! Batch form: (N, 2) centres and velocities -> (N, 2) forces and (N) deepest penetration
   //! (0 out of contact).
@@ -75,6 +79,8 @@ class ContactModel {
                       Eigen::Ref<Eigen::VectorXd> penetrations) const;
 
  private:
+  ContactResult from_touches(const ContourQuery* touches, std::size_t count,
+                             const Eigen::Vector2d& velocity) const noexcept;
   Contour contour_;
   ContactOptions options_;
 };

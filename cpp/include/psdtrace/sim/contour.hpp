@@ -13,6 +13,7 @@
 //! Queries are noexcept and never allocate; a uniform grid over the segments (built once in
 //! the constructor) makes them cost O(segments near the point), not O(all segments).
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -65,6 +66,18 @@ struct Step90ContourOptions {
   double y_max = 0.11;             //!< end of the span [m] (<= 0.12, > y_min)
 };
 
+//! Caller-owned state of Contour::touching's candidate cache (see there); no allocation.
+struct TouchCache {
+  static constexpr std::size_t capacity = 64;  //!< most segments a cache holds
+  Eigen::Vector2d centre{0.0, 0.0};            //!< where the candidates were gathered [m]
+  double radius = -1.0;                        //!< the disc radius they were gathered for [m]
+  double margin = 0.0;                         //!< how far the disc may move before a new gathering [m]
+  std::size_t count = 0;                       //!< candidates in `segments`
+  bool valid = false;                          //!< false: gather at the next query
+  std::array<std::int32_t, capacity> segments{};  //!< every segment within radius + margin of centre, ascending
+  std::uint64_t gathered = 0;                  //!< number of gatherings (for tests and profiles)
+};
+
 class Contour {
  public:
   //! A vertex whose segments turn by more than this is a corner [rad] (20 deg).
@@ -101,6 +114,13 @@ class Contour {
   //! returned: the disc is through the surface and that point is the way out.
   std::size_t touching(const Eigen::Vector2d& p, double radius, ContourQuery* out,
                        std::size_t capacity) const noexcept;
+  //! The same result, for a disc that moves little between queries (the simulated tool: well
+  //! under a micrometre per physics substep): the segments within radius + margin of the
+  //! cache's centre (margin = radius / 20) are gathered once, and while p stays within margin
+  //! of that centre only they are examined; any segment within radius of p is among them.
+  //! Falls back to the plain query when more than TouchCache::capacity segments are near.
+  std::size_t touching(const Eigen::Vector2d& p, double radius, ContourQuery* out, std::size_t capacity,
+                       TouchCache& cache) const noexcept;
 
   //! The point at arc length s [m] (clamped to [0, length()]).
   Eigen::Vector2d point_at(double s) const noexcept;
@@ -154,6 +174,13 @@ class Contour {
     std::int32_t segment, first_i, first_j;
   };
   Candidate nearest_on_entry(const GridEntry& entry, const Eigen::Vector2d& p) const noexcept;
+  // touching()'s examination of one segment (candidate within radius): a local minimum is
+  // appended to minima (at most kTouchBuffer), `inside` set when p is in the material.
+  static constexpr std::size_t kTouchBuffer = 8;  // separate minima of one disc: a few at most
+  void touch_candidate(const Candidate& candidate, const Eigen::Vector2d& p, ContourQuery* minima,
+                       std::size_t& found, bool& inside) const noexcept;
+  std::size_t touching_result(const Eigen::Vector2d& p, double radius, ContourQuery* minima, std::size_t found,
+                              bool inside, ContourQuery* out, std::size_t capacity) const noexcept;
   std::vector<std::int32_t> cell_start_;
   std::vector<GridEntry> cell_entries_;
 };

@@ -51,6 +51,14 @@ class ForceSensor {
   void measure_with_axes(const Eigen::Vector2d& force_robot, const Eigen::Vector2d& axis_u,
                          const Eigen::Vector2d& axis_v, double dt, std::array<std::int32_t, 2>& counts) noexcept;
 
+  //! measure_with_axes in two halves: advance the filter by dt with the force (no sample) ...
+  void filter_with_axes(const Eigen::Vector2d& force_robot, const Eigen::Vector2d& axis_u,
+                        const Eigen::Vector2d& axis_v, double dt) noexcept;
+  //! ... and sample the filter's output now (bias, noise, ADC). A caller that reads the ADC
+  //! only every k-th step filters every step and samples once: the same statistics, 1/k of the
+  //! noise draws.
+  void sample(std::array<std::int32_t, 2>& counts) noexcept;
+
   //! Batch: forces (N, 2), tool angles (N) -> counts (N, 2), one sample per row, dt apart.
   void measure_batch(const Eigen::Ref<const RowMatrixX2d>& forces_robot,
                      const Eigen::Ref<const Eigen::VectorXd>& tool_angles, double dt,
@@ -76,6 +84,7 @@ class ForceSensor {
   double lsb_ = 1.0;
   std::int64_t code_min_ = 0, code_max_ = 0;
   Eigen::Vector2d filtered_{0.0, 0.0};
+  double alpha_dt_ = -1.0, alpha_ = 1.0;  // the filter gain of the last dt (one expm1 per new dt)
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
 };

@@ -132,6 +132,7 @@ class Plant {
 
  private:
   LedPose led_pose(const Eigen::Vector2d& joints) const noexcept;
+  LedPose led_pose(const Eigen::Vector2d& centre, const PanTiltArm::Trig& trig) const noexcept;
   void fast_psd_slot(std::int64_t slot, const LedPose& led, PlantFrame& frame);
 
   PlantOptions options_;
@@ -150,6 +151,7 @@ class Plant {
   std::int64_t raw_sample_ = 0;
   Eigen::Vector2d previous_centre_{0.0, 0.0};
   ContactResult last_contact_;
+  TouchCache touch_cache_;  // the contact query's candidates near the tool (Contour::touching)
   std::array<std::int32_t, 2> last_force_counts_{};
   std::mt19937_64 fast_rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
