@@ -153,6 +153,7 @@ def test_bad_sweep_files_one_line_exit_2(tmp_path, capsys, body, words):
 # Runs
 
 
+@pytest.mark.slow
 def test_run_one_is_pure_and_measures_every_method(tmp_path):
     sweep = sweep_module.load(write_sweep(tmp_path, EIGHT))
     run = sweep.runs()[0]
@@ -172,6 +173,7 @@ def test_run_one_is_pure_and_measures_every_method(tmp_path):
     assert c["psd_rms"] != a["psd_rms"]
 
 
+@pytest.mark.slow
 def test_two_worker_cluster_equals_runs_one_by_one(tmp_path):
     sweep = sweep_module.load(write_sweep(tmp_path, EIGHT))
     serial = sweep_module.run_serially(sweep)
@@ -195,6 +197,7 @@ def test_two_worker_cluster_equals_runs_one_by_one(tmp_path):
     assert not os.path.exists(str(tmp_path / "r.parquet") + ".parts")
 
 
+@pytest.mark.slow
 def test_failing_run_is_an_error_row_and_the_sweep_goes_on(tmp_path, monkeypatch):
     from distributed import Client, LocalCluster
 
@@ -238,6 +241,7 @@ def _parts_rows(output: str) -> list:
     return rows
 
 
+@pytest.mark.slow
 def test_resume_after_kill_skips_finished_runs(tmp_path):
     body = EIGHT.replace("seeds = [1, 2]", "seeds = [1, 2, 3]")  # 12 runs
     path = write_sweep(tmp_path, body)
