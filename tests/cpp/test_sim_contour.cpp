@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <vector>
 #include <limits>
 #include <random>
 
@@ -252,4 +255,61 @@ TEST(SimContour, RandomPolylinesTouchingAgreesWithClosest) {
       }
     }
   }
+}
+
+TEST(SimContour, CachedTouchingEqualsPlainTouchingAlongRandomWalks) {
+  // A disc wandering in small and large steps over random profiles, the sinusoid and the step:
+  // the cached query gives exactly (bit for bit) the plain query's contacts, and it gathers
+  // candidates far less often than it is asked.
+  std::mt19937_64 rng(33);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::vector<Contour> contours{Contour::sinusoid(), Contour::step90()};
+  for (int shape = 0; shape < 6; ++shape) {
+    const int n = 5 + static_cast<int>(unit(rng) * 300);
+    RowMatrixX2d points(n, 2);
+    double z = 0.0;
+    for (int i = 0; i < n; ++i) {
+      points(i, 0) = 0.11 - 0.22 * i / (n - 1);
+      z = std::clamp(z + (unit(rng) - 0.5) * 0.02, -0.04, 0.04);
+      points(i, 1) = z;
+    }
+    contours.emplace_back(points);
+  }
+  std::size_t queries = 0, gathered = 0, contacts = 0;
+  for (const Contour& contour : contours) {
+    for (double radius : {0.002, 0.005, 0.012}) {
+      psdtrace::TouchCache cache;
+      Eigen::Vector2d p(-0.1 + 0.2 * unit(rng), 0.0);
+      p.y() = contour.closest(p).closest_point.y() + radius * (0.5 + unit(rng));
+      for (int step = 0; step < 3000; ++step) {
+        // mostly sub-micrometre steps (a physics substep), now and then a jump
+        const double scale = unit(rng) < 0.01 ? 0.02 : 2e-6;
+        p += scale * Eigen::Vector2d(normal(rng), normal(rng));
+        p.x() = std::clamp(p.x(), -0.13, 0.13);
+        p.y() = std::clamp(p.y(), -0.07, 0.07);
+        std::array<ContourQuery, 4> plain, cached;
+        const std::size_t a = contour.touching(p, radius, plain.data(), plain.size());
+        const std::size_t b = contour.touching(p, radius, cached.data(), cached.size(), cache);
+        ASSERT_EQ(a, b) << "step " << step;
+        for (std::size_t k = 0; k < a; ++k) {
+          ASSERT_EQ(plain[k].segment, cached[k].segment);
+          ASSERT_EQ(plain[k].signed_distance, cached[k].signed_distance);
+          ASSERT_EQ(plain[k].closest_point, cached[k].closest_point);
+          ASSERT_EQ(plain[k].normal, cached[k].normal);
+          ASSERT_EQ(plain[k].arc_length, cached[k].arc_length);
+          ASSERT_EQ(plain[k].at_vertex, cached[k].at_vertex);
+        }
+        contacts += a;
+        ++queries;
+      }
+      gathered += cache.gathered;
+      // a bad point is no contact either way
+      std::array<ContourQuery, 4> none;
+      EXPECT_EQ(contour.touching(Eigen::Vector2d(std::nan(""), 0.0), radius, none.data(), 4, cache), 0u);
+      EXPECT_EQ(contour.touching(p, -1.0, none.data(), 4, cache), 0u);
+    }
+  }
+  EXPECT_GT(contacts, queries / 10);      // the walks do touch
+  EXPECT_LT(gathered * 5, queries);       // and the cache is reused
 }

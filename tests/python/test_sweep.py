@@ -216,9 +216,16 @@ def test_failing_run_is_an_error_row_and_the_sweep_goes_on(tmp_path, monkeypatch
     # in this process (in-process transport, no socket), so the patched simulate is the one run
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster, \
             Client(cluster) as client:
-        summary = sweep_module.execute(sweep, str(tmp_path / "r.parquet"), client)
+        summary = sweep_module.execute(sweep, str(tmp_path / "r.parquet"), client,
+                                       keep_recordings=str(tmp_path / "recordings"))
     rows = pq.read_table(tmp_path / "r.parquet").to_pylist()
     assert len(rows) == 6 and summary["done"] == 6
+    # --keep-recordings: one recording per run that simulated (seed 2 never did)
+    from psdtrace import recording
+
+    kept = sorted(os.listdir(tmp_path / "recordings"))
+    assert len(kept) == 4 and all(name.endswith(".h5") and "seed2" not in name for name in kept)
+    assert {recording.load(tmp_path / "recordings" / name).attrs["seed"] for name in kept} == {1, 3}
     for row in rows:
         if row["seed"] == 2:
             assert row["error"] == "RuntimeError: simulated failure of seed 2"
@@ -273,7 +280,7 @@ def test_resume_after_kill_skips_finished_runs(tmp_path):
     # a third start has nothing to do
     third = subprocess.run(command, capture_output=True, text=True, timeout=300)
     assert third.returncode == 0 and "12 already in" in third.stdout
-    assert pq.read_table(output).to_pylist() == rows
+    assert _comparable(pq.read_table(output).to_pylist()) == _comparable(rows)
 
 
 def test_output_of_another_sweep_is_refused(tmp_path):
