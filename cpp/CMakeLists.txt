@@ -9,10 +9,7 @@ target_include_directories(psdtrace_core
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(psdtrace_core PUBLIC Eigen3::Eigen PRIVATE Ceres::ceres)
 target_compile_options(psdtrace_core PRIVATE
-  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>
-  # The core is linked statically into the extension: its own calls need no interposition
-  # (GCC otherwise calls even small member functions through the PLT, without inlining).
-  $<$<CXX_COMPILER_ID:GNU>:-fno-semantic-interposition>)
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
 target_compile_definitions(psdtrace_core PRIVATE PSDTRACE_VERSION_STRING="${PROJECT_VERSION}")
 # Off by default, so that a wheel or library built on one machine runs on another; `make` turns
 # it on for the machine it builds on. PUBLIC: everything that includes Eigen and links the core
