@@ -15,6 +15,7 @@ from psdtrace.bench import sim_world
 from psdtrace.bench import serial
 from psdtrace.bench import calibration
 from psdtrace.bench import fusion
+from psdtrace.bench import device
 
 
 def _sweep_run(quick: bool) -> dict:
@@ -35,6 +36,7 @@ BENCHMARKS: Dict[str, tuple[str, Callable[[bool], dict]]] = {
     "calibration": ("calibration", calibration.run),
     "fusion": ("fusion", fusion.run),
     "sweep": ("sweep", _sweep_run),
+    "device": ("device", device.run),
 }
 
 
