@@ -35,17 +35,13 @@ import itertools
 import json
 import math
 import os
-import sys
 import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence
 
 import numpy as np
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
+import tomllib
 
 #: top-level keys of a sweep file
 SWEEP_KEYS = ("base", "seeds", "random_seed", "grid", "random", "linked")
@@ -87,7 +83,7 @@ class Sweep:
     def runs(self) -> List[Run]:
         """Every combination of the axes' values, for every seed (seed varies fastest)."""
         grids = [values for _, values in self.axes]
-        out = []
+        out: List[Run] = []
         for combination in itertools.product(*grids):
             values = tuple(zip(self.keys, combination))
             out.extend(Run(values=values, seed=seed) for seed in self.seeds)
