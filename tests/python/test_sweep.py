@@ -339,3 +339,23 @@ def test_sweep_plot_cli(tmp_path, capsys):
     assert len(err.splitlines()) == 1 and "'nope'" in err
     assert main(["sweep-plot", str(tmp_path / "missing.parquet"), "--x", "x", "--y", "fused_rms",
                  "--output", str(figure)]) == 2
+
+
+@pytest.mark.slow
+def test_sweep_cli_on_an_existing_scheduler(tmp_path, capsys):
+    """--scheduler ADDRESS: the runs go to that scheduler's workers (here a 1-worker cluster
+    started by the test, as `dask scheduler` + `dask worker` would be), and the rows equal the
+    runs one by one."""
+    from distributed import LocalCluster
+
+    body = 'base = "base.toml"\nseeds = [5, 6]\n'
+    path = write_sweep(tmp_path, body)
+    output = str(tmp_path / "r.parquet")
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster:
+        assert main(["sweep", path, "--output", output, "--scheduler", cluster.scheduler_address]) == 0
+        assert len(cluster.scheduler.workers) == 1  # the cluster is still there: the sweep did not close it
+    out = capsys.readouterr().out
+    assert "2 runs" in out and "wrote" in out
+    rows = pq.read_table(output).to_pylist()
+    assert _comparable(rows) == _comparable(sweep_module.run_serially(sweep_module.load(path)))
