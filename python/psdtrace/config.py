@@ -22,15 +22,19 @@ Sections::
 from __future__ import annotations
 
 import copy
+import math
+import os
+import re
 
 import numpy as np
-import os
 import sys
 from dataclasses import dataclass, field
 from typing import Any, Dict
 
 from psdtrace import _core
 from psdtrace._options import build, field_names
+from psdtrace.errors import InputError
+from psdtrace.units import check_contour_scale
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -75,18 +79,19 @@ class Config:
         return _core.Contour(self.contour_points)
 
 
-class ConfigError(ValueError):
+class ConfigError(InputError):
     """A bad configuration: the message names the file, the section and the key."""
 
 
 def _table(data: dict, key: str, where: str) -> dict:
     value = data.get(key, {})
     if not isinstance(value, dict):
-        raise ConfigError(f"{where}: [{key}] must be a table")
+        raise ConfigError(f"{where}: [{key}] must be a table (got {value!r})")
     return value
 
 
 def _apply(options_type, base, values: dict, where: str):
+    """``values`` onto ``base``; ``where`` names the section as written: ``run.toml: [psd]``."""
     try:
         return build(options_type, values, where=where, base=base)
     except ValueError as error:
@@ -97,7 +102,39 @@ def _check(what: str, construct) -> None:
     try:
         construct()
     except ValueError as error:
-        raise ConfigError(f"{what}: {error}") from None
+        raise ConfigError(f"{what} {error}") from None
+
+
+_FIELD = re.compile(r"^([A-Za-z_][\w.\[\]]*) (.*)$")
+
+
+def _check_plant(source: str, plant, contour, contour_section: dict) -> None:
+    """The C++ plant validation, its message naming the key where the user writes it:
+    ``control_rate`` -> [run], ``camera.x`` -> [psd] x, ``pan.x`` -> [robot.pan] x, ..."""
+    try:
+        _core.Plant(plant, contour)
+    except ValueError as error:
+        message = str(error)
+        match = _FIELD.match(message)
+        if not match:
+            raise ConfigError(f"{source}: {message}") from None
+        field_name, rest = match.groups()
+        head, _, tail = field_name.partition(".")
+        if field_name in _PLANT_RUN_KEYS:
+            where, key = "[run]", field_name
+        elif field_name in ("led_offset_y", "led_offset_z"):
+            where, key = "[robot]", field_name
+        elif head == "camera" and tail:
+            where, key = "[psd]", tail
+        elif head == "force_sensor" and tail:
+            where, key = "[force_sensor]", tail
+        elif head in ("arm", "pan", "tilt", "contact") and tail:
+            where, key = f"[robot.{head}]", tail
+            if head == "contact" and tail == "tool_radius" and "tip_radius" in contour_section:
+                where, key = "[contour]", "tip_radius"
+        else:  # a part's own check names its field alone: keep the part's section
+            raise ConfigError(f"{source}: {message}") from None
+        raise ConfigError(f"{source}: {where} {key} {rest}") from None
 
 
 def _contour(section: dict, where: str, base_dir: str):
@@ -110,39 +147,125 @@ def _contour(section: dict, where: str, base_dir: str):
     if "builtin" in section and "file" in section:
         raise ConfigError(f"{where} give either builtin or file, not both")
     if "file" in section:
+        for shape in ("sinusoid", "step90"):
+            if shape in section:
+                raise ConfigError(f"{where[:-len('[contour]')]}[contour.{shape}] is given but [contour] file "
+                                  f"sets the contour; remove [contour.{shape}]")
         path = section["file"]
-        if not isinstance(path, str):
-            raise ConfigError(f"{where} file must be a string path")
+        if not isinstance(path, str) or not path:
+            raise ConfigError(f"{where} file must be a string path (got {path!r})")
         path = path if os.path.isabs(path) else os.path.join(base_dir, path)
         try:
             points = read_contour_csv(path)
+            check_contour_scale(points, where=path)
         except (OSError, ValueError) as error:
             raise ConfigError(f"{where} file: {error}") from None
         return points, os.path.basename(path)
     name = section.get("builtin", "sinusoid")
-    if name == "sinusoid":
-        options = _apply(_core.SinusoidContourOptions, None, _table(section, "sinusoid", where), "contour.sinusoid")
-        factory = _core.Contour.sinusoid
-    elif name == "step90":
-        options = _apply(_core.Step90ContourOptions, None, _table(section, "step90", where), "contour.step90")
-        factory = _core.Contour.step90
-    else:
+    if name not in ("sinusoid", "step90"):
         raise ConfigError(f"{where} builtin must be \"sinusoid\" or \"step90\" (got {name!r})")
+    other = "step90" if name == "sinusoid" else "sinusoid"
+    if other in section and _differs_from_defaults(section[other], other):  # (defaults, as printed by ``config``, are harmless)
+        raise ConfigError(f"{where[:-len('[contour]')]}[contour.{other}] is given but [contour] builtin = "
+                          f"\"{name}\" uses [contour.{name}]; remove [contour.{other}] or set builtin = \"{other}\"")
+    prefix = where[:-len("[contour]")]
+    if name == "sinusoid":
+        options = _apply(_core.SinusoidContourOptions, None, _table(section, "sinusoid", where), f"{prefix}[contour.sinusoid]")
+        factory = _core.Contour.sinusoid
+    else:
+        options = _apply(_core.Step90ContourOptions, None, _table(section, "step90", where), f"{prefix}[contour.step90]")
+        factory = _core.Contour.step90
     try:
         contour = factory(options)
     except ValueError as error:
-        raise ConfigError(f"[contour.{name}] {error}") from None
+        raise ConfigError(f"{prefix}[contour.{name}] {error}") from None
     return np.asarray(contour.points), name
 
 
+def _differs_from_defaults(table, shape: str) -> bool:
+    """Whether a ``[contour.<shape>]`` table sets anything other than that shape's defaults."""
+    if not isinstance(table, dict):
+        return True
+    options_type = _core.SinusoidContourOptions if shape == "sinusoid" else _core.Step90ContourOptions
+    defaults = options_type()
+    for key, value in table.items():
+        if not hasattr(defaults, key) or isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or float(value) != float(getattr(defaults, key)):
+            return True
+    return False
+
+
+def _run_value(source: str, key: str, value):
+    expected = RUN_KEYS[key][0]
+    name = f"{source}: [run] {key}"
+    if expected is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{name} must be float: a number (got {value!r})")
+        if not math.isfinite(float(value)):
+            raise ConfigError(f"{name} must be float: a finite number (got {value!r})")
+    elif expected is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{name} must be int: a whole number (got {value!r})")
+    elif expected is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{name} must be true or false (got {value!r})")
+    elif not isinstance(value, expected):
+        raise ConfigError(f"{name} must be a string (got {value!r})")
+
+
+def to_toml(data: Dict[str, Any]) -> str:
+    """``data`` (sections of key = value, nested tables) as TOML text that tomllib reads back
+    to the same dict (what a recording stores for a config given as a dict)."""
+
+    def scalar(value, where: str) -> str:
+        if isinstance(value, bool):
+            return "true" if value else "false"
+        if isinstance(value, int):
+            return str(value)
+        if isinstance(value, float):
+            if value != value or value in (float("inf"), float("-inf")):
+                raise ConfigError(f"{where} must be finite (got {value!r})")
+            return repr(value)
+        if isinstance(value, str):
+            return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        if isinstance(value, (list, tuple)):
+            return "[" + ", ".join(scalar(item, where) for item in value) + "]"
+        if hasattr(value, "tolist"):  # a NumPy scalar or array
+            return scalar(value.tolist(), where)
+        raise ConfigError(f"{where}: a {type(value).__name__} cannot be written as TOML")
+
+    lines: list = []
+
+    def table(name: str, values: Dict[str, Any]) -> None:
+        plain = [(k, v) for k, v in values.items() if not isinstance(v, dict)]
+        nested = [(k, v) for k, v in values.items() if isinstance(v, dict)]
+        if name:
+            lines.append(f"[{name}]")
+        for key, value in plain:
+            lines.append(f"{key} = {scalar(value, f'[{name}] {key}' if name else key)}")
+        if plain or name:
+            lines.append("")
+        for key, value in nested:
+            table(f"{name}.{key}" if name else key, value)
+
+    table("", data)
+    return "\n".join(lines).rstrip("\n") + "\n"
+
+
 def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base_dir: str = ".") -> Config:
-    """A Config from parsed TOML data; raises ConfigError with a one-line message."""
+    """A Config from parsed TOML data; raises ConfigError with one line naming the file, the
+    section and the key as written. Without ``text`` the data is written as TOML
+    (:func:`to_toml`) so that a recording keeps the config."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: expected a TOML document (got {type(data).__name__})")
     for key in data:
         if key not in SECTIONS:
             raise ConfigError(f"{source}: unknown section [{key}]; sections: {', '.join(SECTIONS)}")
 
     robot = dict(_table(data, "robot", source))
     preset = robot.pop("preset", "paper")
+    if not isinstance(preset, str):
+        raise ConfigError(f"{source}: [robot] preset must be \"paper\" or \"typical\" (got {preset!r})")
     try:
         plant = _core.PlantOptions.preset(preset)
     except ValueError as error:
@@ -150,71 +273,172 @@ def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base
     for part in ("arm", "pan", "tilt", "contact"):
         values = robot.pop(part, {})
         if not isinstance(values, dict):
-            raise ConfigError(f"{source}: [robot.{part}] must be a table")
-        _apply(type(getattr(plant, part)), getattr(plant, part), values, f"robot.{part}")
-    _apply(_core.PlantOptions, plant, {k: v for k, v in robot.items() if k in ("led_offset_y", "led_offset_z")},
-           "robot")
+            raise ConfigError(f"{source}: [robot.{part}] must be a table (got {values!r})")
+        _apply(type(getattr(plant, part)), getattr(plant, part), values, f"{source}: [robot.{part}]")
     for key in robot:
         if key not in ("led_offset_y", "led_offset_z"):
-            raise ConfigError(
-                f"unknown key robot.{key}; allowed keys: preset, led_offset_y, led_offset_z, arm, pan, tilt, contact"
-            )
-    _apply(_core.ForceSensorOptions, plant.force_sensor, _table(data, "force_sensor", source), "force_sensor")
-    _apply(_core.PsdCameraOptions, plant.camera, _table(data, "psd", source), "psd")
+            raise ConfigError(f"{source}: [robot] unknown key {key!r}; allowed keys: preset, led_offset_y, "
+                              "led_offset_z, arm, pan, tilt, contact")
+    _apply(_core.PlantOptions, plant, robot, f"{source}: [robot]")
+    _apply(_core.ForceSensorOptions, plant.force_sensor, _table(data, "force_sensor", source), f"{source}: [force_sensor]")
+    _apply(_core.PsdCameraOptions, plant.camera, _table(data, "psd", source), f"{source}: [psd]")
 
     run = _table(data, "run", source)
     for key, value in run.items():
         if key not in RUN_KEYS:
-            raise ConfigError(f"unknown key run.{key}; allowed keys: {', '.join(RUN_KEYS)}")
-        expected = RUN_KEYS[key][0]
-        if expected is float and isinstance(value, int) and not isinstance(value, bool):
-            continue
-        if not isinstance(value, expected) or (expected is int and isinstance(value, bool)):
-            raise ConfigError(f"run.{key} must be {expected.__name__} (got {type(value).__name__} {value!r})")
-    _apply(_core.PlantOptions, plant, {k: run[k] for k in _PLANT_RUN_KEYS if k in run}, "run")
+            raise ConfigError(f"{source}: [run] unknown key {key!r}; allowed keys: {', '.join(RUN_KEYS)}")
+        _run_value(source, key, value)
+    _apply(_core.PlantOptions, plant, {k: run[k] for k in _PLANT_RUN_KEYS if k in run}, f"{source}: [run]")
     psd_mode = run.get("psd_mode", "full")
     if psd_mode not in ("full", "fast"):
-        raise ConfigError(f"run.psd_mode must be \"full\" or \"fast\" (got {psd_mode!r})")
+        raise ConfigError(f"{source}: [run] psd_mode must be \"full\" or \"fast\" (got {psd_mode!r})")
     plant.fast_psd = psd_mode == "fast"
-    loop = _apply(_core.ClosedLoopOptions, None, {k: run[k] for k in _LOOP_RUN_KEYS if k in run}, "run")
+    loop = _apply(_core.ClosedLoopOptions, None, {k: run[k] for k in _LOOP_RUN_KEYS if k in run}, f"{source}: [run]")
 
     contour_section = _table(data, "contour", source)
     points, contour_name = _contour(contour_section, f"{source}: [contour]", base_dir)
     if "tip_radius" in contour_section:
-        _apply(_core.ContactOptions, plant.contact, {"tool_radius": contour_section["tip_radius"]}, "contour")
+        try:
+            build(_core.ContactOptions, {"tool_radius": contour_section["tip_radius"]}, base=plant.contact,
+                  where=f"{source}: [contour]")
+        except ValueError as error:
+            raise ConfigError(str(error).replace("tool_radius", "tip_radius", 1)) from None
+    contour = _core.Contour(points)
+    # The parts first (each names its own section), then the plant as a whole: control_rate must
+    # be sound before the follower's period is derived from it.
+    _check(f"{source}: [robot.arm]", lambda: _core.PanTiltArm(plant.arm))
+    _check(f"{source}: [robot.pan]", lambda: _core.Drive(plant.pan))
+    _check(f"{source}: [robot.tilt]", lambda: _core.Drive(plant.tilt))
+    _check(f"{source}: [force_sensor]", lambda: _core.ForceSensor(plant.force_sensor))
+    _check(f"{source}: [psd]", lambda: _core.PsdCamera(plant.camera))
+    try:
+        _core.ContactModel(contour, plant.contact)
+    except ValueError as error:
+        message = str(error)
+        if "tip_radius" in contour_section and message.startswith("tool_radius"):
+            raise ConfigError(f"{source}: [contour] tip_radius{message[len('tool_radius'):]}") from None
+        raise ConfigError(f"{source}: [robot.contact] {message}") from None
+    _check_plant(source, plant, contour, contour_section)
 
     follower_values = dict(_table(data, "follower", source))
-    follower = _apply(_core.FollowerOptions, None, follower_values, "follower")
+    # A key another section overrides is refused naming the one that wins (the same value, as
+    # ``psdtrace config`` prints it, is harmless).
+    period = follower_values.get("control_period")
+    if period is not None and not (isinstance(period, (int, float)) and not isinstance(period, bool)
+                                   and abs(float(period) * plant.control_rate - 1.0) <= 1e-9):
+        raise ConfigError(f"{source}: [follower] control_period is set from [run] control_rate "
+                          f"(1 / {plant.control_rate:g} Hz); remove it and set [run] control_rate (got {period!r})")
+    if "end_y" in follower_values and "end_y" in run and follower_values["end_y"] != run["end_y"]:
+        raise ConfigError(f"{source}: [follower] end_y = {follower_values['end_y']!r} is overridden by [run] end_y = "
+                          f"{run['end_y']!r}; give end_y once, in [run]")
+    follower = _apply(_core.FollowerOptions, None, follower_values, f"{source}: [follower]")
     follower.control_period = 1.0 / plant.control_rate
     if "end_y" in run:
         follower.end_y = float(run["end_y"])
+    end_where = "[run]" if "end_y" in run else "[follower]"
 
-    # Range checks by the C++ constructors, reported with their section.
-    _check("[robot.arm]", lambda: _core.PanTiltArm(plant.arm))
-    _check("[robot.pan]", lambda: _core.Drive(plant.pan))
-    _check("[robot.tilt]", lambda: _core.Drive(plant.tilt))
-    _check("[force_sensor]", lambda: _core.ForceSensor(plant.force_sensor))
-    _check("[psd]", lambda: _core.PsdCamera(plant.camera))
-    _check("[follower]", lambda: _core.ForceFollower(follower))
-    contour = _core.Contour(points)
-    _check("[robot.contact]", lambda: _core.ContactModel(contour, plant.contact))
-    _check("[run]", lambda: _core.ClosedLoop(plant, contour, follower, loop))
+    try:
+        _core.ForceFollower(follower)
+    except ValueError as error:
+        message = str(error)
+        where = end_where if message.startswith("end_y ") else "[follower]"
+        raise ConfigError(f"{source}: {where} {message}") from None
+    try:
+        _core.ClosedLoop(plant, contour, follower, loop)
+    except ValueError as error:
+        message = str(error)
+        if message.startswith("start_y ") and "end_y" in message:
+            raise ConfigError(f"{source}: [run] {message.replace('end_y', f'{end_where} end_y', 1)}") from None
+        raise ConfigError(f"{source}: [run] {message}") from None
+    if not text:
+        text = to_toml(data)
     return Config(plant=plant, loop=loop, follower=follower, contour_points=points, contour_name=contour_name,
                   calibrate=bool(run.get("calibrate", True)), text=text, source=source, raw=copy.deepcopy(data))
 
 
 def load(path: str | os.PathLike) -> Config:
-    """Read a TOML config file (see the module docstring and the README)."""
+    """Read a TOML config file (see the module docstring and the README); a UTF-8 BOM is accepted."""
     path = os.fspath(path)
     if not os.path.exists(path):
         raise FileNotFoundError(f"{path}: no such config file")
-    with open(path, "rb") as handle:
-        raw = handle.read()
+    if os.path.isdir(path):
+        raise ConfigError(f"{path}: is a directory, not a config file")
     try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+        with open(path, "rb") as handle:
+            raw = handle.read()
+    except OSError as error:
+        raise ConfigError(f"{path}: cannot read the config file ({error.strerror or error})") from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as error:
+        raise ConfigError(f"{path}: not a UTF-8 text file (byte 0x{raw[error.start]:02x} at offset {error.start})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"{path}: not valid TOML ({error})") from None
-    return from_dict(data, source=path, text=raw.decode("utf-8"), base_dir=os.path.dirname(os.path.abspath(path)))
+    return from_dict(data, source=path, text=text, base_dir=os.path.dirname(os.path.abspath(path)))
+
+
+def check_reach(cfg: Config) -> list:
+    """What would make the run fail or mislead, as one line each (empty when none): the
+    contour does not cover ``[run] start_y`` (the tool would start beside it), or a point of the
+    traced part of the contour, lifted by the tool radius, is out of the arm's reach within the
+    joint limits. ``psdtrace config --check`` prints these."""
+    problems = []
+    points = np.asarray(cfg.contour_points, dtype=float)
+    start_y, end_y = float(cfg.loop.start_y), float(cfg.follower.end_y)
+    low, high = float(points[:, 0].min()), float(points[:, 0].max())
+    where = f"{cfg.source}: [contour] {cfg.contour_name}"
+    if not (low <= start_y <= high):
+        problems.append(f"{cfg.source}: [run] start_y = {start_y:g} m is outside the contour's y range "
+                        f"[{low:g}, {high:g}] m: the tool would start beside the contour")
+    arm = _core.PanTiltArm(cfg.plant.arm)
+    radius = float(cfg.plant.contact.tool_radius)
+    first, last = sorted((start_y, end_y))
+    traced = points[(points[:, 0] >= first) & (points[:, 0] <= last)]
+    if len(traced) == 0:
+        traced = points
+    for y, z in traced:
+        try:
+            arm.inverse(np.array([y, z + radius]))
+        except ValueError:
+            problems.append(f"{where}: the point (y, z) = ({y:g}, {z:g}) m is out of the arm's reach "
+                            f"(tool centre {radius:g} m above it; [robot.arm] sets the reach)")
+            break
+    return problems
+
+
+#: the keys `psdtrace config` prints set (uncommented); every other key is shown commented
+USER_KEYS = {
+    "run": ("seed", "start_y", "end_y", "max_duration", "psd_mode", "calibrate"),
+    "contour": ("builtin",),
+    "robot": ("preset",),
+}
+
+
+def user_toml(preset: str = "paper") -> str:
+    """A config to start from (``psdtrace config``): the keys a user sets, and every other key
+    commented out with the value it takes from ``preset`` (or the C++ default), so that editing
+    ``preset =`` changes them all. ``psdtrace config --full`` prints :func:`defaults_toml`."""
+    sections: Dict[str, list] = {}
+    for name, key, value in defaults_table(preset):
+        sections.setdefault(name, []).append((key, value))
+    sections["contour"].insert(0, ("builtin", "sinusoid"))
+    sections["robot"].insert(0, ("preset", preset))
+    order = ["run", "contour", "contour.sinusoid", "contour.step90", "robot", "robot.arm", "robot.pan",
+             "robot.tilt", "robot.contact", "force_sensor", "psd", "follower"]
+    lines = [f"# psdtrace run configuration, SI units (m, s, N, rad). Preset {preset!r}.",
+             "# Uncommented keys are set by this file. A commented key shows the value it takes from the",
+             "# preset (or the default): uncomment it to set it. Changing `preset =` changes every commented",
+             "# value. [contour] takes builtin = \"sinusoid\" | \"step90\" or file = \"contour.csv\" (header y,z, metres).",
+             "# psdtrace config --full prints every value; psdtrace config --check FILE checks a file."]
+    for name in order:
+        chosen = USER_KEYS.get(name, ())
+        lines += ["", f"[{name}]"]
+        for key, value in sections[name]:
+            prefix = "" if key in chosen else "# "
+            lines.append(f"{prefix}{key} = {_toml_value(value)}")
+    return "\n".join(lines) + "\n"
 
 
 def _toml_value(value) -> str:
@@ -230,7 +454,8 @@ def _toml_value(value) -> str:
 
 
 def defaults_toml(preset: str = "paper") -> str:
-    """A complete config with every key at its default for ``preset`` (``psdtrace config``)."""
+    """A complete config with every key at its default for ``preset`` (``psdtrace config --full``).
+    Every value is pinned: changing its ``preset =`` line alone changes nothing."""
     sections: Dict[str, list] = {}
     for name, key, value in defaults_table(preset):
         sections.setdefault(name, []).append((key, value))

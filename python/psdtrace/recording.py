@@ -25,6 +25,7 @@ class Recording:
         self.groups: Dict[str, Dict[str, np.ndarray]] = groups or {}
         self.attrs: Dict[str, Any] = attrs or {}
         self.texts: Dict[str, str] = texts or {}
+        self.source = "the recording"  #: the file it was loaded from (for messages)
 
     def __getitem__(self, group: str) -> Dict[str, np.ndarray]:
         try:
@@ -36,15 +37,20 @@ class Recording:
         return group in self.groups
 
 
-def save(path: str | os.PathLike, recording: Recording) -> None:
-    """Write ``recording`` to ``path`` (HDF5), replacing it atomically."""
+def save(path: str | os.PathLike, recording: Recording, inputs=()) -> None:
+    """Write ``recording`` to ``path`` (HDF5) through the safe writer: the file image is built in
+    memory (so h5py never closes a file on a full disk) and renamed into place atomically;
+    ``inputs``: the command's input files, which the output must not be."""
+    import io
+
     import h5py
 
-    from psdtrace import __version__
+    from psdtrace import __version__, safe_write
 
     path = os.fspath(path)
-    temporary = path + ".partial"
-    with h5py.File(temporary, "w") as handle:
+    safe_write.check_output(path, inputs, "recording")
+    image = io.BytesIO()
+    with h5py.File(image, "w") as handle:
         handle.attrs["format"] = FORMAT
         handle.attrs["format_version"] = FORMAT_VERSION
         handle.attrs["psdtrace_version"] = __version__
@@ -60,7 +66,7 @@ def save(path: str | os.PathLike, recording: Recording) -> None:
                     array = array.astype(np.uint8)
                 compression = "gzip" if array.size > 4096 else None
                 group.create_dataset(name, data=array, compression=compression, compression_opts=1 if compression else None)
-    os.replace(temporary, path)
+    safe_write.write_bytes(path, image.getbuffer(), inputs=inputs, what="recording")
 
 
 def load(path: str | os.PathLike) -> Recording:
@@ -81,6 +87,7 @@ def load(path: str | os.PathLike) -> Recording:
         if version > FORMAT_VERSION:
             raise ValueError(f"{path}: recording format {version} is newer than this psdtrace reads ({FORMAT_VERSION})")
         recording = Recording(attrs={key: _plain(value) for key, value in handle.attrs.items()})
+        recording.source = path
         for name, item in handle.items():
             if isinstance(item, h5py.Group):
                 recording.groups[name] = {key: item[key][()] for key in item}

@@ -62,10 +62,6 @@ def merge_json(path: str, results: dict) -> None:
         with open(path, encoding="utf-8") as handle:
             merged = json.load(handle)
     merged.update(results)
-    tmp = f"{path}.tmp-{os.getpid()}"
-    with open(tmp, "w", encoding="utf-8") as handle:
-        json.dump(merged, handle, indent=2)
-        handle.write("\n")
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(tmp, path)
+    from psdtrace import safe_write
+
+    safe_write.write_json(path, merged, allow_nan=True)

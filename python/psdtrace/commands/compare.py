@@ -1,4 +1,8 @@
-"""``psdtrace compare CONTOUR.csv --target TARGET.csv``: signed deviation along a target."""
+"""``psdtrace compare CONTOUR.csv --target TARGET.csv``: signed deviation along a target.
+
+Structure (kept for hooks such as a report writer): ``register`` adds the options, ``run``
+computes ``(recovered, target, result, summary)`` with ``metrics_report.compare_files`` and then
+writes each output (figure, JSON or text) from them."""
 
 from __future__ import annotations
 
@@ -8,32 +12,47 @@ import json
 
 def register(commands) -> None:
     from psdtrace import _core
+    from psdtrace.commands import length_type
+    from psdtrace.units import LIMITS
 
     compare = commands.add_parser("compare", help="signed deviation of a recovered contour along a target")
     compare.add_argument("contour", help="recovered contour CSV (header y,z, metres)")
     compare.add_argument("--target", required=True, help="target contour CSV (header y,z, metres)")
     default_tolerance = _core.TargetDeviationOptions().tolerance
-    compare.add_argument("--tolerance", type=float, help=f"allowed |deviation| [m] (default {default_tolerance:g})")
-    compare.add_argument("--merge-gap", type=float, help="merge same-kind intervals closer than this [m] (default 0)")
+    compare.add_argument("--tolerance", type=length_type("tolerance", LIMITS["tolerance"], allow_zero=False),
+                         metavar="L", help=f"allowed |deviation|, e.g. 0.5mm (default {default_tolerance * 1e3:g} mm; "
+                                           "a bare number is metres)")
+    compare.add_argument("--merge-gap", type=length_type("merge_gap", LIMITS["merge_gap"]), metavar="L",
+                         help="merge same-kind intervals closer than this, e.g. 1mm (default 0)")
+    compare.add_argument("--probe-radius", type=length_type("probe_radius", LIMITS["probe_radius"]), metavar="R",
+                         help="radius of the tool that traced the contour, e.g. 5mm: deviations where it cannot reach "
+                              "the target are marked 'not reachable', not material left (default 0)")
+    compare.add_argument("--material-side", choices=["below", "above"],
+                         help="where the material is relative to the target (default below)")
     compare.add_argument("--plot", metavar="PNG", help="write the comparison figure to this file")
     compare.add_argument("--json", action="store_true", help="print JSON in metres instead of text in mm")
     compare.set_defaults(handler=run)
 
 
+def options_of(args: argparse.Namespace) -> dict:
+    """The ``deviation_along_target`` options given on the command line (lengths in metres)."""
+    options = {}
+    for name in ("tolerance", "merge_gap", "probe_radius", "material_side"):
+        value = getattr(args, name, None)
+        if value is not None:
+            options[name] = value
+    return options
+
+
 def run(args: argparse.Namespace) -> int:
     from psdtrace import metrics
-    from psdtrace.contour_io import read_contour_csv
-    from psdtrace.metrics_report import compare_summary, compare_text, plot_comparison
+    from psdtrace.metrics_report import compare_files, compare_text, plot_comparison
 
-    recovered = read_contour_csv(args.contour)
-    target = read_contour_csv(args.target)
-    options = {}
-    if args.tolerance is not None:
-        options["tolerance"] = args.tolerance
-    if args.merge_gap is not None:
-        options["merge_gap"] = args.merge_gap
-    result = metrics.deviation_along_target(recovered, target, **options)
-    summary = compare_summary(result)
+    if args.plot:
+        from psdtrace import safe_write
+
+        safe_write.check_output(args.plot, (args.contour, args.target), "figure")
+    recovered, target, result, summary = compare_files(args.contour, args.target, **options_of(args))
     if args.plot:
         plot_comparison(recovered, target, result, args.plot, title=f"{args.contour} against {args.target}")
     if args.json:

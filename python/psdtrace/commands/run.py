@@ -15,7 +15,8 @@ def register(commands) -> None:
     run_parser.add_argument("--log", metavar="PATH", help="raw log of the frames received (default: RUN.psdlog beside RUN.h5)")
     run_parser.add_argument("--force-limit", type=float, metavar="N",
                             help="host-side stop on any force channel beyond N newtons (default: 90%% of the sensor range)")
-    run_parser.add_argument("--overwrite", action="store_true", help="replace existing raw logs")
+    run_parser.add_argument("--overwrite", action="store_true",
+                            help="replace an existing recording and raw logs (only once the new run has started)")
     run_parser.add_argument("--realtime", action="store_true", help="run the control loop under SCHED_FIFO when permitted")
     run_parser.add_argument("--calibration", metavar="MAP.json", help="the PSD camera's calibration map, kept with the recording")
     run_parser.set_defaults(handler=run)
@@ -31,25 +32,36 @@ def load_calibration(path):
 
 
 def run(args: argparse.Namespace) -> int:
+    import sys
+
     from psdtrace import config as config_module
-    from psdtrace.hardware.experiment import log_paths, run_experiment
+    from psdtrace.hardware.experiment import EXIT_FAULT, log_paths, run_experiment
     from psdtrace.hardware.protocol import StopReason
     from psdtrace.hardware.realtime import realtime_scheduling
 
     cfg = config_module.load(args.config)
     calibration = load_calibration(args.calibration)
     with realtime_scheduling(50) if args.realtime else contextlib.nullcontext(False):
-        recording, result, status = run_experiment(cfg, args.port, args.output, log=args.log,
-                                                   force_limit=args.force_limit, overwrite=args.overwrite,
-                                                   calibration=calibration)
+        outcome = run_experiment(cfg, args.port, args.output, log=args.log, force_limit=args.force_limit,
+                                 overwrite=args.overwrite, calibration=calibration,
+                                 inputs=(args.config, args.calibration))
+    recording, result, status = outcome
+    confirmed = " (confirmed)" if result.stop_confirmed else " (not confirmed by the device)"
+    if result.reason == StopReason.FINISHED and not result.error:
+        why = recording.attrs["end_reason"] if recording is not None else "finished"
+    else:
+        why = f"{result.reason_name.lower()}: {result.detail}"
+    if recording is None:  # the raw log is kept; the note says how to convert it
+        print(f"end: {why}; motors stopped{confirmed}", flush=True)
+        print(f"psdtrace: error: {outcome.note}", file=sys.stderr)
+        return status
     attrs = recording.attrs
     ticks = len(recording["telemetry"]["time"])
-    why = (attrs["end_reason"] if result.reason == StopReason.FINISHED
-           else f"{result.reason.name.lower()}: {result.detail}")
-    confirmed = " (confirmed)" if result.stop_confirmed else " (not confirmed by the device)"
     print(f"ran {ticks} ticks ({attrs['device_seconds']:.2f} s of device time) in {attrs['wall_seconds']:.2f} s; "
           f"end: {why}; motors stopped{confirmed}; "
           f"link: {result.link_stats.get('errors', 0)} rejected frames, "
           f"{result.link_stats.get('sequence_gaps', 0)} sequence gaps")
     print(f"wrote {args.output} (raw log {log_paths(args.output, args.log)['received']})")
+    if status == EXIT_FAULT:
+        print(f"psdtrace: stopped: {why}", file=sys.stderr)
     return status
