@@ -30,12 +30,16 @@ def test_readme_is_a_short_guide():
 
 
 def test_every_command_in_the_readme_table_exists():
-    from psdtrace.commands import COMMANDS
+    import argparse
 
+    from psdtrace.commands import build_parser
+
+    # the subcommands as typed (a module sweep_plot registers "sweep-plot")
+    subparsers = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     table = [line for line in text.splitlines() if line.startswith("| `psdtrace ")]
     named = {line.split("`psdtrace ")[1].split()[0].rstrip("`") for line in table}
-    assert named == set(COMMANDS)
+    assert named == set(subparsers.choices)
 
 
 def test_mkdocs_strict_build(tmp_path):
