@@ -59,3 +59,32 @@ def write_contour_csv(path: str | os.PathLike, points) -> None:
         handle.write("y,z\n")
         for y, z in points:
             handle.write(f"{y:.9g},{z:.9g}\n")
+
+
+#: file extensions read as CAD drawings by :func:`read_contour`
+CAD_EXTENSIONS = (".dxf",)
+
+
+def is_cad(path: str | os.PathLike) -> bool:
+    """Whether ``path`` names a CAD drawing (read by :mod:`psdtrace.cad`) rather than a CSV."""
+    return os.path.splitext(os.fspath(path))[1].lower() in CAD_EXTENSIONS
+
+
+def read_contour(path: str | os.PathLike, layer: str | None = None, chord: float | None = None,
+                 flip: bool = False, join_tolerance: float | None = None) -> np.ndarray:
+    """Points ``(N, 2)`` [m] of a contour file: a DXF drawing (see :func:`psdtrace.cad.read_dxf`:
+    ``layer``, ``chord`` [m], ``join_tolerance`` [m]) or a CSV with header ``y,z``. ``flip``
+    reverses the point order. ``layer``/``chord`` given for a CSV is an error."""
+    if is_cad(path):
+        from psdtrace import cad
+
+        options = {}
+        if chord is not None:
+            options["chord"] = chord
+        if join_tolerance is not None:
+            options["join_tolerance"] = join_tolerance
+        return cad.read_dxf(path, layer=layer, flip=flip, **options).points
+    if layer is not None:
+        raise ValueError(f"{os.fspath(path)}: a layer applies only to a CAD drawing (.dxf), not a CSV")
+    points = read_contour_csv(path)
+    return np.ascontiguousarray(points[::-1]) if flip else points
