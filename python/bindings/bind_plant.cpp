@@ -4,7 +4,9 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <optional>
+#include <type_traits>
 
 #include "numpy_convert.hpp"
 #include "psdtrace/sim/closed_loop.hpp"
@@ -15,52 +17,74 @@ namespace py = pybind11;
 namespace psdtrace::bindings {
 namespace {
 
+// Rows [first, end) of a row-major buffer of `columns` columns (0: a flat vector) as a NumPy copy.
 template <typename T>
-py::array_t<T> copy_rows(const std::vector<T>& values, py::ssize_t columns) {
-  const py::ssize_t rows = columns == 0 ? static_cast<py::ssize_t>(values.size())
-                                        : static_cast<py::ssize_t>(values.size()) / columns;
-  std::vector<py::ssize_t> shape{rows};
+py::array_t<T> copy_rows(const std::vector<T>& values, py::ssize_t columns, std::size_t first = 0) {
+  const std::size_t width = columns == 0 ? 1 : static_cast<std::size_t>(columns);
+  const std::size_t total = values.size() / width;
+  const std::size_t start = std::min(first, total);
+  std::vector<py::ssize_t> shape{static_cast<py::ssize_t>(total - start)};
   if (columns != 0) shape.push_back(columns);
   py::array_t<T> array(shape);
-  std::copy(values.begin(), values.end(), array.mutable_data());
+  std::copy(values.begin() + static_cast<std::ptrdiff_t>(start * width), values.end(), array.mutable_data());
   return array;
 }
 
-py::dict psd_dict(const PsdSamples& psd) { return psd_samples_dict(PsdSamples(psd)); }
+PsdSamples psd_tail(const PsdSamples& psd, std::size_t first) {
+  if (first == 0) return psd;
+  PsdSamples tail;
+  const std::size_t start = std::min(first, psd.size());
+  auto cut = [start](const auto& v, std::size_t width) {
+    using V = std::decay_t<decltype(v)>;
+    return V(v.begin() + static_cast<std::ptrdiff_t>(start * width), v.end());
+  };
+  tail.time = cut(psd.time, 1);
+  tail.u = cut(psd.u, 1);
+  tail.v = cut(psd.v, 1);
+  tail.intensity = cut(psd.intensity, 1);
+  tail.valid = cut(psd.valid, 1);
+  tail.status = cut(psd.status, 1);
+  tail.led = cut(psd.led, 1);
+  tail.amplitude = cut(psd.amplitude, 4);
+  tail.phase = cut(psd.phase, 4);
+  return tail;
+}
 
-py::dict controller_dict(const ControllerRecord& r) {
+// The record from tick `first` and PSD sample `first_psd` on (record(): both 0).
+py::dict controller_dict(const ControllerRecord& r, std::size_t first = 0, std::size_t first_psd = 0) {
   py::dict telemetry, follower;
-  telemetry["time"] = copy_rows(r.time, 0);
-  telemetry["encoder_counts"] = copy_rows(r.encoder_counts, 2);
-  telemetry["force_counts"] = copy_rows(r.force_counts, 2);
-  telemetry["encoder_joints"] = copy_rows(r.encoder_joints, 2);
-  telemetry["encoder_tip"] = copy_rows(r.encoder_tip, 2);
-  telemetry["force"] = copy_rows(r.force, 2);
-  follower["state"] = copy_rows(r.state, 0);
-  follower["command_velocity"] = copy_rows(r.command_velocity, 2);
-  follower["joint_rate_command"] = copy_rows(r.joint_rate_command, 2);
-  follower["force_tared"] = copy_rows(r.force_tared, 2);
-  follower["in_contact"] = copy_rows(r.in_contact, 0).attr("astype")("bool");
+  telemetry["time"] = copy_rows(r.time, 0, first);
+  telemetry["encoder_counts"] = copy_rows(r.encoder_counts, 2, first);
+  telemetry["force_counts"] = copy_rows(r.force_counts, 2, first);
+  telemetry["encoder_joints"] = copy_rows(r.encoder_joints, 2, first);
+  telemetry["encoder_tip"] = copy_rows(r.encoder_tip, 2, first);
+  telemetry["force"] = copy_rows(r.force, 2, first);
+  follower["state"] = copy_rows(r.state, 0, first);
+  follower["command_velocity"] = copy_rows(r.command_velocity, 2, first);
+  follower["joint_rate_command"] = copy_rows(r.joint_rate_command, 2, first);
+  follower["force_tared"] = copy_rows(r.force_tared, 2, first);
+  follower["in_contact"] = copy_rows(r.in_contact, 0, first).attr("astype")("bool");
   py::dict groups;
   groups["telemetry"] = telemetry;
   groups["follower"] = follower;
-  groups["psd"] = psd_dict(r.psd);
+  groups["psd"] = psd_samples_dict(psd_tail(r.psd, first_psd));
   return groups;
 }
 
-py::dict record_dict(const ControllerRecord& r, const ClosedLoopTruth& t) {
-  py::dict groups = controller_dict(r);
+py::dict record_dict(const ControllerRecord& r, const ClosedLoopTruth& t, std::size_t first = 0,
+                     std::size_t first_psd = 0, bool raw = true) {
+  py::dict groups = controller_dict(r, first, first_psd);
   py::dict truth;
-  truth["tip"] = copy_rows(t.tip, 2);
-  truth["joints"] = copy_rows(t.joints, 2);
-  truth["force"] = copy_rows(t.force, 2);
-  truth["contact_point"] = copy_rows(t.contact_point, 2);
-  truth["contact_normal"] = copy_rows(t.contact_normal, 2);
-  truth["in_contact"] = copy_rows(t.in_contact, 0).attr("astype")("bool");
-  truth["led"] = copy_rows(t.led, 2);
-  truth["tool_angle"] = copy_rows(t.tool_angle, 0);
+  truth["tip"] = copy_rows(t.tip, 2, first);
+  truth["joints"] = copy_rows(t.joints, 2, first);
+  truth["force"] = copy_rows(t.force, 2, first);
+  truth["contact_point"] = copy_rows(t.contact_point, 2, first);
+  truth["contact_normal"] = copy_rows(t.contact_normal, 2, first);
+  truth["in_contact"] = copy_rows(t.in_contact, 0, first).attr("astype")("bool");
+  truth["led"] = copy_rows(t.led, 2, first);
+  truth["tool_angle"] = copy_rows(t.tool_angle, 0, first);
   groups["truth"] = truth;
-  if (!t.psd_raw.empty()) groups["psd_raw"] = py::dict(py::arg("frames") = copy_rows(t.psd_raw, 4));
+  if (raw && !t.psd_raw.empty()) groups["psd_raw"] = py::dict(py::arg("frames") = copy_rows(t.psd_raw, 4));
   return groups;
 }
 
@@ -175,7 +199,11 @@ void bind_plant(py::module_& m) {
       .def_property_readonly("stop_message", [](const Controller& c) { return std::string(c.follower().stop_message()); })
       .def_property_readonly("chain_options", &Controller::chain_options)
       .def("record", [](const Controller& c) { return controller_dict(c.record()); },
-           "Per-tick record {telemetry, follower, psd} in the recording's layout (copies).");
+           "Per-tick record {telemetry, follower, psd} in the recording's layout (copies).")
+      .def("record_tail", [](const Controller& c, std::size_t first_tick, std::size_t first_psd) {
+             return controller_dict(c.record(), first_tick, first_psd); },
+           py::arg("first_tick"), py::arg("first_psd"),
+           "As record(), from tick `first_tick` and PSD sample `first_psd` on (for a live view).");
 
   py::class_<ClosedLoopOptions>(m, "ClosedLoopOptions")
       .def(py::init<>())
@@ -197,7 +225,11 @@ void bind_plant(py::module_& m) {
       .def_property_readonly("start_position", &ClosedLoop::start_position)
       .def_property_readonly("chain_options", [](const ClosedLoop& loop) { return loop.plant().chain_options(); })
       .def("record", [](const ClosedLoop& loop) { return record_dict(loop.record(), loop.truth()); },
-           "Per-tick record as {group: {name: array}} (copies).");
+           "Per-tick record as {group: {name: array}} (copies).")
+      .def("record_tail", [](const ClosedLoop& loop, std::size_t first_tick, std::size_t first_psd) {
+             return record_dict(loop.record(), loop.truth(), first_tick, first_psd, false); },
+           py::arg("first_tick"), py::arg("first_psd"),
+           "As record(), from tick `first_tick` and PSD sample `first_psd` on, without psd_raw (for a live view).");
 }
 
 }  // namespace psdtrace::bindings

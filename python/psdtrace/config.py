@@ -10,7 +10,8 @@ Sections::
     [run]           seed, control_rate, physics_rate, start_y, start_clearance, end_y,
                     max_duration, psd_mode ("full" | "fast"), record_raw_psd, calibrate,
                     gap_position_pan, gap_position_tilt
-    [contour]       builtin = "sinusoid" | "step90"  or  file = "contour.csv";  tip_radius
+    [contour]       builtin = "sinusoid" | "step90"  or  file = "contour.csv" | "part.dxf";  tip_radius;
+                    for a drawing: layer, chord (default "0.01mm"), flip, join_tolerance
     [contour.sinusoid], [contour.step90]   shape of the built-ins
     [robot]         preset = "paper" | "typical", led_offset_y, led_offset_z
     [robot.arm] [robot.pan] [robot.tilt] [robot.contact]   overrides of the preset
@@ -100,10 +101,45 @@ def _check(what: str, construct) -> None:
         raise ConfigError(f"{what}: {error}") from None
 
 
-def _contour(section: dict, where: str, base_dir: str):
-    from psdtrace.contour_io import read_contour_csv
+#: [contour] keys for a CAD drawing (file = "part.dxf"): see psdtrace.cad.read_dxf
+_CAD_KEYS = ("layer", "chord", "flip", "join_tolerance")
 
-    allowed = {"builtin", "file", "tip_radius", "sinusoid", "step90"}
+
+def _read_contour_file(path: str, section: dict, where: str):
+    """A contour file: CSV (y,z) or a DXF drawing with the section's layer/chord/flip/join_tolerance."""
+    from psdtrace.contour_io import is_cad, read_contour
+    from psdtrace.units import parse_length
+
+    options = {}
+    if "layer" in section:
+        if not isinstance(section["layer"], str) or not section["layer"]:
+            raise ConfigError(f"{where} layer must be a layer name (a string)")
+        options["layer"] = section["layer"]
+    for key in ("chord", "join_tolerance"):
+        if key in section:
+            options[key] = parse_length(section[key], f"{where} {key}", positive=True)
+    if "flip" in section:
+        if not isinstance(section["flip"], bool):
+            raise ConfigError(f"{where} flip must be true or false")
+        options["flip"] = section["flip"]
+    if not is_cad(path):
+        for key in ("layer", "chord", "join_tolerance"):
+            if key in options:
+                raise ConfigError(f"{where} {key} applies only to a CAD drawing (.dxf), not {os.path.basename(path)}")
+    import warnings
+
+    from psdtrace.cad import CadUnitsWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", CadUnitsWarning)
+        points = read_contour(path, **options)
+    for warning in caught:  # a drawing without units: say so once, on stderr, and go on
+        print(f"psdtrace: warning: {warning.message}", file=sys.stderr)
+    return points
+
+
+def _contour(section: dict, where: str, base_dir: str):
+    allowed = {"builtin", "file", "tip_radius", "sinusoid", "step90"} | set(_CAD_KEYS)
     for key in section:
         if key not in allowed:
             raise ConfigError(f"{where} unknown key {key!r}; allowed keys: {', '.join(sorted(allowed))}")
@@ -115,10 +151,13 @@ def _contour(section: dict, where: str, base_dir: str):
             raise ConfigError(f"{where} file must be a string path")
         path = path if os.path.isabs(path) else os.path.join(base_dir, path)
         try:
-            points = read_contour_csv(path)
+            points = _read_contour_file(path, section, where)
         except (OSError, ValueError) as error:
             raise ConfigError(f"{where} file: {error}") from None
         return points, os.path.basename(path)
+    for key in _CAD_KEYS:
+        if key in section:
+            raise ConfigError(f"{where} {key} applies only with file = \"part.dxf\"")
     name = section.get("builtin", "sinusoid")
     if name == "sinusoid":
         options = _apply(_core.SinusoidContourOptions, None, _table(section, "sinusoid", where), "contour.sinusoid")

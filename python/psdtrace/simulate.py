@@ -50,13 +50,15 @@ def _config(config) -> config_module.Config:
 
 
 def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
-             calibration=None) -> Recording:
+             calibration=None, live=None) -> Recording:
     """Run the configured experiment; ``config`` is a Config, a TOML path or a dict of sections.
 
     Returns a Recording with groups ``telemetry``, ``psd``, ``follower``, ``truth``, ``contour``
     and the config text. The simulated camera is calibrated first with the board procedure
     (``[run] calibrate = false`` skips it) unless a ``calibration`` map is given; the map is stored
     as the ``calibration`` text (JSON) and the procedure's points as ``calibration_points``.
+    ``live``: a :class:`psdtrace.viewer.LiveView` handed each chunk's new ticks (it publishes
+    from its own thread; the loop never waits on it).
     """
     cfg = _config(config)
     points = None
@@ -67,8 +69,14 @@ def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
     contour = cfg.contour()
     loop = _core.ClosedLoop(cfg.plant, contour, cfg.follower, cfg.loop)
     started = time.perf_counter()
+    ticks_seen = psd_seen = 0
     while not loop.finished:
         loop.advance(CHUNK_TICKS)
+        if live is not None:  # the new ticks only, copied between chunks (advance runs without the GIL)
+            tail = loop.record_tail(ticks_seen, psd_seen)
+            ticks_seen += len(tail["telemetry"]["time"])
+            psd_seen += len(tail["psd"]["time"])
+            live.offer(tail)
         if progress is not None:
             progress(min(1.0, loop.time / cfg.loop.max_duration), f"t = {loop.time:6.2f} s")
     wall = time.perf_counter() - started

@@ -412,11 +412,12 @@ def _remove(paths) -> None:
 
 def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force_limit: Optional[float] = None,
                    overwrite: bool = False, hello_timeout: float = 2.0, telemetry_timeout: float = 0.25,
-                   calibration=None):
+                   calibration=None, live=None):
     """``psdtrace run``: returns ``(recording, session_result, exit_status)`` (see the module
     docstring). ``force_limit`` [N]: host-side stop on any force channel beyond it (default 90 %
     of the force sensor's full scale); ``calibration``: the PSD camera's calibration map, kept
-    beside the log and in the recording."""
+    beside the log and in the recording; ``live``: a :class:`psdtrace.viewer.LiveView` that
+    polls the controller's new ticks from its own thread (the tick never waits on it)."""
     from psdtrace import recording as recording_module
     from psdtrace.hardware.link import SerialLink
     from psdtrace.hardware.psdlog import TO_DEVICE, PsdLogWriter
@@ -449,6 +450,8 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
         def on_info(info: p.Info) -> None:
             check_info(info, cfg, port)
             holder["controller"] = TickController(cfg, info)
+            if live is not None:
+                live.follow(holder["controller"].core.record_tail)
 
         def controller(frame: p.Frame) -> Optional[p.Command]:
             return holder["controller"](frame)
