@@ -70,6 +70,8 @@ def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
     loop = _core.ClosedLoop(cfg.plant, contour, cfg.follower, cfg.loop)
     started = time.perf_counter()
     ticks_seen = psd_seen = 0
+    if live is not None and calibration is not None and getattr(live, "calibration", None) is None:
+        live.calibration = calibration  # the PSD estimate through this run's map
     while not loop.finished:
         loop.advance(CHUNK_TICKS)
         if live is not None:  # the new ticks only, copied between chunks (advance runs without the GIL)

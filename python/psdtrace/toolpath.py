@@ -32,6 +32,9 @@ from psdtrace._validate import as_rows
 DEFAULT_CHORD = 5.0e-7
 #: default feed [m/s] (600 mm/min)
 DEFAULT_FEED = 0.01
+#: a contour point farther than this from the cutter's envelope is reported unreachable [m]:
+#: above the few micrometres that a flattened arc's chords leave in every vertex
+DEFAULT_REACH_TOLERANCE = 1.0e-5
 #: default clearance of the safe height above the highest point of the tool path [m]
 DEFAULT_CLEARANCE = 0.01
 SIDES = ("free", "material")
@@ -102,7 +105,7 @@ def _offset(line, distance: float, quad_segs: int, arc_length) -> List[np.ndarra
 
 def compute(contour, cutter_radius: float, side: str = "free", material_side: str = "below",
             passes: int = 1, step: float = 0.0, chord: float = DEFAULT_CHORD,
-            reach_tolerance: float = 1.0e-6) -> Toolpath:
+            reach_tolerance: float = DEFAULT_REACH_TOLERANCE) -> Toolpath:
     """The tool path of a cutter of ``cutter_radius`` [m] along ``contour`` (N, 2) [m].
 
     ``passes`` > 1 adds roughing passes at ``cutter_radius + k * step`` (k = passes-1 .. 1) before
@@ -237,5 +240,5 @@ def write_gcode(path, toolpath: Toolpath, feed: float = DEFAULT_FEED, safe_heigh
     write_text(path, gcode(toolpath, feed, safe_height, title))
 
 
-__all__ = ["DEFAULT_CHORD", "DEFAULT_FEED", "MATERIAL_SIDES", "SIDES", "Toolpath", "ToolpathPass", "compute",
+__all__ = ["DEFAULT_CHORD", "DEFAULT_FEED", "DEFAULT_REACH_TOLERANCE", "MATERIAL_SIDES", "SIDES", "Toolpath", "ToolpathPass", "compute",
            "default_safe_height", "gcode", "write_gcode"]

@@ -326,3 +326,70 @@ def test_csv_export_and_format_errors(tmp_path):
     with pytest.raises(ValueError, match="layer applies only"):
         write_contour_csv(tmp_path / "d.csv", contour)
         read_contour(tmp_path / "d.csv", layer="X")
+
+
+# ---------------------------------------------------------------------------------------------
+# a drawing as the simulated contour ([contour] file = "part.dxf")
+
+
+def _config(tmp_path, contour: dict):
+    from psdtrace import config as config_module
+
+    return config_module.from_dict({"run": {"calibrate": False}, "contour": contour}, source="test.toml",
+                                   base_dir=str(tmp_path))
+
+
+def test_config_contour_from_a_dxf_layer(tmp_path):
+    doc = ezdxf.new("R2000", units=4)
+    Part().add_to(doc.modelspace(), layer="PROFILE")
+    doc.modelspace().add_line((0, 40), (10, 40), dxfattribs={"layer": "NOTES"})
+    doc.saveas(tmp_path / "part.dxf")
+    cfg = _config(tmp_path, {"file": "part.dxf", "layer": "PROFILE", "chord": "0.005mm"})
+    expected = cad.read_dxf(tmp_path / "part.dxf", layer="PROFILE", chord=0.005 * MM).points
+    np.testing.assert_array_equal(cfg.contour_points, expected)
+    assert cfg.contour_name == "part.dxf"
+    flipped = _config(tmp_path, {"file": "part.dxf", "layer": "PROFILE", "chord": 5e-6, "flip": True})
+    np.testing.assert_array_equal(flipped.contour_points, expected[::-1])
+
+
+@pytest.mark.parametrize("contour,message", [
+    ({"file": "part.dxf"}, r"\[contour\] file: .*2 disjoint paths.*layer"),
+    ({"file": "part.dxf", "layer": "NOPE"}, r"\[contour\] file: .*no path on layer 'NOPE'"),
+    ({"file": "part.dxf", "layer": "PROFILE", "chord": "-1mm"}, r"\[contour\] chord: must be > 0"),
+    ({"file": "part.dxf", "layer": "PROFILE", "chord": "1 parsec"}, r"unknown unit"),
+    ({"file": "part.dxf", "layer": "PROFILE", "flip": "yes"}, r"flip must be true or false"),
+    ({"builtin": "sinusoid", "layer": "PROFILE"}, r"layer applies only with file"),
+    ({"file": "c.csv", "layer": "PROFILE"}, r"layer applies only to a CAD drawing"),
+])
+def test_config_dxf_errors_name_the_section_and_key(tmp_path, contour, message):
+    from psdtrace.config import ConfigError
+
+    doc = ezdxf.new("R2000", units=4)
+    Part().add_to(doc.modelspace(), layer="PROFILE")
+    doc.modelspace().add_line((0, 40), (10, 40), dxfattribs={"layer": "NOTES"})
+    doc.saveas(tmp_path / "part.dxf")
+    write_contour_csv(tmp_path / "c.csv", np.array([[0.1, 0.0], [-0.1, 0.0]]))
+    with pytest.raises(ConfigError, match=message) as error:
+        _config(tmp_path, contour)
+    assert "\n" not in str(error.value)
+
+
+def test_the_example_part_and_config_load(tmp_path):
+    import os
+
+    from psdtrace import config as config_module
+
+    examples = os.path.join(os.path.dirname(__file__), "..", "..", "examples")
+    cfg = config_module.load(os.path.join(examples, "deburring_part.toml"))
+    machined = cad.read_dxf(os.path.join(examples, "deburring_part.dxf"), layer="AS_MACHINED").points
+    np.testing.assert_array_equal(cfg.contour_points, machined)
+    nominal = cad.read_dxf(os.path.join(examples, "deburring_part.dxf"), layer="PROFILE").points
+    assert machined[:, 1].max() == pytest.approx(0.0195, abs=1e-4) and nominal[0, 0] == machined[0, 0] == -0.11
+    # the committed drawing is what the generator writes
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("make_part", os.path.join(examples, "make_deburring_part.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    regenerated = cad.read_dxf(module.main(str(tmp_path / "again.dxf")), layer="PROFILE").points
+    np.testing.assert_array_equal(regenerated, nominal)

@@ -31,8 +31,9 @@ BENCHMARKS: Dict[str, tuple[str, Callable[[bool], dict]]] = {
 }
 
 
-def run_benchmarks(names=None, *, quick: bool = False, log=print) -> dict:
-    """Run the named benchmarks (default: all); returns {JSON key: results}."""
+def run_benchmarks(names=None, *, quick: bool = False, log=print, live: bool = False) -> dict:
+    """Run the named benchmarks (default: all); returns {JSON key: results}. ``live``: the
+    serial benchmark measures its control loop with the live view serving a subscriber too."""
     names = list(names or BENCHMARKS)
     unknown = [name for name in names if name not in BENCHMARKS]
     if unknown:
@@ -41,7 +42,7 @@ def run_benchmarks(names=None, *, quick: bool = False, log=print) -> dict:
     for name in names:
         key, function = BENCHMARKS[name]
         log(f"[bench] {name} ...")
-        results[key] = function(quick)
+        results[key] = serial.run(quick, live=True) if (live and name == "serial") else function(quick)
         log(f"[bench] {name}: {json.dumps(results[key])}")
     return results
 

@@ -25,6 +25,10 @@ USB serial port, logs every frame to a ``.psdlog`` (the real path) and consumes 
   simulated plant of the default config in its own process, paced by the emulator's own clock),
   the host answering each telemetry frame with a zero command.
 * ``decode_mb_per_s``: the :class:`FrameDecoder` alone on an in-memory stream (no pty, no thread).
+* with ``--live``: ``jitter_ms_live`` / ``latency_ms_live``, the same SCHED_FIFO loop while a
+  :class:`psdtrace.viewer.LiveView` (Foxglove WebSocket server on 127.0.0.1) polls the loop's
+  ticks from its own thread and publishes every channel at 50 Hz to a subscribed WebSocket
+  client (``live_messages_received``): what a connected viewer costs the tick.
 """
 
 from __future__ import annotations
@@ -216,12 +220,69 @@ def _ingest(seconds: float, rate: float, rows: int) -> dict:
     }
 
 
-def _control(ticks: int, period: float, rows: int, realtime: bool) -> dict:
+class _LiveSubscriber:
+    """A live view fed from the bench loop's send times, and a WebSocket client subscribed to
+    every channel in a thread of its own, counting the messages it receives."""
+
+    def __init__(self, sends: list):
+        import threading
+
+        from psdtrace.viewer import LiveView
+
+        self.sends = sends
+        self.live = LiveView(port=0, rate=50.0, contour=np.array([[0.1, 0.0], [-0.1, 0.0]]))
+        self.live.follow(self._tail)
+        self.received = 0
+        self.stop = threading.Event()
+        self.ready = threading.Event()
+        self.thread = threading.Thread(target=self._client, daemon=True)
+        self.thread.start()
+        self.ready.wait(timeout=10.0)
+
+    def _tail(self, first: int, first_psd: int) -> dict:
+        times = np.asarray(self.sends[first:], dtype=float)
+        n = len(times)
+        zeros = np.zeros((n, 2))
+        return {"telemetry": {"time": times, "force": zeros, "encoder_joints": zeros, "encoder_tip": zeros},
+                "follower": {"force_tared": zeros, "state": np.zeros(n, np.uint8), "in_contact": np.zeros(n, bool),
+                             "command_velocity": zeros, "joint_rate_command": zeros},
+                "psd": {"time": times, "u": times * 0, "v": times * 0, "intensity": times * 0,
+                        "valid": np.ones(n, bool), "status": np.zeros(n, np.uint8), "led": np.zeros(n, np.int32)}}
+
+    def _client(self) -> None:
+        from websockets.sync.client import connect
+
+        with connect(self.live.url, subprotocols=["foxglove.sdk.v1", "foxglove.websocket.v1"]) as socket:
+            channels = []
+            while len(channels) < 5:
+                message = socket.recv(timeout=10.0)
+                if isinstance(message, str) and json.loads(message).get("op") == "advertise":
+                    channels += [c["id"] for c in json.loads(message)["channels"]]
+            socket.send(json.dumps({"op": "subscribe",
+                                    "subscriptions": [{"id": i, "channelId": c} for i, c in enumerate(channels)]}))
+            self.ready.set()
+            while not self.stop.is_set():
+                try:
+                    message = socket.recv(timeout=0.2)
+                except TimeoutError:
+                    continue
+                if isinstance(message, bytes):
+                    self.received += 1
+
+    def close(self) -> int:
+        self.live.close()
+        self.stop.set()
+        self.thread.join(timeout=5.0)
+        return self.received
+
+
+def _control(ticks: int, period: float, rows: int, realtime: bool, live: bool = False) -> dict:
     from psdtrace.hardware.link import SerialLink
     from psdtrace.hardware.realtime import realtime_scheduling
 
     device = _Device("control", ticks, period, rows, int(realtime))
     sends = []
+    subscriber = _LiveSubscriber(sends) if live else None
     try:
         with realtime_scheduling(50) if realtime else contextlib.nullcontext(False) as granted, SerialLink(device.path) as link:
             device.start()
@@ -239,6 +300,7 @@ def _control(ticks: int, period: float, rows: int, realtime: bool) -> dict:
         result = device.finish()
     finally:
         device.close()
+        received = subscriber.close() if subscriber is not None else 0
     periods = np.diff(np.asarray(sends[WARMUP_TICKS:])) * 1e3
     latencies = np.asarray(result["latencies"]) * 1e3
 
@@ -246,7 +308,7 @@ def _control(ticks: int, period: float, rows: int, realtime: bool) -> dict:
         return {"p50": float(np.percentile(values, 50)), "p99": float(np.percentile(values, 99)), "max": float(values.max())}
 
     return {"jitter_ms": summary(periods), "latency_ms": summary(latencies), "ticks": len(sends),
-            "realtime": bool(granted and result["realtime"]),
+            "live_messages_received": received, "realtime": bool(granted and result["realtime"]),
             "unanswered": result["unanswered"], "errors": stats["errors"] + result["decoder_errors"]}
 
 
@@ -304,7 +366,7 @@ def _decode_only(rows: int, frames: int) -> float:
     return len(stream) / elapsed / 1e6
 
 
-def run(quick: bool) -> dict:
+def run(quick: bool, live: bool = False) -> dict:
     level = 0 if quick else 1
     frame_bytes = len(p.encode(_telemetry(0, PSD_ROWS), 0))
     fast = _ingest(MAX_RATE_SECONDS[level], 0.0, PSD_ROWS)
@@ -312,7 +374,13 @@ def run(quick: bool) -> dict:
     control = _control(JITTER_TICKS[level], 1e-3, 10, realtime=True)
     default = _control(JITTER_TICKS[level], 1e-3, 10, realtime=False)
     emulated = _control_emulator(JITTER_TICKS[level], realtime=True)
-    return {
+    extra = {}
+    if live:
+        with_live = _control(JITTER_TICKS[level], 1e-3, 10, realtime=True, live=True)
+        extra = {"jitter_ms_live": with_live["jitter_ms"], "latency_ms_live": with_live["latency_ms"],
+                 "live_messages_received": with_live["live_messages_received"],
+                 "frames_lost_live": with_live["unanswered"]}
+    return {**extra,
         "mb_per_s": fast["bytes"] / fast["wall"] / 1e6,
         "frames_per_s": (fast["frames"] - 1) / fast["wall"],
         "cpu_fraction": paced["cpu"] / paced["wall"],

@@ -12,7 +12,7 @@ from psdtrace.errors import PsdtraceError, UsageError
 
 #: subcommand modules in the order ``psdtrace --help`` lists them
 COMMANDS = ("demo", "calibrate", "simulate", "recover", "plot", "config", "emulate", "run", "convert", "bench",
-            "metrics", "compare")
+            "metrics", "compare", "export", "toolpath")
 
 
 class Parser(argparse.ArgumentParser):

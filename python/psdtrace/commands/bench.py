@@ -12,13 +12,17 @@ def register(commands) -> None:
     bench.add_argument("names", nargs="*", metavar="NAME", help=f"one of {', '.join(BENCHMARKS)} (default: all)")
     bench.add_argument("--json", metavar="FILE", help="write (merge) results into this JSON file")
     bench.add_argument("--quick", action="store_true", help="smaller problem sizes, for a smoke run")
+    bench.add_argument("--live", action="store_true",
+                       help="serial: also measure the 1 kHz loop with the live view (Foxglove WebSocket) "
+                            "publishing to a subscribed client (jitter_ms_live)")
     bench.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from psdtrace import bench
 
-    results = bench.run_benchmarks(args.names, quick=args.quick, log=lambda text: print(text, flush=True))
+    results = bench.run_benchmarks(args.names, quick=args.quick, log=lambda text: print(text, flush=True),
+                                   live=args.live)
     if args.json:
         bench.merge_json(args.json, results)
     return 0

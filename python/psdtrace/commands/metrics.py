@@ -9,8 +9,11 @@ import json
 def register(commands) -> None:
     metrics = commands.add_parser("metrics", help="metrics of a recovered contour against the true one")
     metrics.add_argument("contour", help="recovered contour CSV (header y,z, metres)")
-    metrics.add_argument("--truth", required=True, help="true contour CSV (header y,z, metres)")
+    metrics.add_argument("--truth", required=True, help="true contour: CSV (header y,z, metres) or a DXF drawing")
     metrics.add_argument("--json", action="store_true", help="print JSON in metres instead of a table in mm")
+    from psdtrace.commands._cad_options import add_cad_arguments
+
+    add_cad_arguments(metrics, "the truth")
     metrics.set_defaults(handler=run)
 
 
@@ -19,8 +22,10 @@ def run(args: argparse.Namespace) -> int:
     from psdtrace.contour_io import read_contour_csv
     from psdtrace.metrics_report import metrics_table
 
+    from psdtrace.commands._cad_options import read_contour
+
     recovered = read_contour_csv(args.contour)
-    truth = read_contour_csv(args.truth)
+    truth = read_contour(args.truth, args)  # CSV or a DXF drawing (--layer, --chord, --flip)
     values = metrics.contour_metrics(recovered, truth)
     if args.json:
         print(json.dumps(metrics.json_ready(values), indent=2))

@@ -18,6 +18,9 @@ def register(commands) -> None:
     run_parser.add_argument("--overwrite", action="store_true", help="replace existing raw logs")
     run_parser.add_argument("--realtime", action="store_true", help="run the control loop under SCHED_FIFO when permitted")
     run_parser.add_argument("--calibration", metavar="MAP.json", help="the PSD camera's calibration map, kept with the recording")
+    from psdtrace.commands._live import add_live_arguments
+
+    add_live_arguments(run_parser)
     run_parser.set_defaults(handler=run)
 
 
@@ -36,12 +39,19 @@ def run(args: argparse.Namespace) -> int:
     from psdtrace.hardware.protocol import StopReason
     from psdtrace.hardware.realtime import realtime_scheduling
 
+    from psdtrace.commands._live import open_live
+
     cfg = config_module.load(args.config)
     calibration = load_calibration(args.calibration)
-    with realtime_scheduling(50) if args.realtime else contextlib.nullcontext(False):
-        recording, result, status = run_experiment(cfg, args.port, args.output, log=args.log,
-                                                   force_limit=args.force_limit, overwrite=args.overwrite,
-                                                   calibration=calibration)
+    live = open_live(args, contour=cfg.contour_points, calibration=calibration)
+    try:
+        with realtime_scheduling(50) if args.realtime else contextlib.nullcontext(False):
+            recording, result, status = run_experiment(cfg, args.port, args.output, log=args.log,
+                                                       force_limit=args.force_limit, overwrite=args.overwrite,
+                                                       calibration=calibration, live=live)
+    finally:
+        if live is not None:
+            live.close()
     attrs = recording.attrs
     ticks = len(recording["telemetry"]["time"])
     why = (attrs["end_reason"] if result.reason == StopReason.FINISHED

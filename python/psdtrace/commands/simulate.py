@@ -10,6 +10,9 @@ def register(commands) -> None:
     sim = commands.add_parser("simulate", help="run an experiment on the simulated plant, record it (HDF5)")
     sim.add_argument("config", metavar="CONFIG.toml", help="run configuration (see the README)")
     sim.add_argument("--output", required=True, metavar="RUN.h5", help="recording to write")
+    from psdtrace.commands._live import add_live_arguments
+
+    add_live_arguments(sim)
     sim.set_defaults(handler=run)
 
 
@@ -19,12 +22,22 @@ def run(args: argparse.Namespace) -> int:
     from psdtrace.recovery import following_mask
     from psdtrace.simulate import Progress, simulate
 
+    from psdtrace.commands._live import open_live
+
     cfg = config_module.load(args.config)
+    live = open_live(args, contour=cfg.contour_points)
     bar = Progress(f"simulate {os.path.basename(args.config)}")
     try:
-        result = simulate(cfg, progress=bar)
+        result = simulate(cfg, progress=bar, live=live)
+        if live is not None:  # the recovered encoder path, at the end
+            from psdtrace.viewer import recovered_paths
+
+            live.lines(float(result["telemetry"]["time"][-1]),
+                       {f"path/{name}": points for name, points in recovered_paths(result, ("encoder",)).items()})
     finally:
         bar.close()
+        if live is not None:
+            live.close()
     recording.save(args.output, result)
     attrs = result.attrs
     truth, follower = result["truth"], result["follower"]

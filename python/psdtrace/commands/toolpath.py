@@ -31,6 +31,9 @@ def register(commands) -> None:
                         help="distance between passes (with --passes > 1)")
     parser.add_argument("--path-chord", type=length("--path-chord"), default=toolpath.DEFAULT_CHORD, metavar="LENGTH",
                         help=f"chord error of the rounded corners (default {toolpath.DEFAULT_CHORD * 1e3:g}mm)")
+    parser.add_argument("--reach-tolerance", type=length("--reach-tolerance"), default=toolpath.DEFAULT_REACH_TOLERANCE,
+                        metavar="LENGTH", help="report contour stretches farther than this from the cutter "
+                                               f"(default {toolpath.DEFAULT_REACH_TOLERANCE * 1e3:g}mm)")
     add_cad_arguments(parser, "CONTOUR")
     parser.set_defaults(handler=run)
 
@@ -46,7 +49,8 @@ def run(args: argparse.Namespace) -> int:
     contour = read_contour(args.contour, args)
     try:
         path = toolpath.compute(contour, args.cutter_radius, side=args.side, material_side=args.material_side,
-                                passes=args.passes, step=args.step, chord=args.path_chord)
+                                passes=args.passes, step=args.step, chord=args.path_chord,
+                                reach_tolerance=args.reach_tolerance)
     except ValueError as error:
         raise ValueError(f"--cutter-radius/--step: {error}") from None
     toolpath.write_gcode(args.output, path, feed=args.feed, safe_height=args.safe_height, title=args.contour)
