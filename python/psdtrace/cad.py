@@ -15,8 +15,9 @@ Reading (:func:`read_dxf`, ezdxf):
   disjoint paths is a ValueError of one line naming the file (and the layers to choose from).
 * frame: the drawing's x is the robot's y, the drawing's y is the robot's z (the drawing's z is
   ignored): a part drawn in its side view as seen by the PSD camera. The path starts at its end
-  of smaller drawing x (a closed path: at its vertex of smallest x, counter-clockwise in the
-  drawing, last point = first point); ``flip`` reverses it.
+  of larger drawing x, so it runs towards -y as the paper's runs and psdtrace's recovered
+  contours do (a closed path: at its vertex of largest x, counter-clockwise in the drawing, last
+  point = first point); ``flip`` reverses it.
 
 Writing (:func:`write_dxf`): one polyline in millimetres, ``$INSUNITS = 4``, layer ``CONTOUR``:
 by default DXF R2000 (AC1015) with one LWPOLYLINE — the lightweight polyline exists since R14,
@@ -304,10 +305,10 @@ def chain(pieces: List[np.ndarray], join_tolerance: float, where: str = "drawing
             incident.setdefault(b, []).append(index)
     if is_loop:
         vertex_of = {int(n): ends[2 * i + k] for i in members for k, n in enumerate(node[i])}
-        start = min(vertex_of, key=lambda n: (vertex_of[n][0], vertex_of[n][1]))
-    else:
+        start = min(vertex_of, key=lambda n: (-vertex_of[n][0], vertex_of[n][1]))
+    else:  # the end of larger x first: towards -y, as the runs travel
         vertex_of = {n: ends[np.flatnonzero(np.array(node).ravel() == n)[0]] for n in loose}
-        start = min(loose, key=lambda n: (vertex_of[n][0], vertex_of[n][1]))
+        start = min(loose, key=lambda n: (-vertex_of[n][0], vertex_of[n][1]))
     order, parts, used, current = [], [], set(), start
     while True:
         candidates = [i for i in incident.get(current, []) if i not in used]

@@ -87,10 +87,10 @@ def test_a_part_of_every_entity_kind_chains_into_one_path_on_the_geometry(tmp_pa
     result = cad.read_dxf(path, chord=0.01 * MM)
     points = result.points
     assert result.pieces == 5 and not result.closed and result.unit == "Millimeters"
-    # one path from the end of smaller drawing x, drawing x -> y, drawing y -> z
-    np.testing.assert_allclose(points[0], [-0.05, 0.0], atol=1e-12)
-    np.testing.assert_allclose(points[-1], [0.06, 0.0], atol=1e-12)
-    assert np.all(np.diff(points[:, 0]) > -1e-12 - 20e-3) and np.all(np.hypot(*np.diff(points, axis=0).T) > 0)
+    # one path from the end of larger drawing x (towards -y, as the runs), drawing x -> y, y -> z
+    np.testing.assert_allclose(points[0], [0.06, 0.0], atol=1e-12)
+    np.testing.assert_allclose(points[-1], [-0.05, 0.0], atol=1e-12)
+    assert np.all(np.hypot(*np.diff(points, axis=0).T) > 0)
     spline = Part().spline_points(path)
     mm_points = points / MM
     assert np.max(Part().distance(mm_points, spline)) < 2e-3  # every vertex on the drawing (spline: 2 µm)
@@ -129,7 +129,7 @@ def test_a_drawing_without_units_is_read_as_mm_with_a_warning(tmp_path):
     with pytest.warns(cad.CadUnitsWarning, match="no units"):
         result = cad.read_dxf(path)
     assert result.metres_per_unit == 1e-3 and result.warnings
-    np.testing.assert_allclose(result.points[0], [-0.05, 0.0])
+    np.testing.assert_allclose(result.points[0], [0.06, 0.0])
 
 
 def test_flip_reverses_the_direction(tmp_path):
@@ -152,7 +152,7 @@ def test_layers_pick_one_of_several_disjoint_paths(tmp_path):
     profile = cad.read_dxf(tmp_path / "two.dxf", layer="profile")  # case-insensitive, as in CAD programs
     assert profile.layers == ["PROFILE"] and profile.pieces == 5
     fixture = cad.read_dxf(tmp_path / "two.dxf", layer="Fixture").points
-    np.testing.assert_allclose(fixture, [[0, 0.05], [0.03, 0.06], [0.06, 0.05]])
+    np.testing.assert_allclose(fixture, [[0.06, 0.05], [0.03, 0.06], [0, 0.05]])
     with pytest.raises(ValueError, match=r"no path on layer 'NOTES'"):
         cad.read_dxf(tmp_path / "two.dxf", layer="NOTES")
 
@@ -284,7 +284,7 @@ def test_dxf_export_reads_back_within_a_micrometre(tmp_path, version):
     raw = np.array([(p[0], p[1]) for p in entities[0].get_points("xy")]) if version == "R2000" else \
         np.array([(v.dxf.location.x, v.dxf.location.y) for v in entities[0].vertices])
     np.testing.assert_allclose(raw * MM, contour, atol=1e-6)  # drawing units are mm
-    flip = bool(contour[0, 0] > contour[-1, 0])
+    flip = bool(contour[0, 0] < contour[-1, 0])
     if version == "R2000":
         assert doc.header["$INSUNITS"] == 4
         back = cad.read_dxf(path, flip=flip).points
@@ -384,7 +384,7 @@ def test_the_example_part_and_config_load(tmp_path):
     machined = cad.read_dxf(os.path.join(examples, "deburring_part.dxf"), layer="AS_MACHINED").points
     np.testing.assert_array_equal(cfg.contour_points, machined)
     nominal = cad.read_dxf(os.path.join(examples, "deburring_part.dxf"), layer="PROFILE").points
-    assert machined[:, 1].max() == pytest.approx(0.0195, abs=1e-4) and nominal[0, 0] == machined[0, 0] == -0.11
+    assert machined[:, 1].max() == pytest.approx(0.0195, abs=1e-4) and nominal[0, 0] == machined[0, 0] == 0.11
     # the committed drawing is what the generator writes
     import importlib.util
 

@@ -123,8 +123,7 @@ def test_compare_against_a_dxf_target_writes_the_report(tmp_path):
     document.modelspace().add_lwpolyline((target[[0, -1]] / MM).tolist(), dxfattribs={"layer": "NOMINAL"})
     document.modelspace().add_line((0, 50), (10, 50), dxfattribs={"layer": "OTHER"})
     document.saveas(tmp_path / "part.dxf")
-    # a drawing is read from its end of smaller x: --flip gives the recovered contour's direction
-    result = _cli("compare", "recovered.csv", "--target", "part.dxf", "--layer", "NOMINAL", "--flip",
+    result = _cli("compare", "recovered.csv", "--target", "part.dxf", "--layer", "NOMINAL",
                   "--tolerance", str(TOLERANCE), "--report", "out", "--exaggerate", "25", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert "report written to out" in result.stdout
@@ -132,6 +131,15 @@ def test_compare_against_a_dxf_target_writes_the_report(tmp_path):
     assert loaded["summary"]["exaggeration"] == 25.0
     assert [i["kind"] for i in loaded["intervals"]] == ["material_left", "removed"]
     assert loaded["sources"] == {"recovered": "recovered.csv", "target": "part.dxf"}
+    # --flip: s runs the other way; the signs (material below) do not depend on the direction
+    result = _cli("compare", "recovered.csv", "--target", "part.dxf", "--layer", "NOMINAL", "--flip",
+                  "--tolerance", str(TOLERANCE), "--report", "flipped", cwd=tmp_path)
+    flipped = json.loads((tmp_path / "flipped" / "report.json").read_text())
+    assert [i["kind"] for i in flipped["intervals"]] == ["removed", "material_left"]
+    length = loaded["summary"]["target_length"]
+    for a, b in zip(loaded["intervals"], flipped["intervals"][::-1]):
+        assert b["peak"] == pytest.approx(a["peak"], abs=1e-6)
+        assert b["peak_station"] == pytest.approx(length - a["peak_station"], abs=2e-4)
     # several paths and no layer: one line, exit 2, no report
     result = _cli("compare", "recovered.csv", "--target", "part.dxf", "--report", "out2", cwd=tmp_path)
     assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1

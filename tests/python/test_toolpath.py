@@ -123,7 +123,9 @@ def test_convex_corners_are_rounded_and_concave_ones_reported():
     for stretch, corner in zip(path.unreachable, (contour[1], contour[4])):
         np.testing.assert_allclose(stretch["deepest_point"], corner, atol=1e-12)
         assert stretch["depth"] == pytest.approx(radius * (math.sqrt(2) - 1), abs=1e-7)
-        assert stretch["end"] - stretch["start"] == pytest.approx(2 * radius, abs=0.5 * MM)
+        # untouched within R of the corner on both walls, less where the gap stays below the tolerance
+        reached = math.sqrt(2 * radius * toolpath.DEFAULT_REACH_TOLERANCE)
+        assert stretch["end"] - stretch["start"] == pytest.approx(2 * (radius - reached), abs=0.3 * MM)
     assert toolpath.compute(sinusoid(1), 1 * MM).unreachable == []
 
 

@@ -250,6 +250,14 @@ class _LiveSubscriber:
                         "valid": np.ones(n, bool), "status": np.zeros(n, np.uint8), "led": np.zeros(n, np.int32)}}
 
     def _client(self) -> None:
+        from websockets.exceptions import ConnectionClosed
+
+        try:
+            self._subscribe_and_count()
+        except ConnectionClosed:  # the server stopped at the end of the measurement
+            pass
+
+    def _subscribe_and_count(self) -> None:
         from websockets.sync.client import connect
 
         with connect(self.live.url, subprotocols=["foxglove.sdk.v1", "foxglove.websocket.v1"]) as socket:

@@ -50,7 +50,7 @@ def add_cad_arguments(parser, what: str = "the drawing") -> None:
     group.add_argument("--join-tolerance", type=length("--join-tolerance"), default=DEFAULT_JOIN_TOLERANCE,
                        metavar="LENGTH", help=f"ends closer than this are joined (default {DEFAULT_JOIN_TOLERANCE * 1e3:g}mm)")
     group.add_argument("--flip", action="store_true",
-                       help="reverse the path's direction (a drawing is read from its end of smaller x)")
+                       help="reverse the path's direction (a drawing is read from its end of larger x, towards -y)")
 
 
 def read_contour(path: str, args: argparse.Namespace):
