@@ -1753,6 +1753,10 @@ class Controller:
         """
         Per-tick record {telemetry, follower, psd} in the recording's layout (copies).
         """
+    def record_tail(self, first_tick: typing.SupportsInt | typing.SupportsIndex, first_psd: typing.SupportsInt | typing.SupportsIndex) -> dict:
+        """
+        As record(), from tick `first_tick` and PSD sample `first_psd` on (for a live view).
+        """
     def step(self, time: typing.SupportsFloat | typing.SupportsIndex, encoder_counts: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(2)"], force_counts: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(2)"], psd_raw: typing.Annotated[numpy.typing.ArrayLike, numpy.int16] | None = None, psd_amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None, psd_led: typing.Annotated[numpy.typing.ArrayLike, numpy.int32] | None = None, psd_time: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         """
         One control tick from a device frame; returns the joint rates to command [rad/s].
@@ -1811,6 +1815,10 @@ class ClosedLoop:
     def record(self) -> dict:
         """
         Per-tick record as {group: {name: array}} (copies).
+        """
+    def record_tail(self, first_tick: typing.SupportsInt | typing.SupportsIndex, first_psd: typing.SupportsInt | typing.SupportsIndex) -> dict:
+        """
+        As record(), from tick `first_tick` and PSD sample `first_psd` on, without psd_raw (for a live view).
         """
     @property
     def chain_options(self) -> PsdChainOptions:
