@@ -27,8 +27,9 @@ USB serial port, logs every frame to a ``.psdlog`` (the real path) and consumes 
 * ``decode_mb_per_s``: the :class:`FrameDecoder` alone on an in-memory stream (no pty, no thread).
 * with ``--live``: ``jitter_ms_live`` / ``latency_ms_live``, the same SCHED_FIFO loop while a
   :class:`psdtrace.viewer.LiveView` (Foxglove WebSocket server on 127.0.0.1) polls the loop's
-  ticks from its own thread and publishes every channel at 50 Hz to a subscribed WebSocket
-  client (``live_messages_received``): what a connected viewer costs the tick.
+  ticks from its own thread and publishes every channel at 50 Hz to a WebSocket client in a
+  process of its own, subscribed to every channel (``live_messages_received``): what a
+  connected viewer costs the tick.
 """
 
 from __future__ import annotations
@@ -221,23 +222,21 @@ def _ingest(seconds: float, rate: float, rows: int) -> dict:
 
 
 class _LiveSubscriber:
-    """A live view fed from the bench loop's send times, and a WebSocket client subscribed to
-    every channel in a thread of its own, counting the messages it receives."""
+    """A live view fed from the bench loop's send times (polled from its own thread), and a
+    viewer: a WebSocket client in a process of its own (as Foxglove would be) subscribed to
+    every channel, counting the messages it receives."""
 
     def __init__(self, sends: list):
-        import threading
-
         from psdtrace.viewer import LiveView
 
         self.sends = sends
         self.live = LiveView(port=0, rate=50.0, contour=np.array([[0.1, 0.0], [-0.1, 0.0]]))
         self.live.follow(self._tail)
-        self.received = 0
-        self.stop = threading.Event()
-        self.ready = threading.Event()
-        self.thread = threading.Thread(target=self._client, daemon=True)
-        self.thread.start()
-        self.ready.wait(timeout=10.0)
+        self.client = subprocess.Popen([sys.executable, "-m", "psdtrace.bench.serial", "--live-client", self.live.url],
+                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        ready = self.client.stdout.readline().strip()
+        if ready != "subscribed":
+            raise RuntimeError(f"bench serial --live: the viewer process did not subscribe (got {ready!r})")
 
     def _tail(self, first: int, first_psd: int) -> dict:
         times = np.asarray(self.sends[first:], dtype=float)
@@ -249,39 +248,47 @@ class _LiveSubscriber:
                 "psd": {"time": times, "u": times * 0, "v": times * 0, "intensity": times * 0,
                         "valid": np.ones(n, bool), "status": np.zeros(n, np.uint8), "led": np.zeros(n, np.int32)}}
 
-    def _client(self) -> None:
-        from websockets.exceptions import ConnectionClosed
-
+    def close(self) -> int:
+        self.live.close()
         try:
-            self._subscribe_and_count()
-        except ConnectionClosed:  # the server stopped at the end of the measurement
-            pass
+            output, _ = self.client.communicate(input="stop\n", timeout=10.0)
+        except subprocess.TimeoutExpired:
+            self.client.kill()
+            output, _ = self.client.communicate()
+        lines = output.strip().splitlines()
+        return int(lines[-1]) if lines and lines[-1].isdigit() else 0
 
-    def _subscribe_and_count(self) -> None:
-        from websockets.sync.client import connect
 
-        with connect(self.live.url, subprotocols=["foxglove.sdk.v1", "foxglove.websocket.v1"]) as socket:
-            channels = []
-            while len(channels) < 5:
-                message = socket.recv(timeout=10.0)
-                if isinstance(message, str) and json.loads(message).get("op") == "advertise":
-                    channels += [c["id"] for c in json.loads(message)["channels"]]
-            socket.send(json.dumps({"op": "subscribe",
-                                    "subscriptions": [{"id": i, "channelId": c} for i, c in enumerate(channels)]}))
-            self.ready.set()
-            while not self.stop.is_set():
+def _live_client_main(url: str) -> None:
+    """The viewer process: subscribe to every channel, count binary messages until stdin says stop."""
+    import threading
+
+    from websockets.exceptions import ConnectionClosed
+    from websockets.sync.client import connect
+
+    stop = threading.Event()
+    threading.Thread(target=lambda: (sys.stdin.readline(), stop.set()), daemon=True).start()
+    received = 0
+    with connect(url, subprotocols=["foxglove.sdk.v1", "foxglove.websocket.v1"]) as socket:
+        channels = []
+        while len(channels) < 5:
+            message = socket.recv(timeout=10.0)
+            if isinstance(message, str) and json.loads(message).get("op") == "advertise":
+                channels += [c["id"] for c in json.loads(message)["channels"]]
+        socket.send(json.dumps({"op": "subscribe",
+                                "subscriptions": [{"id": i, "channelId": c} for i, c in enumerate(channels)]}))
+        print("subscribed", flush=True)
+        try:
+            while not stop.is_set():
                 try:
                     message = socket.recv(timeout=0.2)
                 except TimeoutError:
                     continue
                 if isinstance(message, bytes):
-                    self.received += 1
-
-    def close(self) -> int:
-        self.live.close()
-        self.stop.set()
-        self.thread.join(timeout=5.0)
-        return self.received
+                    received += 1
+        except ConnectionClosed:  # the server stopped at the end of the measurement
+            stop.wait(10.0)
+    print(received, flush=True)
 
 
 def _control(ticks: int, period: float, rows: int, realtime: bool, live: bool = False) -> dict:
@@ -412,5 +419,7 @@ def run(quick: bool, live: bool = False) -> dict:
 if __name__ == "__main__":
     if len(sys.argv) > 1 and sys.argv[1] == "--device":
         _device_main(sys.argv[2:])
+    elif len(sys.argv) > 2 and sys.argv[1] == "--live-client":
+        _live_client_main(sys.argv[2])
     else:
         print(json.dumps(run(quick="--quick" in sys.argv), indent=2))
