@@ -86,10 +86,11 @@ def metres_per_unit(insunits: int, where: str = "drawing") -> Tuple[float, str, 
     if code in _EXTRA_UNITS:
         return _EXTRA_UNITS[code], ezdxf.units.unit_name(code), False
     factors = ezdxf.units.METER_FACTOR
-    if not 0 < code < len(factors) or factors[code] is None:
+    factor = factors[code] if 0 < code < len(factors) else None
+    if factor is None:
         raise ValueError(f"{where}: $INSUNITS = {code} is not a length unit psdtrace converts "
                          f"(use millimetres, $INSUNITS = 4)")
-    return 1.0 / factors[code], ezdxf.units.unit_name(code), False
+    return 1.0 / factor, ezdxf.units.unit_name(code), False
 
 
 # ---------------------------------------------------------------------------------------------
@@ -309,7 +310,10 @@ def chain(pieces: List[np.ndarray], join_tolerance: float, where: str = "drawing
     else:  # the end of larger x first: towards -y, as the runs travel
         vertex_of = {n: ends[np.flatnonzero(np.array(node).ravel() == n)[0]] for n in loose}
         start = min(loose, key=lambda n: (-vertex_of[n][0], vertex_of[n][1]))
-    order, parts, used, current = [], [], set(), start
+    order: List[int] = []
+    parts: List[np.ndarray] = []
+    used: set = set()
+    current = start
     while True:
         candidates = [i for i in incident.get(current, []) if i not in used]
         if not candidates:

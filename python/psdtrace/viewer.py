@@ -148,6 +148,7 @@ class Channels:
         state, contact = np.asarray(follower["state"]), np.asarray(follower["in_contact"]).astype(bool)
         velocity, rates = np.asarray(follower["command_velocity"]), np.asarray(follower["joint_rate_command"])
         has_truth = truth is not None and len(truth.get("tip", ())) == len(times)
+        truth = truth if truth is not None else {}
         for i in rows:
             t = float(times[i])
             ns = _ns(t)

@@ -150,7 +150,7 @@ class Client:
                 while not self.stop.is_set():
                     try:
                         message = await asyncio.wait_for(socket.recv(), 0.2)
-                    except asyncio.TimeoutError:
+                    except TimeoutError:
                         continue
                     if isinstance(message, bytes):
                         _, subscription = struct.unpack_from("<BI", message)

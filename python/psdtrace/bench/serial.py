@@ -234,6 +234,7 @@ class _LiveSubscriber:
         self.live.follow(self._tail)
         self.client = subprocess.Popen([sys.executable, "-m", "psdtrace.bench.serial", "--live-client", self.live.url],
                                        stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        assert self.client.stdout is not None
         ready = self.client.stdout.readline().strip()
         if ready != "subscribed":
             raise RuntimeError(f"bench serial --live: the viewer process did not subscribe (got {ready!r})")
@@ -267,10 +268,14 @@ def _live_client_main(url: str) -> None:
     from websockets.sync.client import connect
 
     stop = threading.Event()
-    threading.Thread(target=lambda: (sys.stdin.readline(), stop.set()), daemon=True).start()
+    def wait_for_stop() -> None:
+        sys.stdin.readline()
+        stop.set()
+
+    threading.Thread(target=wait_for_stop, daemon=True).start()
     received = 0
-    with connect(url, subprotocols=["foxglove.sdk.v1", "foxglove.websocket.v1"]) as socket:
-        channels = []
+    with connect(url, subprotocols=["foxglove.sdk.v1", "foxglove.websocket.v1"]) as socket:  # type: ignore[list-item]
+        channels: list = []
         while len(channels) < 5:
             message = socket.recv(timeout=10.0)
             if isinstance(message, str) and json.loads(message).get("op") == "advertise":

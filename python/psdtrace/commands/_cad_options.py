@@ -60,7 +60,7 @@ def read_contour(path: str, args: argparse.Namespace):
     from psdtrace.contour_io import is_cad
     from psdtrace.contour_io import read_contour as read
 
-    options = {"flip": bool(getattr(args, "flip", False))}
+    options: dict = {"flip": bool(getattr(args, "flip", False))}
     if is_cad(path):
         options.update(layer=getattr(args, "layer", None), chord=getattr(args, "chord", None),
                        join_tolerance=getattr(args, "join_tolerance", None))
