@@ -255,3 +255,17 @@ def test_live_cli_options_are_checked(tmp_path):
                              "--output", str(tmp_path / "r.h5"), "--live", "70000"], capture_output=True, text=True)
     assert result.returncode == 2 and "--live" in result.stderr and len(result.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "r.h5").exists()
+
+
+def test_run_and_simulate_cli_with_live_complete_and_write_the_recording(tmp_path, capsys):
+    from test_hardware_run import Emulated, write_config
+
+    from psdtrace.cli import main
+
+    path = write_config(tmp_path, max_duration=0.5)
+    with Emulated(config_module.load(path), lockstep=True) as device:
+        assert main(["run", path, "--port", device.path, "--output", str(tmp_path / "run.h5"), "--live", "0"]) == 0
+    assert "live view on ws://127.0.0.1:" in capsys.readouterr().err
+    assert len(recording_module.load(tmp_path / "run.h5")["telemetry"]["time"]) == 500
+    assert main(["simulate", path, "--output", str(tmp_path / "sim.h5"), "--live", "0", "--live-rate", "20"]) == 0
+    assert "live view on ws://127.0.0.1:" in capsys.readouterr().err

@@ -49,6 +49,11 @@ def run(args: argparse.Namespace) -> int:
             recording, result, status = run_experiment(cfg, args.port, args.output, log=args.log,
                                                        force_limit=args.force_limit, overwrite=args.overwrite,
                                                        calibration=calibration, live=live)
+        if live is not None and len(recording["telemetry"]["time"]):  # the recovered encoder path, at the end
+            from psdtrace.viewer import recovered_paths
+
+            live.lines(float(recording["telemetry"]["time"][-1]),
+                       {f"path/{name}": points for name, points in recovered_paths(recording, ("encoder",)).items()})
     finally:
         if live is not None:
             live.close()
