@@ -117,7 +117,10 @@ def _read_contour_file(path: str, section: dict, where: str):
         options["layer"] = section["layer"]
     for key in ("chord", "join_tolerance"):
         if key in section:
-            options[key] = parse_length(section[key], f"{where} {key}", positive=True)
+            try:
+                options[key] = parse_length(section[key], name=f"{where} {key}", allow_zero=False)
+            except ValueError as error:
+                raise ConfigError(str(error)) from None
     if "flip" in section:
         if not isinstance(section["flip"], bool):
             raise ConfigError(f"{where} flip must be true or false")
@@ -152,6 +155,8 @@ def _contour(section: dict, where: str, base_dir: str):
         path = path if os.path.isabs(path) else os.path.join(base_dir, path)
         try:
             points = _read_contour_file(path, section, where)
+        except ConfigError:
+            raise
         except (OSError, ValueError) as error:
             raise ConfigError(f"{where} file: {error}") from None
         return points, os.path.basename(path)

@@ -1,66 +1,110 @@
-"""Lengths and speeds given with a unit suffix (``0.01mm``, ``10um``, ``2 cm``; a bare number is
-SI: metres, metres per second). One parser for every command-line length and config length.
+"""Lengths typed by people: one parser for every length on the command line.
 
-``parse_length("0.01mm") == 1e-5``; ``parse_speed("600mm/min") == 0.01``. A bad value raises
-ValueError naming ``what`` (the option or key) and the accepted units.
+``parse_length("0.5mm")`` is 0.0005 (metres). A unit suffix is one of ``m``, ``cm``, ``mm``,
+``um`` (or ``µm``), ``nm``; a bare number is metres, as everywhere in psdtrace. A length that is
+out of scale for what it sets (a tolerance over 50 mm, a contour spanning more than 1 m) is
+refused with a hint about units, because the usual mistake is a millimetre value typed without
+its unit. (The command line's argparse adapter is ``psdtrace.commands.length_type``.)
 """
 
 from __future__ import annotations
 
 import math
 import re
+from typing import Optional
 
-#: unit suffix -> metres
-LENGTH_UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "µm": 1e-6, "μm": 1e-6, "nm": 1e-9, "in": 0.0254}
-#: unit suffix -> metres per second
-SPEED_UNITS = {"m/s": 1.0, "mm/s": 1e-3, "mm/min": 1e-3 / 60.0, "m/min": 1.0 / 60.0, "in/min": 0.0254 / 60.0}
+#: metres per unit
+UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "µm": 1e-6, "μm": 1e-6, "nm": 1e-9}
 
-_NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([^\s\d].*?)?\s*$")
+_PATTERN = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([a-zA-Zµμ]*)\s*$")
+
+#: the largest sensible value [m] of each kind of length option (a hint about units beyond it)
+LIMITS = {
+    "tolerance": 0.05,
+    "merge_gap": 0.5,
+    "probe_radius": 0.05,
+    "tool_radius": 0.05,
+    "spacing": 0.05,
+    "margin": 0.5,
+    "contour_span": 1.0,
+}
 
 
-def _parse(value, units: dict, what: str, kind: str) -> float:
-    if isinstance(value, bool):
-        raise ValueError(f"{what}: expected a {kind}, got {value!r}")
-    if isinstance(value, (int, float)):
-        number, factor = float(value), 1.0
-    elif isinstance(value, str):
-        match = _NUMBER.match(value)
-        if not match:
-            raise ValueError(f"{what}: expected a {kind} such as {_example(units)} (got {value!r})")
-        unit = match.group(2) or ""
-        if unit and unit not in units:
-            raise ValueError(f"{what}: unknown unit {unit!r} in {value!r} (use one of {', '.join(units)}; "
-                             f"a bare number is {next(iter(units))})")
-        number, factor = float(match.group(1)), units.get(unit, 1.0)
+def _show(metres: float) -> str:
+    return f"{metres:g} m = {metres * 1e3:g} mm"
+
+
+def parse_length(text, name: str = "length", maximum: Optional[float] = None, minimum: float = 0.0,
+                 allow_zero: bool = True) -> float:
+    """``text`` (``"0.5mm"``, ``"500um"``, ``"0.0005m"``, ``"0.0005"`` or a number) in metres.
+
+    ValueError naming ``name`` when it is not a number with a known unit, is not finite, is
+    below ``minimum`` (zero refused when ``allow_zero`` is False), or exceeds ``maximum`` [m]
+    (with a hint: a bare number is metres)."""
+    if isinstance(text, bool):
+        raise ValueError(f"{name} must be a length such as 0.5mm (got {text!r})")
+    if isinstance(text, (int, float)):
+        value, unit, bare = float(text), "m", True
     else:
-        raise ValueError(f"{what}: expected a {kind}, got {type(value).__name__}")
-    result = number * factor
-    if not math.isfinite(result):
-        raise ValueError(f"{what}: must be finite (got {value!r})")
-    return result
+        match = _PATTERN.match(str(text))
+        if match is None:
+            raise ValueError(f"{name} must be a length such as 0.5mm, 500um or 0.0005 (a bare number is metres); got {text!r}")
+        number, unit = match.group(1), match.group(2) or "m"
+        bare = not match.group(2)
+        if unit not in UNITS:
+            raise ValueError(f"{name}: unknown unit {unit!r} in {text!r} (units: {', '.join(u for u in UNITS if u != 'μm')})")
+        value = float(number) * UNITS[unit]
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite (got {text!r})")
+    if value < minimum or (not allow_zero and value == 0.0):
+        bound = f"> {minimum:g}" if not allow_zero and minimum == 0.0 else f">= {minimum:g}"
+        raise ValueError(f"{name} must be {bound} m (got {text!r})")
+    if maximum is not None and value > maximum:
+        hint = (f"; a bare number is metres — did you mean {text}mm?" if bare
+                else "")
+        raise ValueError(f"{name} {text!r} is {_show(value)}, more than the {_show(maximum)} it allows{hint}")
+    return value
 
 
-def _example(units: dict) -> str:
-    return "0.01mm or 10um" if "mm" in units else "600mm/min or 0.01m/s"
+def check_contour_scale(points, where: str = "contour", limit: float = LIMITS["contour_span"]) -> None:
+    """ValueError when a contour spans more than ``limit`` [m] in y or z — most often a file
+    written in millimetres: the message says so."""
+    import numpy as np
+
+    array = np.asarray(points, dtype=float)
+    if array.ndim != 2 or array.shape[0] == 0:
+        return
+    span = float(np.max(np.ptp(array[:, :2], axis=0)))
+    if span > limit:
+        raise ValueError(f"{where}: the contour spans {span:g} m (more than {limit:g} m); psdtrace reads metres — "
+                         f"it looks like millimetres: divide by 1000 (or set the contour's scale, e.g. 0.001)")
 
 
-def parse_length(value, what: str = "length", minimum: float | None = None, positive: bool = False) -> float:
-    """A length [m] from a number (metres) or a string with a unit suffix (m, cm, mm, um, nm, in).
-    ``positive``: must be > 0; ``minimum``: must be >= it."""
-    result = _parse(value, LENGTH_UNITS, what, "length")
-    _check_range(result, what, minimum, positive, "m")
-    return result
+#: metres per second per speed unit (feeds: ``600mm/min``)
+SPEED_UNITS = {"m/s": 1.0, "mm/s": 1e-3, "mm/min": 1e-3 / 60.0, "m/min": 1.0 / 60.0}
+
+_SPEED_PATTERN = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([a-zA-Z/]*)\s*$")
 
 
-def parse_speed(value, what: str = "speed", positive: bool = False) -> float:
-    """A speed [m/s] from a number (m/s) or a string with a unit (m/s, mm/s, mm/min, m/min, in/min)."""
-    result = _parse(value, SPEED_UNITS, what, "speed")
-    _check_range(result, what, None, positive, "m/s")
-    return result
+def parse_speed(text, name: str = "speed") -> float:
+    """``text`` (``"600mm/min"``, ``"10mm/s"``, ``"0.01m/s"``, ``"0.01"`` or a number) in m/s,
+    > 0. ValueError naming ``name`` otherwise (a bare number is m/s)."""
+    if isinstance(text, bool):
+        raise ValueError(f"{name} must be a speed such as 600mm/min (got {text!r})")
+    if isinstance(text, (int, float)):
+        value = float(text)
+    else:
+        match = _SPEED_PATTERN.match(str(text))
+        if match is None:
+            raise ValueError(f"{name} must be a speed such as 600mm/min, 10mm/s or 0.01 (a bare number is m/s); "
+                             f"got {text!r}")
+        unit = match.group(2) or "m/s"
+        if unit not in SPEED_UNITS:
+            raise ValueError(f"{name}: unknown unit {unit!r} in {text!r} (units: {', '.join(SPEED_UNITS)})")
+        value = float(match.group(1)) * SPEED_UNITS[unit]
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a finite speed > 0 (got {text!r})")
+    return value
 
 
-def _check_range(result: float, what: str, minimum, positive: bool, unit: str) -> None:
-    if positive and not result > 0:
-        raise ValueError(f"{what}: must be > 0 (got {result:g} {unit})")
-    if minimum is not None and result < minimum:
-        raise ValueError(f"{what}: must be >= {minimum:g} {unit} (got {result:g} {unit})")
+__all__ = ["LIMITS", "SPEED_UNITS", "UNITS", "check_contour_scale", "parse_length", "parse_speed"]

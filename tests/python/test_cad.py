@@ -355,7 +355,7 @@ def test_config_contour_from_a_dxf_layer(tmp_path):
 @pytest.mark.parametrize("contour,message", [
     ({"file": "part.dxf"}, r"\[contour\] file: .*2 disjoint paths.*layer"),
     ({"file": "part.dxf", "layer": "NOPE"}, r"\[contour\] file: .*no path on layer 'NOPE'"),
-    ({"file": "part.dxf", "layer": "PROFILE", "chord": "-1mm"}, r"\[contour\] chord: must be > 0"),
+    ({"file": "part.dxf", "layer": "PROFILE", "chord": "-1mm"}, r"^test.toml: \[contour\] chord must be > 0"),
     ({"file": "part.dxf", "layer": "PROFILE", "chord": "1 parsec"}, r"unknown unit"),
     ({"file": "part.dxf", "layer": "PROFILE", "flip": "yes"}, r"flip must be true or false"),
     ({"builtin": "sinusoid", "layer": "PROFILE"}, r"layer applies only with file"),

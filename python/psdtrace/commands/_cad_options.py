@@ -9,14 +9,14 @@ import sys
 import warnings
 
 
-def length(what: str, positive: bool = True, minimum: float | None = None):
+def length(what: str, positive: bool = True, minimum: float = 0.0, maximum: float | None = None):
     """An argparse ``type`` for a length with a unit suffix (``0.01mm``, ``10um``; a bare number
-    is metres)."""
+    is metres): ``psdtrace.units.parse_length``, > 0 when ``positive``, >= ``minimum``."""
     from psdtrace.units import parse_length
 
     def parse(text: str) -> float:
         try:
-            return parse_length(text, what, positive=positive, minimum=minimum)
+            return parse_length(text, name=what, minimum=minimum, maximum=maximum, allow_zero=not positive)
         except ValueError as error:
             raise argparse.ArgumentTypeError(str(error)) from None
 
@@ -30,7 +30,7 @@ def speed(what: str):
 
     def parse(text: str) -> float:
         try:
-            return parse_speed(text, what, positive=True)
+            return parse_speed(text, what)
         except ValueError as error:
             raise argparse.ArgumentTypeError(str(error)) from None
 

@@ -4,6 +4,7 @@ cutter-centre path at the cutter radius from the contour, as G-code in the YZ pl
 from __future__ import annotations
 
 import argparse
+import math
 
 
 def register(commands) -> None:
@@ -23,7 +24,7 @@ def register(commands) -> None:
     parser.add_argument("--feed", type=speed("--feed"), default=toolpath.DEFAULT_FEED, metavar="F",
                         help=f"feed along the path (600mm/min, 10mm/s; bare: m/s; default "
                              f"{toolpath.DEFAULT_FEED * 60e3:g}mm/min)")
-    parser.add_argument("--safe-height", type=length("--safe-height", positive=False), metavar="H",
+    parser.add_argument("--safe-height", type=length("--safe-height", positive=False, minimum=-math.inf), metavar="H",
                         help="z of the rapid moves (default: 10 mm above the path's highest point)")
     parser.add_argument("--passes", type=int, default=1, metavar="N",
                         help="passes, the last at the cutter radius, each earlier one --step farther out (default 1)")
