@@ -22,6 +22,8 @@ from psdtrace import recording as recording_module
 from psdtrace import viewer
 from psdtrace.simulate import simulate
 
+pytestmark = pytest.mark.slow  # closed loops (simulate, the emulated device) behind most tests
+
 EXAMPLES = os.path.join(os.path.dirname(__file__), "..", "..", "examples")
 SUBPROTOCOLS = ["foxglove.sdk.v1", "foxglove.websocket.v1"]  # the SDK speaks the first; older servers the second
 TICK_TOPICS = ("/psdtrace/forces", "/psdtrace/joints", "/psdtrace/follower", "/psdtrace/estimate/encoder",
