@@ -237,7 +237,8 @@ def recovered_paths(recording, methods=("encoder", "psd"), calibration=None) -> 
 def export_mcap(recording, path: str | os.PathLike, every: int = 1, methods=("encoder", "psd"),
                 calibration=None) -> Dict[str, int]:
     """Write ``recording`` (a Recording or an HDF5 path) as MCAP at ``path`` (atomically);
-    ``every``: keep every ``every``-th tick and PSD sample. Returns messages per topic."""
+    ``every``: keep every ``every``-th tick and PSD sample. Returns the ticks and PSD samples
+    logged and the number of recovered paths in the scene."""
     import foxglove
 
     from psdtrace import recording as recording_module
@@ -260,7 +261,6 @@ def export_mcap(recording, path: str | os.PathLike, every: int = 1, methods=("en
         _, led, _ = recovery.led_positions(recording, calibration)
     paths = recovered_paths(recording, methods, calibration)
     context = foxglove.Context()
-    counts: Dict[str, int] = {}
     with output_path(path) as temporary:
         writer = foxglove.open_mcap(temporary, allow_overwrite=True, context=context)
         try:
@@ -273,8 +273,7 @@ def export_mcap(recording, path: str | os.PathLike, every: int = 1, methods=("en
             writer.write_metadata("psdtrace", {key: str(value) for key, value in recording.attrs.items()})
         finally:
             writer.close()
-    counts = {"ticks": ticks, "psd_samples": samples, "paths": len(paths)}
-    return counts
+    return {"ticks": ticks, "psd_samples": samples, "paths": len(paths)}
 
 
 # ---------------------------------------------------------------------------------------------
