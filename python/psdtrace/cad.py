@@ -440,8 +440,17 @@ def write_dxf(path: str | os.PathLike, points, version: str = "R2000", layer: st
         space.add_polyline2d(millimetres, dxfattribs={"layer": layer})
     else:
         space.add_lwpolyline(millimetres, format="xy", dxfattribs={"layer": layer})
-    with output_path(path) as temporary:
-        document.saveas(temporary)
+    import logging
+
+    quiet = logging.getLogger("ezdxf")
+    level = quiet.level
+    if version == "R12":  # ezdxf logs that R12 has no $INSUNITS: said in the docstring, not on stderr
+        quiet.setLevel(logging.ERROR)
+    try:
+        with output_path(path) as temporary:
+            document.saveas(temporary)
+    finally:
+        quiet.setLevel(level)
 
 
 __all__ = ["CONTOUR_LAYER", "CadPath", "CadUnitsWarning", "DEFAULT_CHORD", "DEFAULT_JOIN_TOLERANCE", "ENTITY_TYPES",
