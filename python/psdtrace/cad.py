@@ -428,7 +428,16 @@ def write_dxf(path: str | os.PathLike, points, version: str = "R2000", layer: st
     versions = {"R12": "R12", "R2000": "R2000"}
     if version not in versions:
         raise ValueError(f"DXF version must be R12 or R2000 (got {version!r})")
-    document = ezdxf.new(versions[version], units=4)
+    import logging
+
+    quiet = logging.getLogger("ezdxf")
+    level = quiet.level
+    if version == "R12":  # ezdxf logs that R12 has no $INSUNITS: said in the docstring, not on stderr
+        quiet.setLevel(logging.ERROR)
+    try:
+        document = ezdxf.new(versions[version], units=4)
+    finally:
+        quiet.setLevel(level)
     if version != "R12":
         document.header["$INSUNITS"] = 4
         document.header["$MEASUREMENT"] = 1  # metric
@@ -440,17 +449,8 @@ def write_dxf(path: str | os.PathLike, points, version: str = "R2000", layer: st
         space.add_polyline2d(millimetres, dxfattribs={"layer": layer})
     else:
         space.add_lwpolyline(millimetres, format="xy", dxfattribs={"layer": layer})
-    import logging
-
-    quiet = logging.getLogger("ezdxf")
-    level = quiet.level
-    if version == "R12":  # ezdxf logs that R12 has no $INSUNITS: said in the docstring, not on stderr
-        quiet.setLevel(logging.ERROR)
-    try:
-        with output_path(path) as temporary:
-            document.saveas(temporary)
-    finally:
-        quiet.setLevel(level)
+    with output_path(path) as temporary:
+        document.saveas(temporary)
 
 
 __all__ = ["CONTOUR_LAYER", "CadPath", "CadUnitsWarning", "DEFAULT_CHORD", "DEFAULT_JOIN_TOLERANCE", "ENTITY_TYPES",
