@@ -413,13 +413,15 @@ def read_dxf(path: str | os.PathLike, layer: Optional[str] = None, chord: float 
                    layers=sorted({pieces[i].layer for i in order}), pieces=len(order), closed=is_loop, warnings=notes)
 
 
-def write_dxf(path: str | os.PathLike, points, version: str = "R2000", layer: str = CONTOUR_LAYER) -> None:
+def write_dxf(path: str | os.PathLike, points, version: str = "R2000", layer: str = CONTOUR_LAYER,
+              inputs=()) -> None:
     """One polyline through ``points`` (N, 2) = (y, z) [m], written in millimetres (drawing
     x = y, drawing y = z): an LWPOLYLINE in DXF R2000 with ``$INSUNITS = 4`` (default), a 2D
-    POLYLINE in DXF R12 (which has neither LWPOLYLINE nor ``$INSUNITS``). Written atomically."""
+    POLYLINE in DXF R12 (which has neither LWPOLYLINE nor ``$INSUNITS``). Written through the
+    safe writer (``inputs``: the command's input files, which ``path`` must not be)."""
     import ezdxf
 
-    from psdtrace._atomic import output_path
+    from psdtrace import safe_write
     from psdtrace._validate import as_rows
 
     points = as_rows("points", points, 2)
@@ -449,7 +451,7 @@ def write_dxf(path: str | os.PathLike, points, version: str = "R2000", layer: st
         space.add_polyline2d(millimetres, dxfattribs={"layer": layer})
     else:
         space.add_lwpolyline(millimetres, format="xy", dxfattribs={"layer": layer})
-    with output_path(path) as temporary:
+    with safe_write.atomic_output(path, inputs=inputs, as_path=True, what="drawing") as temporary:
         document.saveas(temporary)
 
 

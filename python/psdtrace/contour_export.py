@@ -4,7 +4,7 @@ SVG (:func:`write_svg`): millimetres (``width``/``height`` in mm and a ``viewBox
 numbers, so one user unit is 1 mm), one ``<polyline>`` whose points are ``y, -z`` in mm with 6
 decimals (1 nm): the SVG's y axis points down, so z is negated and the drawing looks like the
 plot (z up). No transform attribute, so a CAM or CAD importer reads the numbers as they are.
-Every file is written atomically.
+Every file goes through the safe writer (:mod:`psdtrace.safe_write`).
 """
 
 from __future__ import annotations
@@ -43,17 +43,17 @@ def svg_text(points, title: str = "psdtrace contour") -> str:
     )
 
 
-def write_svg(path, points, title: str = "psdtrace contour") -> None:
-    from psdtrace._atomic import write_text
+def write_svg(path, points, title: str = "psdtrace contour", inputs=()) -> None:
+    from psdtrace import safe_write
 
-    write_text(path, svg_text(points, title))
+    safe_write.write_text(path, svg_text(points, title), inputs=inputs, what="SVG drawing")
 
 
-def export_contour(points, path, fmt: str | None = None, dxf_version: str = "R2000", title: str = "") -> str:
+def export_contour(points, path, fmt: str | None = None, dxf_version: str = "R2000", title: str = "",
+                   inputs=()) -> str:
     """Write ``points`` (N, 2) [m] to ``path`` as ``fmt`` (csv, dxf or svg; default from the
-    extension). Returns the format written."""
+    extension; ``inputs``: files ``path`` must not be). Returns the format written."""
     from psdtrace import cad
-    from psdtrace._atomic import output_path
     from psdtrace.contour_io import write_contour_csv
 
     if fmt is None:
@@ -64,12 +64,11 @@ def export_contour(points, path, fmt: str | None = None, dxf_version: str = "R20
     if len(points) < 2 or not np.all(np.isfinite(points)):
         raise ValueError("a contour needs at least 2 finite points")
     if fmt == "dxf":
-        cad.write_dxf(path, points, version=dxf_version)
+        cad.write_dxf(path, points, version=dxf_version, inputs=inputs)
     elif fmt == "svg":
-        write_svg(path, points, title or "psdtrace contour")
+        write_svg(path, points, title or "psdtrace contour", inputs=inputs)
     else:
-        with output_path(path) as temporary:
-            write_contour_csv(temporary, points)
+        write_contour_csv(path, points, inputs=inputs)
     return fmt
 
 

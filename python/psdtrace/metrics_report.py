@@ -123,5 +123,7 @@ def plot_comparison(recovered, target, result: dict, path: str, title: str | Non
     along.set_xlim(station[0], station[-1])
     along.legend(loc="best", fontsize=9)
     figure.tight_layout()
-    figure.savefig(path, dpi=120)
+    from psdtrace import safe_write
+
+    safe_write.save_figure(figure, path, dpi=120)
     plt.close(figure)

@@ -16,7 +16,7 @@ meet the recovered contour (not covered). ``write_report(DIR, ...)`` writes:
 * ``report.json`` — inputs, options, summary and intervals in metres (``units``);
 * ``report.md`` — the summary and the interval table in mm.
 
-Every file is written whole or not at all.
+Every file goes through the safe writer (:mod:`psdtrace.safe_write`): whole or not at all.
 """
 
 from __future__ import annotations
@@ -129,7 +129,7 @@ def _segments(x: np.ndarray, y: np.ndarray, classes: np.ndarray):
 
 
 def figure(path: str, recovered: np.ndarray, target: np.ndarray, result: dict, exaggeration: float,
-           title: Optional[str] = None) -> None:
+           title: Optional[str] = None, inputs=()) -> None:
     """``deviation.png``: see the module docstring."""
     import matplotlib
 
@@ -137,7 +137,7 @@ def figure(path: str, recovered: np.ndarray, target: np.ndarray, result: dict, e
     import matplotlib.pyplot as plt
     from matplotlib.lines import Line2D
 
-    from psdtrace._atomic import output_path
+    from psdtrace import safe_write
 
     mm = 1e3
     tolerance = result["tolerance"]
@@ -185,9 +185,10 @@ def figure(path: str, recovered: np.ndarray, target: np.ndarray, result: dict, e
     if len(station):
         along.set_xlim(station[0] * mm, station[-1] * mm)
     figure_.tight_layout()
-    with output_path(path) as temporary:
-        figure_.savefig(temporary, dpi=120, format="png")
-    plt.close(figure_)
+    try:
+        safe_write.save_figure(figure_, path, inputs=inputs, dpi=120, what="report figure")
+    finally:
+        plt.close(figure_)
 
 
 def _csv(rows: list[list], header: list[str]) -> str:
@@ -257,12 +258,14 @@ def markdown(values: dict, intervals: list[dict], sources: dict) -> str:
 
 
 def write_report(directory: str | os.PathLike, recovered, target, result: Optional[dict] = None,
-                 exaggeration: Optional[float] = None, sources: Optional[dict] = None, **options) -> dict:
+                 exaggeration: Optional[float] = None, sources: Optional[dict] = None, inputs=(),
+                 **options) -> dict:
     """Write the report files (:data:`FILES`) into ``directory`` (created if missing) and return
     the ``report.json`` document. ``result``: a :func:`psdtrace.metrics.deviation_along_target`
     result (computed here with ``options`` when None); ``exaggeration``: the figure's factor
-    (> 0; default :func:`auto_exaggeration`); ``sources``: names of the inputs for the texts."""
-    from psdtrace._atomic import write_text
+    (> 0; default :func:`auto_exaggeration`); ``sources``: names of the inputs for the texts;
+    ``inputs``: files no report file may be."""
+    from psdtrace import safe_write
     from psdtrace._validate import as_rows
 
     recovered = as_rows("recovered", recovered, 2)
@@ -294,11 +297,12 @@ def write_report(directory: str | os.PathLike, recovered, target, result: Option
     if sources.get("recovered") and sources.get("target"):
         title = (f"{os.path.basename(str(sources['recovered']))} against {os.path.basename(str(sources['target']))}: "
                  f"deviation ×{exaggeration:g} along the normal")
-    figure(os.path.join(directory, "deviation.png"), recovered, target, result, float(exaggeration), title)
-    write_text(os.path.join(directory, "intervals.csv"), intervals_csv(intervals))
-    write_text(os.path.join(directory, "deviation.csv"), stations_csv(result))
-    write_text(os.path.join(directory, "report.md"), markdown(values, intervals, sources))
-    write_text(os.path.join(directory, "report.json"), json.dumps(metrics.json_ready(document), indent=1) + "\n")
+    figure(os.path.join(directory, "deviation.png"), recovered, target, result, float(exaggeration), title, inputs)
+    texts = {"intervals.csv": intervals_csv(intervals), "deviation.csv": stations_csv(result),
+             "report.md": markdown(values, intervals, sources),
+             "report.json": json.dumps(metrics.json_ready(document), indent=1) + "\n"}
+    for name, text in texts.items():
+        safe_write.write_text(os.path.join(directory, name), text, inputs=inputs, what="report file")
     return document
 
 

@@ -233,11 +233,11 @@ def gcode(toolpath: Toolpath, feed: float = DEFAULT_FEED, safe_height: float | N
 
 
 def write_gcode(path, toolpath: Toolpath, feed: float = DEFAULT_FEED, safe_height: float | None = None,
-                title: str = "") -> None:
-    """:func:`gcode` written atomically to ``path``."""
-    from psdtrace._atomic import write_text
+                title: str = "", inputs=()) -> None:
+    """:func:`gcode` written to ``path`` through the safe writer (``inputs``: files it must not be)."""
+    from psdtrace import safe_write
 
-    write_text(path, gcode(toolpath, feed, safe_height, title))
+    safe_write.write_text(path, gcode(toolpath, feed, safe_height, title), inputs=inputs, what="G-code")
 
 
 __all__ = ["DEFAULT_CHORD", "DEFAULT_FEED", "DEFAULT_REACH_TOLERANCE", "MATERIAL_SIDES", "SIDES", "Toolpath", "ToolpathPass", "compute",

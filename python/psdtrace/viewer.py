@@ -235,7 +235,7 @@ def recovered_paths(recording, methods=("encoder", "psd"), calibration=None) -> 
 
 
 def export_mcap(recording, path: str | os.PathLike, every: int = 1, methods=("encoder", "psd"),
-                calibration=None) -> Dict[str, int]:
+                calibration=None, inputs=()) -> Dict[str, int]:
     """Write ``recording`` (a Recording or an HDF5 path) as MCAP at ``path`` (atomically);
     ``every``: keep every ``every``-th tick and PSD sample. Returns the ticks and PSD samples
     logged and the number of recovered paths in the scene."""
@@ -243,10 +243,13 @@ def export_mcap(recording, path: str | os.PathLike, every: int = 1, methods=("en
 
     from psdtrace import recording as recording_module
     from psdtrace import recovery
-    from psdtrace._atomic import output_path
+    from psdtrace import safe_write
 
     if not (isinstance(every, int) and every >= 1):
         raise ValueError(f"every must be an integer >= 1 (got {every!r})")
+    if isinstance(recording, (str, os.PathLike)):
+        inputs = (*inputs, recording)
+    safe_write.check_output(path, inputs, "MCAP file")  # before the work: a bad output costs nothing
     if isinstance(recording, (str, os.PathLike)):
         recording = recording_module.load(recording)
     for group in ("telemetry", "follower", "psd", "contour"):
@@ -261,7 +264,7 @@ def export_mcap(recording, path: str | os.PathLike, every: int = 1, methods=("en
         _, led, _ = recovery.led_positions(recording, calibration)
     paths = recovered_paths(recording, methods, calibration)
     context = foxglove.Context()
-    with output_path(path) as temporary:
+    with safe_write.atomic_output(path, inputs=inputs, as_path=True, what="MCAP file") as temporary:
         writer = foxglove.open_mcap(temporary, allow_overwrite=True, context=context)
         try:
             channels = Channels(context)

@@ -393,3 +393,23 @@ def test_the_example_part_and_config_load(tmp_path):
     spec.loader.exec_module(module)
     regenerated = cad.read_dxf(module.main(str(tmp_path / "again.dxf")), layer="PROFILE").points
     np.testing.assert_array_equal(regenerated, nominal)
+
+
+@pytest.mark.parametrize("fmt", ["csv", "dxf"])
+def test_export_refuses_its_input_or_a_directory_as_the_output(tmp_path, fmt):
+    import subprocess
+    import sys
+
+    source = tmp_path / f"c.{fmt}"
+    if fmt == "dxf":
+        export_contour(_random_contour(5), source, "dxf")
+    else:
+        write_contour_csv(source, _random_contour(5))
+    before = source.read_bytes()
+    for output, message in ((str(source), "is the input"), (str(tmp_path), "is a directory")):
+        result = subprocess.run([sys.executable, "-m", "psdtrace", "export", str(source), "--format", fmt,
+                                 "--output", output], capture_output=True, text=True)
+        assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1, result.stderr
+        assert message in result.stderr
+    assert source.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []  # no temporary left

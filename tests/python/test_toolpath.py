@@ -187,6 +187,7 @@ def test_cli_writes_gcode_and_reports_concave_corners(tmp_path):
 
 
 @pytest.mark.parametrize("args,message", [
+    (["--cutter-radius", "3mm", "--output", "c.csv"], "is the input"),
     (["--cutter-radius", "-1mm"], "--cutter-radius"),
     (["--cutter-radius", "3 furlongs"], "unknown unit"),
     (["--cutter-radius", "3mm", "--safe-height", "1mm"], "safe height"),

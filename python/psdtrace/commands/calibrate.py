@@ -23,17 +23,19 @@ def register(commands) -> None:
 def run(args: argparse.Namespace) -> int:
     """``psdtrace calibrate POINTS.csv --output cal.json``: fit, save, print the report.
     ``psdtrace calibrate --simulate CONFIG.toml --output cal.json``: the simulated procedure."""
-    from psdtrace import calibration
+    from psdtrace import calibration, safe_write
 
     if (args.points is None) == (args.simulate is None):
         raise ValueError("calibrate takes either POINTS.csv or --simulate CONFIG.toml")
+    inputs = (args.points, args.simulate)
+    safe_write.check_output(args.output, inputs, "calibration map")
     if args.simulate is not None:
         from psdtrace import calibration_procedure, config
 
         result, points = calibration_procedure.board(
             config.load(args.simulate).plant, loss=args.loss or "huber", loss_scale=args.loss_scale,
             prune=not args.no_prune)
-        result.save(args.output)
+        result.save(args.output, inputs=inputs)
         print(calibration.format_report(result))
         print(calibration_procedure.summary_line(result, points))
         print(f"wrote {args.output}")
@@ -46,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
         options["seed"] = args.seed
     result = calibration.fit(uv, yz, weights, loss=args.loss, loss_scale=args.loss_scale, prune=not args.no_prune,
                              **options)
-    result.save(args.output)
+    result.save(args.output, inputs=inputs)
     print(calibration.format_report(result))
     print(f"wrote {args.output}")
     return 0

@@ -35,6 +35,10 @@ def run(args: argparse.Namespace) -> int:
 
     from psdtrace.commands._cad_options import read_contour
 
+    if args.plot:
+        from psdtrace import safe_write
+
+        safe_write.check_output(args.plot, (args.contour, args.target), "figure")
     recovered = read_contour_csv(args.contour)
     target = read_contour(args.target, args)  # CSV or a DXF drawing (--layer, --chord, --flip)
     if args.exaggerate is not None and not (math.isfinite(args.exaggerate) and args.exaggerate > 0):
@@ -52,7 +56,8 @@ def run(args: argparse.Namespace) -> int:
         from psdtrace import report
 
         report.write_report(args.report, recovered, target, result, exaggeration=args.exaggerate,
-                            sources={"recovered": args.contour, "target": args.target}, **options)
+                            sources={"recovered": args.contour, "target": args.target},
+                            inputs=(args.contour, args.target), **options)
     if args.json:
         print(json.dumps(metrics.json_ready(summary), indent=2))
     else:

@@ -41,7 +41,8 @@ def run(args: argparse.Namespace) -> int:
     from psdtrace.contour_export import export_contour
 
     points = read_contour(args.input, args)
-    export_contour(points, args.output, fmt, dxf_version=args.dxf_version, title=os.path.basename(args.input))
+    export_contour(points, args.output, fmt, dxf_version=args.dxf_version, title=os.path.basename(args.input),
+                   inputs=(args.input,))
     detail = {"dxf": f"DXF {args.dxf_version}, one {'LWPOLYLINE' if args.dxf_version == 'R2000' else 'POLYLINE'} in mm",
               "svg": "SVG in mm, z up", "csv": "CSV y,z in metres"}[fmt]
     print(f"{args.input}: {len(points)} points -> {args.output} ({detail})")
@@ -52,15 +53,19 @@ def _mcap(args: argparse.Namespace) -> int:
     from psdtrace import recording as recording_module
     from psdtrace import viewer
 
+    from psdtrace import safe_write
+
     if args.every < 1:
         raise ValueError(f"--every must be >= 1 (got {args.every})")
+    safe_write.check_output(args.output, (args.input, args.calibration), "MCAP file")
     run = recording_module.load(args.input)
     calibration = None
     if args.calibration:
         from psdtrace import calibration as calibration_module
 
         calibration = calibration_module.load(args.calibration)
-    counts = viewer.export_mcap(run, args.output, every=args.every, calibration=calibration)
+    counts = viewer.export_mcap(run, args.output, every=args.every, calibration=calibration,
+                                inputs=(args.input, args.calibration))
     print(f"{args.input}: {counts['ticks']} ticks, {counts['psd_samples']} PSD samples, {counts['paths']} recovered "
           f"path(s) and the true contour -> {args.output} (MCAP, Foxglove schemas)")
     return 0

@@ -22,8 +22,10 @@ def run(args: argparse.Namespace) -> int:
     from psdtrace.recovery import following_mask
     from psdtrace.simulate import Progress, simulate
 
+    from psdtrace import safe_write
     from psdtrace.commands._live import open_live
 
+    safe_write.check_output(args.output, (args.config,), "recording")
     cfg = config_module.load(args.config)
     live = open_live(args, contour=cfg.contour_points)
     bar = Progress(f"simulate {os.path.basename(args.config)}")
@@ -38,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
         bar.close()
         if live is not None:
             live.close()
-    recording.save(args.output, result)
+    recording.save(args.output, result, inputs=(args.config,))
     attrs = result.attrs
     truth, follower = result["truth"], result["follower"]
     following = following_mask(follower["state"])

@@ -54,7 +54,8 @@ def run(args: argparse.Namespace) -> int:
                                 reach_tolerance=args.reach_tolerance)
     except ValueError as error:
         raise ValueError(f"--cutter-radius/--step: {error}") from None
-    toolpath.write_gcode(args.output, path, feed=args.feed, safe_height=args.safe_height, title=args.contour)
+    toolpath.write_gcode(args.output, path, feed=args.feed, safe_height=args.safe_height, title=args.contour,
+                         inputs=(args.contour,))
     mm = 1e3
     points = sum(len(piece) for tool_pass in path.passes for piece in tool_pass.pieces)
     print(f"{args.contour}: cutter radius {args.cutter_radius * mm:.3f} mm on the {args.side} side, "
