@@ -1,14 +1,20 @@
-"""``psdtrace config``: every config key at its default, or a check of a config file."""
+"""``psdtrace config``: a config to start from (the keys a user sets, every other value of the
+preset as a comment), ``--full`` every value, or ``--check FILE``: the file loads, its contour
+covers ``start_y`` and lies within the arm's reach."""
 
 from __future__ import annotations
 
 import argparse
+import sys
 
 
 def register(commands) -> None:
-    cfg = commands.add_parser("config", help="print every config key at its default, or check a config file")
+    cfg = commands.add_parser("config", help="print a config to start from, every value (--full), or check a file")
     cfg.add_argument("--preset", default="paper", choices=["paper", "typical"], help="robot preset (default: %(default)s)")
-    cfg.add_argument("--check", metavar="CONFIG.toml", help="validate a config file instead")
+    cfg.add_argument("--full", action="store_true",
+                     help="print every key with its value pinned (then changing `preset =` alone changes nothing)")
+    cfg.add_argument("--check", metavar="CONFIG.toml",
+                     help="check a config file: it loads, its contour covers start_y and is within reach")
     cfg.set_defaults(handler=run)
 
 
@@ -16,8 +22,13 @@ def run(args: argparse.Namespace) -> int:
     from psdtrace import config
 
     if args.check:
-        config.load(args.check)
-        print(f"{args.check}: ok")
+        loaded = config.load(args.check)
+        problems = config.check_reach(loaded)
+        for problem in problems:
+            print(f"psdtrace: error: {problem}", file=sys.stderr)
+        if problems:
+            return 2
+        print(f"{args.check}: ok (contour {loaded.contour_name}, covers start_y, within reach)")
         return 0
-    print(config.defaults_toml(args.preset), end="")
+    print((config.defaults_toml if args.full else config.user_toml)(args.preset), end="")
     return 0
