@@ -21,6 +21,7 @@ nav:
   - Tasks:
       - Device firmware: firmware.md
       - Reliability (nothing lost): reliability.md
+      - "Deburring: CAD target to tool path": deburring.md
   - Reference:
       - PSD signal chain: reference/psd.md
       - Calibration map: reference/calibration-map.md

@@ -30,22 +30,35 @@ import numpy as np
 
 from psdtrace import metrics
 
-#: station classes and their colours (matplotlib names)
-CLASSES = {"material_left": "tab:red", "in_tolerance": "tab:green", "removed": "tab:blue", "not_covered": "0.6"}
+#: station classes and their colours (matplotlib names); ``not_reachable``: inside a stretch of
+#: the target the probe (``compare --probe-radius``) cannot touch, so the deviation there is not material
+CLASSES = {"material_left": "tab:red", "in_tolerance": "tab:green", "removed": "tab:blue",
+           "not_reachable": "tab:purple", "not_covered": "0.6"}
+KIND_NAMES = {"material_left": "material left", "removed": "removed too much", "not_reachable": "not reachable by the probe"}
 FILES = ("deviation.png", "intervals.csv", "deviation.csv", "report.json", "report.md")
 REPORT_FORMAT = "psdtrace-deviation-report"
 REPORT_VERSION = 1
 
 
-def classify(deviation: np.ndarray, tolerance: float) -> np.ndarray:
-    """Per station: ``material_left``, ``in_tolerance``, ``removed`` or ``not_covered``."""
+def classify(deviation: np.ndarray, tolerance: float, station=None, unreachable=()) -> np.ndarray:
+    """Per station: ``material_left``, ``in_tolerance``, ``removed``, ``not_reachable`` (inside
+    one of the ``unreachable`` stretches {start, end} [m] of arc length, given the ``station``
+    arc lengths) or ``not_covered``."""
     deviation = np.asarray(deviation, dtype=float)
     classes = np.full(deviation.shape, "not_covered", dtype=object)
     covered = np.isfinite(deviation)
     classes[covered] = "in_tolerance"
     classes[covered & (deviation > tolerance)] = "material_left"
     classes[covered & (deviation < -tolerance)] = "removed"
+    if station is not None:
+        station = np.asarray(station, dtype=float)
+        for stretch in unreachable:
+            classes[covered & (station >= stretch["start"]) & (station <= stretch["end"])] = "not_reachable"
     return classes
+
+
+def _classes(result: dict) -> np.ndarray:
+    return classify(result["deviation"], result["tolerance"], result["station"], result.get("unreachable", ()))
 
 
 def auto_exaggeration(result: dict) -> float:
@@ -87,8 +100,8 @@ def intervals_with_points(result: dict) -> list[dict]:
 
 def summary(result: dict, exaggeration: float) -> dict:
     deviation = result["deviation"]
-    covered = np.isfinite(deviation)
-    classes = classify(deviation, result["tolerance"])
+    classes = _classes(result)
+    covered = np.isfinite(deviation) & (classes != "not_reachable")  # where the probe tells the part's surface
     counts = {name: int(np.sum(classes == name)) for name in CLASSES}
     station_count = max(1, len(deviation))
     values = {
@@ -97,7 +110,8 @@ def summary(result: dict, exaggeration: float) -> dict:
         "station_spacing": float(result["station_spacing"]),
         "tolerance": float(result["tolerance"]),
         "exaggeration": float(exaggeration),
-        "covered_fraction": float(covered.mean()) if len(deviation) else 0.0,
+        "covered_fraction": float(np.isfinite(deviation).mean()) if len(deviation) else 0.0,
+        "probe_radius": float(result.get("probe_radius", 0.0)),
         "station_counts": counts,
         "fractions": {name: counts[name] / station_count for name in CLASSES},
         "max_material_left": None, "max_material_left_point": None,
@@ -142,7 +156,7 @@ def figure(path: str, recovered: np.ndarray, target: np.ndarray, result: dict, e
     mm = 1e3
     tolerance = result["tolerance"]
     station, point, normal, deviation = result["station"], result["point"], result["normal"], result["deviation"]
-    classes = classify(deviation, tolerance)
+    classes = _classes(result)
     shown = np.where(np.isfinite(deviation), deviation, 0.0)
     drawn = (point + exaggeration * shown[:, None] * normal) * mm
     figure_, (shape, along) = plt.subplots(2, 1, figsize=(11, 8), gridspec_kw={"height_ratios": [1.3, 1]})
@@ -164,6 +178,8 @@ def figure(path: str, recovered: np.ndarray, target: np.ndarray, result: dict, e
                Line2D([], [], color=CLASSES["material_left"], lw=2, label="material left (> tolerance)"),
                Line2D([], [], color=CLASSES["in_tolerance"], lw=2, label="in tolerance"),
                Line2D([], [], color=CLASSES["removed"], lw=2, label="removed too much (< -tolerance)")]
+    if np.any(classes == "not_reachable"):
+        handles.append(Line2D([], [], color=CLASSES["not_reachable"], lw=2, label="not reachable by the probe"))
     shape.legend(handles=handles, loc="best", fontsize=8, framealpha=0.9)
     shape.set_aspect("equal", adjustable="datalim")
     shape.set_xlabel("y [mm]")
@@ -177,7 +193,7 @@ def figure(path: str, recovered: np.ndarray, target: np.ndarray, result: dict, e
         if name != "not_covered":
             along.plot(xs, ys, color=CLASSES[name], lw=1.2)
     for interval in result["intervals"]:
-        colour = CLASSES["material_left"] if interval["kind"] == "material_left" else CLASSES["removed"]
+        colour = CLASSES.get(interval["kind"], CLASSES["removed"])
         along.axvspan(interval["start"] * mm, interval["end"] * mm, color=colour, alpha=0.12)
     along.set_xlabel("arc length along the target s [mm]")
     along.set_ylabel("signed deviation [mm]\n(+ material left, − removed)")
@@ -211,7 +227,7 @@ def intervals_csv(intervals: list[dict]) -> str:
 
 
 def stations_csv(result: dict) -> str:
-    classes = classify(result["deviation"], result["tolerance"])
+    classes = _classes(result)
     rows = [[float(s), float(p[0]), float(p[1]), float(n[0]), float(n[1]), float(d), c]
             for s, p, n, d, c in zip(result["station"], result["point"], result["normal"], result["deviation"], classes)]
     return _csv(rows, ["s_m", "y_m", "z_m", "normal_y", "normal_z", "deviation_m", "class"])
@@ -235,6 +251,8 @@ def markdown(values: dict, intervals: list[dict], sources: dict) -> str:
              f"| material left beyond tolerance | {100 * values['fractions']['material_left']:.1f} % of stations |",
              f"| in tolerance | {100 * values['fractions']['in_tolerance']:.1f} % of stations |",
              f"| removed too much | {100 * values['fractions']['removed']:.1f} % of stations |",
+             f"| not reachable by the probe (radius {values['probe_radius'] * mm:g} mm) | "
+             f"{100 * values['fractions']['not_reachable']:.1f} % of stations |",
              f"| largest material left | {length(values['max_material_left'])} |",
              f"| largest removed too much | {length(values['max_removed'])} |",
              f"| RMS deviation | {length(values['rms_deviation'])} |",
@@ -246,7 +264,7 @@ def markdown(values: dict, intervals: list[dict], sources: dict) -> str:
         lines += ["| # | kind | from s [mm] | to s [mm] | length [mm] | from (y, z) [mm] | to (y, z) [mm] | "
                   "extreme [mm] | at (y, z) [mm] |", "|---|---|---|---|---|---|---|---|---|"]
         for number, i in enumerate(intervals, start=1):
-            kind = "material left" if i["kind"] == "material_left" else "removed too much"
+            kind = KIND_NAMES.get(i["kind"], i["kind"])
             lines.append(
                 f"| {number} | {kind} | {i['start'] * mm:.3f} | {i['end'] * mm:.3f} | {i['length'] * mm:.3f} | "
                 f"({i['start_point'][0] * mm:.3f}, {i['start_point'][1] * mm:.3f}) | "

@@ -162,3 +162,20 @@ def test_compare_bad_report_options_are_one_line(tmp_path):
         result = _cli("compare", "r.csv", "--target", "t.csv", *args, cwd=tmp_path)
         assert result.returncode == 2, result.stdout
         assert message in result.stderr and len(result.stderr.strip().splitlines()) == 1
+
+
+def test_stations_a_probe_cannot_reach_are_their_own_class_and_not_material_left(tmp_path):
+    target, recovered, _ = geometry(6)
+    from psdtrace import metrics
+
+    result = metrics.deviation_along_target(recovered, target, tolerance=TOLERANCE)
+    bump = result["intervals"][0]
+    result["unreachable"] = [{"start": bump["start"] - 1e-3, "end": bump["end"] + 1e-3}]  # as --probe-radius marks it
+    classes = report.classify(result["deviation"], TOLERANCE, result["station"], result["unreachable"])
+    inside = (result["station"] >= bump["start"]) & (result["station"] <= bump["end"])
+    assert set(classes[inside]) == {"not_reachable"} and "material_left" not in set(classes)
+    document = report.write_report(tmp_path / "r", recovered, target, result)
+    assert document["summary"]["max_material_left"] < TOLERANCE  # the bump is not counted as material
+    assert document["summary"]["station_counts"]["not_reachable"] == int(inside.sum()) + int(
+        np.sum((~inside) & (result["station"] >= bump["start"] - 1e-3) & (result["station"] <= bump["end"] + 1e-3)))
+    assert "not reachable by the probe" in (tmp_path / "r" / "report.md").read_text()
