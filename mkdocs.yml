@@ -22,6 +22,7 @@ nav:
       - Device firmware: firmware.md
       - Reliability (nothing lost): reliability.md
       - "Deburring: CAD target to tool path": deburring.md
+      - Calibrating on a real robot: calibration.md
   - Reference:
       - PSD signal chain: reference/psd.md
       - Calibration map: reference/calibration-map.md

@@ -21,6 +21,8 @@ def register(commands) -> None:
     emulate.add_argument("--lockstep", action="store_true",
                          help="start each control period when the host's command arrives, not on the clock "
                               "(reproducible runs)")
+    emulate.add_argument("--no-workpiece", action="store_true",
+                         help="the contour taken off the table (for the arm-carried calibration)")
     emulate.set_defaults(handler=run)
 
 
@@ -31,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
     from psdtrace.hardware.realtime import realtime_scheduling
     from psdtrace.hardware.sim_plant import SimulatedPlant
 
-    plant = SimulatedPlant(args.config)
+    plant = SimulatedPlant(args.config, workpiece=not args.no_workpiece)
     options = emulator.EmulatorOptions(watchdog_periods=args.watchdog_periods, force_limit_adc=plant.force_limit_adc(args.force_limit),
                                        lockstep=bool(args.lockstep))
     try:

@@ -229,12 +229,15 @@ class TickController:
     run ends after the tick on which the follower reaches a terminal state (end of travel or a
     safety stop) or the ``ceil(max_duration * control_rate)``-th tick."""
 
-    def __init__(self, cfg, info: p.Info):
+    def __init__(self, cfg, info: p.Info, chain_options=None):
         self.core = _core.Controller(cfg.plant, cfg.follower)
+        if chain_options is not None:  # e.g. the preflight's measured dark offsets and min_intensity
+            self.core.set_chain_options(chain_options)
         self.max_ticks = int(math.ceil(cfg.loop.max_duration * cfg.plant.control_rate))
         self.fast = info.psd_format == p.PsdFormat.AMPLITUDE_FLOAT32
         self.chain = self.core.chain_options
         self.led_count = max(1, int(self.chain.led_count))
+        self.led_mask = (1 << self.led_count) - 1  # every LED lit (the command's LED enable mask)
         self.ticks = 0
         self.info = info
 
@@ -300,7 +303,7 @@ class TickController:
         rates = self.step(frame.message)
         if self.finished:
             return None
-        return p.Command(rates, reference_sequence=frame.sequence)
+        return p.Command(rates, led_enable_mask=self.led_mask, reference_sequence=frame.sequence)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -315,7 +318,8 @@ class RecordingBuilder:
     command answered it and which) and ``device_stops`` (the device's Stop messages)."""
 
     def __init__(self, cfg, port: str = "the device", sent_commands: Optional[Dict[int, np.ndarray]] = None,
-                 backwards: str = "refuse", source: str = "log"):
+                 backwards: str = "refuse", source: str = "log", preflight: Optional[dict] = None):
+        self.preflight = preflight  # the run's preflight (hardware.preflight.PreflightResult.to_meta())
         if backwards not in ("refuse", "first"):
             raise ValueError(f"backwards must be 'refuse' or 'first' (got {backwards!r})")
         self.backwards = backwards  #: a log whose sequence or time runs backwards: refuse it, or keep the first part
@@ -345,7 +349,7 @@ class RecordingBuilder:
     def begin(self, info: p.Info, header) -> None:
         check_info(info, self.cfg, self.port)
         self.info = info
-        self.controller = TickController(self.cfg, info)
+        self.controller = TickController(self.cfg, info, chain_options=_preflight_chain(self.cfg, self.preflight))
 
     def _order_problem(self, frame: p.Frame) -> str:
         """Why ``frame`` cannot follow the frames before it ("" if it can)."""
@@ -437,6 +441,10 @@ class RecordingBuilder:
             device["sent_joint_velocity"] = sent
         groups["device"] = device
         groups["device_stops"] = {key: np.asarray(values, np.int64) for key, values in self.stops.items()}
+        if self.preflight is not None:
+            from psdtrace.hardware.preflight import PreflightResult
+
+            groups["preflight"] = PreflightResult.from_meta(self.preflight).group()
         cfg = self.cfg
         info = self.info
         times = groups["telemetry"]["time"]
@@ -470,6 +478,15 @@ class RecordingBuilder:
         if self.errors:
             texts["device_errors"] = "\n".join(self.errors)
         self.recording = Recording(groups=groups, attrs=attrs, texts=texts)
+
+
+def _preflight_chain(cfg, preflight: Optional[dict]):
+    """The PSD chain options of a run with this preflight (None: the config's own)."""
+    if preflight is None:
+        return None
+    from psdtrace.hardware.preflight import PreflightResult
+
+    return PreflightResult.from_meta(preflight).chain_options(_core.Controller(cfg.plant, cfg.follower).chain_options)
 
 
 def sent_commands(path: str) -> Dict[int, np.ndarray]:
@@ -506,7 +523,8 @@ def replay(log_path, cfg=None, sent_log: Optional[str] = None, port: Optional[st
         candidate = log_paths(log_path, log_path)["sent"]
         sent_log = candidate if os.path.exists(candidate) else None
     commands = sent_commands(sent_log) if sent_log is not None else None
-    builder = RecordingBuilder(cfg, port or meta.get("port", "the device"), commands, backwards=backwards,
+    builder = RecordingBuilder(cfg, port or meta.get("port", "the device"), commands, preflight=meta.get("preflight"),
+                               backwards=backwards,
                                source=log_path)
     summary = psdlog.convert(log_path, builder, info=info_from_meta(meta))
     if summary.get("info_from_sidecar"):
@@ -648,12 +666,15 @@ class RunOutcome:
 
 def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force_limit: Optional[float] = None,
                    overwrite: bool = False, hello_timeout: float = 2.0, telemetry_timeout: float = 0.25,
-                   calibration=None, inputs=(), live=None):
+                   calibration=None, inputs=(), preflight: bool = True, live=None):
     """``psdtrace run``: returns a :class:`RunOutcome`, which unpacks as ``(recording,
     session_result, exit_status)`` (see the module docstring). ``force_limit`` [N]: host-side
     stop on any force channel beyond it (default 90 % of the force sensor's full scale);
     ``calibration``: the PSD camera's calibration map, kept beside the log and in the recording;
-    ``inputs``: the command's input files, which no output may be; ``live``: a
+    ``inputs``: the command's input files, which no output may be; ``preflight``: measure the
+    PSD dark offsets with the LEDs off and tare the force sensor first (hardware.preflight, its
+    own session, not in the run's log; its result is in the log's metadata and the recording's
+    ``preflight`` group). ``live``: a
     :class:`psdtrace.viewer.LiveView` that polls the controller's new ticks from its own thread
     (the tick never waits on it).
 
@@ -676,6 +697,7 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
 
     link = SerialLink(port)  # a missing port raises here, before any file exists
     try:
+        measured = _run_preflight(link, cfg, port, options) if preflight else None  # before any file
         files = RunFiles(output, log, overwrite, inputs)
     except BaseException:
         link.close()
@@ -685,12 +707,12 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
     started = time.perf_counter()
     meta = {"config_path": os.path.abspath(cfg.source) if os.path.exists(cfg.source) else cfg.source,
             "config_text": cfg.text, "port": port, "started_unix": time.time(),
-            "calibration": calibration.to_dict() if calibration is not None else None}
+            "calibration": calibration.to_dict() if calibration is not None else None, "preflight": measured}
     link.frame_sink, link.sent_sink = files.received.append, files.sent.append
 
     def on_info(info: p.Info) -> None:
         check_info(info, cfg, port)
-        holder["controller"] = TickController(cfg, info)
+        holder["controller"] = TickController(cfg, info, chain_options=_preflight_chain(cfg, measured))
         files.started({**meta, "device_info": info_dict(info)})
         if live is not None:
             live.follow(holder["controller"].core.record_tail)
@@ -728,6 +750,17 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
 
             return RunOutcome(None, result, 1 if isinstance(error, DiskFullError) else EXIT_FAULT, note)
     return RunOutcome(recording, result, status)
+
+
+def _run_preflight(link, cfg, port, session_options) -> dict:
+    """PSD dark offsets with the LEDs off and the force tare (hardware.preflight), as its own
+    session before the run's; the result as the log's metadata records it."""
+    from psdtrace.hardware.preflight import PreflightOptions, run_preflight
+
+    chain = _core.Controller(cfg.plant, cfg.follower).chain_options
+    result = run_preflight(link, chain, PreflightOptions(), session_options,
+                           check_info=lambda info: check_info(info, cfg, port))
+    return result.to_meta()
 
 
 @contextlib.contextmanager
