@@ -21,6 +21,7 @@ nav:
   - Tasks:
       - Device firmware: firmware.md
       - Reliability (nothing lost): reliability.md
+      - "Deburring: CAD target to tool path": deburring.md
       - Calibrating on a real robot: calibration.md
       - Design studies (sweeps): sweeps.md
   - Reference:

@@ -80,19 +80,24 @@ def read_truth(path: str):
 
 def metrics_of_files(contour: str, truth: str, traced_from: str | None = None, corner_angle: float | None = None,
                      probe_radius: float | None = None, material_side: str = "below",
-                     whole_truth: bool = False) -> dict:
+                     whole_truth: bool = False, truth_points=None) -> dict:
     """Every metric of the contour file against the truth (a CSV or a recording), as
     ``psdtrace metrics`` computes it: over the traced span when the truth or ``traced_from`` is a
     recording (unless ``whole_truth``), against the truth as a probe of ``probe_radius`` [m]
     touches it (default: the recording's tool radius, else 0). A dict in metres: METRIC_KEYS and
-    ``metrics.detail_dict``'s keys, ``probe_radius``, ``traced``."""
+    ``metrics.detail_dict``'s keys, ``probe_radius``, ``traced``. ``truth_points``: the truth
+    already read (e.g. from a DXF drawing), named ``truth``."""
     from psdtrace import recording as recording_module
     from psdtrace import recovery
     from psdtrace.units import check_contour_scale
 
     recovered = read_contour_csv(contour)
     check_contour_scale(recovered, where=contour)
-    truth_points, traced, radius = read_truth(truth)
+    if truth_points is None:
+        truth_points, traced, radius = read_truth(truth)
+    else:
+        check_contour_scale(truth_points, where=truth)
+        traced, radius = None, None
     if traced_from is not None:
         if not _is_recording(traced_from):
             raise ValueError(f"--traced-from {traced_from}: not a recording (HDF5 written by psdtrace simulate or run)")
@@ -235,14 +240,16 @@ def plot_comparison(recovered, target, result: dict, path: str, title: str | Non
     plt.close(figure)
 
 
-def compare_files(contour: str, target: str, **options) -> tuple:
+def compare_files(contour: str, target: str, target_points=None, **options) -> tuple:
     """(recovered, target, result, summary) of ``psdtrace compare``: the signed deviation of the
-    contour file along the target file (``metrics.deviation_along_target`` options, metres)."""
+    contour file along the target file (``metrics.deviation_along_target`` options, metres).
+    ``target_points``: the target already read (e.g. from a DXF drawing), named ``target``."""
     from psdtrace.units import check_contour_scale
 
     recovered = read_contour_csv(contour)
     check_contour_scale(recovered, where=contour)
-    target_points = read_contour_csv(target)
+    if target_points is None:
+        target_points = read_contour_csv(target)
     check_contour_scale(target_points, where=target)
     result = metrics.deviation_along_target(recovered, target_points, **options)
     return recovered, target_points, result, compare_summary(result)

@@ -80,4 +80,31 @@ def check_contour_scale(points, where: str = "contour", limit: float = LIMITS["c
                          f"it looks like millimetres: divide by 1000 (or set the contour's scale, e.g. 0.001)")
 
 
-__all__ = ["LIMITS", "UNITS", "check_contour_scale", "parse_length"]
+#: metres per second per speed unit (feeds: ``600mm/min``)
+SPEED_UNITS = {"m/s": 1.0, "mm/s": 1e-3, "mm/min": 1e-3 / 60.0, "m/min": 1.0 / 60.0}
+
+_SPEED_PATTERN = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([a-zA-Z/]*)\s*$")
+
+
+def parse_speed(text, name: str = "speed") -> float:
+    """``text`` (``"600mm/min"``, ``"10mm/s"``, ``"0.01m/s"``, ``"0.01"`` or a number) in m/s,
+    > 0. ValueError naming ``name`` otherwise (a bare number is m/s)."""
+    if isinstance(text, bool):
+        raise ValueError(f"{name} must be a speed such as 600mm/min (got {text!r})")
+    if isinstance(text, (int, float)):
+        value = float(text)
+    else:
+        match = _SPEED_PATTERN.match(str(text))
+        if match is None:
+            raise ValueError(f"{name} must be a speed such as 600mm/min, 10mm/s or 0.01 (a bare number is m/s); "
+                             f"got {text!r}")
+        unit = match.group(2) or "m/s"
+        if unit not in SPEED_UNITS:
+            raise ValueError(f"{name}: unknown unit {unit!r} in {text!r} (units: {', '.join(SPEED_UNITS)})")
+        value = float(match.group(1)) * SPEED_UNITS[unit]
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a finite speed > 0 (got {text!r})")
+    return value
+
+
+__all__ = ["LIMITS", "SPEED_UNITS", "UNITS", "check_contour_scale", "parse_length", "parse_speed"]

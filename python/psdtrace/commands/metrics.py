@@ -15,7 +15,7 @@ def register(commands) -> None:
     metrics = commands.add_parser("metrics", help="metrics of a recovered contour against the true one")
     metrics.add_argument("contour", help="recovered contour CSV (header y,z, metres)")
     metrics.add_argument("--truth", required=True,
-                         help="true contour: a CSV (header y,z, metres) or a recording (RUN.h5: its contour, "
+                         help="true contour: a CSV (header y,z, metres), a DXF drawing or a recording (RUN.h5: its contour, "
                               "limited to the traced span, its tool radius as the probe radius)")
     metrics.add_argument("--traced-from", metavar="RUN.h5",
                          help="limit every metric to the span of the truth this run's tool traced")
@@ -29,6 +29,9 @@ def register(commands) -> None:
     metrics.add_argument("--material-side", choices=[s for s in MATERIAL_SIDES if s in ("below", "above")],
                          help="where the material is, for --probe-radius (default below)")
     metrics.add_argument("--json", action="store_true", help="print JSON in metres instead of a table in mm")
+    from psdtrace.commands._cad_options import add_cad_arguments
+
+    add_cad_arguments(metrics, "the truth")
     metrics.set_defaults(handler=run)
 
 
@@ -36,9 +39,13 @@ def run(args: argparse.Namespace) -> int:
     from psdtrace import metrics
     from psdtrace.metrics_report import metrics_of_files, metrics_table, stretches_text
 
+    from psdtrace.commands._cad_options import read_contour
+    from psdtrace.contour_io import is_cad
+
+    truth_points = read_contour(args.truth, args) if is_cad(args.truth) else None  # --layer, --chord, --flip
     values = metrics_of_files(args.contour, args.truth, traced_from=args.traced_from, corner_angle=args.corner_angle,
                               probe_radius=args.probe_radius, material_side=args.material_side or "below",
-                              whole_truth=args.whole_truth)
+                              whole_truth=args.whole_truth, truth_points=truth_points)
     if args.json:
         print(json.dumps(metrics.json_ready(values), indent=2))
         return 0

@@ -22,6 +22,9 @@ def register(commands) -> None:
     run_parser.add_argument("--no-preflight", action="store_true",
                             help="skip the LED-off dark offsets and force tare at the start "
                                  "(for bit-for-bit comparisons with psdtrace simulate)")
+    from psdtrace.commands._live import add_live_arguments
+
+    add_live_arguments(run_parser)
     run_parser.set_defaults(handler=run)
 
 
@@ -42,6 +45,8 @@ def run(args: argparse.Namespace) -> int:
     from psdtrace.hardware.protocol import StopReason
     from psdtrace.hardware.realtime import realtime_scheduling
 
+    from psdtrace.commands._live import open_live
+
     cfg = config_module.load(args.config)
     calibration = load_calibration(args.calibration)
     robot_hash = getattr(calibration, "robot_hash", None)
@@ -53,10 +58,22 @@ def run(args: argparse.Namespace) -> int:
 
             print(f"psdtrace: warning: {args.calibration} was calibrated with another robot description than "
                   f"{args.config} (robot_hash differs)", file=sys.stderr)
-    with realtime_scheduling(50) if args.realtime else contextlib.nullcontext(False):
-        outcome = run_experiment(cfg, args.port, args.output, log=args.log, force_limit=args.force_limit,
-                                 overwrite=args.overwrite, calibration=calibration,
-                                 inputs=(args.config, args.calibration), preflight=not args.no_preflight)
+    live = open_live(args, contour=cfg.contour_points, calibration=calibration)
+    try:
+        with realtime_scheduling(50) if args.realtime else contextlib.nullcontext(False):
+            outcome = run_experiment(cfg, args.port, args.output, log=args.log, force_limit=args.force_limit,
+                                     overwrite=args.overwrite, calibration=calibration,
+                                     inputs=(args.config, args.calibration), preflight=not args.no_preflight,
+                                     live=live)
+        recording = outcome.recording
+        if live is not None and recording is not None and len(recording["telemetry"]["time"]):
+            from psdtrace.viewer import recovered_paths  # the recovered encoder path, at the end
+
+            live.lines(float(recording["telemetry"]["time"][-1]),
+                       {f"path/{name}": points for name, points in recovered_paths(recording, ("encoder",)).items()})
+    finally:
+        if live is not None:
+            live.close()
     recording, result, status = outcome
     confirmed = " (confirmed)" if result.stop_confirmed else " (not confirmed by the device)"
     if result.reason == StopReason.FINISHED and not result.error:

@@ -666,7 +666,7 @@ class RunOutcome:
 
 def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force_limit: Optional[float] = None,
                    overwrite: bool = False, hello_timeout: float = 2.0, telemetry_timeout: float = 0.25,
-                   calibration=None, inputs=(), preflight: bool = True):
+                   calibration=None, inputs=(), preflight: bool = True, live=None):
     """``psdtrace run``: returns a :class:`RunOutcome`, which unpacks as ``(recording,
     session_result, exit_status)`` (see the module docstring). ``force_limit`` [N]: host-side
     stop on any force channel beyond it (default 90 % of the force sensor's full scale);
@@ -674,7 +674,9 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
     ``inputs``: the command's input files, which no output may be; ``preflight``: measure the
     PSD dark offsets with the LEDs off and tare the force sensor first (hardware.preflight, its
     own session, not in the run's log; its result is in the log's metadata and the recording's
-    ``preflight`` group).
+    ``preflight`` group). ``live``: a
+    :class:`psdtrace.viewer.LiveView` that polls the controller's new ticks from its own thread
+    (the tick never waits on it).
 
     Every way out after hello (the end of the run, a safety stop, Ctrl-C, SIGTERM, a lost link,
     an exception in the controller) sends Stop, keeps the raw logs and writes the recording
@@ -712,6 +714,8 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
         check_info(info, cfg, port)
         holder["controller"] = TickController(cfg, info, chain_options=_preflight_chain(cfg, measured))
         files.started({**meta, "device_info": info_dict(info)})
+        if live is not None:
+            live.follow(holder["controller"].core.record_tail)
 
     with _Signals() as signals:
         try:
