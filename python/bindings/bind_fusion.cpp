@@ -4,6 +4,7 @@
 #include <pybind11/stl.h>
 
 #include "psdtrace/fusion.hpp"
+#include "psdtrace/online_estimator.hpp"
 
 namespace py = pybind11;
 
@@ -64,6 +65,87 @@ void bind_fusion(py::module_& m) {
       .def("run", &Fusion::run, py::arg("tick_time"), py::arg("encoder_joints"), py::arg("encoder_quantum"),
            py::arg("psd_time"), py::arg("psd_led"), py::arg("psd_weight"), py::call_guard<py::gil_scoped_release>(),
            "Identify the backlash and frame offset, then blend; see psdtrace/fusion.hpp.");
+
+  py::class_<OnlineEstimatorOptions>(m, "OnlineEstimatorOptions", "Options of the online estimator (SI units).")
+      .def(py::init<>())
+      .def_readwrite("led_offset_y", &OnlineEstimatorOptions::led_offset_y)
+      .def_readwrite("led_offset_z", &OnlineEstimatorOptions::led_offset_z)
+      .def_readwrite("deadband_plus", &OnlineEstimatorOptions::deadband_plus)
+      .def_readwrite("deadband_minus", &OnlineEstimatorOptions::deadband_minus)
+      .def_readwrite("encoder_quantum", &OnlineEstimatorOptions::encoder_quantum)
+      .def_readwrite("deadband_prior_std", &OnlineEstimatorOptions::deadband_prior_std)
+      .def_readwrite("deadband_bound", &OnlineEstimatorOptions::deadband_bound)
+      .def_readwrite("deadband_walk", &OnlineEstimatorOptions::deadband_walk)
+      .def_readwrite("gap_walk", &OnlineEstimatorOptions::gap_walk)
+      .def_readwrite("psd_noise", &OnlineEstimatorOptions::psd_noise)
+      .def_readwrite("noise_window", &OnlineEstimatorOptions::noise_window)
+      .def_readwrite("noise_intensity_exponent", &OnlineEstimatorOptions::noise_intensity_exponent)
+      .def_readwrite("outlier_gate", &OnlineEstimatorOptions::outlier_gate)
+      .def_readwrite("reacquire_samples", &OnlineEstimatorOptions::reacquire_samples)
+      .def_readwrite("led_slot", &OnlineEstimatorOptions::led_slot)
+      .def_readwrite("max_sample_age", &OnlineEstimatorOptions::max_sample_age);
+  m.def("validate_online_estimator_options", py::overload_cast<const OnlineEstimatorOptions&>(&validate),
+        py::arg("options"), "Throws ValueError naming a bad field.");
+
+  py::enum_<OnlineUpdate>(m, "OnlineUpdate")
+      .value("accepted", OnlineUpdate::accepted)
+      .value("invalid", OnlineUpdate::invalid)
+      .value("outlier", OnlineUpdate::outlier)
+      .value("other_led", OnlineUpdate::other_led)
+      .value("too_old", OnlineUpdate::too_old)
+      .value("not_started", OnlineUpdate::not_started);
+  py::enum_<OnlineStatus>(m, "OnlineStatus")
+      .value("encoders_only", OnlineStatus::encoders_only)
+      .value("tracking", OnlineStatus::tracking)
+      .value("dropout", OnlineStatus::dropout);
+
+  py::class_<OnlineEstimate>(m, "OnlineEstimate", "The online estimate after a tick.")
+      .def(py::init<>())
+      .def_readonly("time", &OnlineEstimate::time)
+      .def_readonly("tool_centre", &OnlineEstimate::tool_centre)
+      .def_readonly("tool_centre_covariance", &OnlineEstimate::tool_centre_covariance)
+      .def_readonly("led", &OnlineEstimate::led)
+      .def_readonly("led_covariance", &OnlineEstimate::led_covariance)
+      .def_readonly("joints", &OnlineEstimate::joints)
+      .def_readonly("gap", &OnlineEstimate::gap)
+      .def_readonly("deadband_plus", &OnlineEstimate::deadband_plus)
+      .def_readonly("deadband_minus", &OnlineEstimate::deadband_minus)
+      .def_readonly("psd_noise", &OnlineEstimate::psd_noise)
+      .def_readonly("status", &OnlineEstimate::status)
+      .def_readonly("accepted", &OnlineEstimate::accepted)
+      .def_readonly("rejected", &OnlineEstimate::rejected);
+
+  py::class_<OnlineEstimator>(m, "OnlineEstimator", "Causal backlash-aware EKF of the tool centre (per tick, no heap).")
+      .def(py::init<const PanTiltArmOptions&, const OnlineEstimatorOptions&>(), py::arg("arm"), py::arg("options"))
+      .def("reset", &OnlineEstimator::reset)
+      .def("tick", &OnlineEstimator::tick, py::arg("time"), py::arg("encoder_joints"))
+      .def("update", &OnlineEstimator::update, py::arg("sample_time"), py::arg("led"), py::arg("intensity"),
+           py::arg("valid"), py::arg("led_slot") = 0)
+      .def("estimate",
+           [](const OnlineEstimator& estimator) {
+             OnlineEstimate out;
+             estimator.estimate(out);
+             return out;
+           })
+      .def_property_readonly("options", &OnlineEstimator::options)
+      .def_property_readonly("started", &OnlineEstimator::started)
+      .def_property_readonly("state", [](const OnlineEstimator& e) { return Eigen::VectorXd(e.state()); })
+      .def_property_readonly("covariance", [](const OnlineEstimator& e) { return Eigen::MatrixXd(e.covariance()); });
+
+  py::class_<OnlineTrack>(m, "OnlineTrack")
+      .def_readonly("tool_centre", &OnlineTrack::tool_centre)
+      .def_readonly("tool_centre_covariance", &OnlineTrack::tool_centre_covariance)
+      .def_readonly("led", &OnlineTrack::led)
+      .def_readonly("gap", &OnlineTrack::gap)
+      .def_readonly("deadband_plus", &OnlineTrack::deadband_plus)
+      .def_readonly("deadband_minus", &OnlineTrack::deadband_minus)
+      .def_readonly("status", &OnlineTrack::status)
+      .def_readonly("accepted", &OnlineTrack::accepted)
+      .def_readonly("rejected", &OnlineTrack::rejected);
+  m.def("run_online_estimator", &run_online_estimator, py::arg("arm"), py::arg("options"), py::arg("tick_time"),
+        py::arg("encoder_joints"), py::arg("psd_time"), py::arg("psd_led"), py::arg("psd_intensity"),
+        py::arg("psd_valid"), py::arg("psd_led_slot"), py::call_guard<py::gil_scoped_release>(),
+        "The online estimator over a whole recording, causally; see psdtrace/online_estimator.hpp.");
 }
 
 }  // namespace psdtrace::bindings

@@ -45,6 +45,15 @@ py::dict controller_dict(const ControllerRecord& r) {
   groups["telemetry"] = telemetry;
   groups["follower"] = follower;
   groups["psd"] = psd_dict(r.psd);
+  if (!r.estimate_status.empty()) {
+    py::dict estimate;
+    estimate["tool_centre"] = copy_rows(r.estimate_tool_centre, 2);
+    estimate["covariance"] = copy_rows(r.estimate_covariance, 4);
+    estimate["led"] = copy_rows(r.estimate_led, 2);
+    estimate["gap"] = copy_rows(r.estimate_gap, 2);
+    estimate["status"] = copy_rows(r.estimate_status, 0);
+    groups["estimate"] = estimate;
+  }
   return groups;
 }
 
@@ -147,8 +156,17 @@ void bind_plant(py::module_& m) {
           py::arg("joint_rate_command"),
           "One control tick with the joint-rate command [rad/s]: the device frame and the truth.");
 
+  py::enum_<PositionReference>(m, "PositionReference")
+      .value("encoder", PositionReference::encoder)
+      .value("estimate", PositionReference::estimate);
+  m.def("online_estimator_options", &online_estimator_options, py::arg("plant"),
+        "OnlineEstimatorOptions from the robot description: deadbands, encoder quantum, LED offset.");
+
   py::class_<Controller>(m, "Controller")
       .def(py::init<const PlantOptions&, const FollowerOptions&>(), py::arg("plant"), py::arg("follower"))
+      .def("use_estimator", &Controller::use_estimator, py::arg("calibration"), py::arg("options"),
+           py::arg("reference"), "Run the online estimator each tick (before the first step).")
+      .def_property_readonly("position_reference", &Controller::position_reference)
       .def(
           "step",
           [](Controller& controller, double time, const std::array<std::int64_t, 2>& encoder_counts,
@@ -189,6 +207,8 @@ void bind_plant(py::module_& m) {
   py::class_<ClosedLoop>(m, "ClosedLoop")
       .def(py::init<const PlantOptions&, const Contour&, const FollowerOptions&, const ClosedLoopOptions&>(),
            py::arg("plant"), py::arg("contour"), py::arg("follower"), py::arg("options"))
+      .def("use_estimator", &ClosedLoop::use_estimator, py::arg("calibration"), py::arg("options"),
+           py::arg("reference"), "The controller's online estimator (before the first tick).")
       .def("advance", &ClosedLoop::advance, py::arg("ticks"), py::call_guard<py::gil_scoped_release>())
       .def_property_readonly("finished", &ClosedLoop::finished)
       .def_property_readonly("time", &ClosedLoop::time)

@@ -51,7 +51,10 @@ RUN_KEYS = {
     "calibrate": (bool, True, "calibrate the simulated PSD camera before the run"),
     "gap_position_pan": (float, None, "initial gap position of the pan gear [rad]"),
     "gap_position_tilt": (float, None, "initial gap position of the tilt gear [rad]"),
+    "position_reference": (str, "estimate", "position for the end of travel: \"estimate\" (online estimator; "
+                           "needs a calibration, else the encoders) or \"encoder\""),
 }
+POSITION_REFERENCES = ("estimate", "encoder")
 _PLANT_RUN_KEYS = {"seed", "control_rate", "physics_rate"}
 _LOOP_RUN_KEYS = {"start_y", "start_clearance", "max_duration", "record_raw_psd", "gap_position_pan", "gap_position_tilt"}
 SECTIONS = ("run", "contour", "robot", "force_sensor", "psd", "follower")
@@ -67,6 +70,7 @@ class Config:
     contour_points: Any  # (N, 2) array, metres
     contour_name: str
     calibrate: bool = True
+    position_reference: str = "estimate"  #: "estimate" (when a calibration is present) or "encoder"
     text: str = ""
     source: str = "<defaults>"
     raw: Dict[str, Any] = field(default_factory=dict)
@@ -176,6 +180,9 @@ def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base
     if psd_mode not in ("full", "fast"):
         raise ConfigError(f"run.psd_mode must be \"full\" or \"fast\" (got {psd_mode!r})")
     plant.fast_psd = psd_mode == "fast"
+    position_reference = run.get("position_reference", "estimate")
+    if position_reference not in POSITION_REFERENCES:
+        raise ConfigError(f"run.position_reference must be \"estimate\" or \"encoder\" (got {position_reference!r})")
     loop = _apply(_core.ClosedLoopOptions, None, {k: run[k] for k in _LOOP_RUN_KEYS if k in run}, "run")
 
     contour_section = _table(data, "contour", source)
@@ -200,7 +207,7 @@ def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base
     _check("[robot.contact]", lambda: _core.ContactModel(contour, plant.contact))
     _check("[run]", lambda: _core.ClosedLoop(plant, contour, follower, loop))
     return Config(plant=plant, loop=loop, follower=follower, contour_points=points, contour_name=contour_name,
-                  calibrate=bool(run.get("calibrate", True)), text=text, source=source, raw=copy.deepcopy(data))
+                  calibrate=bool(run.get("calibrate", True)), position_reference=position_reference, text=text, source=source, raw=copy.deepcopy(data))
 
 
 def load(path: str | os.PathLike) -> Config:

@@ -147,3 +147,56 @@ def recovered_path(recording, options, calibration=None) -> dict:
     outcome = fuse(recording, config=cfg, calibration=calibration)
     time, joints, force, following = recovery._ticks(recording)
     return _core.contact_path(time, joints, force, following, np.ascontiguousarray(outcome.tool_centre), options)
+
+
+# ---------------------------------------------------------------------------------------------
+# The online estimator (C++ ``OnlineEstimator``, psdtrace/online_estimator.hpp)
+
+
+def online_options_for(plant_options, overrides: Mapping[str, Any] | None = None) -> "_core.OnlineEstimatorOptions":
+    """OnlineEstimatorOptions from the robot description (deadbands, encoder quantum, LED offset)
+    and ``overrides`` (keys = C++ field names)."""
+    base = _core.online_estimator_options(plant_options)
+    return build(_core.OnlineEstimatorOptions, dict(overrides or {}), where="online", base=base)
+
+
+def online_track(recording, config=None, calibration=None, options: Mapping[str, Any] | None = None):
+    """The online estimate over a recording, causally, tick by tick (``_core.OnlineTrack``):
+    the same estimator the controller runs, replayed from the recorded encoders and PSD."""
+    cfg = config if config is not None else _config(recording)
+    if cfg is None:
+        from psdtrace import config as config_module
+
+        cfg = config_module.from_dict({}, source="defaults")
+    calibration = calibration or _calibration(recording)
+    telemetry, psd = recording["telemetry"], recording["psd"]
+    tick_time = np.ascontiguousarray(telemetry["time"], dtype=float)
+    encoder_joints = np.ascontiguousarray(telemetry["encoder_joints"], dtype=float)
+    psd_time = np.ascontiguousarray(psd["time"], dtype=float)
+    valid = np.asarray(psd["valid"]).astype(bool)
+    uv = np.column_stack([np.nan_to_num(np.asarray(psd["u"], dtype=float)),
+                          np.nan_to_num(np.asarray(psd["v"], dtype=float))])
+    led = np.ascontiguousarray(calibration.evaluate(uv))
+    led[~valid] = np.nan
+    intensity = np.ascontiguousarray(np.nan_to_num(np.asarray(psd["intensity"], dtype=float)))
+    slot = np.ascontiguousarray(np.asarray(psd["led"], dtype=np.int32)) if "led" in psd else np.zeros(0, np.int32)
+    return _core.run_online_estimator(cfg.plant.arm, online_options_for(cfg.plant, options), tick_time, encoder_joints,
+                                      psd_time, led, intensity, np.ascontiguousarray(valid.astype(np.uint8)), slot)
+
+
+def online_tool_centre(recording, config=None, calibration=None) -> np.ndarray:
+    """Per-tick online tool centre (N, 2) [m]: the recorded ``estimate/tool_centre`` when the run
+    had the estimator in its loop, else the estimator replayed over the recording."""
+    if "estimate" in recording and "tool_centre" in recording["estimate"]:
+        return np.ascontiguousarray(recording["estimate"]["tool_centre"], dtype=float)
+    return np.ascontiguousarray(online_track(recording, config, calibration).tool_centre)
+
+
+def online_recovered_path(recording, options, calibration=None) -> dict:
+    """``psdtrace recover --method online``: the online (causal) tool centres through the
+    recovery's contact path; ``options`` are the RecoveryOptions."""
+    from psdtrace import recovery
+
+    centre = online_tool_centre(recording, calibration=calibration)
+    time, joints, force, following = recovery._ticks(recording)
+    return _core.contact_path(time, joints, force, following, np.ascontiguousarray(centre), options)

@@ -201,14 +201,21 @@ def _fused(recording, options, calibration=None):
     return fusion.recovered_path(recording, options, calibration)
 
 
+def _online(recording, options, calibration=None):
+    from psdtrace import fusion  # the fusion area: the online estimator
+
+    return fusion.online_recovered_path(recording, options, calibration)
+
+
 #: method name -> function(recording, options, calibration) -> dict of the C++ RecoveredPath.
 METHODS: Dict[str, Callable[..., dict]] = {
     "encoder": _encoder,
     "psd": _psd,
     "fused": _fused,
+    "online": _online,
 }
 #: methods that need a calibration map
-NEEDS_CALIBRATION = {"psd", "fused"}
+NEEDS_CALIBRATION = {"psd", "fused", "online"}
 
 
 def recover(recording, method: str = "encoder", calibration=None, **options) -> RecoveredPath:

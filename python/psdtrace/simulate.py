@@ -49,6 +49,19 @@ def _config(config) -> config_module.Config:
     return config_module.load(config)
 
 
+def attach_estimator(controller, cfg: config_module.Config, calibration) -> str:
+    """Give ``controller`` (a ClosedLoop or Controller) the online estimator when a calibration
+    map is present; returns the position reference in force: ``"estimate"`` ([run]
+    position_reference, the default, with a calibration) or ``"encoder"``."""
+    if calibration is None:
+        return "encoder"
+    reference = (_core.PositionReference.estimate if cfg.position_reference == "estimate"
+                 else _core.PositionReference.encoder)
+    cubic = calibration.cubic_map if hasattr(calibration, "cubic_map") else calibration
+    controller.use_estimator(cubic, _core.online_estimator_options(cfg.plant), reference)
+    return reference.name
+
+
 def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
              calibration=None) -> Recording:
     """Run the configured experiment; ``config`` is a Config, a TOML path or a dict of sections.
@@ -66,6 +79,7 @@ def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
         calibration, points = calibration_procedure.board(cfg.plant)
     contour = cfg.contour()
     loop = _core.ClosedLoop(cfg.plant, contour, cfg.follower, cfg.loop)
+    reference = attach_estimator(loop, cfg, calibration)
     started = time.perf_counter()
     while not loop.finished:
         loop.advance(CHUNK_TICKS)
@@ -88,6 +102,7 @@ def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
         "start_z": float(loop.start_position[1]),
         "tool_radius": float(cfg.plant.contact.tool_radius),
         "end_y": float(cfg.follower.end_y),
+        "position_reference": reference,
     }
     texts = {"config": cfg.text}
     if calibration is not None:

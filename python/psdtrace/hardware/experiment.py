@@ -164,8 +164,12 @@ class TickController:
     run ends after the tick on which the follower reaches a terminal state (end of travel or a
     safety stop) or the ``ceil(max_duration * control_rate)``-th tick."""
 
-    def __init__(self, cfg, info: p.Info):
+    def __init__(self, cfg, info: p.Info, calibration=None):
+        from psdtrace.simulate import attach_estimator
+
         self.core = _core.Controller(cfg.plant, cfg.follower)
+        #: "estimate" (the online estimator with the calibration; the default) or "encoder"
+        self.position_reference = attach_estimator(self.core, cfg, calibration)
         self.max_ticks = int(math.ceil(cfg.loop.max_duration * cfg.plant.control_rate))
         self.fast = info.psd_format == p.PsdFormat.AMPLITUDE_FLOAT32
         self.chain = self.core.chain_options
@@ -224,8 +228,10 @@ class RecordingBuilder:
     (per tick: sequence, device time, status bits, LED slot, PSD first sample and rows, whether a
     command answered it and which) and ``device_stops`` (the device's Stop messages)."""
 
-    def __init__(self, cfg, port: str = "the device", sent_commands: Optional[Dict[int, np.ndarray]] = None):
+    def __init__(self, cfg, port: str = "the device", sent_commands: Optional[Dict[int, np.ndarray]] = None,
+                 calibration=None):
         self.cfg = cfg
+        self.calibration = calibration
         self.port = port
         self.sent_commands = sent_commands
         self.controller: Optional[TickController] = None
@@ -243,7 +249,7 @@ class RecordingBuilder:
     def begin(self, info: p.Info, header) -> None:
         check_info(info, self.cfg, self.port)
         self.info = info
-        self.controller = TickController(self.cfg, info)
+        self.controller = TickController(self.cfg, info, self.calibration)
 
     def append(self, frame: p.Frame) -> None:
         message = frame.message
@@ -363,7 +369,11 @@ def replay(log_path, cfg=None, sent_log: Optional[str] = None, port: Optional[st
         candidate = log_paths(log_path, log_path)["sent"]
         sent_log = candidate if os.path.exists(candidate) else None
     commands = sent_commands(sent_log) if sent_log is not None else None
-    builder = RecordingBuilder(cfg, port or meta.get("port", "the device"), commands)
+    if calibration is None and meta.get("calibration") is not None:
+        from psdtrace import calibration as calibration_module
+
+        calibration = calibration_module.from_dict(meta["calibration"], where=f"{log_path}.json calibration")
+    builder = RecordingBuilder(cfg, port or meta.get("port", "the device"), commands, calibration)
     psdlog.convert(log_path, builder)
     document = calibration.to_dict() if calibration is not None else meta.get("calibration")
     if document is not None:
@@ -448,7 +458,7 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
 
         def on_info(info: p.Info) -> None:
             check_info(info, cfg, port)
-            holder["controller"] = TickController(cfg, info)
+            holder["controller"] = TickController(cfg, info, calibration)
 
         def controller(frame: p.Frame) -> Optional[p.Command]:
             return holder["controller"](frame)

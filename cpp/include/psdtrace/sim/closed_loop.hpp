@@ -49,6 +49,12 @@ class ClosedLoop {
   ClosedLoop(const PlantOptions& plant, const Contour& contour, const FollowerOptions& follower,
              const ClosedLoopOptions& options);
 
+  //! The controller's online estimator (Controller::use_estimator); before the first tick.
+  void use_estimator(const CubicMap& calibration, const OnlineEstimatorOptions& options,
+                     PositionReference reference) {
+    controller_.use_estimator(calibration, options, reference);
+  }
+
   //! Runs up to `ticks` more control ticks; returns how many ran (fewer once finished).
   std::size_t advance(std::size_t ticks);
   bool finished() const noexcept { return finished_; }

@@ -10,12 +10,15 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "psdtrace/calibration.hpp"
 #include "psdtrace/follower.hpp"
 #include "psdtrace/kinematics.hpp"
+#include "psdtrace/online_estimator.hpp"
 #include "psdtrace/psd.hpp"
 #include "psdtrace/sim/plant.hpp"
 
@@ -35,8 +38,24 @@ struct ControllerRecord {
   std::vector<double> force_tared;          //!< (N, 2) the follower's tared force [N]
   std::vector<std::uint8_t> in_contact;     //!< the follower's contact flag
   PsdSamples psd;                           //!< the PSD chain's output, one per slot
+  // With the online estimator (Controller::use_estimator), per tick:
+  std::vector<double> estimate_tool_centre; //!< (N, 2) online estimate of the tool centre [m]
+  std::vector<double> estimate_covariance;  //!< (N, 4) its covariance, row-major 2 x 2 [m^2]
+  std::vector<double> estimate_led;         //!< (N, 2) online estimate of the LED [m]
+  std::vector<double> estimate_gap;         //!< (N, 2) estimated gap positions encoder - joint [rad]
+  std::vector<std::uint8_t> estimate_status;//!< OnlineStatus
   std::size_t size() const noexcept { return time.size(); }
 };
+
+//! Which tool-centre position the follower's end of travel (and every position test) uses.
+enum class PositionReference : std::uint8_t {
+  encoder = 0,   //!< forward kinematics of the encoder angles (the paper's)
+  estimate = 1,  //!< the online estimator's tool centre (encoders + backlash model + PSD)
+};
+
+//! Online estimator options from the robot description: the drives' deadbands (joint side),
+//! the encoders' joint-angle quantum, the LED offset.
+OnlineEstimatorOptions online_estimator_options(const PlantOptions& plant);
 
 class Controller {
  public:
@@ -56,6 +75,18 @@ class Controller {
   //! The same from a plant frame.
   Eigen::Vector2d step(const PlantFrame& frame);
 
+  //! Runs the online estimator every tick on the encoders and each valid PSD sample of the
+  //! tool LED through `calibration`, recording it; with reference == estimate the follower's
+  //! position (end of travel) is the estimate. Call before the first step(). Throws
+  //! InvalidArgument on bad options.
+  void use_estimator(const CubicMap& calibration, const OnlineEstimatorOptions& options,
+                     PositionReference reference);
+  PositionReference position_reference() const noexcept { return reference_; }
+  //! The estimator (nullptr unless use_estimator was called).
+  const OnlineEstimator* estimator() const noexcept { return estimator_ ? &*estimator_ : nullptr; }
+  //! The last tick's estimate (meaningful with an estimator).
+  const OnlineEstimate& estimate() const noexcept { return estimate_; }
+
   const ControllerRecord& record() const noexcept { return record_; }
   const ForceFollower& follower() const noexcept { return follower_; }
   const PanTiltArm& arm() const noexcept { return arm_; }
@@ -70,6 +101,10 @@ class Controller {
   PsdChain chain_;
   double force_lsb_ = 1.0;
   ControllerRecord record_;
+  CubicMap calibration_;
+  std::optional<OnlineEstimator> estimator_;
+  OnlineEstimate estimate_;
+  PositionReference reference_ = PositionReference::encoder;
 };
 
 }  // namespace psdtrace
