@@ -66,6 +66,18 @@ void bind_fusion(py::module_& m) {
            py::arg("psd_time"), py::arg("psd_led"), py::arg("psd_weight"), py::call_guard<py::gil_scoped_release>(),
            "Identify the backlash and frame offset, then blend; see psdtrace/fusion.hpp.");
 
+  m.def(
+      "smooth_random_walk",
+      [](const Eigen::Ref<const Eigen::VectorXd>& time, const Eigen::Ref<const Eigen::VectorXd>& values,
+         const Eigen::Ref<const Eigen::VectorXd>& variance, double rate, double gate) {
+        Eigen::VectorXd out(time.size());
+        smooth_random_walk(time, values, variance, rate, gate, out);
+        return out;
+      },
+      py::arg("time"), py::arg("values"), py::arg("variance"), py::arg("rate"), py::arg("gate") = 1.0e9,
+      py::call_guard<py::gil_scoped_release>(),
+      "The fusion's RTS smoother of a random walk observed in white noise (see psdtrace/fusion.hpp).");
+
   py::class_<OnlineEstimatorOptions>(m, "OnlineEstimatorOptions", "Options of the online estimator (SI units).")
       .def(py::init<>())
       .def_readwrite("led_offset_y", &OnlineEstimatorOptions::led_offset_y)

@@ -95,6 +95,14 @@ struct FusionResult {
   bool converged = false;                 //!< Ceres reports convergence
 };
 
+//! The blend's smoother: a scalar Rauch-Tung-Striebel smoother of a random walk of `rate`
+//! [unit^2/s] observed at increasing `time` [s] as `values` with `variance` (> 0) each; an
+//! observation whose innovation exceeds `gate` stds is skipped. Writes the smoothed values into
+//! `out` (caller-owned, same size). Throws InvalidArgument on sizes, order or non-finite input.
+void smooth_random_walk(const Eigen::Ref<const Eigen::VectorXd>& time, const Eigen::Ref<const Eigen::VectorXd>& values,
+                        const Eigen::Ref<const Eigen::VectorXd>& variance, double rate, double gate,
+                        Eigen::Ref<Eigen::VectorXd> out);
+
 class Fusion {
  public:
   //! Keeps a reference to `arm`: it must outlive the Fusion.

@@ -41,6 +41,16 @@
 
 namespace psdtrace {
 
+namespace detail {
+//! The LED and tool centre of the pan/tilt arm with their Jacobians (fusion/detail/pan_tilt_led.hpp).
+struct PanTiltPose {
+  Eigen::Vector2d tool_centre{0.0, 0.0};
+  Eigen::Matrix2d tool_jacobian = Eigen::Matrix2d::Zero();  //!< d tool centre / d joints [m/rad]
+  Eigen::Vector2d led{0.0, 0.0};
+  Eigen::Matrix2d led_jacobian = Eigen::Matrix2d::Zero();   //!< d led / d joints [m/rad]
+};
+}  // namespace detail
+
 struct OnlineEstimatorOptions {
   double led_offset_y = 0.0;                 //!< LED offset from the tool centre in the tool frame, y [m]
   double led_offset_z = 0.012;               //!< ... z [m]
@@ -51,7 +61,7 @@ struct OnlineEstimatorOptions {
   double deadband_bound = 0.5;               //!< adaptation bound: |d - nominal| <= this * nominal width + deadband_prior_std [1] (>= 0)
   double deadband_walk = 5.0e-5;             //!< random-walk rate of the deadbands [rad/sqrt(s)] (>= 0)
   double gap_walk = 2.0e-4;                  //!< random-walk rate of a gap position inside its gap [rad/sqrt(s)] (>= 0)
-  double psd_noise = 1.0e-3;                 //!< initial single-sample LED noise std per axis [m] (> 0)
+  double psd_noise = 5.0e-3;                 //!< single-sample LED noise std per axis until learned (a bound, not a guess) [m] (> 0)
   double noise_window = 2000.0;              //!< valid samples in the noise's exponential window [1] (>= 1)
   double noise_intensity_exponent = 1.0;     //!< noise std ~ (mean intensity / intensity)^this [1] in [0, 2]
   double outlier_gate = 5.0;                 //!< skip a sample whose innovation is beyond this many stds [1] (> 0)
@@ -137,6 +147,8 @@ class OnlineEstimator {
 
  private:
   void clamp_parameters() noexcept;
+  //! The pose at `joints`, from the cache when it holds these joints.
+  const detail::PanTiltPose& pose_at(const Eigen::Vector2d& joints) const noexcept;
 
   PanTiltArm arm_;
   OnlineEstimatorOptions options_;
@@ -159,6 +171,10 @@ class OnlineEstimator {
   double weight_1_ = 0.0, weight_2_ = 0.0;
   double last_sample_time_ = 0.0;
   int history_ = 0;
+  // The last pose computed (estimate() reuses it after an update).
+  mutable detail::PanTiltPose pose_;
+  mutable Eigen::Vector2d pose_joints_{0.0, 0.0};
+  mutable bool pose_valid_ = false;
 };
 
 //! Batch over a whole recording (for `psdtrace recover --method online` and tests): runs the

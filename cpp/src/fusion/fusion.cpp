@@ -87,13 +87,12 @@ int count_reversals(const Eigen::Ref<const RowMatrixX2d>& encoder, int joint, do
   return reversals;
 }
 
-//! Scalar RTS smoother of a random walk (rate q [m^2/s]) observed with variance r_i at times t.
-void rts_smooth(const std::vector<double>& t, const std::vector<double>& y, const std::vector<double>& variance,
-                double q, double gate, std::vector<double>& out) {
-  const std::size_t n = y.size();
+//! Scalar RTS smoother of a random walk (rate q [m^2/s]) observed with variance[i] at t[i].
+void rts_smooth(const double* t, const double* y, const double* variance, std::size_t n, double q, double gate,
+                double* out) {
   std::vector<double> x_pred(n), p_pred(n), x_filt(n), p_filt(n);
-  double x = y.empty() ? 0.0 : y[0];
-  double p = variance.empty() ? 0.0 : 100.0 * variance[0];
+  double x = n == 0 ? 0.0 : y[0];
+  double p = n == 0 ? 0.0 : 100.0 * variance[0];
   for (std::size_t i = 0; i < n; ++i) {
     if (i > 0) p += q * std::max(t[i] - t[i - 1], 0.0);
     x_pred[i] = x;
@@ -108,13 +107,18 @@ void rts_smooth(const std::vector<double>& t, const std::vector<double>& y, cons
     x_filt[i] = x;
     p_filt[i] = p;
   }
-  out.assign(n, 0.0);
   if (n == 0) return;
   out[n - 1] = x_filt[n - 1];
   for (std::size_t i = n - 1; i-- > 0;) {
     const double c = p_pred[i + 1] > 0.0 ? p_filt[i] / p_pred[i + 1] : 0.0;
     out[i] = x_filt[i] + c * (out[i + 1] - x_pred[i + 1]);
   }
+}
+
+void rts_smooth(const std::vector<double>& t, const std::vector<double>& y, const std::vector<double>& variance,
+                double q, double gate, std::vector<double>& out) {
+  out.assign(y.size(), 0.0);
+  rts_smooth(t.data(), y.data(), variance.data(), y.size(), q, gate, out.data());
 }
 
 std::array<detail::PlayParameters, 2> to_play(const std::array<JointBacklashEstimate, 2>& backlash) {
@@ -130,6 +134,21 @@ std::array<detail::PlayParameters, 2> to_play(const std::array<JointBacklashEsti
 }
 
 }  // namespace
+
+void smooth_random_walk(const Eigen::Ref<const Eigen::VectorXd>& time, const Eigen::Ref<const Eigen::VectorXd>& values,
+                        const Eigen::Ref<const Eigen::VectorXd>& variance, double rate, double gate,
+                        Eigen::Ref<Eigen::VectorXd> out) {
+  const Eigen::Index n = time.size();
+  if (values.size() != n || variance.size() != n || out.size() != n) {
+    throw InvalidArgument("time, values, variance and out must have the same size");
+  }
+  check_increasing("time", time);
+  if (!values.allFinite()) throw InvalidArgument("values must be finite");
+  for (Eigen::Index i = 0; i < n; ++i) check::positive("variance", variance[i]);
+  check::non_negative("rate", rate);
+  check::positive("gate", gate);
+  rts_smooth(time.data(), values.data(), variance.data(), static_cast<std::size_t>(n), rate, gate, out.data());
+}
 
 void validate(const FusionOptions& o) {
   check::finite("led_offset_y", o.led_offset_y);

@@ -79,6 +79,7 @@ void OnlineEstimator::reset() noexcept {
   mean_intensity_ = 0.0;
   noise_samples_ = 0;
   history_ = 0;
+  pose_valid_ = false;
 }
 
 void OnlineEstimator::clamp_parameters() noexcept {
@@ -173,14 +174,14 @@ OnlineUpdate OnlineEstimator::update(double sample_time, const Eigen::Vector2d& 
   last_sample_time_ = sample_time;
   history_ = std::min(history_ + 1, 2);
 
-  // The joints at the sample's time: the tick's estimate moved back along the last motion.
+  // The LED at the sample's time: the tick's pose moved back along the joints' last motion
+  // (first order; the pose is cached for estimate()).
   const Eigen::Vector2d gap(x_[gap_index(0)], x_[gap_index(1)]);
   const Eigen::Vector2d joints_now = encoder_ - gap;
+  const detail::PanTiltPose& pose = pose_at(joints_now);
   const double span = time_ - time_previous_;
   const double back = span > 0.0 ? std::clamp(age / span, 0.0, 2.0) : 0.0;
-  const Eigen::Vector2d joints = joints_now - back * (joints_now - joints_previous_);
-  detail::PanTiltPose pose;
-  detail::pan_tilt_pose(arm_.options(), joints, led_offset_, pose);
+  const Eigen::Vector2d predicted = pose.led - back * (pose.led_jacobian * (joints_now - joints_previous_));
 
   // Measurement noise: the PSD's (learned) and the encoders' quantisation through the arm.
   const double prior = options_.psd_noise * options_.psd_noise;
@@ -203,7 +204,7 @@ OnlineUpdate OnlineEstimator::update(double sample_time, const Eigen::Vector2d& 
   const double det = S.determinant();
   if (!(det > 0.0) || !std::isfinite(det)) return OnlineUpdate::invalid;
   const Eigen::Matrix2d S_inv = S.inverse();
-  const Eigen::Vector2d innovation = led - pose.led;
+  const Eigen::Vector2d innovation = led - predicted;
   const double distance = innovation.dot(S_inv * innovation);
   if (!(distance <= options_.outlier_gate * options_.outlier_gate)) {
     ++rejected_;
@@ -228,20 +229,33 @@ OnlineUpdate OnlineEstimator::update(double sample_time, const Eigen::Vector2d& 
   return OnlineUpdate::accepted;
 }
 
+const detail::PanTiltPose& OnlineEstimator::pose_at(const Eigen::Vector2d& joints) const noexcept {
+  if (!pose_valid_ || joints != pose_joints_) {
+    detail::pan_tilt_pose(arm_.options(), joints, led_offset_, pose_);
+    pose_joints_ = joints;
+    pose_valid_ = true;
+  }
+  return pose_;
+}
+
 void OnlineEstimator::estimate(OnlineEstimate& out) const noexcept {
   const Eigen::Vector2d gap(x_[gap_index(0)], x_[gap_index(1)]);
   out.time = time_;
   out.gap = gap;
   out.joints = encoder_ - gap;
-  detail::PanTiltPose pose;
-  detail::pan_tilt_pose(arm_.options(), out.joints, led_offset_, pose);
+  // After an update the joints moved by a few microradians from the cached pose: first order
+  // there (error ~ l |delta|^2 / 2 < 1e-9 m), a new pose otherwise.
+  const Eigen::Vector2d delta = out.joints - pose_joints_;
+  const bool near = pose_valid_ && delta.cwiseAbs().maxCoeff() < 5.0e-5;
+  const detail::PanTiltPose& pose = near ? pose_ : pose_at(out.joints);
+  const Eigen::Vector2d step = near ? delta : Eigen::Vector2d::Zero();
   Eigen::Matrix2d Pgg;
   Pgg << P_(0, 0), P_(0, 3), P_(3, 0), P_(3, 3);
   Pgg(0, 0) += options_.encoder_quantum[0] * options_.encoder_quantum[0] / 12.0;
   Pgg(1, 1) += options_.encoder_quantum[1] * options_.encoder_quantum[1] / 12.0;
-  out.tool_centre = pose.tool_centre;
+  out.tool_centre.noalias() = pose.tool_centre + pose.tool_jacobian * step;
   out.tool_centre_covariance.noalias() = pose.tool_jacobian * Pgg * pose.tool_jacobian.transpose();
-  out.led = pose.led;
+  out.led.noalias() = pose.led + pose.led_jacobian * step;
   out.led_covariance.noalias() = pose.led_jacobian * Pgg * pose.led_jacobian.transpose();
   out.deadband_plus = Eigen::Vector2d(x_[plus_index(0)], x_[plus_index(1)]);
   out.deadband_minus = Eigen::Vector2d(x_[minus_index(0)], x_[minus_index(1)]);

@@ -9,15 +9,11 @@
 #include <Eigen/Core>
 
 #include "psdtrace/kinematics.hpp"
+#include "psdtrace/online_estimator.hpp"
 
 namespace psdtrace::detail {
 
-struct PanTiltPose {
-  Eigen::Vector2d tool_centre;
-  Eigen::Matrix2d tool_jacobian;  // d tool centre / d joints
-  Eigen::Vector2d led;
-  Eigen::Matrix2d led_jacobian;   // d led / d joints
-};
+// PanTiltPose: declared in psdtrace/online_estimator.hpp.
 
 inline void pan_tilt_pose(const PanTiltArmOptions& arm, const Eigen::Vector2d& joints, const Eigen::Vector2d& offset,
                           PanTiltPose& out) noexcept {
