@@ -216,6 +216,9 @@ METHODS: Dict[str, Callable[..., dict]] = {
 }
 #: methods that need a calibration map
 NEEDS_CALIBRATION = {"psd", "fused", "online"}
+#: RecoveryOptions a method starts from (before the caller's): the smooth fused and online
+#: paths have a direction, so friction is taken out of the contact normal (tangent_span)
+METHOD_OPTIONS: Dict[str, Dict[str, Any]] = {"fused": {"tangent_span": 1.0e-3}, "online": {"tangent_span": 1.0e-3}}
 
 
 def recover(recording, method: str = "encoder", calibration=None, **options) -> RecoveredPath:
@@ -233,7 +236,7 @@ def recover(recording, method: str = "encoder", calibration=None, **options) -> 
         calibration = calibration_of(recording, calibration)
     if method in NEEDS_CALIBRATION and calibration is None:
         calibration = calibration_of(recording)
-    recovery_options = options_for(recording, **options)
+    recovery_options = options_for(recording, **{**METHOD_OPTIONS.get(method, {}), **options})
     path = METHODS[method](recording, recovery_options, calibration)
     return RecoveredPath(method=method, options=recovery_options, **{k: np.asarray(v) for k, v in path.items()})
 

@@ -53,6 +53,13 @@ struct RecoveryOptions {
   double max_psd_gap = 0.005;             //!< longest time between two valid PSD samples bridged by interpolation [s] (> 0)
   double led_offset_y = 0.0;              //!< LED offset from the tool centre in the tool frame, along y [m] (PlantOptions)
   double led_offset_z = 0.012;            //!< ... along z [m]
+  //! Friction removal: the contact normal is the force minus its component along the tool
+  //! centre's path, the path's direction taken as the chord between the centres this much arc
+  //! length [m] before and after (where the chord is at least this long: not while standing, as
+  //! in a double contact at a concave corner, where the force alone points onto the fillet).
+  //! 0 = the force direction as measured (the default; a noisy centre path has no usable
+  //! direction) [m] (>= 0).
+  double tangent_span = 0.0;
 };
 
 //! Throws InvalidArgument naming the bad field.
@@ -102,7 +109,8 @@ RowMatrixX2d psd_tool_centres(const Arm& arm, const Eigen::Ref<const RowMatrixX2
 
 //! Contact points of per-tick tool centres: the ticks that are following, have a finite centre
 //! and |force| > contact_force_threshold, in time order (stable for equal times), each moved
-//! by tool_radius against the force direction. The contour: those points decimated (a point
+//! by tool_radius against the force direction (its component along the path removed when
+//! tangent_span > 0). The contour: those points decimated (a point
 //! closer than resample_spacing to the last kept one is dropped, the last is kept: no
 //! quantisation jitter or standstill), then resampled by arc length every resample_spacing, or
 //! coarser when that would give more points than contact points (a noisy path, whose arc length

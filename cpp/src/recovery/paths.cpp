@@ -49,6 +49,7 @@ void validate(const RecoveryOptions& o) {
   check::positive("max_psd_gap", o.max_psd_gap);
   check::finite("led_offset_y", o.led_offset_y);
   check::finite("led_offset_z", o.led_offset_z);
+  check::non_negative("tangent_span", o.tangent_span);
 }
 
 RowMatrixX2d encoder_tool_centres(const Arm& arm, const Eigen::Ref<const RowMatrixX2d>& encoder_joints) {
@@ -153,10 +154,42 @@ RecoveredPath contact_path(const RecoveryTicks& ticks, const Eigen::Ref<const Ro
   const Eigen::Index k = static_cast<Eigen::Index>(picked.size());
   path.contact_time.resize(k);
   path.contact_points.resize(k, 2);
+  // Arc length of the contact ticks' centres, for the path direction (tangent_span > 0).
+  std::vector<double> station;
+  if (options.tangent_span > 0.0 && k > 1) {
+    station.resize(static_cast<std::size_t>(k), 0.0);
+    for (Eigen::Index j = 1; j < k; ++j) {
+      station[static_cast<std::size_t>(j)] =
+          station[static_cast<std::size_t>(j - 1)] +
+          (tool_centre.row(picked[static_cast<std::size_t>(j)]) - tool_centre.row(picked[static_cast<std::size_t>(j - 1)])).norm();
+    }
+  }
+  auto centre_at = [&](double s, std::size_t& hint) {
+    // The centre path (contact ticks) at arc length s, clamped to its ends.
+    const std::size_t last = station.size() - 1;
+    while (hint + 1 < last && station[hint + 1] < s) ++hint;
+    while (hint > 0 && station[hint] > s) --hint;
+    const Eigen::Vector2d a = tool_centre.row(picked[hint]).transpose();
+    const Eigen::Vector2d b = tool_centre.row(picked[std::min(hint + 1, last)]).transpose();
+    const double width = station[std::min(hint + 1, last)] - station[hint];
+    const double f = width > 0.0 ? std::clamp((s - station[hint]) / width, 0.0, 1.0) : 0.0;
+    return Eigen::Vector2d((1.0 - f) * a + f * b);
+  };
+  std::size_t behind = 0, ahead = 0;
   for (Eigen::Index j = 0; j < k; ++j) {
     const Eigen::Index i = picked[static_cast<std::size_t>(j)];
-    const Eigen::Vector2d force = ticks.force.row(i).transpose();
+    Eigen::Vector2d force = ticks.force.row(i).transpose();
     const Eigen::Vector2d centre = tool_centre.row(i).transpose();
+    if (!station.empty()) {
+      const double s = station[static_cast<std::size_t>(j)];
+      const Eigen::Vector2d chord = centre_at(s + options.tangent_span, ahead) - centre_at(s - options.tangent_span, behind);
+      const double length = chord.norm();
+      if (length >= options.tangent_span) {
+        const Eigen::Vector2d tangent = chord / length;
+        const Eigen::Vector2d normal = force - force.dot(tangent) * tangent;
+        if (normal.norm() > 0.5 * force.norm()) force = normal;
+      }
+    }
     path.contact_time[j] = ticks.time[i];
     path.contact_points.row(j) = (centre - options.tool_radius * force / force.norm()).transpose();
     path.used[static_cast<std::size_t>(i)] = 1;
