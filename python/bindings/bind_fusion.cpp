@@ -67,6 +67,21 @@ void bind_fusion(py::module_& m) {
            "Identify the backlash and frame offset, then blend; see psdtrace/fusion.hpp.");
 
   m.def(
+      "backlash_path_cost",
+      [](const Arm& arm, const Eigen::Vector2d& led_offset, const Eigen::Ref<const RowMatrixX2d>& encoder_joints,
+         const Eigen::Ref<const Eigen::VectorXi>& bin_tick, const Eigen::Ref<const Eigen::VectorXd>& bin_fraction,
+         const Eigen::Ref<const RowMatrixX2d>& bin_led, const Eigen::Ref<const Eigen::VectorXd>& bin_scale,
+         const Eigen::Vector2d& noise, double huber_threshold, const Eigen::Matrix<double, 8, 1>& parameters) {
+        Eigen::MatrixXd jacobian;
+        Eigen::VectorXd residuals = backlash_path_cost(arm, led_offset, encoder_joints, bin_tick, bin_fraction, bin_led,
+                                                       bin_scale, noise, huber_threshold, parameters, &jacobian);
+        return py::make_tuple(residuals, jacobian);
+      },
+      py::arg("arm"), py::arg("led_offset"), py::arg("encoder_joints"), py::arg("bin_tick"), py::arg("bin_fraction"),
+      py::arg("bin_led"), py::arg("bin_scale"), py::arg("noise"), py::arg("huber_threshold"), py::arg("parameters"),
+      "The fusion identification's residuals (2K) and hand-written Jacobian (2K, 8); see psdtrace/fusion.hpp.");
+
+  m.def(
       "smooth_random_walk",
       [](const Eigen::Ref<const Eigen::VectorXd>& time, const Eigen::Ref<const Eigen::VectorXd>& values,
          const Eigen::Ref<const Eigen::VectorXd>& variance, double rate, double gate) {

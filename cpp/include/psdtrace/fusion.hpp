@@ -103,6 +103,20 @@ void smooth_random_walk(const Eigen::Ref<const Eigen::VectorXd>& time, const Eig
                         const Eigen::Ref<const Eigen::VectorXd>& variance, double rate, double gate,
                         Eigen::Ref<Eigen::VectorXd> out);
 
+//! The identification's cost (fusion/detail/backlash_path.hpp) evaluated directly, for checks of
+//! its hand-written Jacobian: bins given as (tick index, fraction to the next tick, LED (K, 2),
+//! scale); parameters (8) = pan (centre, width, gap_fraction), tilt (same), frame offset (dy,
+//! dz). Returns the 2K residuals and, with `jacobian` non-null, their (2K, 8) Jacobian.
+//! Throws InvalidArgument on sizes or out-of-range bin ticks.
+Eigen::VectorXd backlash_path_cost(const Arm& arm, const Eigen::Vector2d& led_offset,
+                                   const Eigen::Ref<const RowMatrixX2d>& encoder_joints,
+                                   const Eigen::Ref<const Eigen::VectorXi>& bin_tick,
+                                   const Eigen::Ref<const Eigen::VectorXd>& bin_fraction,
+                                   const Eigen::Ref<const RowMatrixX2d>& bin_led,
+                                   const Eigen::Ref<const Eigen::VectorXd>& bin_scale, const Eigen::Vector2d& noise,
+                                   double huber_threshold, const Eigen::Matrix<double, 8, 1>& parameters,
+                                   Eigen::MatrixXd* jacobian);
+
 class Fusion {
  public:
   //! Keeps a reference to `arm`: it must outlive the Fusion.

@@ -150,6 +150,45 @@ void smooth_random_walk(const Eigen::Ref<const Eigen::VectorXd>& time, const Eig
   rts_smooth(time.data(), values.data(), variance.data(), static_cast<std::size_t>(n), rate, gate, out.data());
 }
 
+Eigen::VectorXd backlash_path_cost(const Arm& arm, const Eigen::Vector2d& led_offset,
+                                   const Eigen::Ref<const RowMatrixX2d>& encoder_joints,
+                                   const Eigen::Ref<const Eigen::VectorXi>& bin_tick,
+                                   const Eigen::Ref<const Eigen::VectorXd>& bin_fraction,
+                                   const Eigen::Ref<const RowMatrixX2d>& bin_led,
+                                   const Eigen::Ref<const Eigen::VectorXd>& bin_scale, const Eigen::Vector2d& noise,
+                                   double huber_threshold, const Eigen::Matrix<double, 8, 1>& parameters,
+                                   Eigen::MatrixXd* jacobian) {
+  const Eigen::Index k = bin_tick.size();
+  if (bin_fraction.size() != k || bin_led.rows() != k || bin_scale.size() != k) {
+    throw InvalidArgument("bin_tick, bin_fraction, bin_led and bin_scale must have the same length");
+  }
+  if (encoder_joints.rows() < 1) throw InvalidArgument("encoder_joints must have at least one row");
+  check::positive("noise[0]", noise[0]);
+  check::positive("noise[1]", noise[1]);
+  check::positive("huber_threshold", huber_threshold);
+  std::vector<detail::FusionBin> bins(static_cast<std::size_t>(k));
+  for (Eigen::Index b = 0; b < k; ++b) {
+    if (bin_tick[b] < 0 || bin_tick[b] >= encoder_joints.rows() || (b > 0 && bin_tick[b] < bin_tick[b - 1])) {
+      throw InvalidArgument("bin_tick must be non-decreasing tick indices in [0, rows of encoder_joints)");
+    }
+    bins[static_cast<std::size_t>(b)] = {bin_tick[b], bin_fraction[b], bin_led.row(b).transpose(), bin_scale[b]};
+  }
+  const detail::BacklashPathCost cost(arm, led_offset, encoder_joints, bins, noise, huber_threshold);
+  Eigen::VectorXd residuals(2 * k);
+  const double* blocks[3] = {parameters.data(), parameters.data() + 3, parameters.data() + 6};
+  if (jacobian == nullptr) {
+    cost.Evaluate(blocks, residuals.data(), nullptr);
+    return residuals;
+  }
+  RowMatrix<double, 3> pan(2 * k, 3), tilt(2 * k, 3);
+  RowMatrix<double, 2> offset(2 * k, 2);
+  double* jacobians[3] = {pan.data(), tilt.data(), offset.data()};
+  cost.Evaluate(blocks, residuals.data(), jacobians);
+  jacobian->resize(2 * k, 8);
+  *jacobian << pan, tilt, offset;
+  return residuals;
+}
+
 void validate(const FusionOptions& o) {
   check::finite("led_offset_y", o.led_offset_y);
   check::finite("led_offset_z", o.led_offset_z);
