@@ -13,3 +13,14 @@ gtest_discover_tests(psdtrace_tests DISCOVERY_TIMEOUT 60)
 add_executable(psdtrace_alloc_tests ${CMAKE_CURRENT_SOURCE_DIR}/alloc_online_estimator.cpp)
 target_link_libraries(psdtrace_alloc_tests PRIVATE psdtrace::core GTest::gtest_main)
 gtest_discover_tests(psdtrace_alloc_tests DISCOVERY_TIMEOUT 60)
+
+# The installed core works for a CMake user (find_package(psdtrace), psdtrace::core).
+if(PSDTRACE_NATIVE)
+  set(_consumer_flags "-march=native")
+endif()
+add_test(NAME CMakeConsumer.FindPackage
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR}
+    -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/../cmake_consumer -DGENERATOR=${CMAKE_GENERATOR}
+    -DMAKE_PROGRAM=${CMAKE_MAKE_PROGRAM} "-DCXX_FLAGS=${_consumer_flags}"
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/../cmake_consumer/run.cmake)
+set_tests_properties(CMakeConsumer.FindPackage PROPERTIES TIMEOUT 300)
