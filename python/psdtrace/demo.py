@@ -36,7 +36,9 @@ EXPERIMENTS: List[Tuple[str, str, str, str]] = [
     ("step90", "paper_step90.toml", "fig6_step", "Fig. 6 — 90° step, paper preset"),
 ]
 #: methods recovered and compared (a new method is one more name here and in recovery.METHODS)
-METHODS: List[str] = ["encoder", "psd", "fused"]
+METHODS: List[str] = ["encoder", "psd", "fused", "online"]
+#: the headline: one metric for the fused contour, the point-to-curve RMS over the traced span
+HEADLINE_METHOD, HEADLINE_METRIC = "fused", "rms"
 #: chain outputs averaged per board LED: the paper camera's 1.6-3 mm per 1 ms reading comes down
 #: to ~0.15 mm (held-out residual 0.25 mm RMS, against 0.57 mm with the procedure's default 40)
 BOARD_CYCLES = 200
@@ -124,11 +126,21 @@ def run_experiments(output: str, seed: int = 1, fast: bool = False, log=print) -
         handle.write("# psdtrace demo: the paper's experiments on the `paper` preset\n\n")
         handle.write(f"Seed {seed}, {'fast' if fast else 'full'} PSD simulation. Distances to the true contour "
                      "over the traced span, in mm (summary.json has them in metres).\n\n")
+        handle.write(headline(summary) + "\n\n")
         handle.write(table + "\n")
     log(f"[demo {len(EXPERIMENTS) + 2}/{len(EXPERIMENTS) + 2}] results (mm), {time.perf_counter() - started:.1f} s")
+    log(headline(summary))
     log(table)
     log(f"wrote {os.path.join(output, 'summary.json')} and summary.md")
     return summary
+
+
+def headline(summary: Dict[str, dict]) -> str:
+    """One line, one metric: the fused contour's point-to-curve RMS over the traced span."""
+    parts = [f"{1e3 * methods[HEADLINE_METHOD][HEADLINE_METRIC]:.3f} mm ({experiment})"
+             for experiment, methods in summary.items()
+             if methods.get(HEADLINE_METHOD, {}).get(HEADLINE_METRIC) is not None]
+    return "Fused contour, point-to-curve RMS to the true contour over the traced span: " + ", ".join(parts)
 
 
 def summary_table(summary: Dict[str, dict]) -> str:

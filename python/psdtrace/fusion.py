@@ -142,9 +142,7 @@ def fused_tool_centres(recording, calibration=None) -> np.ndarray:
 
     cfg = _config(recording) or config_module.from_dict({}, source="defaults")
     outcome = fuse(recording, config=cfg, calibration=calibration)
-<<<<<<< HEAD
-    time, joints, force, following = recovery._ticks(recording)
-    return _core.contact_path(time, joints, force, following, np.ascontiguousarray(outcome.tool_centre), options)
+    return np.ascontiguousarray(outcome.tool_centre)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -188,16 +186,3 @@ def online_tool_centre(recording, config=None, calibration=None) -> np.ndarray:
     if "estimate" in recording and "tool_centre" in recording["estimate"]:
         return np.ascontiguousarray(recording["estimate"]["tool_centre"], dtype=float)
     return np.ascontiguousarray(online_track(recording, config, calibration).tool_centre)
-
-
-def online_recovered_path(recording, options, calibration=None) -> dict:
-    """``psdtrace recover --method online``: the online (causal) tool centres through the
-    recovery's contact path; ``options`` are the RecoveryOptions."""
-    from psdtrace import recovery
-
-    centre = online_tool_centre(recording, calibration=calibration)
-    time, joints, force, following = recovery._ticks(recording)
-    return _core.contact_path(time, joints, force, following, np.ascontiguousarray(centre), options)
-=======
-    return np.ascontiguousarray(outcome.tool_centre)
->>>>>>> main

@@ -18,8 +18,9 @@ from typing import Dict, Optional
 import numpy as np
 
 #: colours of the paper's figures
-COLOURS = {"real": "#d62728", "encoder": "#1f77b4", "psd": "#2ca02c", "fused": "#9467bd"}
-LABELS = {"real": "real contour", "encoder": "encoder path", "psd": "PSD path", "fused": "fused path"}
+COLOURS = {"real": "#d62728", "encoder": "#1f77b4", "psd": "#2ca02c", "fused": "#9467bd", "online": "#ff7f0e"}
+LABELS = {"real": "real contour", "encoder": "encoder path", "psd": "PSD path", "fused": "fused path",
+          "online": "online estimate"}
 DPI = 120
 
 
@@ -203,8 +204,9 @@ def _binned_residual(ax, where, residual, width: float = 0.005) -> None:
 
 def plot_recording(recording, path: str, calibration=None, title: Optional[str] = None) -> list[str]:
     """All figures of a recording: the contours (``path``), the timeline (``*_timeline``), the
-    calibration residuals (``*_calibration``, when a calibration is available). The PSD path is
-    drawn only with a calibration. Returns the files written."""
+    calibration residuals (``*_calibration``, when a calibration is available). The PSD path and
+    the online estimate (recorded, or replayed from the recording) are drawn only with a
+    calibration. Returns the files written."""
     from psdtrace import recovery
 
     if calibration is None and recording.texts.get("calibration"):
@@ -212,6 +214,7 @@ def plot_recording(recording, path: str, calibration=None, title: Optional[str] 
     contours = {"encoder": recovery.recover(recording, "encoder").contour}
     if calibration is not None:
         contours["psd"] = recovery.recover(recording, "psd", calibration=calibration).contour
+        contours["online"] = recovery.recover(recording, "online", calibration=calibration).contour
     written = [contour_figure(recording, contours, path, title),
                timeline_figure(recording, suffixed(path, "timeline"), title)]
     if calibration is not None:

@@ -206,9 +206,13 @@ def _fused(recording, options, calibration=None):
 
 
 def _online(recording, options, calibration=None):
+    """The online (causal) tool centres, as recorded by the controller or replayed from the
+    recording, through the contact path."""
     from psdtrace import fusion  # the fusion area: the online estimator
 
-    return fusion.online_recovered_path(recording, options, calibration)
+    time, joints, force, following = _ticks(recording)
+    return _core.contact_path(time, joints, force, following,
+                              fusion.online_tool_centre(recording, calibration=calibration), options)
 
 
 #: method name -> function(recording, options, calibration) -> dict of the C++ RecoveredPath.

@@ -119,7 +119,7 @@ def test_demo_fast_writes_figures_and_the_summary_keys(tmp_path):
     assert on_disk == summary
     assert set(on_disk) == {"sinusoid", "step90"}
     for experiment in on_disk.values():
-        assert set(experiment) == {"encoder", "psd", "fused"}
+        assert set(experiment) == {"encoder", "psd", "fused", "online"}
         for values in experiment.values():
             assert {"rms", "max", "hausdorff", "frechet", "mean_offset_y", "mean_offset_z"} <= set(values)
             assert all(values[k] is None or np.isfinite(values[k]) for k in values)

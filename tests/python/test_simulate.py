@@ -147,9 +147,11 @@ def test_simulate_cli_bad_config_is_one_line_exit_2(tmp_path):
 def test_every_config_key_is_documented_in_the_readme_and_defaults_round_trip(tmp_path):
     import pathlib
 
-    readme = (pathlib.Path(__file__).resolve().parents[2] / "README.md").read_text()
+    root = pathlib.Path(__file__).resolve().parents[2]
+    # the README's tables, or a docs/ page (the README is being cut down; pages take the tables)
+    documented = (root / "README.md").read_text() + "".join(page.read_text() for page in sorted((root / "docs").glob("*.md")))
     for section, key, _ in config.defaults_table():
-        assert f"| `{key}` |" in readme, f"[{section}] {key} missing from the README"
+        assert f"| `{key}` |" in documented, f"[{section}] {key} missing from the README and docs/"
     path = tmp_path / "defaults.toml"
     path.write_text(config.defaults_toml("typical"))
     cfg = config.load(path)
