@@ -75,6 +75,7 @@ void bind_recovery(py::module_& m) {
       .def_readwrite("resample_spacing", &RecoveryOptions::resample_spacing)
       .def_readwrite("max_psd_gap", &RecoveryOptions::max_psd_gap)
       .def_readwrite("tangent_span", &RecoveryOptions::tangent_span)
+      .def_readwrite("tangent_min_angle", &RecoveryOptions::tangent_min_angle)
       .def_readwrite("led_offset_y", &RecoveryOptions::led_offset_y)
       .def_readwrite("led_offset_z", &RecoveryOptions::led_offset_z);
   m.def("validate_recovery_options", [](const RecoveryOptions& o) { validate(o); }, py::arg("options"));

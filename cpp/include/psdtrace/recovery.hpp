@@ -60,6 +60,10 @@ struct RecoveryOptions {
   //! 0 = the force direction as measured (the default; a noisy centre path has no usable
   //! direction) [m] (>= 0).
   double tangent_span = 0.0;
+  //! ... applied only where the force leans further than this from the path's normal (a
+  //! corner the tool rolls over, where friction turns the force by its full angle); below it
+  //! the measured direction is kept (on smooth stretches it is the better of the two) [rad] in [0, pi/2]
+  double tangent_min_angle = 0.2;
 };
 
 //! Throws InvalidArgument naming the bad field.

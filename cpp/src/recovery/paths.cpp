@@ -50,6 +50,7 @@ void validate(const RecoveryOptions& o) {
   check::finite("led_offset_y", o.led_offset_y);
   check::finite("led_offset_z", o.led_offset_z);
   check::non_negative("tangent_span", o.tangent_span);
+  check::in_closed("tangent_min_angle", o.tangent_min_angle, 0.0, 1.5707963267948966);
 }
 
 RowMatrixX2d encoder_tool_centres(const Arm& arm, const Eigen::Ref<const RowMatrixX2d>& encoder_joints) {
@@ -187,7 +188,8 @@ RecoveredPath contact_path(const RecoveryTicks& ticks, const Eigen::Ref<const Ro
       if (length >= options.tangent_span) {
         const Eigen::Vector2d tangent = chord / length;
         const Eigen::Vector2d normal = force - force.dot(tangent) * tangent;
-        if (normal.norm() > 0.5 * force.norm()) force = normal;
+        const double lean = std::abs(force.dot(tangent)) / force.norm();  // sin of the angle to the normal
+        if (lean > std::sin(options.tangent_min_angle) && normal.norm() > 0.5 * force.norm()) force = normal;
       }
     }
     path.contact_time[j] = ticks.time[i];
