@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'Controller', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'Drive', 'DriveOptions', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'MaterialSide', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'SinusoidContourOptions', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'align_to_ticks', 'arc_length', 'contact_path', 'contour_metrics', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'measure_dark_offsets', 'modulation_cycles', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'slot_time', 'square_wave', 'validate_recovery_options']
+__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'Controller', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'Drive', 'DriveOptions', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'MaterialSide', 'OnlineEstimate', 'OnlineEstimator', 'OnlineEstimatorOptions', 'OnlineStatus', 'OnlineTrack', 'OnlineUpdate', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'PositionReference', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'SinusoidContourOptions', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'align_to_ticks', 'arc_length', 'backlash_path_cost', 'contact_path', 'contour_metrics', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'measure_dark_offsets', 'modulation_cycles', 'online_estimator_options', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'run_online_estimator', 'slot_time', 'smooth_random_walk', 'square_wave', 'validate_online_estimator_options', 'validate_recovery_options']
 class PsdFormula:
     """
     Members:
@@ -1746,6 +1746,51 @@ class Plant:
     @property
     def time(self) -> float:
         ...
+class PositionReference:
+    """
+    Members:
+    
+      encoder
+    
+      estimate
+    """
+    __members__: typing.ClassVar[dict[str, PositionReference]]
+    encoder: typing.ClassVar[PositionReference]
+    estimate: typing.ClassVar[PositionReference]
+    @typing.overload
+    def __eq__(self, other: PositionReference) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: PositionReference) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
 class Controller:
     def __init__(self, plant: PlantOptions, follower: FollowerOptions) -> None:
         ...
@@ -1757,11 +1802,18 @@ class Controller:
         """
         One control tick from a device frame; returns the joint rates to command [rad/s].
         """
+    def use_estimator(self, calibration: ..., options: ..., reference: PositionReference) -> None:
+        """
+        Run the online estimator each tick (before the first step).
+        """
     @property
     def chain_options(self) -> PsdChainOptions:
         ...
     @property
     def finished(self) -> bool:
+        ...
+    @property
+    def position_reference(self) -> PositionReference:
         ...
     @property
     def state(self) -> FollowerState:
@@ -1811,6 +1863,10 @@ class ClosedLoop:
     def record(self) -> dict:
         """
         Per-tick record as {group: {name: array}} (copies).
+        """
+    def use_estimator(self, calibration: ..., options: ..., reference: PositionReference) -> None:
+        """
+        The controller's online estimator (before the first tick).
         """
     @property
     def chain_options(self) -> PsdChainOptions:
@@ -1862,6 +1918,18 @@ class RecoveryOptions:
         ...
     @resample_spacing.setter
     def resample_spacing(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tangent_min_angle(self) -> float:
+        ...
+    @tangent_min_angle.setter
+    def tangent_min_angle(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tangent_span(self) -> float:
+        ...
+    @tangent_span.setter
+    def tangent_span(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def tool_radius(self) -> float:
@@ -2584,6 +2652,312 @@ class Fusion:
     @property
     def options(self) -> FusionOptions:
         ...
+class OnlineEstimatorOptions:
+    """
+    Options of the online estimator (SI units).
+    """
+    def __init__(self) -> None:
+        ...
+    @property
+    def deadband_bound(self) -> float:
+        ...
+    @deadband_bound.setter
+    def deadband_bound(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def deadband_minus(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
+        ...
+    @deadband_minus.setter
+    def deadband_minus(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
+        ...
+    @property
+    def deadband_plus(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
+        ...
+    @deadband_plus.setter
+    def deadband_plus(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
+        ...
+    @property
+    def deadband_prior_std(self) -> float:
+        ...
+    @deadband_prior_std.setter
+    def deadband_prior_std(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def deadband_walk(self) -> float:
+        ...
+    @deadband_walk.setter
+    def deadband_walk(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def encoder_quantum(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
+        ...
+    @encoder_quantum.setter
+    def encoder_quantum(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
+        ...
+    @property
+    def gap_walk(self) -> float:
+        ...
+    @gap_walk.setter
+    def gap_walk(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def led_offset_y(self) -> float:
+        ...
+    @led_offset_y.setter
+    def led_offset_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def led_offset_z(self) -> float:
+        ...
+    @led_offset_z.setter
+    def led_offset_z(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def led_slot(self) -> int:
+        ...
+    @led_slot.setter
+    def led_slot(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_sample_age(self) -> float:
+        ...
+    @max_sample_age.setter
+    def max_sample_age(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def noise_intensity_exponent(self) -> float:
+        ...
+    @noise_intensity_exponent.setter
+    def noise_intensity_exponent(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def noise_window(self) -> float:
+        ...
+    @noise_window.setter
+    def noise_window(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def outlier_gate(self) -> float:
+        ...
+    @outlier_gate.setter
+    def outlier_gate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def psd_noise(self) -> float:
+        ...
+    @psd_noise.setter
+    def psd_noise(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def reacquire_samples(self) -> int:
+        ...
+    @reacquire_samples.setter
+    def reacquire_samples(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class OnlineUpdate:
+    """
+    Members:
+    
+      accepted
+    
+      invalid
+    
+      outlier
+    
+      other_led
+    
+      too_old
+    
+      not_started
+    """
+    __members__: typing.ClassVar[dict[str, OnlineUpdate]]
+    accepted: typing.ClassVar[OnlineUpdate]
+    invalid: typing.ClassVar[OnlineUpdate]
+    not_started: typing.ClassVar[OnlineUpdate]
+    other_led: typing.ClassVar[OnlineUpdate]
+    outlier: typing.ClassVar[OnlineUpdate]
+    too_old: typing.ClassVar[OnlineUpdate]
+    @typing.overload
+    def __eq__(self, other: OnlineUpdate) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: OnlineUpdate) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class OnlineStatus:
+    """
+    Members:
+    
+      encoders_only
+    
+      tracking
+    
+      dropout
+    """
+    __members__: typing.ClassVar[dict[str, OnlineStatus]]
+    dropout: typing.ClassVar[OnlineStatus]
+    encoders_only: typing.ClassVar[OnlineStatus]
+    tracking: typing.ClassVar[OnlineStatus]
+    @typing.overload
+    def __eq__(self, other: OnlineStatus) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: OnlineStatus) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class OnlineEstimate:
+    """
+    The online estimate after a tick.
+    """
+    def __init__(self) -> None:
+        ...
+    @property
+    def accepted(self) -> int:
+        ...
+    @property
+    def deadband_minus(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def deadband_plus(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def gap(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def joints(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def led(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def led_covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 2]"]:
+        ...
+    @property
+    def psd_noise(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def rejected(self) -> int:
+        ...
+    @property
+    def status(self) -> OnlineStatus:
+        ...
+    @property
+    def time(self) -> float:
+        ...
+    @property
+    def tool_centre(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def tool_centre_covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 2]"]:
+        ...
+class OnlineEstimator:
+    """
+    Causal backlash-aware EKF of the tool centre (per tick, no heap).
+    """
+    def __init__(self, arm: PanTiltArmOptions, options: OnlineEstimatorOptions) -> None:
+        ...
+    def estimate(self) -> OnlineEstimate:
+        ...
+    def reset(self) -> None:
+        ...
+    def tick(self, time: typing.SupportsFloat | typing.SupportsIndex, encoder_joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> bool:
+        ...
+    def update(self, sample_time: typing.SupportsFloat | typing.SupportsIndex, led: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], intensity: typing.SupportsFloat | typing.SupportsIndex, valid: bool, led_slot: typing.SupportsInt | typing.SupportsIndex = 0) -> OnlineUpdate:
+        ...
+    @property
+    def covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        ...
+    @property
+    def options(self) -> OnlineEstimatorOptions:
+        ...
+    @property
+    def started(self) -> bool:
+        ...
+    @property
+    def state(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+class OnlineTrack:
+    @property
+    def accepted(self) -> int:
+        ...
+    @property
+    def deadband_minus(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def deadband_plus(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def gap(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def led(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def rejected(self) -> int:
+        ...
+    @property
+    def status(self) -> typing.Annotated[numpy.typing.NDArray[numpy.uint8], "[m, 1]"]:
+        ...
+    @property
+    def tool_centre(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def tool_centre_covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]"]:
+        ...
 def _position_from_currents(currents: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]", "flags.c_contiguous"], active_length_u: typing.SupportsFloat | typing.SupportsIndex, active_length_v: typing.SupportsFloat | typing.SupportsIndex, formula: PsdFormula) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
     ...
 def align_to_ticks(time: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], position: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], valid: typing.Annotated[numpy.typing.ArrayLike, numpy.bool], tick_time: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], max_gap: typing.SupportsFloat | typing.SupportsIndex) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"], numpy.typing.NDArray[numpy.bool]]:
@@ -2593,6 +2967,10 @@ def align_to_ticks(time: typing.Annotated[numpy.typing.NDArray[numpy.float64], "
 def arc_length(points: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
     """
     Cumulative arc length [m] at each point of a polyline (N, 2).
+    """
+def backlash_path_cost(arm: Arm, led_offset: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], encoder_joints: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], bin_tick: typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"], bin_fraction: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], bin_led: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], bin_scale: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], noise: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], huber_threshold: typing.SupportsFloat | typing.SupportsIndex, parameters: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[8, 1]"]) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]]:
+    """
+    The fusion identification's residuals (2K) and hand-written Jacobian (2K, 8); see psdtrace/fusion.hpp.
     """
 def contact_path(time: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], encoder_joints: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], force: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], following: typing.Annotated[numpy.typing.ArrayLike, numpy.bool], tool_centre: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], options: RecoveryOptions) -> dict:
     ...
@@ -2650,6 +3028,10 @@ def measure_dark_offsets(dark_frames: typing.Annotated[numpy.typing.NDArray[nump
     """
 def modulation_cycles(modulation_frequency: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], sample_rate: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], phase: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], sample: typing.Annotated[numpy.typing.ArrayLike, numpy.int64]) -> typing.Any:
     ...
+def online_estimator_options(plant: PlantOptions) -> ...:
+    """
+    OnlineEstimatorOptions from the robot description: deadbands, encoder quantum, LED offset.
+    """
 def psd_tool_centres(arm: Arm, led_position: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], encoder_joints: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], led_offset_y: typing.SupportsFloat | typing.SupportsIndex, led_offset_z: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
     """
     Tool centres of LED positions through the LED offset.
@@ -2666,13 +3048,25 @@ def resample_by_spacing(points: typing.Annotated[numpy.typing.NDArray[numpy.floa
     """
     ceil(L / spacing) + 1 points evenly spaced in arc length, both ends kept.
     """
+def run_online_estimator(arm: PanTiltArmOptions, options: OnlineEstimatorOptions, tick_time: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], encoder_joints: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], psd_time: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], psd_led: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], psd_intensity: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], psd_valid: typing.Annotated[numpy.typing.NDArray[numpy.uint8], "[m, 1]"], psd_led_slot: typing.Annotated[numpy.typing.NDArray[numpy.int32], "[m, 1]"]) -> OnlineTrack:
+    """
+    The online estimator over a whole recording, causally; see psdtrace/online_estimator.hpp.
+    """
 def slot_time(options: PsdChainOptions, slots: typing.Annotated[numpy.typing.ArrayLike, numpy.int64]) -> numpy.typing.NDArray[numpy.float64]:
     """
     Centre of the averaging window of each LED slot index (N,) [s].
     """
+def smooth_random_walk(time: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], values: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], variance: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], rate: typing.SupportsFloat | typing.SupportsIndex, gate: typing.SupportsFloat | typing.SupportsIndex = 1000000000.0) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+    """
+    The fusion's RTS smoother of a random walk observed in white noise (see psdtrace/fusion.hpp).
+    """
 def square_wave(cycles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> typing.Any:
     """
     The LED modulation at a number of cycles: +1 on [-1/4, 1/4) mod 1, else -1.
+    """
+def validate_online_estimator_options(options: OnlineEstimatorOptions) -> None:
+    """
+    Throws ValueError naming a bad field.
     """
 def validate_recovery_options(options: RecoveryOptions) -> None:
     ...

@@ -250,3 +250,27 @@ def test_recover_online_cli_writes_a_contour(tmp_path):
     assert result.returncode == 0, result.stderr
     assert "online path" in result.stdout
     assert (tmp_path / "online.csv").read_text().startswith("y,z")
+
+
+# ---------------------------------------------------------------------------------------------
+# the honest headline: the demo's seeded figures, as docs/fusion.md states them
+
+#: `psdtrace demo` (seed 1, full PSD): the fused contour's point-to-curve RMS over the traced span [m]
+DEMO_FUSED_RMS = {"sinusoid": 0.092e-3, "step90": 0.155e-3}
+
+
+@pytest.mark.slow
+def test_demo_seeded_headline_is_the_documented_one_within_20_percent(tmp_path):
+    import pathlib
+
+    from psdtrace import demo
+
+    summary = demo.run_experiments(str(tmp_path), seed=1, log=lambda text: None)
+    for experiment, documented in DEMO_FUSED_RMS.items():
+        measured = summary[experiment][demo.HEADLINE_METHOD][demo.HEADLINE_METRIC]
+        assert abs(measured - documented) <= 0.2 * documented, (experiment, measured, documented)
+    headline = demo.headline(summary)
+    assert headline in (tmp_path / "summary.md").read_text()
+    page = (pathlib.Path(__file__).resolve().parents[2] / "docs" / "fusion.md").read_text()
+    for experiment, documented in DEMO_FUSED_RMS.items():
+        assert f"{1e3 * documented:.3f} mm ({experiment})" in page
