@@ -13,7 +13,7 @@
 //! within deadband_bound of nominal. The clamp is piecewise linear in x: a joint pushed on an
 //! edge takes that edge's value and covariance (exactly like the offline identification's
 //! derivative, fusion/detail/backlash_path.hpp); a joint inside its gap keeps g + delta e and
-//! gains gap_walk^2 dt of variance (a dynamic gap drifts). The deadbands random-walk at
+//! gains max(gap_walk, gap_walk_per_width * width)^2 dt of variance (a dynamic gap drifts). The deadbands random-walk at
 //! deadband_walk.
 //!
 //! Measurement. A PSD sample (u, v) through the calibration map is the LED (y, z) =
@@ -60,7 +60,10 @@ struct OnlineEstimatorOptions {
   double deadband_prior_std = 2.0e-3;        //!< prior std of each deadband about its nominal value [rad] (> 0)
   double deadband_bound = 0.5;               //!< adaptation bound: |d - nominal| <= this * nominal width + deadband_prior_std [1] (>= 0)
   double deadband_walk = 5.0e-5;             //!< random-walk rate of the deadbands [rad/sqrt(s)] (>= 0)
-  double gap_walk = 2.0e-4;                  //!< random-walk rate of a gap position inside its gap [rad/sqrt(s)] (>= 0)
+  double gap_walk = 2.0e-4;                  //!< random-walk rate of a gap position inside its gap, at least [rad/sqrt(s)] (>= 0)
+  //! ... and at least this times the joint's nominal gap width: a joint floating in a wide gap
+  //! (dynamic gap: contact and gravity push it across) moves further [1/sqrt(s)] (>= 0)
+  double gap_walk_per_width = 0.014;
   double psd_noise = 5.0e-3;                 //!< single-sample LED noise std per axis until learned (a bound, not a guess) [m] (> 0)
   double noise_window = 2000.0;              //!< valid samples in the noise's exponential window [1] (>= 1)
   double noise_intensity_exponent = 1.0;     //!< noise std ~ (mean intensity / intensity)^this [1] in [0, 2]

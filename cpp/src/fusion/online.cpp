@@ -40,6 +40,7 @@ void validate(const OnlineEstimatorOptions& o) {
   check::non_negative("deadband_bound", o.deadband_bound);
   check::non_negative("deadband_walk", o.deadband_walk);
   check::non_negative("gap_walk", o.gap_walk);
+  check::non_negative("gap_walk_per_width", o.gap_walk_per_width);
   check::positive("psd_noise", o.psd_noise);
   check::at_least("noise_window", static_cast<long long>(std::floor(o.noise_window)), 1);
   check::in_closed("noise_intensity_exponent", o.noise_intensity_exponent, 0.0, 2.0);
@@ -111,7 +112,6 @@ bool OnlineEstimator::tick(double time, const Eigen::Vector2d& encoder_joints) n
   const Eigen::Vector2d delta = encoder_joints - encoder_;
   encoder_ = encoder_joints;
   time_ = std::max(time, time_);
-  const double gap_noise = options_.gap_walk * options_.gap_walk * dt;
   const double edge_noise = options_.deadband_walk * options_.deadband_walk * dt;
   for (int j = 0; j < 2; ++j) {
     const int g = gap_index(j);
@@ -129,7 +129,9 @@ bool OnlineEstimator::tick(double time, const Eigen::Vector2d& encoder_joints) n
       P_.col(g) = P_.col(source);
     } else {
       x_[g] = moved;
-      P_(g, g) += gap_noise;
+      const double walk = std::max(options_.gap_walk, options_.gap_walk_per_width *
+                                                          (options_.deadband_plus[j] - options_.deadband_minus[j]));
+      P_(g, g) += walk * walk * dt;
     }
     P_(plus_index(j), plus_index(j)) += edge_noise;
     P_(minus_index(j), minus_index(j)) += edge_noise;
