@@ -12,10 +12,10 @@ JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 # Built here to run here: this machine's vector units (a wheel for elsewhere: NATIVE=OFF).
 NATIVE ?= ON
 BUILD_DEPS := "scikit-build-core>=0.10" "pybind11>=2.12" ninja cmake
-CPP_SOURCES := $(shell find cpp python/bindings tests/cpp -name '*.cpp' -o -name '*.hpp' -o -name CMakeLists.txt 2>/dev/null)
+CPP_SOURCES := $(shell find cpp python/bindings tests/cpp tests/device -name '*.cpp' -o -name '*.hpp' -o -name '*.c' -o -name '*.h' -o -name CMakeLists.txt 2>/dev/null)
 PY_SOURCES := $(shell find python/psdtrace examples -name '*.py' -o -name '*.pyi' -o -name '*.toml' 2>/dev/null)
 
-.PHONY: all setup system-deps install demo test test-fast ctest pytest pytest-fast lint check-sanitizers bench stubs clean
+.PHONY: all setup system-deps install demo test test-fast ctest pytest pytest-fast lint check-sanitizers bench stubs docs clean
 all: test
 
 system-deps:
@@ -51,7 +51,8 @@ install: $(VENV)/.stamp-install
 ctest: $(VENV)/.stamp-deps
 	@echo "[ctest] C++ tests"
 	@$(VENV)/bin/cmake -S . -B $(BUILD)/cpp -G Ninja -DCMAKE_BUILD_TYPE=Release \
-	  -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV)/bin/ninja) -DPSDTRACE_BUILD_TESTS=ON -DPSDTRACE_NATIVE=$(NATIVE) >/dev/null
+	  -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV)/bin/ninja) -DPSDTRACE_BUILD_TESTS=ON -DPSDTRACE_NATIVE=$(NATIVE) \
+	  -DPSDTRACE_TEST_PYTHON=$(abspath $(PY)) >/dev/null
 	@$(VENV)/bin/cmake --build $(BUILD)/cpp -j $(JOBS)
 	@cd $(BUILD)/cpp && ../../$(VENV)/bin/ctest --output-on-failure -j $(JOBS)
 
@@ -88,6 +89,11 @@ check-sanitizers: $(VENV)/.stamp-deps
 demo: $(VENV)/.stamp-install
 	@$(VENV)/bin/psdtrace demo
 
+# The documentation site (mkdocs-material, mkdocs.yml): site/. The strict build fails on a broken link.
+docs: $(VENV)/.stamp-install
+	@NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet
+	@echo "[docs] site/index.html"
+
 bench: $(VENV)/.stamp-install
 	@$(VENV)/bin/psdtrace bench --json bench.json
 
@@ -99,4 +105,4 @@ stubs: $(VENV)/.stamp-install
 	@echo "[stubs] python/psdtrace/_core.pyi"
 
 clean:
-	rm -rf $(BUILD) $(VENV) demo-output bench.json
+	rm -rf $(BUILD) $(VENV) demo-output bench.json site

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'Controller', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'Drive', 'DriveOptions', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'MaterialSide', 'OnlineEstimate', 'OnlineEstimator', 'OnlineEstimatorOptions', 'OnlineStatus', 'OnlineTrack', 'OnlineUpdate', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'PositionReference', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'SinusoidContourOptions', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'align_to_ticks', 'arc_length', 'backlash_path_cost', 'contact_path', 'contour_metrics', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'measure_dark_offsets', 'modulation_cycles', 'online_estimator_options', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'run_online_estimator', 'slot_time', 'smooth_random_walk', 'square_wave', 'validate_online_estimator_options', 'validate_recovery_options']
+__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'Controller', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'MaterialSide', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'ProbeReach', 'ProbeReachOptions', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'SetAsidePoint', 'SinusoidContourOptions', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'UnreachableStretch', 'align_to_ticks', 'arc_length', 'contact_path', 'contour_metrics', 'covered_span', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'cut_to_span', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'measure_dark_offsets', 'modulation_cycles', 'probe_reachable', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'slot_time', 'square_wave', 'validate_recovery_options']
 class PsdFormula:
     """
     Members:
@@ -242,6 +242,9 @@ class PsdChain:
         ...
     @typing.overload
     def process(self, raw: numpy.typing.NDArray[numpy.float64]) -> dict:
+        ...
+    @typing.overload
+    def process(self, raw: typing.Any) -> dict:
         ...
     def reset(self) -> None:
         ...
@@ -1881,6 +1884,9 @@ class ClosedLoop:
     def max_ticks(self) -> int:
         ...
     @property
+    def measured_tip(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
     def start_position(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         ...
     @property
@@ -1953,75 +1959,6 @@ class PolylineIndex:
     @property
     def segment_count(self) -> int:
         ...
-class ContourMetricsOptions:
-    def __init__(self) -> None:
-        ...
-    @property
-    def corner_angle(self) -> float:
-        ...
-    @corner_angle.setter
-    def corner_angle(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def corner_window(self) -> float:
-        ...
-    @corner_window.setter
-    def corner_window(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def frechet_spacing(self) -> float:
-        ...
-    @frechet_spacing.setter
-    def frechet_spacing(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def hausdorff_densify(self) -> float:
-        ...
-    @hausdorff_densify.setter
-    def hausdorff_densify(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-class ContourMetrics:
-    @property
-    def corner_excursion(self) -> list[float]:
-        ...
-    @property
-    def corner_index(self) -> list[int]:
-        ...
-    @property
-    def corner_overshoot(self) -> float:
-        ...
-    @property
-    def frechet(self) -> float:
-        ...
-    @property
-    def hausdorff(self) -> float:
-        ...
-    @property
-    def max(self) -> float:
-        ...
-    @property
-    def mean_offset_y(self) -> float:
-        ...
-    @property
-    def mean_offset_z(self) -> float:
-        ...
-    @property
-    def point_count(self) -> int:
-        ...
-    @property
-    def rms(self) -> float:
-        ...
-class TruthComparison:
-    def __init__(self, truth: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], options: ContourMetricsOptions = ...) -> None:
-        ...
-    def evaluate(self, recovered: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"]) -> ContourMetrics:
-        ...
-    @property
-    def corners(self) -> list[int]:
-        ...
-    @property
-    def options(self) -> ContourMetricsOptions:
-        ...
 class MaterialSide:
     """
     Members:
@@ -2031,8 +1968,11 @@ class MaterialSide:
       right
     
       left
+    
+      above
     """
     __members__: typing.ClassVar[dict[str, MaterialSide]]
+    above: typing.ClassVar[MaterialSide]
     below: typing.ClassVar[MaterialSide]
     left: typing.ClassVar[MaterialSide]
     right: typing.ClassVar[MaterialSide]
@@ -2070,6 +2010,171 @@ class MaterialSide:
     @property
     def value(self) -> int:
         ...
+class UnreachableStretch:
+    @property
+    def depth(self) -> float:
+        ...
+    @property
+    def end(self) -> float:
+        ...
+    @property
+    def end_y(self) -> float:
+        ...
+    @property
+    def end_z(self) -> float:
+        ...
+    @property
+    def length(self) -> float:
+        ...
+    @property
+    def start(self) -> float:
+        ...
+    @property
+    def start_y(self) -> float:
+        ...
+    @property
+    def start_z(self) -> float:
+        ...
+class ProbeReachOptions:
+    material_side: MaterialSide
+    def __init__(self) -> None:
+        ...
+    @property
+    def arc_step(self) -> float:
+        ...
+    @arc_step.setter
+    def arc_step(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min_depth(self) -> float:
+        ...
+    @min_depth.setter
+    def min_depth(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def sample_fraction(self) -> float:
+        ...
+    @sample_fraction.setter
+    def sample_fraction(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ProbeReach:
+    @property
+    def curve(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def probe_radius(self) -> float:
+        ...
+    @property
+    def unreachable(self) -> list[UnreachableStretch]:
+        ...
+class ContourMetricsOptions:
+    material_side: MaterialSide
+    orient_frechet: bool
+    def __init__(self) -> None:
+        ...
+    @property
+    def corner_angle(self) -> float:
+        ...
+    @corner_angle.setter
+    def corner_angle(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def corner_window(self) -> float:
+        ...
+    @corner_window.setter
+    def corner_window(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def frechet_spacing(self) -> float:
+        ...
+    @frechet_spacing.setter
+    def frechet_spacing(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def hausdorff_densify(self) -> float:
+        ...
+    @hausdorff_densify.setter
+    def hausdorff_densify(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def probe_min_depth(self) -> float:
+        ...
+    @probe_min_depth.setter
+    def probe_min_depth(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def probe_radius(self) -> float:
+        ...
+    @probe_radius.setter
+    def probe_radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ContourMetrics:
+    @property
+    def corner_excursion(self) -> list[float]:
+        ...
+    @property
+    def corner_index(self) -> list[int]:
+        ...
+    @property
+    def corner_overshoot(self) -> float:
+        ...
+    @property
+    def corner_point(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def frechet(self) -> float:
+        ...
+    @property
+    def hausdorff(self) -> float:
+        ...
+    @property
+    def max(self) -> float:
+        ...
+    @property
+    def mean_offset_y(self) -> float:
+        ...
+    @property
+    def mean_offset_z(self) -> float:
+        ...
+    @property
+    def point_count(self) -> int:
+        ...
+    @property
+    def reversed(self) -> bool:
+        ...
+    @property
+    def rms(self) -> float:
+        ...
+    @property
+    def span_end(self) -> float:
+        ...
+    @property
+    def span_start(self) -> float:
+        ...
+    @property
+    def truth_length(self) -> float:
+        ...
+    @property
+    def unreachable(self) -> list[UnreachableStretch]:
+        ...
+class TruthComparison:
+    @typing.overload
+    def __init__(self, truth: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], options: ContourMetricsOptions = ...) -> None:
+        ...
+    @typing.overload
+    def __init__(self, truth: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], options: ContourMetricsOptions, traced: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], margin: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        ...
+    def evaluate(self, recovered: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"]) -> ContourMetrics:
+        ...
+    @property
+    def compared_truth(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def corners(self) -> list[int]:
+        ...
+    @property
+    def options(self) -> ContourMetricsOptions:
+        ...
 class TargetDeviationOptions:
     material_side: MaterialSide
     def __init__(self) -> None:
@@ -2085,6 +2190,18 @@ class TargetDeviationOptions:
         ...
     @merge_gap.setter
     def merge_gap(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def probe_min_depth(self) -> float:
+        ...
+    @probe_min_depth.setter
+    def probe_min_depth(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def probe_radius(self) -> float:
+        ...
+    @probe_radius.setter
+    def probe_radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def station_spacing(self) -> float:
@@ -2103,13 +2220,28 @@ class DeviationInterval:
     def end(self) -> float:
         ...
     @property
+    def end_y(self) -> float:
+        ...
+    @property
+    def end_z(self) -> float:
+        ...
+    @property
     def peak(self) -> float:
         ...
     @property
     def peak_station(self) -> float:
         ...
     @property
+    def reachable(self) -> bool:
+        ...
+    @property
     def start(self) -> float:
+        ...
+    @property
+    def start_y(self) -> float:
+        ...
+    @property
+    def start_z(self) -> float:
         ...
 class TargetDeviation:
     @property
@@ -2126,6 +2258,9 @@ class TargetDeviation:
         ...
     @property
     def station(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    @property
+    def unreachable(self) -> list[UnreachableStretch]:
         ...
 class TranslationFit:
     @property
@@ -2272,6 +2407,12 @@ class FitOptions:
     def holdout_fraction(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def holdout_outlier_threshold(self) -> float:
+        ...
+    @holdout_outlier_threshold.setter
+    def holdout_outlier_threshold(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def loss_scale(self) -> float:
         ...
     @loss_scale.setter
@@ -2356,6 +2497,28 @@ class PrunedTerm:
     @property
     def term(self) -> int:
         ...
+class SetAsidePoint:
+    """
+    A held-out calibration point set aside as an outlier.
+    """
+    @property
+    def index(self) -> int:
+        ...
+    @property
+    def residual(self) -> float:
+        ...
+    @property
+    def u(self) -> float:
+        ...
+    @property
+    def v(self) -> float:
+        ...
+    @property
+    def y(self) -> float:
+        ...
+    @property
+    def z(self) -> float:
+        ...
 class FitReport:
     @property
     def condition_number(self) -> float:
@@ -2376,10 +2539,16 @@ class FitReport:
     def holdout_max_residual(self) -> float:
         ...
     @property
+    def holdout_outlier_limit(self) -> float:
+        ...
+    @property
     def holdout_points(self) -> int:
         ...
     @property
     def holdout_rms_residual(self) -> float:
+        ...
+    @property
+    def holdout_set_aside(self) -> list[SetAsidePoint]:
         ...
     @property
     def initial_cost(self) -> float:
@@ -2652,317 +2821,136 @@ class Fusion:
     @property
     def options(self) -> FusionOptions:
         ...
-class OnlineEstimatorOptions:
-    """
-    Options of the online estimator (SI units).
-    """
+class DeviceSimOptions:
+    device_id: str
+    firmware_version: str
+    force_limit_enabled: bool
+    lockstep: bool
     def __init__(self) -> None:
         ...
     @property
-    def deadband_bound(self) -> float:
+    def encoder_counts_per_revolution(self) -> list[int]:
         ...
-    @deadband_bound.setter
-    def deadband_bound(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def deadband_minus(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
-        ...
-    @deadband_minus.setter
-    def deadband_minus(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
+    @encoder_counts_per_revolution.setter
+    def encoder_counts_per_revolution(self, arg0: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex]) -> None:
         ...
     @property
-    def deadband_plus(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
+    def force_adc_bits(self) -> int:
         ...
-    @deadband_plus.setter
-    def deadband_plus(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
-        ...
-    @property
-    def deadband_prior_std(self) -> float:
-        ...
-    @deadband_prior_std.setter
-    def deadband_prior_std(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    @force_adc_bits.setter
+    def force_adc_bits(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
-    def deadband_walk(self) -> float:
+    def force_channel_count(self) -> int:
         ...
-    @deadband_walk.setter
-    def deadband_walk(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def encoder_quantum(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
-        ...
-    @encoder_quantum.setter
-    def encoder_quantum(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
+    @force_channel_count.setter
+    def force_channel_count(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
-    def gap_walk(self) -> float:
+    def force_limit_adc(self) -> int:
         ...
-    @gap_walk.setter
-    def gap_walk(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def gap_walk_per_width(self) -> float:
-        ...
-    @gap_walk_per_width.setter
-    def gap_walk_per_width(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    @force_limit_adc.setter
+    def force_limit_adc(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
-    def led_offset_y(self) -> float:
+    def led_modulation_frequency(self) -> float:
         ...
-    @led_offset_y.setter
-    def led_offset_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def led_offset_z(self) -> float:
-        ...
-    @led_offset_z.setter
-    def led_offset_z(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    @led_modulation_frequency.setter
+    def led_modulation_frequency(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
-    def led_slot(self) -> int:
+    def led_slot_count(self) -> int:
         ...
-    @led_slot.setter
-    def led_slot(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def max_sample_age(self) -> float:
-        ...
-    @max_sample_age.setter
-    def max_sample_age(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    @led_slot_count.setter
+    def led_slot_count(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
-    def noise_intensity_exponent(self) -> float:
+    def lockstep_timeout(self) -> float:
         ...
-    @noise_intensity_exponent.setter
-    def noise_intensity_exponent(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def noise_window(self) -> float:
-        ...
-    @noise_window.setter
-    def noise_window(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    @lockstep_timeout.setter
+    def lockstep_timeout(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
-    def outlier_gate(self) -> float:
+    def psd_adc_bits(self) -> int:
         ...
-    @outlier_gate.setter
-    def outlier_gate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def psd_noise(self) -> float:
-        ...
-    @psd_noise.setter
-    def psd_noise(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    @psd_adc_bits.setter
+    def psd_adc_bits(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
-    def reacquire_samples(self) -> int:
+    def psd_sample_rate(self) -> float:
         ...
-    @reacquire_samples.setter
-    def reacquire_samples(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-class OnlineUpdate:
-    """
-    Members:
-    
-      accepted
-    
-      invalid
-    
-      outlier
-    
-      other_led
-    
-      too_old
-    
-      not_started
-    """
-    __members__: typing.ClassVar[dict[str, OnlineUpdate]]
-    accepted: typing.ClassVar[OnlineUpdate]
-    invalid: typing.ClassVar[OnlineUpdate]
-    not_started: typing.ClassVar[OnlineUpdate]
-    other_led: typing.ClassVar[OnlineUpdate]
-    outlier: typing.ClassVar[OnlineUpdate]
-    too_old: typing.ClassVar[OnlineUpdate]
-    @typing.overload
-    def __eq__(self, other: OnlineUpdate) -> bool:
-        ...
-    @typing.overload
-    def __eq__(self, other: typing.Any) -> bool:
-        ...
-    def __getstate__(self) -> int:
-        ...
-    def __hash__(self) -> int:
-        ...
-    def __index__(self) -> int:
-        ...
-    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    def __int__(self) -> int:
-        ...
-    @typing.overload
-    def __ne__(self, other: OnlineUpdate) -> bool:
-        ...
-    @typing.overload
-    def __ne__(self, other: typing.Any) -> bool:
-        ...
-    def __repr__(self) -> str:
-        ...
-    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    def __str__(self) -> str:
+    @psd_sample_rate.setter
+    def psd_sample_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
-    def name(self) -> str:
+    def psd_samples_per_slot(self) -> int:
+        ...
+    @psd_samples_per_slot.setter
+    def psd_samples_per_slot(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
-    def value(self) -> int:
+    def psd_samples_per_telemetry(self) -> int:
         ...
-class OnlineStatus:
-    """
-    Members:
-    
-      encoders_only
-    
-      tracking
-    
-      dropout
-    """
-    __members__: typing.ClassVar[dict[str, OnlineStatus]]
-    dropout: typing.ClassVar[OnlineStatus]
-    encoders_only: typing.ClassVar[OnlineStatus]
-    tracking: typing.ClassVar[OnlineStatus]
-    @typing.overload
-    def __eq__(self, other: OnlineStatus) -> bool:
-        ...
-    @typing.overload
-    def __eq__(self, other: typing.Any) -> bool:
-        ...
-    def __getstate__(self) -> int:
-        ...
-    def __hash__(self) -> int:
-        ...
-    def __index__(self) -> int:
-        ...
-    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    def __int__(self) -> int:
-        ...
-    @typing.overload
-    def __ne__(self, other: OnlineStatus) -> bool:
-        ...
-    @typing.overload
-    def __ne__(self, other: typing.Any) -> bool:
-        ...
-    def __repr__(self) -> str:
-        ...
-    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    def __str__(self) -> str:
+    @psd_samples_per_telemetry.setter
+    def psd_samples_per_telemetry(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
-    def name(self) -> str:
+    def watchdog_periods(self) -> int:
+        ...
+    @watchdog_periods.setter
+    def watchdog_periods(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class DeviceSimReport:
+    @property
+    def commands_received(self) -> int:
         ...
     @property
-    def value(self) -> int:
-        ...
-class OnlineEstimate:
-    """
-    The online estimate after a tick.
-    """
-    def __init__(self) -> None:
+    def error(self) -> str:
         ...
     @property
-    def accepted(self) -> int:
+    def force_limit_stops(self) -> int:
         ...
     @property
-    def deadband_minus(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    def host_stops(self) -> int:
         ...
     @property
-    def deadband_plus(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    def max_lateness(self) -> float:
         ...
     @property
-    def gap(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    def motors_enabled(self) -> bool:
         ...
     @property
-    def joints(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    def overruns(self) -> int:
         ...
     @property
-    def led(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    def periods(self) -> int:
         ...
     @property
-    def led_covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 2]"]:
+    def plant_steps(self) -> int:
         ...
     @property
-    def psd_noise(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    def rejected_commands(self) -> int:
         ...
     @property
-    def rejected(self) -> int:
+    def session(self) -> bool:
         ...
     @property
-    def status(self) -> OnlineStatus:
+    def telemetry_dropped(self) -> int:
         ...
     @property
-    def time(self) -> float:
+    def tx_overflows(self) -> int:
         ...
     @property
-    def tool_centre(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    def watchdog_stops(self) -> int:
         ...
-    @property
-    def tool_centre_covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 2]"]:
+class DeviceSim:
+    def __init__(self, plant: Plant, options: DeviceSimOptions) -> None:
         ...
-class OnlineEstimator:
-    """
-    Causal backlash-aware EKF of the tool centre (per tick, no heap).
-    """
-    def __init__(self, arm: PanTiltArmOptions, options: OnlineEstimatorOptions) -> None:
-        ...
-    def estimate(self) -> OnlineEstimate:
-        ...
-    def reset(self) -> None:
-        ...
-    def tick(self, time: typing.SupportsFloat | typing.SupportsIndex, encoder_joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> bool:
-        ...
-    def update(self, sample_time: typing.SupportsFloat | typing.SupportsIndex, led: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], intensity: typing.SupportsFloat | typing.SupportsIndex, valid: bool, led_slot: typing.SupportsInt | typing.SupportsIndex = 0) -> OnlineUpdate:
-        ...
-    @property
-    def covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
-        ...
-    @property
-    def options(self) -> OnlineEstimatorOptions:
-        ...
-    @property
-    def started(self) -> bool:
-        ...
-    @property
-    def state(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
-        ...
-class OnlineTrack:
-    @property
-    def accepted(self) -> int:
-        ...
-    @property
-    def deadband_minus(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
-        ...
-    @property
-    def deadband_plus(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
-        ...
-    @property
-    def gap(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
-        ...
-    @property
-    def led(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
-        ...
-    @property
-    def rejected(self) -> int:
-        ...
-    @property
-    def status(self) -> typing.Annotated[numpy.typing.NDArray[numpy.uint8], "[m, 1]"]:
-        ...
-    @property
-    def tool_centre(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
-        ...
-    @property
-    def tool_centre_covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]"]:
+    def serve(self, fd: typing.SupportsInt | typing.SupportsIndex) -> DeviceSimReport:
+        """
+        Serve on fd until stop(), SIGINT or SIGTERM; the report.
+        """
+    def stop(self) -> None:
         ...
 def _position_from_currents(currents: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]", "flags.c_contiguous"], active_length_u: typing.SupportsFloat | typing.SupportsIndex, active_length_v: typing.SupportsFloat | typing.SupportsIndex, formula: PsdFormula) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
     ...
@@ -2982,6 +2970,8 @@ def contact_path(time: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m
     ...
 def contour_metrics(recovered: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], truth: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], options: ContourMetricsOptions = ...) -> ContourMetrics:
     ...
+def covered_span(curve: PolylineIndex, points: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    ...
 def cubic_term_names() -> list[str]:
     """
     Names of the 10 terms in storage order: 1, u, v, u^2, u*v, v^2, u^3, u^2*v, u*v^2, v^3.
@@ -2990,6 +2980,8 @@ def cubic_term_powers() -> typing.Annotated[list[typing.Annotated[list[int], "Fi
     """
     (power of u, power of v) of the 10 terms, in storage order.
     """
+def cut_to_span(polyline: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], start: typing.SupportsFloat | typing.SupportsIndex, end: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+    ...
 def deviation_along_target(recovered: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], target: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], options: TargetDeviationOptions = ...) -> TargetDeviation:
     ...
 def deviation_intervals(station: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], deviation: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], tolerance: typing.SupportsFloat | typing.SupportsIndex, merge_gap: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> list[DeviationInterval]:
@@ -3034,9 +3026,9 @@ def measure_dark_offsets(dark_frames: typing.Annotated[numpy.typing.NDArray[nump
     """
 def modulation_cycles(modulation_frequency: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], sample_rate: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], phase: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], sample: typing.Annotated[numpy.typing.ArrayLike, numpy.int64]) -> typing.Any:
     ...
-def online_estimator_options(plant: PlantOptions) -> ...:
+def probe_reachable(points: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], probe_radius: typing.SupportsFloat | typing.SupportsIndex, options: ProbeReachOptions = ...) -> ProbeReach:
     """
-    OnlineEstimatorOptions from the robot description: deadbands, encoder quantum, LED offset.
+    The contour as a disc probe of radius probe_radius [m] can touch it (the morphological opening of the free space), and the stretches it cannot reach.
     """
 def psd_tool_centres(arm: Arm, led_position: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], encoder_joints: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], led_offset_y: typing.SupportsFloat | typing.SupportsIndex, led_offset_z: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
     """

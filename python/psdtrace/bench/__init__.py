@@ -15,6 +15,7 @@ from psdtrace.bench import sim_world
 from psdtrace.bench import serial
 from psdtrace.bench import calibration
 from psdtrace.bench import fusion
+from psdtrace.bench import device
 
 
 # name on the command line -> (JSON key, function(quick) -> dict)
@@ -28,6 +29,7 @@ BENCHMARKS: Dict[str, tuple[str, Callable[[bool], dict]]] = {
     "serial": ("serial", serial.run),
     "calibration": ("calibration", calibration.run),
     "fusion": ("fusion", fusion.run),
+    "device": ("device", device.run),
 }
 
 
@@ -53,10 +55,6 @@ def merge_json(path: str, results: dict) -> None:
         with open(path, encoding="utf-8") as handle:
             merged = json.load(handle)
     merged.update(results)
-    tmp = f"{path}.tmp-{os.getpid()}"
-    with open(tmp, "w", encoding="utf-8") as handle:
-        json.dump(merged, handle, indent=2)
-        handle.write("\n")
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(tmp, path)
+    from psdtrace import safe_write
+
+    safe_write.write_json(path, merged, allow_nan=True)

@@ -11,6 +11,9 @@ def register(commands) -> None:
     convert.add_argument("--output", required=True, metavar="RUN.h5", help="recording to write")
     convert.add_argument("--config", metavar="CONFIG.toml", help="run configuration (default: the one saved beside the log)")
     convert.add_argument("--calibration", metavar="MAP.json", help="calibration map (default: the run's, if it had one)")
+    convert.add_argument("--first-session", action="store_true",
+                         help="a log whose sequence or time runs backwards (a second session appended): "
+                              "convert the part before it")
     convert.set_defaults(handler=run)
 
 
@@ -18,12 +21,23 @@ def run(args: argparse.Namespace) -> int:
     from psdtrace import config as config_module
     from psdtrace import recording as recording_module
     from psdtrace.commands.run import load_calibration
-    from psdtrace.hardware.experiment import replay
+    import sys
 
+    from psdtrace import safe_write
+    from psdtrace.hardware.experiment import log_paths, replay
+
+    inputs = (args.log, args.log + ".json", log_paths(args.log, args.log)["sent"], args.config, args.calibration)
+    safe_write.check_output(args.output, inputs, "recording")
     cfg = config_module.load(args.config) if args.config else None
-    recording = replay(args.log, cfg, calibration=load_calibration(args.calibration))
-    recording_module.save(args.output, recording)
+    recording = replay(args.log, cfg, calibration=load_calibration(args.calibration),
+                       backwards="first" if args.first_session else "refuse")
+    recording_module.save(args.output, recording, inputs=inputs)
     attrs = recording.attrs
+    if attrs.get("replay_note"):
+        print(f"psdtrace: note: {args.log}: {attrs['replay_note']}", file=sys.stderr)
+    if attrs.get("info_from_sidecar"):
+        print(f"psdtrace: note: {args.log}: the Info frame is damaged; used the device Info saved in "
+              f"{args.log}.json", file=sys.stderr)
     print(f"converted {attrs['log_frames']} frames into {len(recording['telemetry']['time'])} ticks; "
           f"{attrs['log_rejected']} rejected, {attrs['log_truncated_tail_bytes']} bytes of a truncated last frame skipped")
     print(f"wrote {args.output}")
