@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'Controller', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'MaterialSide', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'ProbeReach', 'ProbeReachOptions', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'SetAsidePoint', 'SinusoidContourOptions', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'UnreachableStretch', 'align_to_ticks', 'arc_length', 'contact_path', 'contour_metrics', 'covered_span', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'cut_to_span', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'measure_dark_offsets', 'modulation_cycles', 'probe_reachable', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'slot_time', 'square_wave', 'validate_recovery_options']
+__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'Controller', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'MaterialSide', 'OnlineEstimate', 'OnlineEstimator', 'OnlineEstimatorOptions', 'OnlineStatus', 'OnlineTrack', 'OnlineUpdate', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'PositionReference', 'ProbeReach', 'ProbeReachOptions', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'SetAsidePoint', 'SinusoidContourOptions', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'UnreachableStretch', 'align_to_ticks', 'arc_length', 'backlash_path_cost', 'contact_path', 'contour_metrics', 'covered_span', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'cut_to_span', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'measure_dark_offsets', 'modulation_cycles', 'online_estimator_options', 'probe_reachable', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'run_online_estimator', 'slot_time', 'smooth_random_walk', 'square_wave', 'validate_online_estimator_options', 'validate_recovery_options']
 class PsdFormula:
     """
     Members:
@@ -2821,6 +2821,318 @@ class Fusion:
     @property
     def options(self) -> FusionOptions:
         ...
+class OnlineEstimatorOptions:
+    """
+    Options of the online estimator (SI units).
+    """
+    def __init__(self) -> None:
+        ...
+    @property
+    def deadband_bound(self) -> float:
+        ...
+    @deadband_bound.setter
+    def deadband_bound(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def deadband_minus(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
+        ...
+    @deadband_minus.setter
+    def deadband_minus(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
+        ...
+    @property
+    def deadband_plus(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
+        ...
+    @deadband_plus.setter
+    def deadband_plus(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
+        ...
+    @property
+    def deadband_prior_std(self) -> float:
+        ...
+    @deadband_prior_std.setter
+    def deadband_prior_std(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def deadband_walk(self) -> float:
+        ...
+    @deadband_walk.setter
+    def deadband_walk(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def encoder_quantum(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
+        ...
+    @encoder_quantum.setter
+    def encoder_quantum(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
+        ...
+    @property
+    def gap_walk(self) -> float:
+        ...
+    @gap_walk.setter
+    def gap_walk(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def gap_walk_per_width(self) -> float:
+        ...
+    @gap_walk_per_width.setter
+    def gap_walk_per_width(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def led_offset_y(self) -> float:
+        ...
+    @led_offset_y.setter
+    def led_offset_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def led_offset_z(self) -> float:
+        ...
+    @led_offset_z.setter
+    def led_offset_z(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def led_slot(self) -> int:
+        ...
+    @led_slot.setter
+    def led_slot(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_sample_age(self) -> float:
+        ...
+    @max_sample_age.setter
+    def max_sample_age(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def noise_intensity_exponent(self) -> float:
+        ...
+    @noise_intensity_exponent.setter
+    def noise_intensity_exponent(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def noise_window(self) -> float:
+        ...
+    @noise_window.setter
+    def noise_window(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def outlier_gate(self) -> float:
+        ...
+    @outlier_gate.setter
+    def outlier_gate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def psd_noise(self) -> float:
+        ...
+    @psd_noise.setter
+    def psd_noise(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def reacquire_samples(self) -> int:
+        ...
+    @reacquire_samples.setter
+    def reacquire_samples(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class OnlineUpdate:
+    """
+    Members:
+    
+      accepted
+    
+      invalid
+    
+      outlier
+    
+      other_led
+    
+      too_old
+    
+      not_started
+    """
+    __members__: typing.ClassVar[dict[str, OnlineUpdate]]
+    accepted: typing.ClassVar[OnlineUpdate]
+    invalid: typing.ClassVar[OnlineUpdate]
+    not_started: typing.ClassVar[OnlineUpdate]
+    other_led: typing.ClassVar[OnlineUpdate]
+    outlier: typing.ClassVar[OnlineUpdate]
+    too_old: typing.ClassVar[OnlineUpdate]
+    @typing.overload
+    def __eq__(self, other: OnlineUpdate) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: OnlineUpdate) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class OnlineStatus:
+    """
+    Members:
+    
+      encoders_only
+    
+      tracking
+    
+      dropout
+    """
+    __members__: typing.ClassVar[dict[str, OnlineStatus]]
+    dropout: typing.ClassVar[OnlineStatus]
+    encoders_only: typing.ClassVar[OnlineStatus]
+    tracking: typing.ClassVar[OnlineStatus]
+    @typing.overload
+    def __eq__(self, other: OnlineStatus) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: OnlineStatus) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class OnlineEstimate:
+    """
+    The online estimate after a tick.
+    """
+    def __init__(self) -> None:
+        ...
+    @property
+    def accepted(self) -> int:
+        ...
+    @property
+    def deadband_minus(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def deadband_plus(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def gap(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def joints(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def led(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def led_covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 2]"]:
+        ...
+    @property
+    def psd_noise(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def rejected(self) -> int:
+        ...
+    @property
+    def status(self) -> OnlineStatus:
+        ...
+    @property
+    def time(self) -> float:
+        ...
+    @property
+    def tool_centre(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def tool_centre_covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 2]"]:
+        ...
+class OnlineEstimator:
+    """
+    Causal backlash-aware EKF of the tool centre (per tick, no heap).
+    """
+    def __init__(self, arm: PanTiltArmOptions, options: OnlineEstimatorOptions) -> None:
+        ...
+    def estimate(self) -> OnlineEstimate:
+        ...
+    def reset(self) -> None:
+        ...
+    def tick(self, time: typing.SupportsFloat | typing.SupportsIndex, encoder_joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> bool:
+        ...
+    def update(self, sample_time: typing.SupportsFloat | typing.SupportsIndex, led: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], intensity: typing.SupportsFloat | typing.SupportsIndex, valid: bool, led_slot: typing.SupportsInt | typing.SupportsIndex = 0) -> OnlineUpdate:
+        ...
+    @property
+    def covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        ...
+    @property
+    def options(self) -> OnlineEstimatorOptions:
+        ...
+    @property
+    def started(self) -> bool:
+        ...
+    @property
+    def state(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+class OnlineTrack:
+    @property
+    def accepted(self) -> int:
+        ...
+    @property
+    def deadband_minus(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def deadband_plus(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def gap(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def led(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def rejected(self) -> int:
+        ...
+    @property
+    def status(self) -> typing.Annotated[numpy.typing.NDArray[numpy.uint8], "[m, 1]"]:
+        ...
+    @property
+    def tool_centre(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
+        ...
+    @property
+    def tool_centre_covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]"]:
+        ...
 class DeviceSimOptions:
     device_id: str
     firmware_version: str
@@ -3026,6 +3338,10 @@ def measure_dark_offsets(dark_frames: typing.Annotated[numpy.typing.NDArray[nump
     """
 def modulation_cycles(modulation_frequency: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], sample_rate: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], phase: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], sample: typing.Annotated[numpy.typing.ArrayLike, numpy.int64]) -> typing.Any:
     ...
+def online_estimator_options(plant: PlantOptions) -> ...:
+    """
+    OnlineEstimatorOptions from the robot description: deadbands, encoder quantum, LED offset.
+    """
 def probe_reachable(points: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], probe_radius: typing.SupportsFloat | typing.SupportsIndex, options: ProbeReachOptions = ...) -> ProbeReach:
     """
     The contour as a disc probe of radius probe_radius [m] can touch it (the morphological opening of the free space), and the stretches it cannot reach.

@@ -149,7 +149,8 @@ def headline(summary: Dict[str, dict]) -> str:
     parts = [f"{1e3 * methods[HEADLINE_METHOD][HEADLINE_METRIC]:.3f} mm ({experiment})"
              for experiment, methods in summary.items()
              if methods.get(HEADLINE_METHOD, {}).get(HEADLINE_METRIC) is not None]
-    return "Fused contour, point-to-curve RMS to the true contour over the traced span: " + ", ".join(parts)
+    return ("Fused contour, point-to-curve RMS to the true contour as the tool's disc touches it, over the traced "
+            "span: " + ", ".join(parts))
 
 
 def summary_table(summary: Dict[str, dict]) -> str:

@@ -15,7 +15,7 @@ import sys
 import numpy as np
 import pytest
 
-from psdtrace import _core, calibration_procedure, config, fusion, recovery, simulate
+from psdtrace import _core, calibration_procedure, config, fusion, metrics, recovery, simulate
 
 import contour_shapes
 
@@ -92,6 +92,11 @@ def test_closed_loop_ends_on_the_estimate_and_the_contours_meet_the_goals(shape,
         boundary = probe_boundary(np.asarray(run["contour"]["points"]), float(run.attrs["tool_radius"]))
         fused = recovery.recover(run, "fused", calibration=paper_calibration)
         assert probe_rms(fused.contour, boundary) <= 0.2e-3, (shape, seed, probe_rms(fused.contour, boundary))
+        # ... and as psdtrace's own metric measures it (C++ probe_reachable, over the traced span)
+        traced = np.asarray(run["truth"]["contact_point"])[np.asarray(run["truth"]["in_contact"]).astype(bool)]
+        psdtrace_rms = metrics.contour_metrics(fused.contour, np.asarray(run["contour"]["points"]), traced=traced,
+                                               probe_radius=float(run.attrs["tool_radius"]))["rms"]
+        assert psdtrace_rms <= 0.2e-3, (shape, seed, psdtrace_rms)
 
 
 @pytest.mark.slow
@@ -256,7 +261,7 @@ def test_recover_online_cli_writes_a_contour(tmp_path):
 # the honest headline: the demo's seeded figures, as docs/fusion.md states them
 
 #: `psdtrace demo` (seed 1, full PSD): the fused contour's point-to-curve RMS over the traced span [m]
-DEMO_FUSED_RMS = {"sinusoid": 0.092e-3, "step90": 0.155e-3}
+DEMO_FUSED_RMS = {"sinusoid": 0.091e-3, "step90": 0.134e-3}
 
 
 @pytest.mark.slow
