@@ -21,6 +21,7 @@ nav:
   - Tasks:
       - Device firmware: firmware.md
       - Reliability (nothing lost): reliability.md
+      - Online estimate and fusion: fusion.md
   - Reference:
       - PSD signal chain: reference/psd.md
       - Calibration map: reference/calibration-map.md
