@@ -24,6 +24,7 @@ nav:
       - "Deburring: CAD target to tool path": deburring.md
       - Calibrating on a real robot: calibration.md
       - Design studies (sweeps): sweeps.md
+      - Online estimate and fusion: fusion.md
   - Reference:
       - PSD signal chain: reference/psd.md
       - Calibration map: reference/calibration-map.md

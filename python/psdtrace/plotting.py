@@ -22,8 +22,9 @@ import numpy as np
 from psdtrace import safe_write
 
 #: colours of the paper's figures
-COLOURS = {"real": "#d62728", "encoder": "#1f77b4", "psd": "#2ca02c", "fused": "#9467bd"}
-LABELS = {"real": "real contour", "encoder": "encoder path", "psd": "PSD path", "fused": "fused path"}
+COLOURS = {"real": "#d62728", "encoder": "#1f77b4", "psd": "#2ca02c", "fused": "#9467bd", "online": "#ff7f0e"}
+LABELS = {"real": "real contour", "encoder": "encoder path", "psd": "PSD path", "fused": "fused path",
+          "online": "online estimate"}
 DPI = 120
 
 

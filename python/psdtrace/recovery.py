@@ -221,14 +221,28 @@ def _fused(recording, options, calibration=None):
                               options)
 
 
+def _online(recording, options, calibration=None):
+    """The online (causal) tool centres, as recorded by the controller or replayed from the
+    recording, through the contact path."""
+    from psdtrace import fusion  # the fusion area: the online estimator
+
+    time, joints, force, following = _ticks(recording)
+    return _core.contact_path(time, joints, force, following,
+                              fusion.online_tool_centre(recording, calibration=calibration), options)
+
+
 #: method name -> function(recording, options, calibration) -> dict of the C++ RecoveredPath.
 METHODS: Dict[str, Callable[..., dict]] = {
     "encoder": _encoder,
     "psd": _psd,
     "fused": _fused,
+    "online": _online,
 }
 #: methods that need a calibration map
-NEEDS_CALIBRATION = {"psd", "fused"}
+NEEDS_CALIBRATION = {"psd", "fused", "online"}
+#: RecoveryOptions a method starts from (before the caller's): the smooth fused and online
+#: paths have a direction, so friction is taken out of the contact normal (tangent_span)
+METHOD_OPTIONS: Dict[str, Dict[str, Any]] = {"fused": {"tangent_span": 1.0e-3}, "online": {"tangent_span": 1.0e-3}}
 
 
 def recover(recording, method: str = "encoder", calibration=None, **options) -> RecoveredPath:
@@ -246,7 +260,7 @@ def recover(recording, method: str = "encoder", calibration=None, **options) -> 
         calibration = calibration_of(recording, calibration)
     if method in NEEDS_CALIBRATION and calibration is None:
         calibration = calibration_of(recording)
-    recovery_options = options_for(recording, **options)
+    recovery_options = options_for(recording, **{**METHOD_OPTIONS.get(method, {}), **options})
     path = METHODS[method](recording, recovery_options, calibration)
     return RecoveredPath(method=method, options=recovery_options, **{k: np.asarray(v) for k, v in path.items()})
 

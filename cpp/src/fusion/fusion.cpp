@@ -87,13 +87,12 @@ int count_reversals(const Eigen::Ref<const RowMatrixX2d>& encoder, int joint, do
   return reversals;
 }
 
-//! Scalar RTS smoother of a random walk (rate q [m^2/s]) observed with variance r_i at times t.
-void rts_smooth(const std::vector<double>& t, const std::vector<double>& y, const std::vector<double>& variance,
-                double q, double gate, std::vector<double>& out) {
-  const std::size_t n = y.size();
+//! Scalar RTS smoother of a random walk (rate q [m^2/s]) observed with variance[i] at t[i].
+void rts_smooth(const double* t, const double* y, const double* variance, std::size_t n, double q, double gate,
+                double* out) {
   std::vector<double> x_pred(n), p_pred(n), x_filt(n), p_filt(n);
-  double x = y.empty() ? 0.0 : y[0];
-  double p = variance.empty() ? 0.0 : 100.0 * variance[0];
+  double x = n == 0 ? 0.0 : y[0];
+  double p = n == 0 ? 0.0 : 100.0 * variance[0];
   for (std::size_t i = 0; i < n; ++i) {
     if (i > 0) p += q * std::max(t[i] - t[i - 1], 0.0);
     x_pred[i] = x;
@@ -108,13 +107,18 @@ void rts_smooth(const std::vector<double>& t, const std::vector<double>& y, cons
     x_filt[i] = x;
     p_filt[i] = p;
   }
-  out.assign(n, 0.0);
   if (n == 0) return;
   out[n - 1] = x_filt[n - 1];
   for (std::size_t i = n - 1; i-- > 0;) {
     const double c = p_pred[i + 1] > 0.0 ? p_filt[i] / p_pred[i + 1] : 0.0;
     out[i] = x_filt[i] + c * (out[i + 1] - x_pred[i + 1]);
   }
+}
+
+void rts_smooth(const std::vector<double>& t, const std::vector<double>& y, const std::vector<double>& variance,
+                double q, double gate, std::vector<double>& out) {
+  out.assign(y.size(), 0.0);
+  rts_smooth(t.data(), y.data(), variance.data(), y.size(), q, gate, out.data());
 }
 
 std::array<detail::PlayParameters, 2> to_play(const std::array<JointBacklashEstimate, 2>& backlash) {
@@ -130,6 +134,60 @@ std::array<detail::PlayParameters, 2> to_play(const std::array<JointBacklashEsti
 }
 
 }  // namespace
+
+void smooth_random_walk(const Eigen::Ref<const Eigen::VectorXd>& time, const Eigen::Ref<const Eigen::VectorXd>& values,
+                        const Eigen::Ref<const Eigen::VectorXd>& variance, double rate, double gate,
+                        Eigen::Ref<Eigen::VectorXd> out) {
+  const Eigen::Index n = time.size();
+  if (values.size() != n || variance.size() != n || out.size() != n) {
+    throw InvalidArgument("time, values, variance and out must have the same size");
+  }
+  check_increasing("time", time);
+  if (!values.allFinite()) throw InvalidArgument("values must be finite");
+  for (Eigen::Index i = 0; i < n; ++i) check::positive("variance", variance[i]);
+  check::non_negative("rate", rate);
+  check::positive("gate", gate);
+  rts_smooth(time.data(), values.data(), variance.data(), static_cast<std::size_t>(n), rate, gate, out.data());
+}
+
+Eigen::VectorXd backlash_path_cost(const Arm& arm, const Eigen::Vector2d& led_offset,
+                                   const Eigen::Ref<const RowMatrixX2d>& encoder_joints,
+                                   const Eigen::Ref<const Eigen::VectorXi>& bin_tick,
+                                   const Eigen::Ref<const Eigen::VectorXd>& bin_fraction,
+                                   const Eigen::Ref<const RowMatrixX2d>& bin_led,
+                                   const Eigen::Ref<const Eigen::VectorXd>& bin_scale, const Eigen::Vector2d& noise,
+                                   double huber_threshold, const Eigen::Matrix<double, 8, 1>& parameters,
+                                   Eigen::MatrixXd* jacobian) {
+  const Eigen::Index k = bin_tick.size();
+  if (bin_fraction.size() != k || bin_led.rows() != k || bin_scale.size() != k) {
+    throw InvalidArgument("bin_tick, bin_fraction, bin_led and bin_scale must have the same length");
+  }
+  if (encoder_joints.rows() < 1) throw InvalidArgument("encoder_joints must have at least one row");
+  check::positive("noise[0]", noise[0]);
+  check::positive("noise[1]", noise[1]);
+  check::positive("huber_threshold", huber_threshold);
+  std::vector<detail::FusionBin> bins(static_cast<std::size_t>(k));
+  for (Eigen::Index b = 0; b < k; ++b) {
+    if (bin_tick[b] < 0 || bin_tick[b] >= encoder_joints.rows() || (b > 0 && bin_tick[b] < bin_tick[b - 1])) {
+      throw InvalidArgument("bin_tick must be non-decreasing tick indices in [0, rows of encoder_joints)");
+    }
+    bins[static_cast<std::size_t>(b)] = {bin_tick[b], bin_fraction[b], bin_led.row(b).transpose(), bin_scale[b]};
+  }
+  const detail::BacklashPathCost cost(arm, led_offset, encoder_joints, bins, noise, huber_threshold);
+  Eigen::VectorXd residuals(2 * k);
+  const double* blocks[3] = {parameters.data(), parameters.data() + 3, parameters.data() + 6};
+  if (jacobian == nullptr) {
+    cost.Evaluate(blocks, residuals.data(), nullptr);
+    return residuals;
+  }
+  RowMatrix<double, 3> pan(2 * k, 3), tilt(2 * k, 3);
+  RowMatrix<double, 2> offset(2 * k, 2);
+  double* jacobians[3] = {pan.data(), tilt.data(), offset.data()};
+  cost.Evaluate(blocks, residuals.data(), jacobians);
+  jacobian->resize(2 * k, 8);
+  *jacobian << pan, tilt, offset;
+  return residuals;
+}
 
 void validate(const FusionOptions& o) {
   for (std::size_t j = 0; j < 2; ++j) {

@@ -229,10 +229,14 @@ class TickController:
     run ends after the tick on which the follower reaches a terminal state (end of travel or a
     safety stop) or the ``ceil(max_duration * control_rate)``-th tick."""
 
-    def __init__(self, cfg, info: p.Info, chain_options=None):
+    def __init__(self, cfg, info: p.Info, chain_options=None, calibration=None):
+        from psdtrace.simulate import attach_estimator
+
         self.core = _core.Controller(cfg.plant, cfg.follower)
         if chain_options is not None:  # e.g. the preflight's measured dark offsets and min_intensity
             self.core.set_chain_options(chain_options)
+        #: "estimate" (the online estimator with the calibration; the default) or "encoder"
+        self.position_reference = attach_estimator(self.core, cfg, calibration)
         self.max_ticks = int(math.ceil(cfg.loop.max_duration * cfg.plant.control_rate))
         self.fast = info.psd_format == p.PsdFormat.AMPLITUDE_FLOAT32
         self.chain = self.core.chain_options
@@ -318,7 +322,8 @@ class RecordingBuilder:
     command answered it and which) and ``device_stops`` (the device's Stop messages)."""
 
     def __init__(self, cfg, port: str = "the device", sent_commands: Optional[Dict[int, np.ndarray]] = None,
-                 backwards: str = "refuse", source: str = "log", preflight: Optional[dict] = None):
+                 backwards: str = "refuse", source: str = "log", preflight: Optional[dict] = None,
+                 calibration=None):
         self.preflight = preflight  # the run's preflight (hardware.preflight.PreflightResult.to_meta())
         if backwards not in ("refuse", "first"):
             raise ValueError(f"backwards must be 'refuse' or 'first' (got {backwards!r})")
@@ -332,6 +337,7 @@ class RecordingBuilder:
         self._last_time_us: Optional[int] = None
         self._telemetry_seen = False
         self.cfg = cfg
+        self.calibration = calibration
         self.port = port
         self.sent_commands = sent_commands
         self.controller: Optional[TickController] = None
@@ -349,7 +355,8 @@ class RecordingBuilder:
     def begin(self, info: p.Info, header) -> None:
         check_info(info, self.cfg, self.port)
         self.info = info
-        self.controller = TickController(self.cfg, info, chain_options=_preflight_chain(self.cfg, self.preflight))
+        self.controller = TickController(self.cfg, info, chain_options=_preflight_chain(self.cfg, self.preflight),
+                                         calibration=self.calibration)
 
     def _order_problem(self, frame: p.Frame) -> str:
         """Why ``frame`` cannot follow the frames before it ("" if it can)."""
@@ -523,7 +530,12 @@ def replay(log_path, cfg=None, sent_log: Optional[str] = None, port: Optional[st
         candidate = log_paths(log_path, log_path)["sent"]
         sent_log = candidate if os.path.exists(candidate) else None
     commands = sent_commands(sent_log) if sent_log is not None else None
+    if calibration is None and meta.get("calibration") is not None:
+        from psdtrace import calibration as calibration_module
+
+        calibration = calibration_module.from_dict(meta["calibration"], where=f"{log_path}.json calibration")
     builder = RecordingBuilder(cfg, port or meta.get("port", "the device"), commands, preflight=meta.get("preflight"),
+                               calibration=calibration,
                                backwards=backwards,
                                source=log_path)
     summary = psdlog.convert(log_path, builder, info=info_from_meta(meta))
@@ -712,7 +724,8 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
 
     def on_info(info: p.Info) -> None:
         check_info(info, cfg, port)
-        holder["controller"] = TickController(cfg, info, chain_options=_preflight_chain(cfg, measured))
+        holder["controller"] = TickController(cfg, info, chain_options=_preflight_chain(cfg, measured),
+                                               calibration=calibration)
         files.started({**meta, "device_info": info_dict(info)})
         if live is not None:
             live.follow(holder["controller"].core.record_tail)
