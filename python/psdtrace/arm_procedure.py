@@ -68,8 +68,8 @@ class ArmProcedureOptions:
 class HostNominal:
     """What the host knows of the robot (nominal values only)."""
 
-    plant: "_core.PlantOptions"  #: nominal arm, drives (encoders, gears), LED offset, camera, chain
-    follower: "_core.FollowerOptions"
+    plant: _core.PlantOptions  #: nominal arm, drives (encoders, gears), LED offset, camera, chain
+    follower: _core.FollowerOptions
     limits: Tuple[float, float, float, float]  #: tool-centre workspace (y_min, y_max, z_min, z_max) [m]
     gap_centre: Tuple[float, float] = (0.0, 0.0)  #: encoder - joint at the middle of each gap [rad]
     min_intensity: Optional[float] = None  #: fixed by the robot description; None: measured at preflight

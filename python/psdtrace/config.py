@@ -37,10 +37,7 @@ from psdtrace._options import build, field_names
 from psdtrace.errors import InputError
 from psdtrace.units import check_contour_scale
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
+import tomllib
 
 RUN_KEYS = {
     # key: (type, default, meaning); plant/loop/follower keys are forwarded to their structs
@@ -525,7 +522,7 @@ def defaults_table(preset: str = "paper") -> list[tuple[str, str, Any]]:
     """(section, key, default) for every key, read from the structs (for the README)."""
     plant = _core.PlantOptions.preset(preset)
     rows = []
-    for key, (kind, default, meaning) in RUN_KEYS.items():
+    for key, (_kind, default, _meaning) in RUN_KEYS.items():
         if key in _PLANT_RUN_KEYS:
             default = getattr(plant, key)
         elif key in _LOOP_RUN_KEYS:

@@ -22,10 +22,8 @@ a shift would otherwise hide.
 
 from __future__ import annotations
 
-import json
 import math
 import os
-import sys
 import time
 from importlib import resources
 from typing import Dict, List, Tuple

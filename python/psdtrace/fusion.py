@@ -64,7 +64,7 @@ def _calibration(recording):
     return calibration.from_dict(json.loads(text))
 
 
-def options_for(plant_options, overrides: Mapping[str, Any] | None = None) -> "_core.FusionOptions":
+def options_for(plant_options, overrides: Mapping[str, Any] | None = None) -> _core.FusionOptions:
     """FusionOptions with the LED offset of ``plant_options`` and ``overrides`` (keys = C++ field names)."""
     base = _core.FusionOptions()
     base.led_offset_y = float(plant_options.led_offset_y)
@@ -152,7 +152,7 @@ def fused_tool_centres(recording, calibration=None) -> np.ndarray:
 # The online estimator (C++ ``OnlineEstimator``, psdtrace/online_estimator.hpp)
 
 
-def online_options_for(plant_options, overrides: Mapping[str, Any] | None = None) -> "_core.OnlineEstimatorOptions":
+def online_options_for(plant_options, overrides: Mapping[str, Any] | None = None) -> _core.OnlineEstimatorOptions:
     """OnlineEstimatorOptions from the robot description (deadbands, encoder quantum, LED offset)
     and ``overrides`` (keys = C++ field names)."""
     base = _core.online_estimator_options(plant_options)

@@ -32,7 +32,7 @@ def _vector(name: str, values) -> np.ndarray:
 MATERIAL_SIDES = ("below", "above", "right", "left")
 
 
-def _material_side(value) -> "_core.MaterialSide":
+def _material_side(value) -> _core.MaterialSide:
     if isinstance(value, _core.MaterialSide):
         return value
     if value not in MATERIAL_SIDES:
@@ -40,7 +40,7 @@ def _material_side(value) -> "_core.MaterialSide":
     return getattr(_core.MaterialSide, value)
 
 
-def metrics_options(**options) -> "_core.ContourMetricsOptions":
+def metrics_options(**options) -> _core.ContourMetricsOptions:
     """A ``ContourMetricsOptions`` with the given fields set over the C++ defaults.
 
     Units as the C++ struct (``corner_angle`` in radians here); :func:`contour_metrics` takes
@@ -50,7 +50,7 @@ def metrics_options(**options) -> "_core.ContourMetricsOptions":
     return build(_core.ContourMetricsOptions, options, where="metrics")
 
 
-def target_options(**options) -> "_core.TargetDeviationOptions":
+def target_options(**options) -> _core.TargetDeviationOptions:
     """A ``TargetDeviationOptions`` with the given fields set over the C++ defaults
     (``material_side`` as ``"below"``, ``"above"``, ``"right"`` or ``"left"``)."""
     if "material_side" in options:
@@ -58,7 +58,7 @@ def target_options(**options) -> "_core.TargetDeviationOptions":
     return build(_core.TargetDeviationOptions, options, where="compare")
 
 
-def as_dict(metrics: "_core.ContourMetrics") -> dict:
+def as_dict(metrics: _core.ContourMetrics) -> dict:
     """The METRIC_KEYS of a ``ContourMetrics`` as floats [m] (``corner_overshoot`` NaN without corners)."""
     return {key: float(getattr(metrics, key)) for key in METRIC_KEYS}
 
@@ -71,7 +71,7 @@ def stretch_dict(stretch) -> dict:
             "end_point": [float(stretch.end_y), float(stretch.end_z)], "depth": float(stretch.depth)}
 
 
-def detail_dict(result: "_core.ContourMetrics") -> dict:
+def detail_dict(result: _core.ContourMetrics) -> dict:
     """What a ``ContourMetrics`` says beyond METRIC_KEYS: whether the recovered contour was
     reversed for Fréchet, the compared span of the truth, its corners, the unreachable stretches."""
     return {
@@ -94,7 +94,7 @@ def _comparison_options(corner_angle, options: dict) -> dict:
 
 
 def truth_comparison(truth, traced=None, margin: float = 0.0, corner_angle: float | None = None,
-                     **options) -> "_core.TruthComparison":
+                     **options) -> _core.TruthComparison:
     """The true contour prepared once (probe-reachable, cut to the span ``traced`` covers) to
     ``evaluate(recovered)`` several recovered contours. Options as :func:`contour_metrics`."""
     built = metrics_options(**_comparison_options(corner_angle, options))

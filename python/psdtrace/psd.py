@@ -70,7 +70,7 @@ class PsdOutput:
     def __len__(self) -> int:
         return len(self.time)
 
-    def for_led(self, led: int) -> "PsdOutput":
+    def for_led(self, led: int) -> PsdOutput:
         """The stream of one LED of a time-multiplexed run."""
         keep = self.led == led
         return PsdOutput({name: getattr(self, name)[keep] for name in self.__slots__})

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import json
 import os
-import sys
 from dataclasses import dataclass
 from typing import Any, Callable, Dict, Optional
 
@@ -25,10 +24,7 @@ from psdtrace import _core
 from psdtrace._options import build
 from psdtrace._validate import as_rows
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
+import tomllib
 
 
 def arc_length(points) -> np.ndarray:

@@ -76,7 +76,7 @@ def reference_fit(data, sigma, scale, gap0=(0.0, 0.0), iterations=30):
     for _ in range(iterations):
         prior = gap / 2
 
-        def joint(x):
+        def joint(x, prior=prior):
             cy, cz, e = x[:10], x[10:20], x[20:22]
             p = led_position(joints - e)
             return np.concatenate([m_fit @ cy - p[:, 0], m_fit @ cz - p[:, 1], scale * (e - prior) / sigma])
@@ -87,7 +87,7 @@ def reference_fit(data, sigma, scale, gap0=(0.0, 0.0), iterations=30):
         x = least_squares(joint, start, method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15).x
         cy, cz, edge = x[:10], x[10:20], x[20:22]
 
-        def held(e):
+        def held(e, cy=cy, cz=cz):
             p = led_position(data["holdout_joints"] - e)
             return np.concatenate([m_held @ cy - p[:, 0], m_held @ cz - p[:, 1]])
 

@@ -14,7 +14,6 @@ import pytest
 
 from psdtrace import _core, arm_procedure, config
 from psdtrace.cli import main
-from psdtrace.hardware import protocol as p
 from psdtrace.hardware.emulator import DeviceEmulator, EmulatorOptions, FdTransport, PtyEndpoint
 from psdtrace.hardware.preflight import PreflightController, PreflightOptions
 from psdtrace.hardware.sim_plant import SimulatedPlant

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.optimize import least_squares
 
-from psdtrace import _core, calibration
+from psdtrace import calibration
 from psdtrace.cli import main
 
 # Powers (i, j) of u^i v^j in the documented storage order.

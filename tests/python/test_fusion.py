@@ -130,7 +130,6 @@ def test_bench_quick_has_the_keys():
 
 
 def test_recover_method_fused_writes_a_contour_closer_to_the_truth(paper_run, tmp_path):
-    from psdtrace import recording as recording_io
     from psdtrace import recovery
 
     shape, recording, cfg, _ = paper_run

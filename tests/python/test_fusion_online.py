@@ -155,6 +155,7 @@ def test_online_estimator_tracks_a_seeded_backlash_truth_and_ignores_bad_samples
     # independent truth: the play operator written here, gap starting at its upper edge
     gap = np.array([0.07, 0.01])
     errors = []
+    previous = np.zeros(2)
     for k in range(8000):
         t = 1e-3 * k
         encoder = np.array([0.15 * math.sin(0.9 * t), 0.05 * math.sin(2.1 * t)])

@@ -7,7 +7,6 @@ import h5py
 import numpy as np
 import pytest
 
-import psdtrace
 from psdtrace import _core, config, recording
 from psdtrace.simulate import simulate
 

@@ -138,7 +138,7 @@ class SerialLink:
 
     # -- context manager ---------------------------------------------------------------------
 
-    def __enter__(self) -> "SerialLink":
+    def __enter__(self) -> SerialLink:
         return self
 
     def __exit__(self, *exc) -> None:

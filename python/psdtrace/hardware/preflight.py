@@ -72,7 +72,7 @@ class PreflightResult:
         return asdict(self)
 
     @classmethod
-    def from_meta(cls, data: dict) -> "PreflightResult":
+    def from_meta(cls, data: dict) -> PreflightResult:
         return cls(**data)
 
     def group(self) -> dict:
@@ -87,7 +87,7 @@ class PreflightResult:
             "slots": np.asarray([self.slots], np.int64),
         }
 
-    def chain_options(self, base: "_core.PsdChainOptions") -> "_core.PsdChainOptions":
+    def chain_options(self, base: _core.PsdChainOptions) -> _core.PsdChainOptions:
         """``base`` with the measured dark offsets (raw telemetry only) and min_intensity."""
         chain = _copy_chain(base)
         if self.psd_format == p.PsdFormat.RAW_INT16.name:

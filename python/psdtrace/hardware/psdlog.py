@@ -77,7 +77,7 @@ class PsdLogWriter:
             os.fsync(self._file.fileno())
             self._file.close()
 
-    def __enter__(self) -> "PsdLogWriter":
+    def __enter__(self) -> PsdLogWriter:
         return self
 
     def __exit__(self, *exc) -> None:
