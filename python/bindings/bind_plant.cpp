@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "numpy_convert.hpp"
+#include "record_convert.hpp"
 #include "psdtrace/sim/closed_loop.hpp"
 #include "psdtrace/sim/plant.hpp"
 
@@ -15,41 +16,10 @@ namespace py = pybind11;
 namespace psdtrace::bindings {
 namespace {
 
-template <typename T>
-py::array_t<T> copy_rows(const std::vector<T>& values, py::ssize_t columns) {
-  const py::ssize_t rows = columns == 0 ? static_cast<py::ssize_t>(values.size())
-                                        : static_cast<py::ssize_t>(values.size()) / columns;
-  std::vector<py::ssize_t> shape{rows};
-  if (columns != 0) shape.push_back(columns);
-  py::array_t<T> array(shape);
-  std::copy(values.begin(), values.end(), array.mutable_data());
-  return array;
-}
-
 py::dict psd_dict(const PsdSamples& psd) { return psd_samples_dict(PsdSamples(psd)); }
 
-py::dict controller_dict(const ControllerRecord& r) {
-  py::dict telemetry, follower;
-  telemetry["time"] = copy_rows(r.time, 0);
-  telemetry["encoder_counts"] = copy_rows(r.encoder_counts, 2);
-  telemetry["force_counts"] = copy_rows(r.force_counts, 2);
-  telemetry["encoder_joints"] = copy_rows(r.encoder_joints, 2);
-  telemetry["encoder_tip"] = copy_rows(r.encoder_tip, 2);
-  telemetry["force"] = copy_rows(r.force, 2);
-  follower["state"] = copy_rows(r.state, 0);
-  follower["command_velocity"] = copy_rows(r.command_velocity, 2);
-  follower["joint_rate_command"] = copy_rows(r.joint_rate_command, 2);
-  follower["force_tared"] = copy_rows(r.force_tared, 2);
-  follower["in_contact"] = copy_rows(r.in_contact, 0).attr("astype")("bool");
-  py::dict groups;
-  groups["telemetry"] = telemetry;
-  groups["follower"] = follower;
-  groups["psd"] = psd_dict(r.psd);
-  return groups;
-}
-
 py::dict record_dict(const ControllerRecord& r, const ClosedLoopTruth& t) {
-  py::dict groups = controller_dict(r);
+  py::dict groups = controller_record_dict(r);
   py::dict truth;
   truth["tip"] = copy_rows(t.tip, 2);
   truth["joints"] = copy_rows(t.joints, 2);
@@ -59,6 +29,8 @@ py::dict record_dict(const ControllerRecord& r, const ClosedLoopTruth& t) {
   truth["in_contact"] = copy_rows(t.in_contact, 0).attr("astype")("bool");
   truth["led"] = copy_rows(t.led, 2);
   truth["tool_angle"] = copy_rows(t.tool_angle, 0);
+  truth["linear_x"] = copy_rows(t.linear_x, 0);
+  truth["plane_error"] = copy_rows(t.plane_error, 0);
   groups["truth"] = truth;
   if (!t.psd_raw.empty()) groups["psd_raw"] = py::dict(py::arg("frames") = copy_rows(t.psd_raw, 4));
   return groups;
@@ -71,6 +43,8 @@ void bind_plant(py::module_& m) {
       .def(py::init<>())
       .def_static("preset", &PlantOptions::preset, py::arg("name"))
       .def_readwrite("arm", &PlantOptions::arm)
+      .def_readwrite("linear_x", &PlantOptions::linear_x)
+      .def_readwrite("linear_x_lead", &PlantOptions::linear_x_lead)
       .def_readwrite("pan", &PlantOptions::pan)
       .def_readwrite("tilt", &PlantOptions::tilt)
       .def_readwrite("contact", &PlantOptions::contact)
@@ -97,30 +71,38 @@ void bind_plant(py::module_& m) {
       .def("encoder_joint_angles", &Plant::encoder_joint_angles, py::arg("counts"))
       .def(
           "replay",
-          [](Plant& plant, const Eigen::Ref<const RowMatrixX2d>& commands) {
+          [](Plant& plant, const Eigen::Ref<const RowMatrixXd>& commands) {
             PlantReplay out;
             {
               py::gil_scoped_release release;
               out = plant.replay(commands);
             }
             py::dict d;
-            d["encoder_counts"] = copy_rows(out.encoder_counts, 2);
+            d["encoder_counts"] = copy_rows(out.encoder_counts, 3);
             d["force_counts"] = copy_rows(out.force_counts, 2);
             d["tool_centre"] = copy_rows(out.tool_centre, 2);
             d["psd_raw"] = copy_rows(out.psd_raw, 4);
             d["psd_amplitude"] = copy_rows(out.psd_amplitude, 4);
             return d;
           },
-          py::arg("joint_rate_commands"), "Open loop: one control tick per row of joint-rate commands (N, 2).")
+          py::arg("joint_rate_commands"),
+          "Open loop: one control tick per row of joint-rate commands, (N, 3) in wire order (linear_x, pan, tilt) "
+          "or (N, 2) (pan, tilt).")
       .def("force_in_robot_axes", &Plant::force_in_robot_axes, py::arg("counts"), py::arg("joints"))
       .def(
           "step",
-          [](Plant& plant, const Eigen::Vector2d& joint_rate_command) {
+          [](Plant& plant, const Eigen::VectorXd& joint_rate_command) {
+            if (joint_rate_command.size() != 2 && joint_rate_command.size() != 3) {
+              throw py::value_error("joint_rate_command must hold 3 rates (linear_x, pan, tilt) or 2 (pan, tilt)");
+            }
             PlantFrame frame;
             PlantTruth truth;
+            const Eigen::Vector3d rates = joint_rate_command.size() == 3
+                                              ? Eigen::Vector3d(joint_rate_command)
+                                              : Eigen::Vector3d(0.0, joint_rate_command[0], joint_rate_command[1]);
             {
               py::gil_scoped_release release;
-              plant.step(joint_rate_command, frame, truth);
+              plant.step(rates, frame, truth);
             }
             py::dict out;
             out["time"] = frame.time;
@@ -141,41 +123,13 @@ void bind_plant(py::module_& m) {
             t["in_contact"] = truth.in_contact;
             t["led_position"] = truth.led_position;
             t["tool_angle"] = truth.tool_angle;
+            t["linear_x"] = truth.linear_x;
+            t["plane_error"] = truth.plane_error;
             out["truth"] = t;
             return out;
           },
           py::arg("joint_rate_command"),
           "One control tick with the joint-rate command [rad/s]: the device frame and the truth.");
-
-  py::class_<Controller>(m, "Controller")
-      .def(py::init<const PlantOptions&, const FollowerOptions&>(), py::arg("plant"), py::arg("follower"))
-      .def(
-          "step",
-          [](Controller& controller, double time, const std::array<std::int64_t, 2>& encoder_counts,
-             const std::array<std::int32_t, 2>& force_counts, std::optional<py::array_t<std::int16_t, py::array::c_style>> psd_raw,
-             std::optional<py::array_t<double, py::array::c_style>> psd_amplitude,
-             std::optional<py::array_t<std::int32_t, py::array::c_style>> psd_led,
-             std::optional<py::array_t<double, py::array::c_style>> psd_time) {
-            const std::size_t frames = psd_raw ? static_cast<std::size_t>(psd_raw->size() / 4) : 0;
-            const std::size_t slots = psd_amplitude ? static_cast<std::size_t>(psd_amplitude->size() / 4) : 0;
-            if (psd_raw && psd_raw->size() % 4 != 0) throw py::value_error("psd_raw must have shape (N, 4)");
-            if (slots > 0 && (!psd_led || !psd_time || static_cast<std::size_t>(psd_led->size()) != slots ||
-                              static_cast<std::size_t>(psd_time->size()) != slots)) {
-              throw py::value_error("psd_amplitude (K, 4) needs psd_led (K,) and psd_time (K,)");
-            }
-            return controller.step(time, encoder_counts, force_counts, frames ? psd_raw->data() : nullptr, frames,
-                                   slots ? psd_amplitude->data() : nullptr, slots ? psd_led->data() : nullptr,
-                                   slots ? psd_time->data() : nullptr, slots);
-          },
-          py::arg("time"), py::arg("encoder_counts"), py::arg("force_counts"), py::arg("psd_raw") = py::none(),
-          py::arg("psd_amplitude") = py::none(), py::arg("psd_led") = py::none(), py::arg("psd_time") = py::none(),
-          "One control tick from a device frame; returns the joint rates to command [rad/s].")
-      .def_property_readonly("state", &Controller::state)
-      .def_property_readonly("finished", &Controller::finished)
-      .def_property_readonly("stop_message", [](const Controller& c) { return std::string(c.follower().stop_message()); })
-      .def_property_readonly("chain_options", &Controller::chain_options)
-      .def("record", [](const Controller& c) { return controller_dict(c.record()); },
-           "Per-tick record {telemetry, follower, psd} in the recording's layout (copies).");
 
   py::class_<ClosedLoopOptions>(m, "ClosedLoopOptions")
       .def(py::init<>())
@@ -187,8 +141,14 @@ void bind_plant(py::module_& m) {
       .def_readwrite("gap_position_tilt", &ClosedLoopOptions::gap_position_tilt);
 
   py::class_<ClosedLoop>(m, "ClosedLoop")
+      .def(py::init<const PlantOptions&, const Contour&, const ControllerOptions&, const ClosedLoopOptions&>(),
+           py::arg("plant"), py::arg("contour"), py::arg("controller"), py::arg("options"),
+           "The plant (the device's truth) driven by a controller built from a robot description.")
       .def(py::init<const PlantOptions&, const Contour&, const FollowerOptions&, const ClosedLoopOptions&>(),
-           py::arg("plant"), py::arg("contour"), py::arg("follower"), py::arg("options"))
+           py::arg("plant"), py::arg("contour"), py::arg("follower"), py::arg("options"),
+           "The plant driven by the controller its own description implies (nominal_controller_options).")
+      .def_property_readonly("stop", [](const ClosedLoop& loop) { return loop.controller().stop(); })
+      .def_property_readonly("safety_stop", [](const ClosedLoop& loop) { return loop.controller().safety_stop(); })
       .def("advance", &ClosedLoop::advance, py::arg("ticks"), py::call_guard<py::gil_scoped_release>())
       .def_property_readonly("finished", &ClosedLoop::finished)
       .def_property_readonly("time", &ClosedLoop::time)

@@ -11,6 +11,7 @@ void bind_backlash(py::module_& m);
 void bind_kinematics(py::module_& m);
 void bind_drive(py::module_& m);
 void bind_follower(py::module_& m);
+void bind_control(py::module_& m);
 void bind_plant(py::module_& m);
 void bind_sim(py::module_& m);
 void bind_recovery(py::module_& m);
@@ -28,6 +29,7 @@ PYBIND11_MODULE(_core, m) {
   psdtrace::bindings::bind_drive(m);
   psdtrace::bindings::bind_follower(m);
   psdtrace::bindings::bind_sim(m);
+  psdtrace::bindings::bind_control(m);
   psdtrace::bindings::bind_plant(m);  // after sim, kinematics, follower: it uses their types
   psdtrace::bindings::bind_recovery(m);
   psdtrace::bindings::bind_metrics(m);

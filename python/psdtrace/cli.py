@@ -55,11 +55,18 @@ def _convert(args: argparse.Namespace) -> int:
 
 
 def _config(args: argparse.Namespace) -> int:
-    from psdtrace import config
+    from psdtrace import config, robot_description
 
     if args.check:
-        config.load(args.check)
-        print(f"{args.check}: ok")
+        kind = robot_description.check_file(args.check)
+        print(f"{args.check}: ok ({kind})")
+        return 0
+    if args.hardware or args.from_config:
+        if args.from_config:
+            description = robot_description.robot_from_simulation(config.load(args.from_config))
+        else:
+            description = robot_description.preset(args.preset)
+        print(description.to_toml(), end="")
         return 0
     print(config.defaults_toml(args.preset), end="")
     return 0
@@ -145,7 +152,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     cfg = commands.add_parser("config", help="print every config key at its default, or check a config file")
     cfg.add_argument("--preset", default="paper", choices=["paper", "typical"], help="robot preset (default: %(default)s)")
-    cfg.add_argument("--check", metavar="CONFIG.toml", help="validate a config file instead")
+    cfg.add_argument("--check", metavar="FILE.toml", help="validate a simulation config or a robot description instead")
+    cfg.add_argument("--hardware", action="store_true",
+                     help="print a robot description (ROBOT.toml for psdtrace run) instead, each key with unit and meaning")
+    cfg.add_argument("--from", dest="from_config", metavar="SIM.toml",
+                     help="with --hardware: the description a simulation config implies (nominal values only)")
     cfg.set_defaults(handler=_config)
 
     emulate = commands.add_parser("emulate", help="serve the simulated plant over a pty or a serial port, as a device")
@@ -162,7 +173,8 @@ def build_parser() -> argparse.ArgumentParser:
     emulate.set_defaults(handler=_emulate)
 
     run = commands.add_parser("run", help="run the experiment on a device over a serial port, record it (raw log + HDF5)")
-    run.add_argument("config", metavar="CONFIG.toml", help="run configuration; must match the device (see the README)")
+    run.add_argument("config", metavar="ROBOT.toml",
+                     help="robot description (docs/robot.md), or a simulation config (the description it implies); must match the device")
     run.add_argument("--port", required=True, metavar="DEV", help="serial port of the device (/dev/ttyACM0, /dev/pts/N)")
     run.add_argument("--output", required=True, metavar="RUN.h5", help="recording to write")
     run.add_argument("--log", metavar="PATH", help="raw log of the frames received (default: RUN.psdlog beside RUN.h5)")

@@ -13,10 +13,15 @@ Sections::
     [contour]       builtin = "sinusoid" | "step90"  or  file = "contour.csv";  tip_radius
     [contour.sinusoid], [contour.step90]   shape of the built-ins
     [robot]         preset = "paper" | "typical", led_offset_y, led_offset_z
-    [robot.arm] [robot.pan] [robot.tilt] [robot.contact]   overrides of the preset
+    [robot.arm] [robot.linear_x] [robot.pan] [robot.tilt] [robot.contact]   overrides of the preset
+                    (robot.linear_x: the linear x axis drive, linear_x_lead [m/rev] in [robot])
     [force_sensor]  the force sensor model
     [psd]           the PSD camera model (optics, PSD, LED, ambient light, electronics)
     [follower]      the force follower's gains and thresholds
+    [limits]        the host's soft limits (SoftLimits; see docs/robot.md)
+
+The description of the robot its host knows is derived from a Config by
+``psdtrace.robot_description.robot_from_simulation`` (nominal values, never the truth).
 """
 
 from __future__ import annotations
@@ -54,7 +59,9 @@ RUN_KEYS = {
 }
 _PLANT_RUN_KEYS = {"seed", "control_rate", "physics_rate"}
 _LOOP_RUN_KEYS = {"start_y", "start_clearance", "max_duration", "record_raw_psd", "gap_position_pan", "gap_position_tilt"}
-SECTIONS = ("run", "contour", "robot", "force_sensor", "psd", "follower")
+SECTIONS = ("run", "contour", "robot", "force_sensor", "psd", "follower", "limits")
+_ROBOT_KEYS = ("led_offset_y", "led_offset_z", "linear_x_lead")
+_ROBOT_PARTS = ("arm", "linear_x", "pan", "tilt", "contact")
 
 
 @dataclass
@@ -70,6 +77,7 @@ class Config:
     text: str = ""
     source: str = "<defaults>"
     raw: Dict[str, Any] = field(default_factory=dict)
+    limits: Any = None  # _core.SoftLimits: the host's soft limits ([limits])
 
     def contour(self):
         return _core.Contour(self.contour_points)
@@ -147,17 +155,16 @@ def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base
         plant = _core.PlantOptions.preset(preset)
     except ValueError as error:
         raise ConfigError(f"{source}: [robot] {error}") from None
-    for part in ("arm", "pan", "tilt", "contact"):
+    for part in _ROBOT_PARTS:
         values = robot.pop(part, {})
         if not isinstance(values, dict):
             raise ConfigError(f"{source}: [robot.{part}] must be a table")
         _apply(type(getattr(plant, part)), getattr(plant, part), values, f"robot.{part}")
-    _apply(_core.PlantOptions, plant, {k: v for k, v in robot.items() if k in ("led_offset_y", "led_offset_z")},
-           "robot")
+    _apply(_core.PlantOptions, plant, {k: v for k, v in robot.items() if k in _ROBOT_KEYS}, "robot")
     for key in robot:
-        if key not in ("led_offset_y", "led_offset_z"):
+        if key not in _ROBOT_KEYS:
             raise ConfigError(
-                f"unknown key robot.{key}; allowed keys: preset, led_offset_y, led_offset_z, arm, pan, tilt, contact"
+                f"unknown key robot.{key}; allowed keys: preset, {', '.join(_ROBOT_KEYS)}, {', '.join(_ROBOT_PARTS)}"
             )
     _apply(_core.ForceSensorOptions, plant.force_sensor, _table(data, "force_sensor", source), "force_sensor")
     _apply(_core.PsdCameraOptions, plant.camera, _table(data, "psd", source), "psd")
@@ -193,6 +200,21 @@ def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base
     _check("[robot.arm]", lambda: _core.PanTiltArm(plant.arm))
     _check("[robot.pan]", lambda: _core.Drive(plant.pan))
     _check("[robot.tilt]", lambda: _core.Drive(plant.tilt))
+    _check("[robot.linear_x]", lambda: _core.Drive(plant.linear_x))
+    if not plant.linear_x_lead > 0 or not np.isfinite(plant.linear_x_lead):
+        raise ConfigError(f"[robot] linear_x_lead must be > 0 and finite (got {plant.linear_x_lead})")
+    limits = _apply(_core.SoftLimits, None, _table(data, "limits", source), "limits")
+
+    def _limits_check():
+        options = _core.ControllerOptions()
+        options.limits = limits
+        _core.validate_controller_options(options)
+
+    try:
+        _limits_check()
+    except ValueError as error:
+        text = str(error)
+        raise ConfigError(f"[limits] {text[len('limits.'):] if text.startswith('limits.') else text}") from None
     _check("[force_sensor]", lambda: _core.ForceSensor(plant.force_sensor))
     _check("[psd]", lambda: _core.PsdCamera(plant.camera))
     _check("[follower]", lambda: _core.ForceFollower(follower))
@@ -200,7 +222,8 @@ def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base
     _check("[robot.contact]", lambda: _core.ContactModel(contour, plant.contact))
     _check("[run]", lambda: _core.ClosedLoop(plant, contour, follower, loop))
     return Config(plant=plant, loop=loop, follower=follower, contour_points=points, contour_name=contour_name,
-                  calibrate=bool(run.get("calibrate", True)), text=text, source=source, raw=copy.deepcopy(data))
+                  calibrate=bool(run.get("calibrate", True)), text=text, source=source, raw=copy.deepcopy(data),
+                  limits=limits)
 
 
 def load(path: str | os.PathLike) -> Config:
@@ -236,8 +259,8 @@ def defaults_toml(preset: str = "paper") -> str:
         sections.setdefault(name, []).append((key, value))
     sections["contour"].insert(0, ("builtin", "sinusoid"))
     sections["robot"].insert(0, ("preset", preset))
-    order = ["run", "contour", "contour.sinusoid", "contour.step90", "robot", "robot.arm", "robot.pan",
-             "robot.tilt", "robot.contact", "force_sensor", "psd", "follower"]
+    order = ["run", "contour", "contour.sinusoid", "contour.step90", "robot", "robot.arm", "robot.linear_x",
+             "robot.pan", "robot.tilt", "robot.contact", "force_sensor", "psd", "follower", "limits"]
     lines = [f"# psdtrace run configuration: every key at its default for preset {preset!r}; SI units.",
              "# [contour] takes builtin = \"sinusoid\" | \"step90\" or file = \"contour.csv\" (header y,z, metres)."]
     for name in order:
@@ -258,11 +281,11 @@ def defaults_table(preset: str = "paper") -> list[tuple[str, str, Any]]:
             default = _core.FollowerOptions().end_y
         rows.append(("run", key, default))
     rows.append(("contour", "tip_radius", plant.contact.tool_radius))
-    rows += [("robot", key, getattr(plant, key)) for key in ("led_offset_y", "led_offset_z")]
+    rows += [("robot", key, getattr(plant, key)) for key in _ROBOT_KEYS]
     for section, options in (("force_sensor", plant.force_sensor), ("psd", plant.camera),
-                             ("follower", _core.FollowerOptions())):
+                             ("follower", _core.FollowerOptions()), ("limits", _core.SoftLimits())):
         rows += [(section, name, getattr(options, name)) for name in field_names(type(options))]
-    for part in ("arm", "pan", "tilt", "contact"):
+    for part in _ROBOT_PARTS:
         options = getattr(plant, part)
         rows += [(f"robot.{part}", name, getattr(options, name)) for name in field_names(type(options))
                  if not (part == "contact" and name == "tool_radius")]

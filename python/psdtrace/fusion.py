@@ -45,10 +45,14 @@ class FusionOutcome:
 def _config(recording):
     from psdtrace import config as config_module
 
+    from psdtrace.robot_description import is_robot_description
+
     text = recording.texts.get("config", "") if hasattr(recording, "texts") else ""
     if not text:
         return None
     data = tomllib.loads(text)
+    if is_robot_description(data):  # a robot run: no simulation config (and no truth)
+        return None
     # The contour of the run is in the recording; do not read its file again.
     contour = data.get("contour", {}) if isinstance(data.get("contour", {}), dict) else {}
     data["contour"] = {"tip_radius": contour["tip_radius"]} if "tip_radius" in contour else {}
@@ -87,17 +91,22 @@ def fuse(recording, options: Mapping[str, Any] | None = None, config=None,
     backlash) defaults to the recording's config text; ``calibration`` (a CalibrationMap) to the
     recording's map; ``options`` overrides FusionOptions fields (C++ names).
     """
+    from psdtrace import robot_description
+
     cfg = config if config is not None else _config(recording)
-    if cfg is None:
+    texts = recording.texts if hasattr(recording, "texts") else {}
+    if texts.get("robot") or (config is None and texts.get("config")):
+        robot = robot_description.description_of_recording(recording)  # what the host knew
+    elif cfg is not None:
+        robot = robot_description.robot_from_simulation(cfg)
+    else:
         raise ValueError("the recording has no config text (texts['config']): pass config=")
-    plant_options = cfg.plant
     calibration = calibration or _calibration(recording)
     telemetry, psd = recording["telemetry"], recording["psd"]
 
     tick_time = np.ascontiguousarray(telemetry["time"], dtype=float)
     encoder_joints = np.ascontiguousarray(telemetry["encoder_joints"], dtype=float)
-    quantum = np.array([2 * math.pi / (d.encoder_counts_per_revolution * d.gear_ratio)
-                        for d in (plant_options.pan, plant_options.tilt)])
+    quantum = np.array(robot_description.encoder_quantum(robot)[-2:])  # the arm's two joints (pan, tilt)
     psd_time = np.ascontiguousarray(psd["time"], dtype=float)
     valid = np.asarray(psd["valid"], dtype=bool)
     uv = np.column_stack([np.nan_to_num(np.asarray(psd["u"], dtype=float)),
@@ -106,14 +115,15 @@ def fuse(recording, options: Mapping[str, Any] | None = None, config=None,
     weight = np.where(valid, np.nan_to_num(np.asarray(psd["intensity"], dtype=float)), 0.0)
     weight = np.ascontiguousarray(np.clip(weight, 0.0, None))
 
-    arm = _core.PanTiltArm(plant_options.arm)
-    fusion = _core.Fusion(arm, options_for(plant_options, options))
+    arm = robot_description.arm(robot)
+    fusion = _core.Fusion(arm, options_for(robot.options, options))
     result = fusion.run(tick_time, encoder_joints, quantum, psd_time, led, weight)
 
     identified = {name: _estimate_dict(result.backlash[j]) for j, name in enumerate(JOINTS)}
     identified["frame_offset"] = [float(x) for x in result.frame_offset]
     true = None
-    if "truth" in recording:  # a simulated run: its config holds the true values
+    if "truth" in recording and cfg is not None:  # a simulated run: its config holds the true values
+        plant_options = cfg.plant
         gaps = (cfg.loop.gap_position_pan, cfg.loop.gap_position_tilt)
         true = {name: {"deadband_plus": drive.deadband_plus, "deadband_minus": drive.deadband_minus,
                        "gap_width": drive.deadband_plus - drive.deadband_minus,

@@ -90,18 +90,22 @@ def plant_options(recording):
 
 
 def arm_of(recording):
-    """The arm of the run (a ``PanTiltArm``)."""
-    return _core.PanTiltArm(plant_options(_recording(recording)).arm)
+    """The arm of the run (a ``PanTiltArm``), from the robot description it ran with."""
+    from psdtrace import robot_description
+
+    return robot_description.arm(robot_description.description_of_recording(_recording(recording)))
 
 
 def options_for(recording, **overrides):
-    """RecoveryOptions for a recording: tool radius and LED offset from the run, the rest the
-    C++ defaults, then ``overrides`` (any RecoveryOptions field)."""
-    plant = plant_options(recording)
+    """RecoveryOptions for a recording: tool radius and LED offset from the run's robot
+    description, the rest the C++ defaults, then ``overrides`` (any RecoveryOptions field)."""
+    from psdtrace import robot_description
+
+    robot = robot_description.description_of_recording(recording).options
     values = {
-        "tool_radius": float(recording.attrs.get("tool_radius", plant.contact.tool_radius)),
-        "led_offset_y": float(plant.led_offset_y),
-        "led_offset_z": float(plant.led_offset_z),
+        "tool_radius": float(recording.attrs.get("tool_radius", robot.tool_radius)),
+        "led_offset_y": float(robot.led_offset_y),
+        "led_offset_z": float(robot.led_offset_z),
     }
     values.update(overrides)
     options = build(_core.RecoveryOptions, values, where="recovery")

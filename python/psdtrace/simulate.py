@@ -50,22 +50,31 @@ def _config(config) -> config_module.Config:
 
 
 def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
-             calibration=None) -> Recording:
+             calibration=None, robot=None) -> Recording:
     """Run the configured experiment; ``config`` is a Config, a TOML path or a dict of sections.
 
     Returns a Recording with groups ``telemetry``, ``psd``, ``follower``, ``truth``, ``contour``
     and the config text. The simulated camera is calibrated first with the board procedure
     (``[run] calibrate = false`` skips it) unless a ``calibration`` map is given; the map is stored
     as the ``calibration`` text (JSON) and the procedure's points as ``calibration_points``.
+
+    The controller is the one the host of this robot knows: ``robot`` (a RobotDescription or a
+    ROBOT.toml path) when given — a plant that differs from its description — else the
+    description the config implies (:func:`psdtrace.robot_description.robot_from_simulation`).
+    ``attrs["safety_stop"]`` tells whether the run ended on a safety stop.
     """
+    from psdtrace import robot_description
+
     cfg = _config(config)
+    description = (robot_description.robot_from_simulation(cfg) if robot is None
+                   else robot_description.load_host_description(robot))
     points = None
     if calibration is None and cfg.calibrate:
         from psdtrace import calibration_procedure
 
         calibration, points = calibration_procedure.board(cfg.plant)
     contour = cfg.contour()
-    loop = _core.ClosedLoop(cfg.plant, contour, cfg.follower, cfg.loop)
+    loop = _core.ClosedLoop(cfg.plant, contour, description.controller_options(), cfg.loop)
     started = time.perf_counter()
     while not loop.finished:
         loop.advance(CHUNK_TICKS)
@@ -79,6 +88,8 @@ def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
         "seed": int(cfg.plant.seed),
         "contour": cfg.contour_name,
         "end_reason": loop.end_reason,
+        "control_stop": loop.stop.name,
+        "safety_stop": bool(loop.safety_stop) or loop.end_reason != "end of travel",
         "control_rate": float(cfg.plant.control_rate),
         "psd_mode": "fast" if cfg.plant.fast_psd else "full",
         "follower_states": ",".join(states),
@@ -86,10 +97,13 @@ def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
         "wall_seconds": float(wall),
         "start_y": float(loop.start_position[0]),
         "start_z": float(loop.start_position[1]),
-        "tool_radius": float(cfg.plant.contact.tool_radius),
-        "end_y": float(cfg.follower.end_y),
+        "tool_radius": float(description.options.tool_radius),
+        "end_y": float(description.options.follower.end_y),
+        "joint_names": ",".join(description.joint_names),
     }
     texts = {"config": cfg.text}
+    if robot is not None:
+        texts["robot"] = description.text
     if calibration is not None:
         import json
 
@@ -99,8 +113,12 @@ def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
     return Recording(groups=groups, attrs=attrs, texts=texts)
 
 
+EXIT_SAFETY_STOP = 3
+
+
 def run_cli(args) -> int:
-    """``psdtrace simulate CONFIG.toml --output run.h5``."""
+    """``psdtrace simulate CONFIG.toml --output run.h5``: exit 0 when the run reached its end (end
+    of travel), 3 on every other end (a safety stop, max_duration) with the reason on one line."""
     from psdtrace import recording
 
     cfg = config_module.load(args.config)
@@ -120,4 +138,7 @@ def run_cli(args) -> int:
           f"({attrs['simulated_seconds'] / max(attrs['wall_seconds'], 1e-9):.0f}x real time); "
           f"end: {attrs['end_reason']}; in contact {100 * contact_fraction:.1f} % of the following time")
     print(f"wrote {args.output}")
+    if attrs["end_reason"] != "end of travel":
+        print(f"psdtrace: stopped before the end of travel: {attrs['end_reason']}", file=sys.stderr)
+        return EXIT_SAFETY_STOP
     return 0

@@ -15,17 +15,9 @@
 #include "psdtrace/error.hpp"
 #include "psdtrace/follower.hpp"
 
-// Counting allocator: step() must not allocate.
-namespace {
-std::atomic<long long> g_allocations{0};
-}
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+// Counting allocator (test_allocation_counter.cpp): step() must not allocate.
+#include "allocation_counter.hpp"
+#define g_allocations psdtrace_test_allocations
 
 namespace psdtrace {
 namespace {

@@ -119,17 +119,29 @@ TEST(ClosedLoop, AControllerFedPlantFramesReproducesTheClosedLoop) {
 
   Plant plant(plant_options, contour);
   plant.reset_at(loop.start_position());
-  Controller controller(plant_options, FollowerOptions());
+  Controller controller(nominal_controller_options(plant_options, FollowerOptions(), options.start_y, 3.0));
+  ControllerRecord record;
   PlantFrame frame;
   PlantTruth truth;
-  Eigen::Vector2d rates = Eigen::Vector2d::Zero();
+  Command command;
+  Eigen::Vector3d rates = Eigen::Vector3d::Zero();
   for (std::size_t k = 0; k < loop.record().size(); ++k) {
     plant.step(rates, frame, truth);
-    rates = controller.step(frame);
+    Measurement m;
+    m.time = frame.time;
+    m.joint_count = 3;
+    m.encoder_counts = frame.encoder_counts;
+    m.force_counts = frame.force_counts;
+    m.psd_raw = frame.psd_raw.data();
+    m.psd_frames = frame.psd_raw.size() / 4;
+    controller.step(m, command);
+    record.append(m, command, controller.tick_psd());
+    rates = Eigen::Vector3d(command.joint_rates[0], command.joint_rates[1], command.joint_rates[2]);
   }
-  EXPECT_EQ(controller.record().encoder_counts, loop.record().encoder_counts);
-  EXPECT_EQ(controller.record().joint_rate_command, loop.record().joint_rate_command);
-  EXPECT_EQ(controller.record().psd.u, loop.record().psd.u);
+  EXPECT_EQ(record.joint_count, 3u);
+  EXPECT_EQ(record.encoder_counts, loop.record().encoder_counts);
+  EXPECT_EQ(record.joint_rate_command, loop.record().joint_rate_command);
+  EXPECT_EQ(record.psd.u, loop.record().psd.u);
   EXPECT_GT(loop.record().psd.size(), 2000u);
 }
 

@@ -66,7 +66,8 @@ def test_a_lockstep_run_records_what_the_in_process_simulation_records(tmp_path,
     config = write_config(tmp_path, psd_mode=psd_mode, max_duration=0.8)
     output = str(tmp_path / "run.h5")
     with Emulated(config, lockstep=True) as device:
-        assert main(["run", config, "--port", device.path, "--output", output]) == 0
+        # max_duration ends it before the end of travel: exit 3 (0 only when the run reached its end)
+        assert main(["run", config, "--port", device.path, "--output", output]) == EXIT_FAULT
         assert not device.emulator.motors_enabled and not device.emulator.session
     run = recording_module.load(output)
     sim = simulate(config)
@@ -150,7 +151,7 @@ def test_a_real_time_run_follows_the_in_process_path_within_a_tolerance(tmp_path
     config = write_config(tmp_path, max_duration=0.8)
     output = str(tmp_path / "run.h5")
     with EmulateProcess(config) as device:
-        assert main(["run", config, "--port", device.path, "--output", output]) == 0
+        assert main(["run", config, "--port", device.path, "--output", output]) == EXIT_FAULT  # max_duration
     run, sim = recording_module.load(output), simulate(config)
     assert run.attrs["session_reason"] == "FINISHED" and run.attrs["stop_confirmed"]
     path_run, path_sim = run["telemetry"]["encoder_tip"], sim["telemetry"]["encoder_tip"]
@@ -398,7 +399,7 @@ def test_the_calibration_map_given_to_run_is_kept_in_the_recording_and_by_conver
     config = write_config(tmp_path, max_duration=0.05)
     output = str(tmp_path / "run.h5")
     with Emulated(config, lockstep=True) as device:
-        assert main(["run", config, "--port", device.path, "--output", output, "--calibration", str(map_path)]) == 0
+        assert main(["run", config, "--port", device.path, "--output", output, "--calibration", str(map_path)]) == EXIT_FAULT
     stored = json.loads(recording_module.load(output).texts["calibration"])
     assert stored == json.loads(json.dumps(fitted.to_dict()))
     assert calibration.from_dict(stored).to_dict() == stored  # a valid map

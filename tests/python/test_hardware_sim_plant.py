@@ -29,7 +29,7 @@ def test_replaying_the_closed_loop_commands_gives_the_same_frames(psd_mode):
     record = in_process(cfg, ticks)
     rates = np.asarray(record["follower"]["joint_rate_command"])  # computed after tick i, applied in tick i+1
     plant = SimulatedPlant(cfg)
-    telemetry = [plant.step(np.zeros(2) if i == 0 else rates[i - 1]) for i in range(ticks)]
+    telemetry = [plant.step(np.zeros(3) if i == 0 else rates[i - 1]) for i in range(ticks)]
     groups = record["telemetry"]
     assert np.array_equal(np.array([t.encoder_counts for t in telemetry]), groups["encoder_counts"])
     assert np.array_equal(np.array([t.force_adc for t in telemetry]), groups["force_counts"])
@@ -37,7 +37,7 @@ def test_replaying_the_closed_loop_commands_gives_the_same_frames(psd_mode):
     # the tool really moved during these ticks (the follower approached the contour)
     assert np.ptp(groups["encoder_counts"], axis=0).max() > 0
     info = plant.info()
-    assert info.joint_count == 2 and info.control_rate == cfg.plant.control_rate
+    assert info.joint_count == 3 and info.control_rate == cfg.plant.control_rate
     first = [t.psd_first_sample for t in telemetry]
     rows = [t.psd.shape[0] for t in telemetry]
     assert first == list(np.concatenate([[0], np.cumsum(rows)[:-1]]))  # rows numbered without gaps
@@ -98,7 +98,7 @@ def test_psdtrace_emulate_prints_the_pty_path_first_and_serves_until_interrupted
             assert link.receive(timeout=0.3) is None  # lockstep: nothing more until answered
             link.send(p.Command([0.0, 0.0], reference_sequence=first.sequence))
             second = link.expect(p.Telemetry, 10.0).message
-            assert second.encoder_counts.shape == (2,) and second.device_time_us > first.message.device_time_us
+            assert second.encoder_counts.shape == (3,) and second.device_time_us > first.message.device_time_us
         process.send_signal(signal.SIGINT)
         assert process.wait(timeout=20) == 0
     finally:
@@ -152,7 +152,7 @@ def test_a_lockstep_run_over_the_pty_reproduces_the_in_process_closed_loop():
     encoders = np.array([t.encoder_counts for t in received[:ticks]])
     assert np.array_equal(encoders, record["telemetry"]["encoder_counts"])  # tick for tick, bit for bit
     assert np.array_equal(np.array([t.force_adc for t in received[:ticks]]), record["telemetry"]["force_counts"])
-    groups = controller.core.record()
+    groups = controller.record.to_dict()
     for name in record["follower"]:
         assert np.array_equal(groups["follower"][name], record["follower"][name]), name
     assert np.ptp(encoders, axis=0).max() > 100 and record["truth"]["in_contact"].any()  # moved, touched

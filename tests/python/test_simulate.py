@@ -123,11 +123,14 @@ def test_simulate_cli_writes_a_readable_recording(tmp_path):
     out = tmp_path / "run.h5"
     result = subprocess.run([sys.executable, "-m", "psdtrace", "simulate", str(tmp_path / "run.toml"),
                              "--output", str(out)], capture_output=True, text=True)
-    assert result.returncode == 0, result.stderr
+    # 2 s end before the end of travel: exit 3 with the reason on one line, the recording written
+    assert result.returncode == 3, result.stderr
+    assert result.stderr.strip().splitlines() == ["psdtrace: stopped before the end of travel: max_duration reached"]
     assert "wrote" in result.stdout
     with h5py.File(out) as handle:
         assert handle.attrs["format"] == "psdtrace-recording"
-        assert handle["telemetry/encoder_counts"].shape[1] == 2
+        assert handle["telemetry/encoder_counts"].shape[1] == 3  # linear_x, pan, tilt
+        assert handle["follower/joint_rate_command"].shape[1] == 3
         assert handle["psd/u"].shape == handle["psd/time"].shape
         assert "builtin" in handle["config"][()].decode()
         assert handle["truth/tip"].shape == handle["telemetry/encoder_tip"].shape
@@ -147,9 +150,10 @@ def test_simulate_cli_bad_config_is_one_line_exit_2(tmp_path):
 def test_every_config_key_is_documented_in_the_readme_and_defaults_round_trip(tmp_path):
     import pathlib
 
-    readme = (pathlib.Path(__file__).resolve().parents[2] / "README.md").read_text()
+    root = pathlib.Path(__file__).resolve().parents[2]
+    readme = (root / "README.md").read_text() + "".join(page.read_text() for page in sorted((root / "docs").glob("*.md")))
     for section, key, _ in config.defaults_table():
-        assert f"| `{key}` |" in readme, f"[{section}] {key} missing from the README"
+        assert f"| `{key}` |" in readme, f"[{section}] {key} missing from the README and docs/"
     path = tmp_path / "defaults.toml"
     path.write_text(config.defaults_toml("typical"))
     cfg = config.load(path)

@@ -12,5 +12,6 @@ using RowMatrixX2d = RowMatrix<double, 2>;
 using RowMatrixX4d = RowMatrix<double, 4>;
 using RowMatrixX4f = RowMatrix<float, 4>;
 using RowMatrixX4s = RowMatrix<std::int16_t, 4>;
+using RowMatrixXd = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 }  // namespace psdtrace

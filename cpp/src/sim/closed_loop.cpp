@@ -45,12 +45,28 @@ void validate(const ClosedLoopOptions& o) {
 
 ClosedLoop::ClosedLoop(const PlantOptions& plant, const Contour& contour, const FollowerOptions& follower,
                        const ClosedLoopOptions& options)
+    : ClosedLoop(plant, contour,
+                 [&] {
+                   if (std::abs(follower.control_period * plant.control_rate - 1.0) > 1e-9) {
+                     check::fail("follower.control_period",
+                                 "1 / control_rate = " + std::to_string(1.0 / plant.control_rate),
+                                 follower.control_period);
+                   }
+                   return nominal_controller_options(plant, follower, options.start_y, options.max_duration);
+                 }(),
+                 options) {}
+
+ClosedLoop::ClosedLoop(const PlantOptions& plant, const Contour& contour, const ControllerOptions& controller,
+                       const ClosedLoopOptions& options)
     : options_((validate(options), options)),
       plant_(plant, contour),
-      controller_(plant, follower) {
-  if (std::abs(follower.control_period * plant.control_rate - 1.0) > 1e-9) {
-    check::fail("follower.control_period", "1 / control_rate = " + std::to_string(1.0 / plant.control_rate),
-                follower.control_period);
+      controller_(controller) {
+  if (std::abs(controller.run.control_rate - plant.control_rate) > 1e-9 * plant.control_rate) {
+    check::fail("run.control_rate", "the plant's control_rate = " + std::to_string(plant.control_rate),
+                controller.run.control_rate);
+  }
+  if (controller.arm != ArmType::pan_tilt) {
+    check::fail("robot.arm", "pan_tilt (the simulated plant is the paper's arm)", static_cast<double>(controller.arm));
   }
   const double radius = plant.contact.tool_radius;
   start_ = Eigen::Vector2d(options_.start_y,
@@ -70,7 +86,20 @@ std::size_t ClosedLoop::advance(std::size_t ticks) {
 
 void ClosedLoop::tick() {
   plant_.step(command_, frame_, truth_);
-  command_ = controller_.step(frame_);
+  Measurement& m = measurement_;
+  m.time = frame_.time;
+  m.joint_count = 3;
+  m.encoder_counts = frame_.encoder_counts;
+  m.force_counts = frame_.force_counts;
+  m.psd_raw = frame_.psd_raw.empty() ? nullptr : frame_.psd_raw.data();
+  m.psd_frames = frame_.psd_raw.size() / 4;
+  m.psd_slots = frame_.psd_led.size();
+  m.psd_amplitude = m.psd_slots ? frame_.psd_amplitude.data() : nullptr;
+  m.psd_led = m.psd_slots ? frame_.psd_led.data() : nullptr;
+  m.psd_time = m.psd_slots ? frame_.psd_time.data() : nullptr;
+  controller_.step(m, tick_command_);
+  record_.append(m, tick_command_, controller_.tick_psd());
+  command_ = Eigen::Vector3d(tick_command_.joint_rates[0], tick_command_.joint_rates[1], tick_command_.joint_rates[2]);
   if (options_.record_raw_psd) {
     truth_record_.psd_raw.insert(truth_record_.psd_raw.end(), frame_.psd_raw.begin(), frame_.psd_raw.end());
   }
@@ -82,12 +111,13 @@ void ClosedLoop::tick() {
   truth_record_.in_contact.push_back(truth_.in_contact ? 1 : 0);
   push_pair(truth_record_.led, truth_.led_position);
   truth_record_.tool_angle.push_back(truth_.tool_angle);
+  truth_record_.linear_x.push_back(truth_.linear_x);
+  truth_record_.plane_error.push_back(truth_.plane_error);
 
-  const FollowerState state = controller_.state();
-  if (is_terminal(state)) {
+  if (controller_.finished()) {
     finished_ = true;
-    end_reason_ = state == FollowerState::done ? "end of travel" : controller_.follower().stop_message();
-  } else if (controller_.record().size() >= max_ticks_) {
+    end_reason_ = controller_.stop() == ControlStop::end_of_travel ? "end of travel" : controller_.stop_message();
+  } else if (record_.size() >= max_ticks_) {
     finished_ = true;
     end_reason_ = "max_duration reached";
   }

@@ -11,6 +11,8 @@
 namespace psdtrace {
 namespace {
 
+constexpr double kTwoPi = 6.283185307179586476925;
+
 std::uint64_t splitmix64(std::uint64_t x) noexcept {
   x += 0x9E3779B97F4A7C15ull;
   x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
@@ -65,6 +67,15 @@ PlantOptions PlantOptions::preset(const std::string& name) {
     o.pan.deadband_minus = -0.0714;
     o.tilt.deadband_plus = 0.0087;
     o.tilt.deadband_minus = -0.0087;
+    // The linear x axis (the coupled joints O and O3 of the paper's SCARA, here a lead screw of
+    // 10 mm per turn behind a 10:1 gear with the same 512-count motor encoder: 2 um per count);
+    // it only keeps the tool in the YZ plane, so its own 0.02 rad gap (32 um) is small.
+    o.linear_x.gear_ratio = 10.0;
+    o.linear_x.encoder_counts_per_revolution = 512;
+    o.linear_x.max_motor_speed = 600.0;
+    o.linear_x.max_motor_acceleration = 2.0e4;
+    o.linear_x.deadband_plus = 0.02;
+    o.linear_x.deadband_minus = -0.02;
     // A strain-gauge 2-axis sensor with a simple bridge amplifier: 50 mN noise, 12-bit ADC
     // over +-20 N (9.8 mN per count), 100 Hz bandwidth.
     o.force_sensor.noise_std = 0.05;
@@ -88,6 +99,13 @@ PlantOptions PlantOptions::preset(const std::string& name) {
       drive->deadband_plus = 0.0035;
       drive->deadband_minus = -0.0035;
     }
+    // A ball-screw linear axis: 10 mm lead, 10:1 gear, 2048-count motor encoder (0.5 um per count).
+    o.linear_x.gear_ratio = 10.0;
+    o.linear_x.encoder_counts_per_revolution = 2048;
+    o.linear_x.max_motor_speed = 800.0;
+    o.linear_x.max_motor_acceleration = 3.0e4;
+    o.linear_x.deadband_plus = 0.0035;
+    o.linear_x.deadband_minus = -0.0035;
     // An industrial 2-axis strain-gauge sensor: 10 mN noise, 16-bit over +-20 N, 500 Hz.
     o.force_sensor.noise_std = 0.01;
     o.force_sensor.bandwidth = 500.0;
@@ -108,6 +126,8 @@ void validate(const PlantOptions& o) {
   check::positive("control_rate", o.control_rate);
   check::positive("physics_rate", o.physics_rate);
   whole_ratio("physics_rate", o.physics_rate, o.control_rate, "control_rate");
+  check::positive("linear_x_lead", o.linear_x_lead);
+  validate(o.linear_x);
   check::finite("led_offset_y", o.led_offset_y);
   check::finite("led_offset_z", o.led_offset_z);
   if (o.camera.led_count != 1) {
@@ -123,6 +143,7 @@ void validate(const PlantOptions& o) {
 Plant::Plant(const PlantOptions& options, const Contour& contour)
     : options_((validate(options), with_seeds(options))),
       arm_(options_.arm),
+      linear_x_(options_.linear_x),
       pan_(options_.pan),
       tilt_(options_.tilt),
       contact_(contour, options_.contact),
@@ -148,6 +169,11 @@ void Plant::reset(const Eigen::Vector2d& joints, const Eigen::Vector2d& gap_posi
   pan.initial_motor_speed = tilt.initial_motor_speed = 0.0;
   pan_ = Drive(pan);
   tilt_ = Drive(tilt);
+  DriveOptions linear = options_.linear_x;  // at the position that keeps the tool in the plane, gap centred
+  linear.initial_joint_angle = arm_.linear_axis(joints) * kTwoPi / options_.linear_x_lead;
+  linear.initial_gap_position = std::clamp(0.0, linear.deadband_minus, linear.deadband_plus);
+  linear.initial_motor_speed = 0.0;
+  linear_x_ = Drive(linear);
   force_sensor_.reset();
   fast_rng_.seed(splitmix64(options_.seed ^ 0x66617374ull));
   normal_.reset();
@@ -178,11 +204,11 @@ LedPose Plant::led_pose(const Eigen::Vector2d& joints) const noexcept {
   return led;
 }
 
-Eigen::Vector2d Plant::encoder_joint_angles(const std::array<std::int64_t, 2>& counts) const noexcept {
+Eigen::Vector2d Plant::encoder_joint_angles(const std::array<std::int64_t, 3>& counts) const noexcept {
   return Eigen::Vector2d(
-      encoder_counts_to_joint_angle(static_cast<double>(counts[0]), options_.pan.encoder_counts_per_revolution,
+      encoder_counts_to_joint_angle(static_cast<double>(counts[1]), options_.pan.encoder_counts_per_revolution,
                                     options_.pan.gear_ratio),
-      encoder_counts_to_joint_angle(static_cast<double>(counts[1]), options_.tilt.encoder_counts_per_revolution,
+      encoder_counts_to_joint_angle(static_cast<double>(counts[2]), options_.tilt.encoder_counts_per_revolution,
                                     options_.tilt.gear_ratio));
 }
 
@@ -205,7 +231,12 @@ void Plant::fast_psd_slot(std::int64_t slot, const LedPose& led, PlantFrame& fra
 }
 
 void Plant::step(const Eigen::Vector2d& joint_rate_command, PlantFrame& frame, PlantTruth& truth) {
+  step(Eigen::Vector3d(0.0, joint_rate_command[0], joint_rate_command[1]), frame, truth);
+}
+
+void Plant::step(const Eigen::Vector3d& joint_rate_command, PlantFrame& frame, PlantTruth& truth) {
   const double dt = 1.0 / options_.physics_rate;
+  const double linear_rate = joint_rate_command[0] * kTwoPi / options_.linear_x_lead;  // drive output [rad/s]
   if (!options_.fast_psd && frame.psd_raw.size() != 4 * static_cast<std::size_t>(raw_per_tick_)) {
     frame.psd_raw.assign(4 * static_cast<std::size_t>(raw_per_tick_), 0);
   }
@@ -219,8 +250,9 @@ void Plant::step(const Eigen::Vector2d& joint_rate_command, PlantFrame& frame, P
     const bool dynamic = options_.pan.dynamic_gap || options_.tilt.dynamic_gap;
     const Eigen::Vector2d torque =
         dynamic ? Eigen::Vector2d(arm_.jacobian(joints).transpose() * last_contact_.force) : Eigen::Vector2d::Zero();
-    pan_.step(joint_rate_command[0], dt, torque[0]);
-    tilt_.step(joint_rate_command[1], dt, torque[1]);
+    linear_x_.step(linear_rate, dt);
+    pan_.step(joint_rate_command[1], dt, torque[0]);
+    tilt_.step(joint_rate_command[2], dt, torque[1]);
     joints = Eigen::Vector2d(pan_.joint_angle(), tilt_.joint_angle());
     const Eigen::Vector2d centre = arm_.forward(joints);
     const Eigen::Vector2d velocity = (centre - previous_centre_) / dt;
@@ -246,7 +278,7 @@ void Plant::step(const Eigen::Vector2d& joint_rate_command, PlantFrame& frame, P
   time_ = static_cast<double>(tick_) / options_.control_rate;
 
   frame.time = time_;
-  frame.encoder_counts = {pan_.encoder_counts(), tilt_.encoder_counts()};
+  frame.encoder_counts = {linear_x_.encoder_counts(), pan_.encoder_counts(), tilt_.encoder_counts()};
   frame.force_counts = last_force_counts_;
 
   truth.joints = joints;
@@ -260,21 +292,33 @@ void Plant::step(const Eigen::Vector2d& joint_rate_command, PlantFrame& frame, P
   truth.penetration = last_contact_.in_contact ? last_contact_.deepest().penetration : 0.0;
   truth.tool_angle = arm_.tool_angle(joints);
   truth.led_position = led_pose(joints).position;
+  truth.linear_x = linear_x_.joint_angle() * options_.linear_x_lead / kTwoPi;
+  truth.plane_error = truth.linear_x + options_.arm.link_length * std::cos(joints[1]) * std::cos(joints[0]) -
+                      options_.arm.plane_x;
 }
 
-PlantReplay Plant::replay(const Eigen::Ref<const RowMatrixX2d>& joint_rate_commands) {
+PlantReplay Plant::replay(const Eigen::Ref<const RowMatrixXd>& joint_rate_commands) {
+  const Eigen::Index columns = joint_rate_commands.cols();
+  if (columns != 2 && columns != 3) {
+    check::fail("joint_rate_commands columns", "3 (linear_x, pan, tilt) or 2 (pan, tilt)", static_cast<double>(columns));
+  }
   PlantReplay out;
   const auto ticks = static_cast<std::size_t>(joint_rate_commands.rows());
-  out.encoder_counts.reserve(2 * ticks);
+  out.encoder_counts.reserve(3 * ticks);
   out.force_counts.reserve(2 * ticks);
   out.tool_centre.reserve(2 * ticks);
   if (!options_.fast_psd) out.psd_raw.reserve(4 * ticks * static_cast<std::size_t>(raw_per_tick_));
   PlantFrame frame;
   PlantTruth truth;
   for (std::size_t k = 0; k < ticks; ++k) {
-    step(joint_rate_commands.row(static_cast<Eigen::Index>(k)).transpose(), frame, truth);
+    const auto row = joint_rate_commands.row(static_cast<Eigen::Index>(k));
+    if (columns == 3) {
+      step(Eigen::Vector3d(row(0), row(1), row(2)), frame, truth);
+    } else {
+      step(Eigen::Vector2d(row(0), row(1)), frame, truth);
+    }
+    for (int j = 0; j < 3; ++j) out.encoder_counts.push_back(frame.encoder_counts[j]);
     for (int j = 0; j < 2; ++j) {
-      out.encoder_counts.push_back(frame.encoder_counts[j]);
       out.force_counts.push_back(frame.force_counts[j]);
       out.tool_centre.push_back(truth.tool_centre[j]);
     }
@@ -282,6 +326,57 @@ PlantReplay Plant::replay(const Eigen::Ref<const RowMatrixX2d>& joint_rate_comma
     out.psd_amplitude.insert(out.psd_amplitude.end(), frame.psd_amplitude.begin(), frame.psd_amplitude.end());
   }
   return out;
+}
+
+ControllerOptions nominal_controller_options(const PlantOptions& plant, const FollowerOptions& follower,
+                                             double start_y, double max_duration) {
+  validate(plant);
+  ControllerOptions o;
+  o.arm = ArmType::pan_tilt;
+  o.pan_tilt = plant.arm;
+  o.led_offset_y = plant.led_offset_y;
+  o.led_offset_z = plant.led_offset_z;
+  o.tool_radius = plant.contact.tool_radius;
+  struct Source {
+    const DriveOptions* drive;
+    double travel;  // joint travel per drive-output revolution
+    double min, max;
+  };
+  const Source sources[3] = {
+      {&plant.linear_x, plant.linear_x_lead, plant.arm.linear_axis_min, plant.arm.linear_axis_max},
+      {&plant.pan, kTwoPi, plant.arm.pan_min, plant.arm.pan_max},
+      {&plant.tilt, kTwoPi, plant.arm.tilt_min, plant.arm.tilt_max},
+  };
+  for (std::size_t k = 0; k < 3; ++k) {
+    const DriveOptions& d = *sources[k].drive;
+    const double unit = sources[k].travel / kTwoPi;  // joint units per drive-output radian
+    JointOptions& j = o.joints[k];
+    j.gear_ratio = d.gear_ratio;
+    j.encoder_counts_per_revolution = d.encoder_counts_per_revolution;
+    j.encoder_side = EncoderSide::motor;
+    j.sign = 1;
+    j.zero_offset = 0.0;
+    j.travel_per_revolution = sources[k].travel;
+    j.deadband_plus = d.deadband_plus * unit;
+    j.deadband_minus = d.deadband_minus * unit;
+    j.min = sources[k].min;
+    j.max = sources[k].max;
+    j.max_rate = d.max_motor_speed / d.gear_ratio * unit;
+  }
+  // The sensor's LSB as its counts->newton matrix, no offset (the bias is the plant's truth;
+  // the follower's tare removes it).
+  const ForceSensor sensor(plant.force_sensor);
+  o.force_sensor.counts_to_newton = {{sensor.lsb(), 0.0, 0.0, sensor.lsb()}};
+  o.force_sensor.offset_counts = {{0.0, 0.0}};
+  o.force_sensor.axes = ForceAxes::tool;
+  o.force_sensor.adc_bits = plant.force_sensor.adc_bits;
+  o.force_sensor.full_scale = plant.force_sensor.full_scale;
+  o.psd = PsdCamera(plant.camera).chain_options();
+  o.follower = follower;
+  o.run.control_rate = plant.control_rate;
+  o.run.start_y = start_y;
+  o.run.max_duration = max_duration;
+  return o;
 }
 
 }  // namespace psdtrace

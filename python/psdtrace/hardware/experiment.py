@@ -22,10 +22,14 @@ A run:
 5. the HDF5 recording is rebuilt from ``RUN.psdlog`` by :func:`replay` — the same code as
    ``psdtrace convert`` — and written atomically, whatever the reason the run ended.
 
-Exit status: 0 the run ended normally (end of travel, max_duration); 3 it stopped on a fault
-(a follower safety stop, a force limit, a device stop or error, a lost link) — the recording is
-still written; 130 Ctrl-C or SIGTERM — the recording is still written; 2 a bad argument, config,
-port or device, before anything moved.
+The host knows only a robot description (``ROBOT.toml``, :mod:`psdtrace.robot_description`); a
+simulation config given instead stands for the description it implies
+(:func:`~psdtrace.robot_description.robot_from_simulation`).
+
+Exit status: 0 the run reached its end (end of travel); 3 every other end — a safety stop (no
+contact found, contact lost, force, a soft limit, link lost, device fault) or max_duration — with
+the reason on one line; the recording is still written; 130 Ctrl-C or SIGTERM — the recording is
+still written; 2 a bad argument, description, port or device, before anything moved.
 """
 
 from __future__ import annotations
@@ -80,11 +84,9 @@ def _write_meta(path: str, meta: dict) -> None:
 
 
 def config_from_meta(log_path: str):
-    """The Config a log was recorded with, from its ``.psdlog.json`` (relative contour files
-    resolve against the original config's directory)."""
-    import tomllib
-
-    from psdtrace import config as config_module
+    """The robot description a log was recorded with, from its ``.psdlog.json`` (a simulation
+    config's relative contour files resolve against the original config's directory)."""
+    from psdtrace.robot_description import description_from_text
 
     meta_path = os.fspath(log_path) + ".json"
     if not os.path.exists(meta_path):
@@ -93,8 +95,7 @@ def config_from_meta(log_path: str):
         meta = json.load(handle)
     text = meta["config_text"]
     source = meta.get("config_path") or meta_path
-    data = tomllib.loads(text)
-    return config_module.from_dict(data, source=source, text=text, base_dir=os.path.dirname(os.path.abspath(source)))
+    return description_from_text(text, source, base_dir=os.path.dirname(os.path.abspath(source)))
 
 
 def info_dict(info: p.Info) -> dict:
@@ -114,27 +115,38 @@ def info_dict(info: p.Info) -> dict:
 # the device against the config
 
 
+def host_description(cfg):
+    """The RobotDescription of ``cfg`` (a RobotDescription, a simulation Config, a path or a dict)."""
+    from psdtrace.robot_description import load_host_description
+
+    return load_host_description(cfg)
+
+
 def expected_info(cfg) -> dict:
-    """What a device must report in its Info for this config (field -> (value, config key))."""
-    chain = _core.Controller(cfg.plant, cfg.follower).chain_options
-    fast = bool(cfg.plant.fast_psd)
+    """What a device must report in its Info for this description (field -> (value, key))."""
+    robot = host_description(cfg)
+    o = robot.options
+    chain = o.psd
+    names = robot.joint_names
     expected = {
-        "encoder_counts_per_revolution": ([int(cfg.plant.pan.encoder_counts_per_revolution),
-                                           int(cfg.plant.tilt.encoder_counts_per_revolution)],
-                                          "robot.pan/robot.tilt encoder_counts_per_revolution"),
-        "force_channel_count": (2, "the paper's 2-axis force sensor"),
-        "force_adc_bits": (int(cfg.plant.force_sensor.adc_bits), "force_sensor.adc_bits"),
+        "encoder_counts_per_revolution": ([int(j.encoder_counts_per_revolution) for j in o.joints],
+                                          "joints." + "/".join(names) + " encoder_counts_per_revolution"),
+        "force_channel_count": (2, "the 2-axis force sensor"),
+        "force_adc_bits": (int(o.force_sensor.adc_bits), "force_sensor.adc_bits"),
         "psd_channel_count": (4, "the 4-electrode PSD"),
-        "psd_format": (p.PsdFormat.AMPLITUDE_FLOAT32.name if fast else p.PsdFormat.RAW_INT16.name,
-                       f'run.psd_mode = "{"fast" if fast else "full"}"'),
-        "led_slot_count": (int(chain.led_count), "psd LED count"),
-        "control_rate": (float(cfg.plant.control_rate), "run.control_rate"),
-        "led_modulation_frequency": (float(chain.modulation_frequency), "psd modulation"),
-        "psd_samples_per_slot": (int(chain.samples_per_slot), "psd slot length"),
+        "led_slot_count": (int(chain.led_count), "psd.led_count"),
+        "control_rate": (float(o.run.control_rate), "run.control_rate"),
+        "led_modulation_frequency": (float(chain.modulation_frequency), "psd.modulation_frequency"),
+        "psd_samples_per_slot": (int(chain.samples_per_slot), "psd.samples_per_slot"),
     }
-    if not fast:
-        expected["psd_adc_bits"] = (int(cfg.plant.camera.adc_bits), "psd.adc_bits")
-        expected["psd_sample_rate"] = (float(chain.sample_rate), "psd sample rate")
+    simulation = robot.simulation
+    if simulation is not None:  # a simulation config also says what the device streams
+        fast = bool(simulation.plant.fast_psd)
+        expected["psd_format"] = (p.PsdFormat.AMPLITUDE_FLOAT32.name if fast else p.PsdFormat.RAW_INT16.name,
+                                  f'run.psd_mode = "{"fast" if fast else "full"}"')
+        if not fast:
+            expected["psd_adc_bits"] = (int(simulation.plant.camera.adc_bits), "psd.adc_bits")
+            expected["psd_sample_rate"] = (float(chain.sample_rate), "psd sample rate")
     return expected
 
 
@@ -143,7 +155,10 @@ def check_info(info: p.Info, cfg, port: str = "the device") -> None:
     Info matches what the config describes."""
     actual = info_dict(info)
     problems = []
-    for name, (want, key) in expected_info(cfg).items():
+    expected = expected_info(cfg)
+    if "psd_format" not in expected and info.psd_format == p.PsdFormat.RAW_INT16:
+        expected["psd_sample_rate"] = (float(host_description(cfg).options.psd.sample_rate), "psd.sample_rate")
+    for name, (want, key) in expected.items():
         have = actual[name]
         if isinstance(want, float):
             same = isinstance(have, (int, float)) and math.isclose(float(have), want, rel_tol=1e-9, abs_tol=1e-12)
@@ -152,7 +167,7 @@ def check_info(info: p.Info, cfg, port: str = "the device") -> None:
         if not same:
             problems.append(f"{name} is {have} on the device, {want} in the config ({key})")
     if problems:
-        raise DeviceMismatchError(f"device on {port} does not match {cfg.source}: " + "; ".join(problems))
+        raise DeviceMismatchError(f"device on {port} does not match {host_description(cfg).source}: " + "; ".join(problems))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -160,13 +175,17 @@ def check_info(info: p.Info, cfg, port: str = "the device") -> None:
 
 
 class TickController:
-    """The C++ Controller fed from telemetry frames, with the in-process run's end rule: the
-    run ends after the tick on which the follower reaches a terminal state (end of travel or a
-    safety stop) or the ``ceil(max_duration * control_rate)``-th tick."""
+    """The C++ Controller (built from the robot description) fed from telemetry frames, with the
+    in-process run's end rule: the run ends after the tick on which the controller stops (end of
+    travel or a safety stop) or the ``ceil(max_duration * control_rate)``-th tick. Every tick is
+    appended to ``record`` (a ``ControllerRecord``, the optional sink beside the tick)."""
 
     def __init__(self, cfg, info: p.Info):
-        self.core = _core.Controller(cfg.plant, cfg.follower)
-        self.max_ticks = int(math.ceil(cfg.loop.max_duration * cfg.plant.control_rate))
+        robot = host_description(cfg)
+        self.robot = robot
+        self.core = _core.Controller(robot.controller_options())
+        self.record = _core.ControllerRecord()
+        self.max_ticks = int(math.ceil(robot.options.run.max_duration * robot.options.run.control_rate))
         self.fast = info.psd_format == p.PsdFormat.AMPLITUDE_FLOAT32
         self.chain = self.core.chain_options
         self.led_count = max(1, int(self.chain.led_count))
@@ -178,17 +197,20 @@ class TickController:
 
     @property
     def end_reason(self) -> str:
-        state = self.core.state
         if self.core.finished:
-            return "end of travel" if state == _core.FollowerState.done else self.core.stop_message
+            return "end of travel" if self.core.stop == _core.ControlStop.end_of_travel else self.core.stop_message
         if self.ticks >= self.max_ticks:
             return "max_duration reached"
         return ""
 
     @property
     def safety_stop(self) -> bool:
-        """The follower stopped itself (force limit, contact lost, ...), not at the end of travel."""
-        return bool(self.core.finished) and self.core.state != _core.FollowerState.done
+        """The controller stopped on a safety stop (follower, soft limit, ...), not at the end of travel."""
+        return bool(self.core.safety_stop)
+
+    @property
+    def reached_end(self) -> bool:
+        return self.core.stop == _core.ControlStop.end_of_travel
 
     def step(self, telemetry: p.Telemetry) -> np.ndarray:
         """One tick from one telemetry frame; the joint rates to command [rad/s]."""
@@ -199,9 +221,10 @@ class TickController:
             slots = int(telemetry.psd_first_sample) + np.arange(rows, dtype=np.int64)
             leds = ((int(telemetry.led_slot) + np.arange(rows)) % self.led_count).astype(np.int32)
             rates = self.core.step(telemetry.device_time, encoders, forces, None, telemetry.psd.astype(np.float64),
-                                   leds, np.asarray(_core.slot_time(self.chain, slots), np.float64))
+                                   leds, np.asarray(_core.slot_time(self.chain, slots), np.float64), record=self.record)
         else:
-            rates = self.core.step(telemetry.device_time, encoders, forces, np.ascontiguousarray(telemetry.psd))
+            rates = self.core.step(telemetry.device_time, encoders, forces, np.ascontiguousarray(telemetry.psd),
+                                   record=self.record)
         self.ticks += 1
         return np.asarray(rates, dtype=np.float64)
 
@@ -279,7 +302,7 @@ class RecordingBuilder:
 
         self.summary = summary
         controller = self.controller
-        groups = dict(controller.core.record())
+        groups = dict(controller.record.to_dict())
         device = {
             "sequence": np.asarray(self.device["sequence"], np.int64),
             "device_time_us": np.asarray(self.device["device_time_us"], np.uint64),
@@ -289,7 +312,7 @@ class RecordingBuilder:
             "psd_rows": np.asarray(self.device["psd_rows"], np.int32),
         }
         if self.sent_commands is not None:
-            sent = np.full((len(device["sequence"]), 2), np.nan)
+            sent = np.full((len(device["sequence"]), controller.core.joint_count), np.nan)
             for row, sequence in enumerate(device["sequence"]):
                 rates = self.sent_commands.get(int(sequence))
                 if rates is not None:
@@ -298,7 +321,8 @@ class RecordingBuilder:
             device["sent_joint_velocity"] = sent
         groups["device"] = device
         groups["device_stops"] = {key: np.asarray(values, np.int64) for key, values in self.stops.items()}
-        cfg = self.cfg
+        robot = controller.robot
+        simulation = robot.simulation
         info = self.info
         times = groups["telemetry"]["time"]
         tips = groups["telemetry"]["encoder_tip"]
@@ -307,17 +331,19 @@ class RecordingBuilder:
             "device_id": info.device_id,
             "firmware_version": info.firmware_version,
             "port": self.port,
-            "seed": int(cfg.plant.seed),
-            "contour": cfg.contour_name,
             "end_reason": controller.end_reason or "log ended",
-            "control_rate": float(cfg.plant.control_rate),
-            "psd_mode": "fast" if cfg.plant.fast_psd else "full",
+            "control_stop": controller.core.stop.name,
+            "safety_stop": not controller.reached_end,
+            "robot_description": robot.kind,
+            "joint_names": ",".join(robot.joint_names),
+            "control_rate": float(robot.options.run.control_rate),
+            "psd_mode": "fast" if info.psd_format == p.PsdFormat.AMPLITUDE_FLOAT32 else "full",
             "follower_states": ",".join(state.name for state in _core.FollowerState.__members__.values()),
             "device_seconds": float(times[-1] - times[0]) if len(times) else 0.0,
             "start_y": float(tips[0, 0]) if len(tips) else float("nan"),
             "start_z": float(tips[0, 1]) if len(tips) else float("nan"),
-            "tool_radius": float(cfg.plant.contact.tool_radius),
-            "end_y": float(cfg.follower.end_y),
+            "tool_radius": float(robot.options.tool_radius),
+            "end_y": float(robot.options.follower.end_y),
             "log_frames": int(summary["frames"]),
             "log_sequence_gaps": int(summary["sequence_gaps"]),
             "log_rejected": int(summary["rejected"]),
@@ -325,7 +351,10 @@ class RecordingBuilder:
             "telemetry_after_end": int(self.ignored_telemetry),
             "psd_sample_gaps": int(self.psd_sample_gaps),
         }
-        texts = {"config": cfg.text, "device_info": json.dumps(info_dict(info))}
+        if simulation is not None:  # labels of the simulation config the description came from
+            attrs["seed"] = int(simulation.plant.seed)
+            attrs["contour"] = simulation.contour_name
+        texts = {"config": robot.text, "device_info": json.dumps(info_dict(info))}
         if self.errors:
             texts["device_errors"] = "\n".join(self.errors)
         self.recording = Recording(groups=groups, attrs=attrs, texts=texts)
@@ -411,12 +440,13 @@ def _remove(paths) -> None:
 
 
 def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force_limit: Optional[float] = None,
-                   overwrite: bool = False, hello_timeout: float = 2.0, telemetry_timeout: float = 0.25,
-                   calibration=None):
+                   overwrite: bool = False, hello_timeout: Optional[float] = None,
+                   telemetry_timeout: Optional[float] = None, calibration=None):
     """``psdtrace run``: returns ``(recording, session_result, exit_status)`` (see the module
-    docstring). ``force_limit`` [N]: host-side stop on any force channel beyond it (default 90 %
-    of the force sensor's full scale); ``calibration``: the PSD camera's calibration map, kept
-    beside the log and in the recording."""
+    docstring). ``cfg``: the robot description (or a simulation config: the description it
+    implies); ``force_limit`` [N]: host-side stop on any force channel beyond it (default 90 % of
+    the force sensor's full scale); timeouts default to the description's [serial];
+    ``calibration``: the PSD camera's calibration map, kept beside the log and in the recording."""
     from psdtrace import recording as recording_module
     from psdtrace.hardware.link import SerialLink
     from psdtrace.hardware.psdlog import TO_DEVICE, PsdLogWriter
@@ -426,15 +456,18 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
     for key in ("received", "sent"):
         if os.path.exists(paths[key]) and not overwrite:
             raise FileExistsError(f"{paths[key]} already exists (remove it, give --log PATH, or --overwrite)")
-    sensor = cfg.plant.force_sensor
+    cfg = host_description(cfg)
+    sensor = cfg.options.force_sensor
     lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)  # [N per count]
+    hello_timeout = cfg.serial.hello_timeout if hello_timeout is None else hello_timeout
+    telemetry_timeout = cfg.serial.telemetry_timeout if telemetry_timeout is None else telemetry_timeout
     limit_newtons = 0.9 * sensor.full_scale if force_limit is None else float(force_limit)
     if not limit_newtons > 0:
         raise ValueError(f"--force-limit must be > 0 N (got {limit_newtons:g})")
     options = SessionOptions(hello_timeout=hello_timeout, telemetry_timeout=telemetry_timeout,
                              force_limit_adc=int(limit_newtons / lsb))
 
-    link = SerialLink(port)  # a missing port raises here, before any file exists
+    link = SerialLink(port, baudrate=int(cfg.serial.baud_rate))  # a missing port raises here, before any file exists
     received = sent = None
     holder: Dict[str, TickController] = {}
     started = time.perf_counter()
@@ -483,8 +516,8 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
                 writer.close()
     if result.reason == StopReason.USER_INTERRUPT:
         status = EXIT_INTERRUPTED
-    elif result.reason in _FAULT_REASONS or live.safety_stop:
-        status = EXIT_FAULT
+    elif result.reason in _FAULT_REASONS or not live.reached_end:
+        status = EXIT_FAULT  # every safety stop, and a run that did not reach its end
     else:
         status = EXIT_OK
     return recording, result, status
@@ -499,14 +532,13 @@ def _calibration(args):
 
 
 def run_cli(args) -> int:
-    """``psdtrace run CONFIG.toml --port DEV --output run.h5 [--log PATH] [--force-limit N] [--realtime]``."""
-    from psdtrace import config as config_module
-
+    """``psdtrace run ROBOT.toml --port DEV --output run.h5 [--log PATH] [--force-limit N] [--realtime]``
+    (a simulation config instead of ROBOT.toml: the description it implies)."""
     import contextlib
 
     from psdtrace.hardware.realtime import realtime_scheduling
 
-    cfg = config_module.load(args.config)
+    cfg = host_description(args.config)
     calibration = _calibration(args)
     with realtime_scheduling(50) if getattr(args, "realtime", False) else contextlib.nullcontext(False):
         recording, result, status = run_experiment(cfg, args.port, args.output, log=args.log,
@@ -519,15 +551,16 @@ def run_cli(args) -> int:
           f"end: {why}; motors stopped{' (confirmed)' if result.stop_confirmed else ' (not confirmed by the device)'}; "
           f"link: {result.link_stats.get('errors', 0)} rejected frames, {result.link_stats.get('sequence_gaps', 0)} sequence gaps")
     print(f"wrote {args.output} (raw log {log_paths(args.output, args.log)['received']})")
+    if status == EXIT_FAULT:
+        print(f"psdtrace: safety stop: {why}", file=sys.stderr)
     return status
 
 
 def convert_cli(args) -> int:
     """``psdtrace convert RUN.psdlog --output run.h5 [--config CONFIG.toml]``."""
-    from psdtrace import config as config_module
     from psdtrace import recording as recording_module
 
-    cfg = config_module.load(args.config) if args.config else None
+    cfg = host_description(args.config) if args.config else None
     recording = replay(args.log, cfg, calibration=_calibration(args))
     recording_module.save(args.output, recording)
     attrs = recording.attrs

@@ -196,8 +196,9 @@ class Telemetry(_Message):
 
     @property
     def device_time(self) -> float:
-        """Device time [s]."""
-        return self.device_time_us * 1e-6
+        """Device time [s] (divided, not multiplied by 1e-6: a whole number of milliseconds then
+        gives exactly the double a simulator computes as ticks / rate)."""
+        return self.device_time_us / 1e6
 
     @property
     def psd_format(self) -> PsdFormat:

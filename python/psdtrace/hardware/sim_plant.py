@@ -5,7 +5,8 @@ The plant starts where the in-process closed loop of the same config starts (the
 ``ClosedLoop`` computes the start position; its gear gaps from ``[run]``), so the same config,
 seed and joint-rate commands give the same frames as ``psdtrace simulate`` — bit for bit on
 the encoder and force counts and the raw PSD samples; demodulated amplitudes (``fast_psd``) go
-on the wire as float32. The truth stays inside: a device does not know it.
+on the wire as float32. The truth stays inside: a device does not know it. Three joints travel
+on the wire, in the order linear_x, pan, tilt.
 """
 
 from __future__ import annotations
@@ -49,7 +50,8 @@ class SimulatedPlant(Plant):
         self._first_sample = 0  # raw samples (full mode) or LED slots (fast mode) sent so far
         self._info = p.Info(
             device_id="psdtrace-emulator", firmware_version=f"psdtrace {__version__}",
-            encoder_counts_per_revolution=[cfg.plant.pan.encoder_counts_per_revolution,
+            encoder_counts_per_revolution=[cfg.plant.linear_x.encoder_counts_per_revolution,
+                                           cfg.plant.pan.encoder_counts_per_revolution,
                                            cfg.plant.tilt.encoder_counts_per_revolution],
             force_channel_count=2, psd_channel_count=4, led_slot_count=int(self.chain.led_count),
             psd_format=p.PsdFormat.AMPLITUDE_FLOAT32 if self.fast_psd else p.PsdFormat.RAW_INT16,
@@ -66,8 +68,8 @@ class SimulatedPlant(Plant):
 
     def step(self, joint_rate_commands) -> p.Telemetry:
         rates = np.asarray(joint_rate_commands, dtype=np.float64)
-        if rates.shape != (2,):
-            raise ValueError(f"joint_rate_commands must hold 2 joint rates (pan, tilt) (got shape {rates.shape})")
+        if rates.shape != (3,):
+            raise ValueError(f"joint_rate_commands must hold 3 joint rates (linear_x, pan, tilt) (got shape {rates.shape})")
         frame = self.plant.step(rates)
         self.last_truth = frame["truth"]
         counts = np.asarray(frame["encoder_counts"], dtype=np.int64)

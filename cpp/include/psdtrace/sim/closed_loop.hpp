@@ -15,7 +15,7 @@
 
 #include "psdtrace/follower.hpp"
 #include "psdtrace/psd.hpp"
-#include "psdtrace/sim/controller.hpp"
+#include "psdtrace/control.hpp"
 #include "psdtrace/sim/plant.hpp"
 
 namespace psdtrace {
@@ -41,11 +41,19 @@ struct ClosedLoopTruth {
   std::vector<std::uint8_t> in_contact;
   std::vector<double> led;             //!< (N, 2) [m]
   std::vector<double> tool_angle;      //!< [rad]
+  std::vector<double> linear_x;        //!< true linear x axis position [m]
+  std::vector<double> plane_error;     //!< tool centre x - plane_x [m]
   std::vector<std::int16_t> psd_raw;   //!< (M, 4) raw electrode frames, with record_raw_psd
 };
 
 class ClosedLoop {
  public:
+  //! The host's controller from `controller` (a robot description; run.control_rate must equal
+  //! the plant's control_rate), against the plant `plant`: they may differ, as a real robot
+  //! differs from its description.
+  ClosedLoop(const PlantOptions& plant, const Contour& contour, const ControllerOptions& controller,
+             const ClosedLoopOptions& options);
+  //! The controller the plant's own description implies (nominal_controller_options).
   ClosedLoop(const PlantOptions& plant, const Contour& contour, const FollowerOptions& follower,
              const ClosedLoopOptions& options);
 
@@ -56,7 +64,7 @@ class ClosedLoop {
   //! Ticks a run of max_duration takes (for progress bars).
   std::size_t max_ticks() const noexcept { return max_ticks_; }
 
-  const ControllerRecord& record() const noexcept { return controller_.record(); }
+  const ControllerRecord& record() const noexcept { return record_; }
   const ClosedLoopTruth& truth() const noexcept { return truth_record_; }
   const Plant& plant() const noexcept { return plant_; }
   const Controller& controller() const noexcept { return controller_; }
@@ -72,10 +80,13 @@ class ClosedLoop {
   ClosedLoopOptions options_;
   Plant plant_;
   Controller controller_;
+  ControllerRecord record_;
   ClosedLoopTruth truth_record_;
   PlantFrame frame_;
   PlantTruth truth_;
-  Eigen::Vector2d command_{0.0, 0.0};
+  Measurement measurement_;
+  Command tick_command_;
+  Eigen::Vector3d command_{0.0, 0.0, 0.0};
   Eigen::Vector2d start_{0.0, 0.0};
   std::size_t max_ticks_ = 0;
   bool finished_ = false;

@@ -26,6 +26,7 @@
 
 #include <Eigen/Core>
 
+#include "psdtrace/control.hpp"
 #include "psdtrace/kinematics.hpp"
 #include "psdtrace/psd.hpp"
 #include "psdtrace/sim/contact.hpp"
@@ -38,8 +39,10 @@ namespace psdtrace {
 
 struct PlantOptions {
   PanTiltArmOptions arm;              //!< the paper's arm
-  DriveOptions pan;                   //!< joint 0 (pan theta)
-  DriveOptions tilt;                  //!< joint 1 (tilt phi)
+  DriveOptions linear_x;              //!< joint 0 on the wire: the linear x axis (drive angles in rad of its output shaft)
+  double linear_x_lead = 0.01;        //!< linear x axis travel per revolution of its drive's output shaft [m] (> 0)
+  DriveOptions pan;                   //!< joint 1 on the wire (pan theta)
+  DriveOptions tilt;                  //!< joint 2 on the wire (tilt phi)
   ContactOptions contact;             //!< tool disc and surface
   ForceSensorOptions force_sensor;    //!< 2-axis sensor on the end effector
   PsdCameraOptions camera;            //!< the PSD camera
@@ -57,10 +60,18 @@ struct PlantOptions {
 //! Throws InvalidArgument naming a bad field (the parts validate their own options too).
 void validate(const PlantOptions& options);
 
+//! The controller options a simulation config implies: what the host of that simulated robot
+//! knows (nominal geometry, encoders, deadbands, the force sensor's LSB as its counts->newton
+//! matrix, the PSD chain matching the camera), never its truth (noise, bias, seed, light, the
+//! contour). `simulate` and the description of a simulation config derive their controller
+//! through this one function. run.start_y / max_duration come from `start_y` / `max_duration`.
+ControllerOptions nominal_controller_options(const PlantOptions& plant, const FollowerOptions& follower,
+                                             double start_y, double max_duration);
+
 //! What a device sends per control tick.
 struct PlantFrame {
   double time = 0.0;                             //!< device time at the end of the tick [s]
-  std::array<std::int64_t, 2> encoder_counts{};  //!< pan, tilt (motor shaft, quadrature counts)
+  std::array<std::int64_t, 3> encoder_counts{};  //!< linear_x, pan, tilt (motor shaft, quadrature counts)
   std::array<std::int32_t, 2> force_counts{};    //!< force sensor ADC, sensor axes
   //! Full mode: raw electrode frames of the tick, (raw_frames_per_tick x 4) row-major int16.
   std::vector<std::int16_t> psd_raw;
@@ -82,6 +93,8 @@ struct PlantTruth {
   bool in_contact = false;
   Eigen::Vector2d led_position{0.0, 0.0};  //!< LED (y, z) [m]
   double tool_angle = 0.0;                 //!< [rad]
+  double linear_x = 0.0;                   //!< true position of the linear x axis [m]
+  double plane_error = 0.0;                //!< tool centre x - plane_x (how far the tool left the YZ plane) [m]
 };
 
 //! Outputs of an open-loop replay (row-major pairs).
@@ -116,16 +129,20 @@ class Plant {
   void reset_at(const Eigen::Vector2d& tool_centre,
                 const Eigen::Vector2d& gap_position = Eigen::Vector2d::Zero());
 
-  //! One control tick with the joint-rate command [rad/s] held; fills frame and truth.
-  //! frame's buffers are resized once (first call) and reused.
+  //! One control tick with the joint-rate command held, in wire order (linear x axis [m/s],
+  //! pan, tilt [rad/s]); fills frame and truth. frame's buffers are resized once (first call)
+  //! and reused.
+  void step(const Eigen::Vector3d& joint_rate_command, PlantFrame& frame, PlantTruth& truth);
+  //! The same with (pan, tilt) only: the linear x axis is commanded 0.
   void step(const Eigen::Vector2d& joint_rate_command, PlantFrame& frame, PlantTruth& truth);
 
-  //! Open loop: one tick per row of joint-rate commands (N, 2) [rad/s], from the current state.
-  PlantReplay replay(const Eigen::Ref<const RowMatrixX2d>& joint_rate_commands);
+  //! Open loop: one tick per row of joint-rate commands, (N, 3) in wire order or (N, 2)
+  //! (pan, tilt), from the current state; throws InvalidArgument on another column count.
+  PlantReplay replay(const Eigen::Ref<const RowMatrixXd>& joint_rate_commands);
 
   double time() const noexcept { return time_; }
-  //! Encoder-based joint angles of the last frame [rad] (what a controller computes).
-  Eigen::Vector2d encoder_joint_angles(const std::array<std::int64_t, 2>& counts) const noexcept;
+  //! Encoder-based (pan, tilt) joint angles of a frame's counts [rad] (what a controller computes).
+  Eigen::Vector2d encoder_joint_angles(const std::array<std::int64_t, 3>& counts) const noexcept;
   //! Force-sensor counts -> force in robot axes, through the sensor axes at `joints` [N].
   Eigen::Vector2d force_in_robot_axes(const std::array<std::int32_t, 2>& counts,
                                       const Eigen::Vector2d& joints) const noexcept;
@@ -136,7 +153,7 @@ class Plant {
 
   PlantOptions options_;
   PanTiltArm arm_;
-  Drive pan_, tilt_;
+  Drive linear_x_, pan_, tilt_;
   ContactModel contact_;
   ForceSensor force_sensor_;
   PsdCamera camera_;

@@ -1,0 +1,252 @@
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include <Eigen/LU>
+
+#include "psdtrace/control.hpp"
+#include "psdtrace/error.hpp"
+
+namespace psdtrace {
+namespace {
+
+std::unique_ptr<Arm> make_arm(const ControllerOptions& o) {
+  if (o.arm == ArmType::pan_tilt) return std::make_unique<PanTiltArm>(o.pan_tilt);
+  return std::make_unique<Planar2RArm>(o.planar_2r);
+}
+
+double joint_position(const JointOptions& j, std::int64_t counts) noexcept {
+  const double c = static_cast<double>(counts);
+  const double turns = j.encoder_side == EncoderSide::motor
+                           ? j.travel_per_revolution * c / (j.encoder_counts_per_revolution * j.gear_ratio)
+                           : j.travel_per_revolution * c / j.encoder_counts_per_revolution;
+  return j.zero_offset + static_cast<double>(j.sign) * turns;
+}
+
+}  // namespace
+
+Controller::Controller(const ControllerOptions& options)
+    : options_((validate(options), options)),
+      arm_(make_arm(options_)),
+      joints_(psdtrace::joint_count(options_.arm)),
+      follower_(options_.follower),
+      chain_(options_.psd) {
+  // Room for four times the nominal raw frames of a tick, and 64 demodulated slots.
+  const double nominal = options_.psd.sample_rate / options_.run.control_rate;
+  psd_frame_capacity_ = static_cast<std::size_t>(std::ceil(4.0 * nominal)) + 16;
+  psd_slot_capacity_ = 64;
+  tick_psd_.reserve(chain_.max_outputs(psd_frame_capacity_) + psd_slot_capacity_);
+}
+
+const char* Controller::stop_message() const noexcept {
+  if (stop_ == ControlStop::end_of_travel || stop_ == ControlStop::follower) return follower_.stop_message();
+  return stop_message_;
+}
+
+void Controller::reset() noexcept {
+  follower_.reset();
+  chain_.reset();
+  tick_psd_.clear();
+  ticks_ = 0;
+  stop_ = ControlStop::none;
+  stop_message_[0] = '\0';
+}
+
+void Controller::halt(ControlStop why, Command& out) noexcept {
+  if (stop_ == ControlStop::none) stop_ = why;
+  out.stop = stop_;
+}
+
+void Controller::step(const Measurement& m, Command& out) noexcept {
+  const ControllerOptions& o = options_;
+  out.joint_count = joints_;
+  out.joint_rates.fill(0.0);
+  out.joint_positions.fill(0.0);
+  ++ticks_;
+
+  const bool well_formed = m.joint_count == joints_ && std::isfinite(m.time);
+  if (!well_formed && stop_ == ControlStop::none) {
+    std::snprintf(stop_message_, sizeof(stop_message_),
+                  "bad measurement: %zu encoder channels (the robot description has %zu joints), time %g s",
+                  m.joint_count, joints_, m.time);
+    halt(ControlStop::bad_measurement, out);
+  }
+
+  // 1-2. Encoders -> joint positions -> the arm's joints -> tool centre.
+  for (std::size_t k = 0; k < joints_ && k < m.joint_count; ++k) {
+    out.joint_positions[k] = joint_position(o.joints[k], m.encoder_counts[k]);
+  }
+  const std::size_t first_arm_joint = o.arm == ArmType::pan_tilt ? 1 : 0;
+  out.arm_joints = Eigen::Vector2d(out.joint_positions[first_arm_joint], out.joint_positions[first_arm_joint + 1]);
+  out.encoder_tip = arm_->forward(out.arm_joints);
+
+  // 3. Force counts -> newtons (sensor frame) -> robot axes.
+  const ForceCalibration& f = o.force_sensor;
+  const Eigen::Vector2d counts(static_cast<double>(m.force_counts[0]) - f.offset_counts[0],
+                               static_cast<double>(m.force_counts[1]) - f.offset_counts[1]);
+  Eigen::Matrix2d gain;
+  gain << f.counts_to_newton[0], f.counts_to_newton[1], f.counts_to_newton[2], f.counts_to_newton[3];
+  const Eigen::Vector2d sensed = gain * counts;
+  out.force = f.axes == ForceAxes::tool
+                  ? Eigen::Vector2d(arm_->sensor_axes(out.arm_joints).transpose().inverse() * sensed)  // F_s = A^T F
+                  : sensed;
+
+  // 4. The PSD chain on this tick's samples, or the demodulated slots (within the reserved room).
+  tick_psd_.clear();
+  if (m.psd_raw != nullptr && m.psd_frames > 0) {
+    const std::size_t frames = std::min(m.psd_frames, psd_frame_capacity_);
+    if (frames < m.psd_frames) ++psd_overflows_;
+    chain_.process(m.psd_raw, frames, tick_psd_);
+  }
+  if (m.psd_amplitude != nullptr && m.psd_led != nullptr && m.psd_time != nullptr) {
+    const std::size_t slots = std::min(m.psd_slots, psd_slot_capacity_);
+    if (slots < m.psd_slots) ++psd_overflows_;
+    for (std::size_t k = 0; k < slots; ++k) {
+      const std::array<double, 4> amplitude{{m.psd_amplitude[4 * k], m.psd_amplitude[4 * k + 1],
+                                             m.psd_amplitude[4 * k + 2], m.psd_amplitude[4 * k + 3]}};
+      double u = 0.0, v = 0.0, intensity = 0.0;
+      const std::uint8_t status = position_from_amplitudes(chain_.options(), amplitude, u, v, intensity);
+      append_sample(tick_psd_, m.psd_time[k], u, v, intensity, status, m.psd_led[k], amplitude,
+                    std::array<double, 4>{});
+    }
+  }
+  out.psd_samples = tick_psd_.size();
+
+  // 5. The best position estimate.
+  out.estimate = out.encoder_tip;
+  if (position_source_ != nullptr) {
+    Eigen::Vector2d estimate;
+    if (position_source_->estimate(m, out, tick_psd_, estimate) && estimate.allFinite()) out.estimate = estimate;
+  }
+
+  // 6. The follower.
+  FollowerInput input;
+  input.time = m.time;
+  input.force_y = out.force[0];
+  input.force_z = out.force[1];
+  input.tip_y = out.estimate[0];
+  input.tip_z = out.estimate[1];
+  out.state = follower_.step(input, out.follower);
+  out.velocity = Eigen::Vector2d(out.follower.velocity_y, out.follower.velocity_z);
+  const double speed = out.velocity.norm();
+  if (speed > o.limits.max_speed) out.velocity *= o.limits.max_speed / speed;
+
+  // 8. Soft limits (checked before the command goes out).
+  if (stop_ == ControlStop::none) {
+    const SoftLimits& l = o.limits;
+    const double y = out.estimate[0], z = out.estimate[1];
+    const char* name = nullptr;
+    double limit = 0.0, value = 0.0;
+    if (ticks_ == 1 && std::abs(y - o.run.start_y) > o.run.start_tolerance) {
+      std::snprintf(stop_message_, sizeof(stop_message_),
+                    "start position: tool centre y = %.6g m is %.3g m from run.start_y = %.6g m (start_tolerance %.3g m)",
+                    y, std::abs(y - o.run.start_y), o.run.start_y, o.run.start_tolerance);
+      halt(ControlStop::start_position, out);
+    } else if (!(y >= l.y_min) || !(y <= l.y_max) || !(z >= l.z_min) || !(z <= l.z_max)) {
+      if (!(y >= l.y_min)) name = "y_min", limit = l.y_min, value = y;
+      else if (!(y <= l.y_max)) name = "y_max", limit = l.y_max, value = y;
+      else if (!(z >= l.z_min)) name = "z_min", limit = l.z_min, value = z;
+      else name = "z_max", limit = l.z_max, value = z;
+      std::snprintf(stop_message_, sizeof(stop_message_),
+                    "soft limit limits.%s = %.6g m reached (tool centre %c = %.6g m)", name, limit, name[0], value);
+      halt(ControlStop::position_limit, out);
+    } else {
+      for (std::size_t k = 0; k < joints_; ++k) {
+        const JointOptions& j = o.joints[k];
+        const double q = out.joint_positions[k];
+        if (!(q >= j.min) || !(q <= j.max)) {
+          const bool low = !(q >= j.min);
+          std::snprintf(stop_message_, sizeof(stop_message_),
+                        "joint limit joints.%s.%s = %.6g reached (joint at %.6g)", joint_name(o.arm, k),
+                        low ? "min" : "max", low ? j.min : j.max, q);
+          halt(ControlStop::joint_limit, out);
+          break;
+        }
+      }
+      const double force = std::hypot(out.follower.force_y, out.follower.force_z);
+      if (stop_ == ControlStop::none && !(force <= l.force_limit)) {
+        std::snprintf(stop_message_, sizeof(stop_message_),
+                      "soft limit limits.force_limit = %.6g N reached (|F| = %.4g N)", l.force_limit, force);
+        halt(ControlStop::force_limit, out);
+      }
+    }
+  }
+  if (stop_ == ControlStop::none && is_terminal(out.state)) {
+    halt(out.state == FollowerState::done ? ControlStop::end_of_travel : ControlStop::follower, out);
+  }
+  out.stop = stop_;
+  if (stop_ != ControlStop::none) {
+    out.velocity.setZero();
+    return;  // joint rates stay zero
+  }
+
+  // 7. Joint rates: the arm's through the Jacobian, the linear x axis to keep the plane.
+  Eigen::Vector2d arm_rates = Eigen::Vector2d::Zero();
+  if (!joint_rates_from_velocity(*arm_, out.arm_joints, out.velocity, arm_rates)) {
+    arm_rates.setZero();  // singular: hold still
+  }
+  std::array<double, max_joints> rates{};
+  if (o.arm == ArmType::pan_tilt) {
+    const double l = o.pan_tilt.link_length;
+    const double pan = out.arm_joints[0], tilt = out.arm_joints[1];
+    const double feed_forward = l * std::cos(tilt) * std::sin(pan) * arm_rates[0] +
+                                l * std::sin(tilt) * std::cos(pan) * arm_rates[1];
+    const double wanted = static_cast<const PanTiltArm&>(*arm_).linear_axis(out.arm_joints);
+    rates[0] = feed_forward + o.linear_axis_gain * (wanted - out.joint_positions[0]);
+    rates[1] = arm_rates[0];
+    rates[2] = arm_rates[1];
+  } else {
+    rates[0] = arm_rates[0];
+    rates[1] = arm_rates[1];
+  }
+  double scale = 1.0;
+  for (std::size_t k = 0; k < joints_; ++k) {
+    const double magnitude = std::abs(rates[k]);
+    if (magnitude > o.joints[k].max_rate) scale = std::min(scale, o.joints[k].max_rate / magnitude);
+  }
+  for (std::size_t k = 0; k < joints_; ++k) {
+    const double rate = scale < 1.0 ? rates[k] * scale : rates[k];
+    out.joint_rates[k] = o.joints[k].sign == 1 ? rate : -rate;  // in the device's direction
+  }
+}
+
+// --- the record -------------------------------------------------------------------------------
+
+namespace {
+template <typename T, typename V>
+void push_pair(std::vector<T>& values, const V& pair) {
+  values.push_back(static_cast<T>(pair[0]));
+  values.push_back(static_cast<T>(pair[1]));
+}
+}  // namespace
+
+void ControllerRecord::append(const Measurement& m, const Command& c, const PsdSamples& tick_psd) {
+  joint_count = c.joint_count;
+  time.push_back(m.time);
+  for (std::size_t k = 0; k < c.joint_count; ++k) {
+    encoder_counts.push_back(m.encoder_counts[k]);
+    joint_positions.push_back(c.joint_positions[k]);
+    joint_rate_command.push_back(c.joint_rates[k]);
+  }
+  push_pair(force_counts, m.force_counts);
+  push_pair(encoder_joints, c.arm_joints);
+  push_pair(encoder_tip, c.encoder_tip);
+  push_pair(estimate, c.estimate);
+  push_pair(force, c.force);
+  state.push_back(static_cast<std::uint8_t>(c.state));
+  command_velocity.push_back(c.velocity[0]);
+  command_velocity.push_back(c.velocity[1]);
+  force_tared.push_back(c.follower.force_y);
+  force_tared.push_back(c.follower.force_z);
+  in_contact.push_back(c.follower.in_contact ? 1 : 0);
+  for (std::size_t k = 0; k < tick_psd.size(); ++k) {
+    append_sample(psd, tick_psd.time[k], tick_psd.u[k], tick_psd.v[k], tick_psd.intensity[k], tick_psd.status[k],
+                  tick_psd.led[k],
+                  {{tick_psd.amplitude[4 * k], tick_psd.amplitude[4 * k + 1], tick_psd.amplitude[4 * k + 2],
+                    tick_psd.amplitude[4 * k + 3]}},
+                  {{tick_psd.phase[4 * k], tick_psd.phase[4 * k + 1], tick_psd.phase[4 * k + 2],
+                    tick_psd.phase[4 * k + 3]}});
+  }
+}
+
+}  // namespace psdtrace
