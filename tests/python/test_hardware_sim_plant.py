@@ -65,7 +65,7 @@ def test_the_simulated_plant_over_a_pty_answers_hello_and_streams():
             frames = [link.expect(p.Telemetry, 10.0) for _ in range(5)]
             assert [f.message.device_time_us for f in frames] == sorted(f.message.device_time_us for f in frames)
             with pytest.raises(Exception, match="BAD_COMMAND"):
-                link.send(p.Command([0.0, 0.0, 0.0]))  # the paper's arm has 2 joints
+                link.send(p.Command([0.0, 0.0]))  # the paper's arm has 3 joints (linear_x, pan, tilt)
                 link.expect(p.Info, 10.0)
     finally:
         emulator.stop()
@@ -75,8 +75,8 @@ def test_the_simulated_plant_over_a_pty_answers_hello_and_streams():
 
 def test_a_command_with_the_wrong_joint_count_is_refused_by_the_adapter():
     plant = SimulatedPlant({"run": {"max_duration": 1.0, "calibrate": False}})
-    with pytest.raises(ValueError, match="2 joint rates"):
-        plant.step(np.zeros(3))
+    with pytest.raises(ValueError, match="3 joint rates"):
+        plant.step(np.zeros(2))
 
 
 def test_psdtrace_emulate_prints_the_pty_path_first_and_serves_until_interrupted(tmp_path):
