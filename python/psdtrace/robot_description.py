@@ -108,7 +108,7 @@ MEANINGS: Dict[str, Dict[str, Tuple[str, str]]] = {
         "baud_rate": ("bit/s", "UART bridges (USB CDC ignores it)"),
         "hello_timeout": ("s", "time for the device to answer hello with its Info"),
         "telemetry_timeout": ("s", "no telemetry for this long: the link is lost (a safety stop)"),
-        "watchdog_periods": ("periods", "the device stops its motors after this many control periods without a command"),
+        "watchdog_periods": ("periods", "the device's watchdog: motors stop after this many control periods without a command (the device's own setting, kept for reference: Info does not carry it; psdtrace emulate --watchdog-periods sets the emulator's)"),
     },
     "limits": {
         "y_min": ("m", "lowest tool-centre y (a safety stop)"),

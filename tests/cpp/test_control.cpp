@@ -187,8 +187,8 @@ TEST(Control, ReachingASoftLimitIsASafetyStopNamingIt) {
     const char* limit;
     double y, z;
   };
-  for (const Case& k : {Case{"y_max", 0.21, 0.0}, Case{"y_min", -0.21, 0.0}, Case{"z_max", 0.0, 0.16},
-                        Case{"z_min", 0.0, -0.16}}) {
+  for (const Case& k : {Case{"y_max", 0.31, 0.0}, Case{"y_min", -0.31, 0.0}, Case{"z_max", 0.0, 0.31},
+                        Case{"z_min", 0.0, -0.31}}) {
     ControllerOptions o = paper_options();
     o.run.start_tolerance = std::numeric_limits<double>::infinity();
     const PanTiltArm arm(o.pan_tilt);

@@ -96,7 +96,7 @@ def test_psdtrace_emulate_prints_the_pty_path_first_and_serves_until_interrupted
             assert info.device_id == "psdtrace-emulator" and info.psd_format == p.PsdFormat.AMPLITUDE_FLOAT32
             first = link.expect(p.Telemetry, 10.0)
             assert link.receive(timeout=0.3) is None  # lockstep: nothing more until answered
-            link.send(p.Command([0.0, 0.0], reference_sequence=first.sequence))
+            link.send(p.Command([0.0, 0.0, 0.0], reference_sequence=first.sequence))
             second = link.expect(p.Telemetry, 10.0).message
             assert second.encoder_counts.shape == (3,) and second.device_time_us > first.message.device_time_us
         process.send_signal(signal.SIGINT)

@@ -88,7 +88,7 @@ def write_robot(tmp_path, replace=None, append=""):
         ({"[joints.tilt]\ngear_ratio = 66.0": "[joints.tilt]\ngear_ratio = \"big\""}, "", ["[joints.tilt]", "gear_ratio"]),
         ({"[joints.pan]\n": "[joints.pan]\nwobble = 1\n"}, "", ["[joints.pan]", "wobble"]),
         ({"sign = 1": "sign = 2"}, "", ["[joints.linear_x]", "sign"]),
-        ({"[limits]\ny_min = -0.2": "[limits]\ny_min = 0.5"}, "", ["[limits]", "y_max"]),
+        ({"[limits]\ny_min = -0.3": "[limits]\ny_min = 0.5"}, "", ["[limits]", "y_max"]),
         ({"max_speed = 0.05": "max_speed = nan"}, "", ["[limits]", "max_speed"]),
         ({"counts_to_newton = [[": "counts_to_newton = [[0.0, 0.0], [0.0, 0.0]]\n#[["}, "",
          ["[force_sensor]", "counts_to_newton"]),

@@ -91,12 +91,12 @@ struct ForceCalibration {
 };
 
 //! Soft limits, checked every tick (limits on positions, joints and force stop the run; the
-//! speed is bounded).
+//! speed is bounded). The default box is the paper arm's reach inside its +-1.2 rad joints.
 struct SoftLimits {
-  double y_min = -0.2;       //!< lowest tool-centre y [m]
-  double y_max = 0.2;        //!< highest tool-centre y [m] (> y_min)
-  double z_min = -0.15;      //!< lowest tool-centre z [m]
-  double z_max = 0.15;       //!< highest tool-centre z [m] (> z_min)
+  double y_min = -0.3;       //!< lowest tool-centre y [m]
+  double y_max = 0.3;        //!< highest tool-centre y [m] (> y_min)
+  double z_min = -0.3;       //!< lowest tool-centre z [m]
+  double z_max = 0.3;        //!< highest tool-centre z [m] (> z_min)
   double max_speed = 0.05;   //!< commanded Cartesian |(ydot, zdot)| is scaled down to this [m/s] (> 0)
   double force_limit = 15.0; //!< |tared force| above this stops the run [N] (> 0)
 };
