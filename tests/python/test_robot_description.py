@@ -25,13 +25,27 @@ def body(text):
     return "\n".join(line for line in text.splitlines() if not line.startswith("# Implied"))
 
 
-def psdtrace(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "psdtrace", *map(str, args)], capture_output=True, text=True, cwd=cwd)
+def psdtrace_process(*args):
+    return subprocess.run([sys.executable, "-m", "psdtrace", *map(str, args)], capture_output=True, text=True)
+
+
+def psdtrace(*args):
+    """The CLI in process (quicker than a subprocess): returncode, stdout, stderr."""
+    import contextlib
+    import io
+    import types
+
+    from psdtrace.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main([str(a) for a in args])
+    return types.SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
 
 
 @pytest.mark.parametrize("preset", ["paper", "typical"])
 def test_config_hardware_prints_a_description_that_loads_back_the_same(tmp_path, preset):
-    result = psdtrace("config", "--hardware", "--preset", preset)
+    result = psdtrace_process("config", "--hardware", "--preset", preset)  # the real command line once
     assert result.returncode == 0, result.stderr
     text = result.stdout
     path = tmp_path / "robot.toml"
