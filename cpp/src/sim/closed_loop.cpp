@@ -68,6 +68,13 @@ ClosedLoop::ClosedLoop(const PlantOptions& plant, const Contour& contour, const 
   if (controller.arm != ArmType::pan_tilt) {
     check::fail("robot.arm", "pan_tilt (the simulated plant is the paper's arm)", static_cast<double>(controller.arm));
   }
+  if (!(follower.travel_direction * (follower.end_y - options_.start_y) > 0.0)) {
+    check::fail("start_y",
+                std::string(follower.travel_direction > 0 ? "< end_y = " : "> end_y = ") +
+                    std::to_string(follower.end_y) + " m (the tool travels toward " +
+                    (follower.travel_direction > 0 ? "+y" : "-y") + "; a run from start_y to end_y must have length)",
+                options_.start_y);
+  }
   const double radius = plant.contact.tool_radius;
   start_ = Eigen::Vector2d(options_.start_y,
                            highest_under(contour, options_.start_y, radius) + radius + options_.start_clearance);

@@ -25,6 +25,10 @@ def run(args: argparse.Namespace) -> int:
     from psdtrace.contour_io import read_contour_csv
     from psdtrace.metrics_report import compare_summary, compare_text, plot_comparison
 
+    if args.plot:
+        from psdtrace import safe_write
+
+        safe_write.check_output(args.plot, (args.contour, args.target), "figure")
     recovered = read_contour_csv(args.contour)
     target = read_contour_csv(args.target)
     options = {}

@@ -25,13 +25,16 @@ def run(args: argparse.Namespace) -> int:
 
     from psdtrace.simulate import EXIT_SAFETY_STOP, Progress, simulate
 
+    from psdtrace import safe_write
+
+    safe_write.check_output(args.output, (args.config,), "recording")
     cfg = config_module.load(args.config)
     bar = Progress(f"simulate {os.path.basename(args.config)}")
     try:
         result = simulate(cfg, progress=bar, robot=getattr(args, "robot", None))
     finally:
         bar.close()
-    recording.save(args.output, result)
+    recording.save(args.output, result, inputs=(args.config,))
     attrs = result.attrs
     truth, follower = result["truth"], result["follower"]
     following = following_mask(follower["state"])
