@@ -20,17 +20,8 @@
 namespace psdtrace {
 namespace {
 
-// The joint-rate vector Plant::step takes (fixed-size today; a dynamic one works the same).
-template <class T>
-struct FirstArgument;
-template <class C, class A, class... Rest>
-struct FirstArgument<void (C::*)(A, Rest...)> {
-  using type = std::decay_t<A>;
-};
-using StepRates = FirstArgument<decltype(&Plant::step)>::type;
-using Rates = std::conditional_t<std::is_default_constructible_v<StepRates> &&
-                                     StepRates::RowsAtCompileTime != Eigen::Dynamic,
-                                 StepRates, Eigen::VectorXd>;
+// The joint-rate vector Plant::step takes in wire order (linear_x, pan, tilt).
+using Rates = Eigen::Vector3d;
 
 std::atomic<bool>* g_signal_flag = nullptr;  // the serving instance, for SIGINT/SIGTERM
 extern "C" void on_signal(int) {

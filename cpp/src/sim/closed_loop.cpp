@@ -68,6 +68,7 @@ ClosedLoop::ClosedLoop(const PlantOptions& plant, const Contour& contour, const 
   if (controller.arm != ArmType::pan_tilt) {
     check::fail("robot.arm", "pan_tilt (the simulated plant is the paper's arm)", static_cast<double>(controller.arm));
   }
+  const FollowerOptions& follower = controller.follower;
   if (!(follower.travel_direction * (follower.end_y - options_.start_y) > 0.0)) {
     check::fail("start_y",
                 std::string(follower.travel_direction > 0 ? "< end_y = " : "> end_y = ") +
