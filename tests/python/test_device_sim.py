@@ -76,7 +76,7 @@ def emulated_run(config, output):
     thread = threading.Thread(target=emulator.serve, daemon=True)
     thread.start()
     try:
-        assert main(["run", config, "--port", endpoint.path, "--output", output]) == 0
+        assert main(["run", config, "--port", endpoint.path, "--output", output]) == 3  # max_duration: not the end of travel (exit 3)
     finally:
         emulator.stop()
         thread.join(5.0)
@@ -88,7 +88,7 @@ def test_a_lockstep_run_over_the_c_device_equals_the_run_over_the_python_emulato
     config = write_config(tmp_path, psd_mode=psd_mode, max_duration=duration)
     over_c, over_python = str(tmp_path / "c.h5"), str(tmp_path / "python.h5")
     with DeviceSimProcess(config, "--lockstep") as device:
-        assert main(["run", config, "--port", device.path, "--output", over_c]) == 0
+        assert main(["run", config, "--port", device.path, "--output", over_c]) == 3  # max_duration: not the end of travel
         report = report_values(device.close().strip().splitlines()[-1])
     emulated_run(config, over_python)
     a, b = recording_module.load(over_c), recording_module.load(over_python)
@@ -123,7 +123,7 @@ def test_the_watchdog_stops_the_motors_within_k_periods_when_the_host_goes_quiet
         port = open_serial(device.path, timeout=0.05)
         with SerialLink(port) as link:
             info = link.hello(timeout=5.0)
-            assert info.device_id == "psdtrace-device-sim" and info.joint_count == 2
+            assert info.device_id == "psdtrace-device-sim" and info.joint_count == 3  # linear_x, pan, tilt
             for _ in range(30):  # answer telemetry at once, joints moving (a loaded host may be late:
                 frame = link.expect(p.Telemetry, 5.0)  # then the watchdog stops and the next command restarts)
                 link.send(p.Command(np.full(info.joint_count, 0.05), reference_sequence=frame.sequence))
@@ -161,7 +161,7 @@ def test_a_real_time_session_completes_and_the_info_matches_the_emulators(tmp_pa
     config = write_config(tmp_path, max_duration=0.4)
     output = str(tmp_path / "run.h5")
     with DeviceSimProcess(config) as device:
-        assert main(["run", config, "--port", device.path, "--output", output]) == 0
+        assert main(["run", config, "--port", device.path, "--output", output]) == 3  # max_duration: not the end of travel (exit 3)
     run = recording_module.load(output)
     assert run.attrs["stop_confirmed"] and len(run["telemetry"]["time"]) >= 300
     mine = next(read_psdlog(log_paths(output)["received"])).message
