@@ -289,6 +289,11 @@ def robot_from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = ""
            _table(data, "follower", source, "follower"), follower_allowed)
     run = dict(_table(data, "run", source, "run"))
     end_y = run.pop("end_y", None)
+    tolerance = run.pop("start_tolerance", None)  # inf (no check) is allowed here
+    if tolerance is not None:
+        if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)) or not tolerance > 0:
+            _fail(source, f"[run] start_tolerance must be > 0 (inf: no check) (got {tolerance!r})")
+        options.run.start_tolerance = float(tolerance)
     _apply(source, "run", _core.RunOptions, options.run, run, field_names(_core.RunOptions) + list(RUN_EXTRA_KEYS))
     if end_y is not None:
         _apply(source, "run", _core.FollowerOptions, options.follower, {"end_y": end_y})
@@ -324,7 +329,7 @@ def load_robot(path) -> RobotDescription:
     with open(path, "rb") as handle:
         raw = handle.read()
     try:
-        text = raw.decode("utf-8")
+        text = raw.decode("utf-8-sig")
         data = tomllib.loads(text)
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
         raise RobotDescriptionError(f"{path}: not valid TOML ({error})") from None
@@ -375,11 +380,11 @@ def load_host_description(path_or_config) -> RobotDescription:
     with open(path, "rb") as handle:
         raw = handle.read()
     try:
-        data = tomllib.loads(raw.decode("utf-8"))
+        data = tomllib.loads(raw.decode("utf-8-sig"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
         raise RobotDescriptionError(f"{path}: not valid TOML ({error})") from None
     if is_robot_description(data):
-        return robot_from_dict(data, source=path, text=raw.decode("utf-8"))
+        return robot_from_dict(data, source=path, text=raw.decode("utf-8-sig"))
     return robot_from_simulation(config_module.load(path))
 
 
@@ -394,11 +399,11 @@ def check_file(path) -> str:
     with open(path, "rb") as handle:
         raw = handle.read()
     try:
-        data = tomllib.loads(raw.decode("utf-8"))
+        data = tomllib.loads(raw.decode("utf-8-sig"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
         raise RobotDescriptionError(f"{path}: not valid TOML ({error})") from None
     if is_robot_description(data):
-        robot_from_dict(data, source=path, text=raw.decode("utf-8"))
+        robot_from_dict(data, source=path, text=raw.decode("utf-8-sig"))
         return "robot description"
     robot_from_simulation(config_module.load(path))
     return "simulation config"

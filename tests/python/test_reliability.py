@@ -189,7 +189,7 @@ def test_cli_output_equal_to_an_input_is_refused(tmp_path, capsys, command):
         argv, victim = ["simulate", config, "--output", config], config
     elif command == "recover":
         victim = tmp_path / "run.h5"
-        assert main(["simulate", str(config), "--output", str(victim)]) == 0
+        assert main(["simulate", str(config), "--output", str(victim)]) == 3  # max_duration: not the end of travel
         capsys.readouterr()
         argv = ["recover", victim, "--method", "encoder", "--output", victim]
     elif command == "convert":
@@ -507,7 +507,7 @@ def test_overwrite_replaces_the_previous_run_once_the_new_one_has_started(tmp_pa
     with Device(_plant(config), lockstep=True) as device:
         status, out, err = run_cli(["run", config, "--port", device.path, "--output", tmp_path / "run.h5",
                                     "--overwrite"], capsys)
-    assert status == 0, err
+    assert status == 3, err  # max_duration: not the end of travel
     assert len(recording.load(tmp_path / "run.h5")["telemetry"]["time"]) > 100
     assert (tmp_path / "run.psdlog").read_bytes().startswith(b"\x89PSDLOG\n")
     assert _files(tmp_path) == ["run.h5", "run.psdlog", "run.psdlog.json", "run.sent.psdlog", "run.toml"]
@@ -519,7 +519,7 @@ def a_run(tmp_path_factory):
     folder = tmp_path_factory.mktemp("a_run")
     config = _device_config(folder, max_duration=1.2)  # contact after ~0.4 s
     with Device(_plant(config), lockstep=True) as device:
-        assert main(["run", config, "--port", device.path, "--output", str(folder / "run.h5")]) == 0
+        assert main(["run", config, "--port", device.path, "--output", str(folder / "run.h5")]) == 3  # max_duration
     return folder
 
 
@@ -676,7 +676,7 @@ def test_a_bad_calibration_inside_a_recording_names_the_file(tmp_path, capsys):
     from psdtrace import recording
 
     config = small_config(tmp_path)
-    assert main(["simulate", config, "--output", str(tmp_path / "run.h5")]) == 0
+    assert main(["simulate", config, "--output", str(tmp_path / "run.h5")]) == 3  # max_duration: not the end of travel
     run = recording.load(tmp_path / "run.h5")
     for text in ("{broken", json.dumps({"format": "psdtrace.calibration", "version": 99})):
         run.texts["calibration"] = text
