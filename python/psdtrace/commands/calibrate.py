@@ -13,7 +13,10 @@ def register(commands) -> None:
                            help="instead: run the simulated board procedure on this config's camera")
     calibrate.add_argument("--output", required=True, metavar="FILE", help="calibration map to write (JSON)")
     calibrate.add_argument("--loss", help="linear, huber or cauchy (default: huber)")
-    calibrate.add_argument("--loss-scale", type=float, metavar="S", help="robust loss scale [m] (scipy's f_scale)")
+    from psdtrace.commands import length_type
+
+    calibrate.add_argument("--loss-scale", type=length_type("--loss-scale", 0.05, allow_zero=False), metavar="S",
+                           help="robust loss scale, e.g. 0.5mm (scipy's f_scale; a bare number is metres)")
     calibrate.add_argument("--no-prune", action="store_true", help="keep every term (no held-out pruning)")
     calibrate.add_argument("--holdout-fraction", type=float, metavar="F", help="share of points held out for pruning")
     calibrate.add_argument("--seed", type=int, help="seed of the held-out split")

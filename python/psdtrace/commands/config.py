@@ -1,17 +1,21 @@
-"""``psdtrace config``: every config key at its default, a robot description (``--hardware``), or
-a check of a simulation config or a robot description (``--check``)."""
+"""``psdtrace config``: a config to start from (the keys a user sets, every other value of the
+preset as a comment), ``--full`` every value, ``--hardware [--from SIM.toml]`` a robot description
+(docs/robot.md), or ``--check FILE``: a robot description is validated; a simulation config loads,
+its contour covers ``start_y`` and lies within the arm's reach."""
 
 from __future__ import annotations
 
 import argparse
+import sys
 
 
 def register(commands) -> None:
-    cfg = commands.add_parser("config", help="print every config key at its default, a robot description, "
-                                             "or check a config file")
+    cfg = commands.add_parser("config", help="print a config to start from, every value (--full), or check a file")
     cfg.add_argument("--preset", default="paper", choices=["paper", "typical"], help="robot preset (default: %(default)s)")
-    cfg.add_argument("--check", metavar="FILE.toml",
-                     help="validate a simulation config or a robot description (told apart by their sections) instead")
+    cfg.add_argument("--full", action="store_true",
+                     help="print every key with its value pinned (then changing `preset =` alone changes nothing)")
+    cfg.add_argument("--check", metavar="CONFIG.toml",
+                     help="check a config file: it loads, its contour covers start_y and is within reach")
     cfg.add_argument("--hardware", action="store_true",
                      help="print a robot description (ROBOT.toml for psdtrace run) instead, each key with unit and meaning")
     cfg.add_argument("--from", dest="from_config", metavar="SIM.toml",
@@ -23,8 +27,16 @@ def run(args: argparse.Namespace) -> int:
     from psdtrace import config, robot_description
 
     if args.check:
-        kind = robot_description.check_file(args.check)
-        print(f"{args.check}: ok ({kind})")
+        if robot_description.check_file(args.check) == "robot description":
+            print(f"{args.check}: ok (robot description)")
+            return 0
+        loaded = config.load(args.check)
+        problems = config.check_reach(loaded)
+        for problem in problems:
+            print(f"psdtrace: error: {problem}", file=sys.stderr)
+        if problems:
+            return 2
+        print(f"{args.check}: ok (simulation config; contour {loaded.contour_name}, covers start_y, within reach)")
         return 0
     if args.hardware or args.from_config:
         if args.from_config:
@@ -33,5 +45,5 @@ def run(args: argparse.Namespace) -> int:
             description = robot_description.preset(args.preset)
         print(description.to_toml(), end="")
         return 0
-    print(config.defaults_toml(args.preset), end="")
+    print((config.defaults_toml if args.full else config.user_toml)(args.preset), end="")
     return 0
