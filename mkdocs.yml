@@ -19,6 +19,7 @@ hooks:
 nav:
   - Home: index.md
   - Tasks:
+      - Describing your robot: robot.md
       - Device firmware: firmware.md
       - Reliability (nothing lost): reliability.md
   - Reference:

@@ -427,7 +427,9 @@ def description_of_recording(recording) -> RobotDescription:
 
     texts = recording.texts if hasattr(recording, "texts") else {}
     text = texts.get("robot") or texts.get("config", "")
-    data = tomllib.loads(text) if text else {}
+    if not text:
+        raise ValueError("the recording has no config text (texts['config']): its robot is unknown")
+    data = tomllib.loads(text)
     if is_robot_description(data):
         return robot_from_dict(data, source="recording config", text=text)
     contour = data.get("contour", {}) if isinstance(data.get("contour", {}), dict) else {}

@@ -200,8 +200,8 @@ def test_a_soft_limit_in_a_simulation_config_stops_the_run_with_exit_3(tmp_path)
     out = tmp_path / "run.h5"
     result = psdtrace("simulate", path, "--output", out)
     assert result.returncode == 3, result.stderr
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and "limits.z_min" in lines[0] and f"{limit:.6g}" in lines[0], result.stderr
+    last = result.stderr.strip().splitlines()[-1]  # after the progress lines
+    assert "limits.z_min" in last and f"{limit:.6g}" in last, result.stderr
     assert out.exists()
     run = simulate(path)
     assert run.attrs["control_stop"] == "position_limit" and run.attrs["safety_stop"]
