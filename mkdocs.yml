@@ -22,6 +22,8 @@ nav:
       - Describing your robot: robot.md
       - Device firmware: firmware.md
       - Reliability (nothing lost): reliability.md
+      - Calibrating on a real robot: calibration.md
+      - Design studies (sweeps): sweeps.md
   - Reference:
       - PSD signal chain: reference/psd.md
       - Calibration map: reference/calibration-map.md

@@ -184,6 +184,8 @@ void bind_control(py::module_& m) {
           "One control tick from a device frame; returns the joint rates to command in wire order. With "
           "`record`, the tick is appended to it.")
       .def("reset", &Controller::reset)
+      .def("set_chain_options", &Controller::set_chain_options, py::arg("options"),
+           "Replace the PSD chain's options (e.g. measured dark offsets and min_intensity) before the first tick.")
       .def_property_readonly("options", &Controller::options)
       .def_property_readonly("joint_count", &Controller::joint_count)
       .def_property_readonly("state", &Controller::state)

@@ -66,6 +66,9 @@ void bind_plant(py::module_& m) {
       .def_property_readonly("substeps_per_tick", &Plant::substeps_per_tick)
       .def_property_readonly("time", &Plant::time)
       .def("chain_options", &Plant::chain_options)
+      .def("set_led_enable_mask", &Plant::set_led_enable_mask, py::arg("mask"),
+           "LEDs lit from the next tick on (bit k: LED slot k); all lit after reset.")
+      .def_property_readonly("led_enable_mask", &Plant::led_enable_mask)
       .def("reset", &Plant::reset, py::arg("joints"), py::arg("gap_position") = Eigen::Vector2d::Zero())
       .def("reset_at", &Plant::reset_at, py::arg("tool_centre"), py::arg("gap_position") = Eigen::Vector2d::Zero())
       .def("encoder_joint_angles", &Plant::encoder_joint_angles, py::arg("counts"))

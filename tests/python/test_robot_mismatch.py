@@ -51,7 +51,7 @@ def test_a_run_against_a_plant_the_host_does_not_know_completes_close_to_the_tru
     thread.start()
     try:
         status = main(["run", str(ROBOT), "--port", endpoint.path, "--output", str(output),
-                       "--calibration", str(cal_path)])
+                       "--calibration", str(cal_path), "--no-preflight"])  # no preflight: tick-exact with simulate
     finally:
         emulator.stop()
         thread.join(5.0)

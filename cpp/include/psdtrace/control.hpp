@@ -226,6 +226,11 @@ class Controller {
   //! Back to the state before the first tick (follower, chain, stop).
   void reset() noexcept;
 
+  //! Replaces the PSD chain (validated, state reset, its tick buffer re-reserved): e.g. the dark
+  //! offsets and min_intensity a device's preflight measured. Before the first tick; throws
+  //! InvalidArgument naming a bad field.
+  void set_chain_options(const PsdChainOptions& options);
+
  private:
   void halt(ControlStop why, Command& out) noexcept;
 

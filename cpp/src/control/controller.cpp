@@ -52,6 +52,14 @@ void Controller::reset() noexcept {
   stop_message_[0] = '\0';
 }
 
+void Controller::set_chain_options(const PsdChainOptions& options) {
+  chain_ = PsdChain(options);
+  options_.psd = options;
+  const double nominal = options.sample_rate / options_.run.control_rate;
+  psd_frame_capacity_ = static_cast<std::size_t>(std::ceil(4.0 * nominal)) + 16;
+  tick_psd_.reserve(chain_.max_outputs(psd_frame_capacity_) + psd_slot_capacity_);
+}
+
 void Controller::halt(ControlStop why, Command& out) noexcept {
   if (stop_ == ControlStop::none) stop_ = why;
   out.stop = stop_;

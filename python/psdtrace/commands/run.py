@@ -23,6 +23,9 @@ def register(commands) -> None:
                             help="replace an existing recording and raw logs (only once the new run has started)")
     run_parser.add_argument("--realtime", action="store_true", help="run the control loop under SCHED_FIFO when permitted")
     run_parser.add_argument("--calibration", metavar="MAP.json", help="the PSD camera's calibration map, kept with the recording")
+    run_parser.add_argument("--no-preflight", action="store_true",
+                            help="skip the LED-off dark offsets and force tare at the start "
+                                 "(for bit-for-bit comparisons with psdtrace simulate)")
     run_parser.set_defaults(handler=run)
 
 
@@ -44,10 +47,19 @@ def run(args: argparse.Namespace) -> int:
 
     cfg = host_description(args.config)
     calibration = load_calibration(args.calibration)
+    robot_hash = getattr(calibration, "robot_hash", None)
+    if robot_hash:
+        from psdtrace.arm_procedure import description_hash
+
+        if robot_hash != description_hash(cfg.text or ""):
+            import sys
+
+            print(f"psdtrace: warning: {args.calibration} was calibrated with another robot description than "
+                  f"{args.config} (robot_hash differs)", file=sys.stderr)
     with realtime_scheduling(50) if args.realtime else contextlib.nullcontext(False):
         outcome = run_experiment(cfg, args.port, args.output, log=args.log, force_limit=args.force_limit,
                                  overwrite=args.overwrite, calibration=calibration,
-                                 inputs=(args.config, args.calibration))
+                                 inputs=(args.config, args.calibration), preflight=not args.no_preflight)
     recording, result, status = outcome
     confirmed = " (confirmed)" if result.stop_confirmed else " (not confirmed by the device)"
     if result.reason == StopReason.FINISHED and not result.error:

@@ -141,6 +141,12 @@ class Plant {
   PlantReplay replay(const Eigen::Ref<const RowMatrixXd>& joint_rate_commands);
 
   double time() const noexcept { return time_; }
+
+  //! LEDs lit from the next tick on: bit k lights LED slot k (the device command's LED enable
+  //! mask). All lit after construction and reset. With every bit of the camera's LEDs clear
+  //! the camera sees only dark current, ambient light and noise (the dark offsets' frames).
+  void set_led_enable_mask(std::uint32_t mask) noexcept { led_enable_mask_ = mask; }
+  std::uint32_t led_enable_mask() const noexcept { return led_enable_mask_; }
   //! Encoder-based (pan, tilt) joint angles of a frame's counts [rad] (what a controller computes).
   Eigen::Vector2d encoder_joint_angles(const std::array<std::int64_t, 3>& counts) const noexcept;
   //! Force-sensor counts -> force in robot axes, through the sensor axes at `joints` [N].
@@ -149,6 +155,7 @@ class Plant {
 
  private:
   LedPose led_pose(const Eigen::Vector2d& joints) const noexcept;
+  LedPose led_pose(const Eigen::Vector2d& centre, const PanTiltArm::Trig& trig) const noexcept;
   void fast_psd_slot(std::int64_t slot, const LedPose& led, PlantFrame& frame);
 
   PlantOptions options_;
@@ -167,8 +174,10 @@ class Plant {
   std::int64_t raw_sample_ = 0;
   Eigen::Vector2d previous_centre_{0.0, 0.0};
   ContactResult last_contact_;
+  TouchCache touch_cache_;  // the contact query's candidates near the tool (Contour::touching)
   std::array<std::int32_t, 2> last_force_counts_{};
   std::mt19937_64 fast_rng_;
+  std::uint32_t led_enable_mask_ = 0xFFFFFFFFu;
   std::normal_distribution<double> normal_{0.0, 1.0};
 };
 
