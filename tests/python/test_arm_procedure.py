@@ -217,7 +217,7 @@ def test_a_run_records_its_preflight(tmp_path):
     thread = threading.Thread(target=emulator.serve, daemon=True)
     thread.start()
     try:
-        assert main(["run", path, "--port", endpoint.path, "--output", str(output)]) == 0
+        assert main(["run", path, "--port", endpoint.path, "--output", str(output)]) == 3  # max_duration: not the end of travel
     finally:
         emulator.stop()
         thread.join(5.0)
