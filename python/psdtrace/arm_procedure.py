@@ -317,8 +317,9 @@ class ArmCalibrationHost:
     def on_info(self, info: p.Info) -> None:
         from psdtrace.hardware.preflight import PreflightController
 
-        if info.joint_count != 2:
-            raise ValueError(f"the device reports {info.joint_count} joints; the arm procedure drives pan and tilt (2)")
+        if info.joint_count not in (2, 3):
+            raise ValueError(f"the device reports {info.joint_count} joints; the arm procedure drives pan and tilt "
+                             "(2, or 3 with the linear x axis first)")
         self.info = info
         chain = _core.Controller(self.nominal.plant, self.nominal.follower).chain_options
         self.led_mask = (1 << max(1, int(chain.led_count))) - 1
@@ -341,14 +342,15 @@ class ArmCalibrationHost:
                 return command
             self._start_motion()
         self.tick_controller.step(telemetry)  # the PSD chain (its follower's rates are not used)
-        joints = np.asarray(telemetry.encoder_counts, np.float64) * self.scale
+        joints = np.asarray(telemetry.encoder_counts, np.float64)[-2:] * self.scale  # pan, tilt (the last two)
         before = self.sequence.index
         rates = self.sequence(telemetry.device_time, joints)
         if self.progress is not None and self.sequence.index != before:
             self.progress(self.sequence.index, len(self.plan))
         if self.sequence.done:
             return None
-        return p.Command(rates, led_enable_mask=self.led_mask)
+        rates = np.concatenate([np.zeros(int(self.info.joint_count) - 2), np.asarray(rates, np.float64)])
+        return p.Command(rates, led_enable_mask=self.led_mask)  # the linear x axis (if any) held
 
     def __call__(self, frame: p.Frame) -> Optional[p.Command]:
         """``run_session``'s controller: an error inside the procedure (a point not reached, no

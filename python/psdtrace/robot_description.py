@@ -370,6 +370,13 @@ def load_host_description(path_or_config) -> RobotDescription:
 
     if isinstance(path_or_config, RobotDescription):
         return path_or_config
+    if all(hasattr(path_or_config, name) for name in ("plant", "follower", "loop")) and \
+            not isinstance(path_or_config, config_module.Config):  # a Config-like holder of the structs
+        cfg = path_or_config
+        options = _core.nominal_controller_options(cfg.plant, cfg.follower, float(getattr(cfg.loop, "start_y", 0.0)),
+                                                   float(cfg.loop.max_duration))
+        options.run.start_tolerance = float("inf")
+        return RobotDescription(options=options, serial=_core.SerialOptions(), source="<nominal>", kind="simulation")
     if isinstance(path_or_config, (config_module.Config, dict)):
         if isinstance(path_or_config, dict) and is_robot_description(path_or_config):
             return robot_from_dict(path_or_config)

@@ -78,7 +78,7 @@ def test_every_fitted_point_is_reached_turning_up_and_every_held_out_one_turning
     device = SimulatedPlant(cfg, workpiece=False)
     host = arm_procedure.ArmCalibrationHost(nominal, options)
     host.on_info(device.info())
-    telemetry, gaps = device.step(np.zeros(2)), []
+    telemetry, gaps = device.step(np.zeros(3)), []
     index = -1
     while True:
         command = host.step(telemetry)
