@@ -9,6 +9,7 @@
 #include <type_traits>
 
 #include "numpy_convert.hpp"
+#include "record_convert.hpp"
 #include "psdtrace/sim/closed_loop.hpp"
 #include "psdtrace/sim/plant.hpp"
 
@@ -17,72 +18,9 @@ namespace py = pybind11;
 namespace psdtrace::bindings {
 namespace {
 
-// Rows [first, end) of a row-major buffer of `columns` columns (0: a flat vector) as a NumPy copy.
-template <typename T>
-py::array_t<T> copy_rows(const std::vector<T>& values, py::ssize_t columns, std::size_t first = 0) {
-  const std::size_t width = columns == 0 ? 1 : static_cast<std::size_t>(columns);
-  const std::size_t total = values.size() / width;
-  const std::size_t start = std::min(first, total);
-  std::vector<py::ssize_t> shape{static_cast<py::ssize_t>(total - start)};
-  if (columns != 0) shape.push_back(columns);
-  py::array_t<T> array(shape);
-  std::copy(values.begin() + static_cast<std::ptrdiff_t>(start * width), values.end(), array.mutable_data());
-  return array;
-}
-
-PsdSamples psd_tail(const PsdSamples& psd, std::size_t first) {
-  if (first == 0) return psd;
-  PsdSamples tail;
-  const std::size_t start = std::min(first, psd.size());
-  auto cut = [start](const auto& v, std::size_t width) {
-    using V = std::decay_t<decltype(v)>;
-    return V(v.begin() + static_cast<std::ptrdiff_t>(start * width), v.end());
-  };
-  tail.time = cut(psd.time, 1);
-  tail.u = cut(psd.u, 1);
-  tail.v = cut(psd.v, 1);
-  tail.intensity = cut(psd.intensity, 1);
-  tail.valid = cut(psd.valid, 1);
-  tail.status = cut(psd.status, 1);
-  tail.led = cut(psd.led, 1);
-  tail.amplitude = cut(psd.amplitude, 4);
-  tail.phase = cut(psd.phase, 4);
-  return tail;
-}
-
-// The record from tick `first` and PSD sample `first_psd` on (record(): both 0).
-py::dict controller_dict(const ControllerRecord& r, std::size_t first = 0, std::size_t first_psd = 0) {
-  py::dict telemetry, follower;
-  telemetry["time"] = copy_rows(r.time, 0, first);
-  telemetry["encoder_counts"] = copy_rows(r.encoder_counts, 2, first);
-  telemetry["force_counts"] = copy_rows(r.force_counts, 2, first);
-  telemetry["encoder_joints"] = copy_rows(r.encoder_joints, 2, first);
-  telemetry["encoder_tip"] = copy_rows(r.encoder_tip, 2, first);
-  telemetry["force"] = copy_rows(r.force, 2, first);
-  follower["state"] = copy_rows(r.state, 0, first);
-  follower["command_velocity"] = copy_rows(r.command_velocity, 2, first);
-  follower["joint_rate_command"] = copy_rows(r.joint_rate_command, 2, first);
-  follower["force_tared"] = copy_rows(r.force_tared, 2, first);
-  follower["in_contact"] = copy_rows(r.in_contact, 0, first).attr("astype")("bool");
-  py::dict groups;
-  groups["telemetry"] = telemetry;
-  groups["follower"] = follower;
-  groups["psd"] = psd_samples_dict(psd_tail(r.psd, first_psd));
-  if (!r.estimate_status.empty()) {
-    py::dict estimate;
-    estimate["tool_centre"] = copy_rows(r.estimate_tool_centre, 2, first);
-    estimate["covariance"] = copy_rows(r.estimate_covariance, 4, first);
-    estimate["led"] = copy_rows(r.estimate_led, 2, first);
-    estimate["gap"] = copy_rows(r.estimate_gap, 2, first);
-    estimate["status"] = copy_rows(r.estimate_status, 0, first);
-    groups["estimate"] = estimate;
-  }
-  return groups;
-}
-
 py::dict record_dict(const ControllerRecord& r, const ClosedLoopTruth& t, std::size_t first = 0,
                      std::size_t first_psd = 0, bool raw = true) {
-  py::dict groups = controller_dict(r, first, first_psd);
+  py::dict groups = controller_record_dict(r, first, first_psd);
   py::dict truth;
   truth["tip"] = copy_rows(t.tip, 2, first);
   truth["joints"] = copy_rows(t.joints, 2, first);
@@ -92,6 +30,8 @@ py::dict record_dict(const ControllerRecord& r, const ClosedLoopTruth& t, std::s
   truth["in_contact"] = copy_rows(t.in_contact, 0, first).attr("astype")("bool");
   truth["led"] = copy_rows(t.led, 2, first);
   truth["tool_angle"] = copy_rows(t.tool_angle, 0, first);
+  truth["linear_x"] = copy_rows(t.linear_x, 0, first);
+  truth["plane_error"] = copy_rows(t.plane_error, 0, first);
   groups["truth"] = truth;
   if (raw && !t.psd_raw.empty()) groups["psd_raw"] = py::dict(py::arg("frames") = copy_rows(t.psd_raw, 4));
   return groups;
@@ -104,6 +44,8 @@ void bind_plant(py::module_& m) {
       .def(py::init<>())
       .def_static("preset", &PlantOptions::preset, py::arg("name"))
       .def_readwrite("arm", &PlantOptions::arm)
+      .def_readwrite("linear_x", &PlantOptions::linear_x)
+      .def_readwrite("linear_x_lead", &PlantOptions::linear_x_lead)
       .def_readwrite("pan", &PlantOptions::pan)
       .def_readwrite("tilt", &PlantOptions::tilt)
       .def_readwrite("contact", &PlantOptions::contact)
@@ -133,30 +75,38 @@ void bind_plant(py::module_& m) {
       .def("encoder_joint_angles", &Plant::encoder_joint_angles, py::arg("counts"))
       .def(
           "replay",
-          [](Plant& plant, const Eigen::Ref<const RowMatrixX2d>& commands) {
+          [](Plant& plant, const Eigen::Ref<const RowMatrixXd>& commands) {
             PlantReplay out;
             {
               py::gil_scoped_release release;
               out = plant.replay(commands);
             }
             py::dict d;
-            d["encoder_counts"] = copy_rows(out.encoder_counts, 2);
+            d["encoder_counts"] = copy_rows(out.encoder_counts, 3);
             d["force_counts"] = copy_rows(out.force_counts, 2);
             d["tool_centre"] = copy_rows(out.tool_centre, 2);
             d["psd_raw"] = copy_rows(out.psd_raw, 4);
             d["psd_amplitude"] = copy_rows(out.psd_amplitude, 4);
             return d;
           },
-          py::arg("joint_rate_commands"), "Open loop: one control tick per row of joint-rate commands (N, 2).")
+          py::arg("joint_rate_commands"),
+          "Open loop: one control tick per row of joint-rate commands, (N, 3) in wire order (linear_x, pan, tilt) "
+          "or (N, 2) (pan, tilt).")
       .def("force_in_robot_axes", &Plant::force_in_robot_axes, py::arg("counts"), py::arg("joints"))
       .def(
           "step",
-          [](Plant& plant, const Eigen::Vector2d& joint_rate_command) {
+          [](Plant& plant, const Eigen::VectorXd& joint_rate_command) {
+            if (joint_rate_command.size() != 2 && joint_rate_command.size() != 3) {
+              throw py::value_error("joint_rate_command must hold 3 rates (linear_x, pan, tilt) or 2 (pan, tilt)");
+            }
             PlantFrame frame;
             PlantTruth truth;
+            const Eigen::Vector3d rates = joint_rate_command.size() == 3
+                                              ? Eigen::Vector3d(joint_rate_command)
+                                              : Eigen::Vector3d(0.0, joint_rate_command[0], joint_rate_command[1]);
             {
               py::gil_scoped_release release;
-              plant.step(joint_rate_command, frame, truth);
+              plant.step(rates, frame, truth);
             }
             py::dict out;
             out["time"] = frame.time;
@@ -177,56 +127,17 @@ void bind_plant(py::module_& m) {
             t["in_contact"] = truth.in_contact;
             t["led_position"] = truth.led_position;
             t["tool_angle"] = truth.tool_angle;
+            t["linear_x"] = truth.linear_x;
+            t["plane_error"] = truth.plane_error;
             out["truth"] = t;
             return out;
           },
           py::arg("joint_rate_command"),
           "One control tick with the joint-rate command [rad/s]: the device frame and the truth.");
 
-  py::enum_<PositionReference>(m, "PositionReference")
-      .value("encoder", PositionReference::encoder)
-      .value("estimate", PositionReference::estimate);
-  m.def("online_estimator_options", &online_estimator_options, py::arg("plant"),
-        "OnlineEstimatorOptions from the robot description: deadbands, encoder quantum, LED offset.");
-
-  py::class_<Controller>(m, "Controller")
-      .def(py::init<const PlantOptions&, const FollowerOptions&>(), py::arg("plant"), py::arg("follower"))
-      .def("use_estimator", &Controller::use_estimator, py::arg("calibration"), py::arg("options"),
-           py::arg("reference"), "Run the online estimator each tick (before the first step).")
-      .def_property_readonly("position_reference", &Controller::position_reference)
-      .def(
-          "step",
-          [](Controller& controller, double time, const std::array<std::int64_t, 2>& encoder_counts,
-             const std::array<std::int32_t, 2>& force_counts, std::optional<py::array_t<std::int16_t, py::array::c_style>> psd_raw,
-             std::optional<py::array_t<double, py::array::c_style>> psd_amplitude,
-             std::optional<py::array_t<std::int32_t, py::array::c_style>> psd_led,
-             std::optional<py::array_t<double, py::array::c_style>> psd_time) {
-            const std::size_t frames = psd_raw ? static_cast<std::size_t>(psd_raw->size() / 4) : 0;
-            const std::size_t slots = psd_amplitude ? static_cast<std::size_t>(psd_amplitude->size() / 4) : 0;
-            if (psd_raw && psd_raw->size() % 4 != 0) throw py::value_error("psd_raw must have shape (N, 4)");
-            if (slots > 0 && (!psd_led || !psd_time || static_cast<std::size_t>(psd_led->size()) != slots ||
-                              static_cast<std::size_t>(psd_time->size()) != slots)) {
-              throw py::value_error("psd_amplitude (K, 4) needs psd_led (K,) and psd_time (K,)");
-            }
-            return controller.step(time, encoder_counts, force_counts, frames ? psd_raw->data() : nullptr, frames,
-                                   slots ? psd_amplitude->data() : nullptr, slots ? psd_led->data() : nullptr,
-                                   slots ? psd_time->data() : nullptr, slots);
-          },
-          py::arg("time"), py::arg("encoder_counts"), py::arg("force_counts"), py::arg("psd_raw") = py::none(),
-          py::arg("psd_amplitude") = py::none(), py::arg("psd_led") = py::none(), py::arg("psd_time") = py::none(),
-          "One control tick from a device frame; returns the joint rates to command [rad/s].")
-      .def_property_readonly("state", &Controller::state)
-      .def_property_readonly("finished", &Controller::finished)
-      .def_property_readonly("stop_message", [](const Controller& c) { return std::string(c.follower().stop_message()); })
-      .def_property_readonly("chain_options", &Controller::chain_options)
-      .def("set_chain_options", &Controller::set_chain_options, py::arg("options"),
-           "Replace the PSD chain's options (e.g. measured dark offsets and min_intensity) before the first tick.")
-      .def("record", [](const Controller& c) { return controller_dict(c.record()); },
-           "Per-tick record {telemetry, follower, psd} in the recording's layout (copies).")
-      .def("record_tail", [](const Controller& c, std::size_t first_tick, std::size_t first_psd) {
-             return controller_dict(c.record(), first_tick, first_psd); },
-           py::arg("first_tick"), py::arg("first_psd"),
-           "As record(), from tick `first_tick` and PSD sample `first_psd` on (for a live view).");
+  m.def("online_estimator_options", py::overload_cast<const PlantOptions&>(&online_estimator_options),
+        py::arg("plant"),
+        "OnlineEstimatorOptions from a simulation config's robot: pan/tilt deadbands, encoder quantum, LED offset.");
 
   py::class_<ClosedLoopOptions>(m, "ClosedLoopOptions")
       .def(py::init<>())
@@ -238,10 +149,16 @@ void bind_plant(py::module_& m) {
       .def_readwrite("gap_position_tilt", &ClosedLoopOptions::gap_position_tilt);
 
   py::class_<ClosedLoop>(m, "ClosedLoop")
+      .def(py::init<const PlantOptions&, const Contour&, const ControllerOptions&, const ClosedLoopOptions&>(),
+           py::arg("plant"), py::arg("contour"), py::arg("controller"), py::arg("options"),
+           "The plant (the device's truth) driven by a controller built from a robot description.")
       .def(py::init<const PlantOptions&, const Contour&, const FollowerOptions&, const ClosedLoopOptions&>(),
-           py::arg("plant"), py::arg("contour"), py::arg("follower"), py::arg("options"))
+           py::arg("plant"), py::arg("contour"), py::arg("follower"), py::arg("options"),
+           "The plant driven by the controller its own description implies (nominal_controller_options).")
       .def("use_estimator", &ClosedLoop::use_estimator, py::arg("calibration"), py::arg("options"),
            py::arg("reference"), "The controller's online estimator (before the first tick).")
+      .def_property_readonly("stop", [](const ClosedLoop& loop) { return loop.controller().stop(); })
+      .def_property_readonly("safety_stop", [](const ClosedLoop& loop) { return loop.controller().safety_stop(); })
       .def("advance", &ClosedLoop::advance, py::arg("ticks"), py::call_guard<py::gil_scoped_release>())
       .def_property_readonly("finished", &ClosedLoop::finished)
       .def_property_readonly("time", &ClosedLoop::time)

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'ArmFitOptions', 'ArmFitReport', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'Controller', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'MaterialSide', 'OnlineEstimate', 'OnlineEstimator', 'OnlineEstimatorOptions', 'OnlineStatus', 'OnlineTrack', 'OnlineUpdate', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'PositionReference', 'ProbeReach', 'ProbeReachOptions', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'SetAsidePoint', 'SinusoidContourOptions', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'UnreachableStretch', 'align_to_ticks', 'arc_length', 'backlash_path_cost', 'contact_path', 'contour_metrics', 'covered_span', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'cut_to_span', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_arm_calibration', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'measure_dark_offsets', 'modulation_cycles', 'online_estimator_options', 'probe_reachable', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'run_online_estimator', 'slot_time', 'smooth_random_walk', 'square_wave', 'tool_point_position', 'validate_online_estimator_options', 'validate_recovery_options']
+__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'ArmFitOptions', 'ArmFitReport', 'ArmType', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'ControlStop', 'Controller', 'ControllerOptions', 'ControllerRecord', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'EncoderSide', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceAxes', 'ForceCalibration', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'JointOptions', 'MaterialSide', 'OnlineEstimate', 'OnlineEstimator', 'OnlineEstimatorOptions', 'OnlineStatus', 'OnlineTrack', 'OnlineUpdate', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'PositionReference', 'ProbeReach', 'ProbeReachOptions', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'RunOptions', 'SerialOptions', 'SetAsidePoint', 'SinusoidContourOptions', 'SoftLimits', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'UnreachableStretch', 'align_to_ticks', 'arc_length', 'backlash_path_cost', 'contact_path', 'contour_metrics', 'covered_span', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'cut_to_span', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_arm_calibration', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_count', 'joint_names', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'max_joints', 'measure_dark_offsets', 'modulation_cycles', 'nominal_controller_options', 'online_estimator_options', 'probe_reachable', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'run_online_estimator', 'slot_time', 'smooth_random_walk', 'square_wave', 'tool_point_position', 'validate_controller_options', 'validate_online_estimator_options', 'validate_recovery_options']
 class PsdFormula:
     """
     Members:
@@ -1667,17 +1667,365 @@ class PsdNoiseModel:
     @property
     def chain_options(self) -> PsdChainOptions:
         ...
-class PlantOptions:
-    arm: PanTiltArmOptions
-    camera: PsdCameraOptions
-    contact: ContactOptions
-    fast_psd: bool
-    force_sensor: ForceSensorOptions
-    pan: DriveOptions
-    tilt: DriveOptions
-    @staticmethod
-    def preset(name: str) -> PlantOptions:
+class ArmType:
+    """
+    Members:
+    
+      pan_tilt
+    
+      planar_2r
+    """
+    __members__: typing.ClassVar[dict[str, ArmType]]
+    pan_tilt: typing.ClassVar[ArmType]
+    planar_2r: typing.ClassVar[ArmType]
+    @typing.overload
+    def __eq__(self, other: ArmType) -> bool:
         ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: ArmType) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class EncoderSide:
+    """
+    Members:
+    
+      motor
+    
+      joint
+    """
+    __members__: typing.ClassVar[dict[str, EncoderSide]]
+    joint: typing.ClassVar[EncoderSide]
+    motor: typing.ClassVar[EncoderSide]
+    @typing.overload
+    def __eq__(self, other: EncoderSide) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: EncoderSide) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class ForceAxes:
+    """
+    Members:
+    
+      tool
+    
+      robot
+    """
+    __members__: typing.ClassVar[dict[str, ForceAxes]]
+    robot: typing.ClassVar[ForceAxes]
+    tool: typing.ClassVar[ForceAxes]
+    @typing.overload
+    def __eq__(self, other: ForceAxes) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: ForceAxes) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class ControlStop:
+    """
+    Members:
+    
+      none
+    
+      end_of_travel
+    
+      follower
+    
+      position_limit
+    
+      joint_limit
+    
+      force_limit
+    
+      start_position
+    
+      bad_measurement
+    """
+    __members__: typing.ClassVar[dict[str, ControlStop]]
+    bad_measurement: typing.ClassVar[ControlStop]
+    end_of_travel: typing.ClassVar[ControlStop]
+    follower: typing.ClassVar[ControlStop]
+    force_limit: typing.ClassVar[ControlStop]
+    joint_limit: typing.ClassVar[ControlStop]
+    none: typing.ClassVar[ControlStop]
+    position_limit: typing.ClassVar[ControlStop]
+    start_position: typing.ClassVar[ControlStop]
+    @typing.overload
+    def __eq__(self, other: ControlStop) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: ControlStop) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class JointOptions:
+    encoder_side: EncoderSide
+    def __init__(self) -> None:
+        ...
+    @property
+    def deadband_minus(self) -> float:
+        ...
+    @deadband_minus.setter
+    def deadband_minus(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def deadband_plus(self) -> float:
+        ...
+    @deadband_plus.setter
+    def deadband_plus(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def encoder_counts_per_revolution(self) -> int:
+        ...
+    @encoder_counts_per_revolution.setter
+    def encoder_counts_per_revolution(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def gear_ratio(self) -> float:
+        ...
+    @gear_ratio.setter
+    def gear_ratio(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max(self) -> float:
+        ...
+    @max.setter
+    def max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_rate(self) -> float:
+        ...
+    @max_rate.setter
+    def max_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min(self) -> float:
+        ...
+    @min.setter
+    def min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def sign(self) -> int:
+        ...
+    @sign.setter
+    def sign(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def travel_per_revolution(self) -> float:
+        ...
+    @travel_per_revolution.setter
+    def travel_per_revolution(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def zero_offset(self) -> float:
+        ...
+    @zero_offset.setter
+    def zero_offset(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ForceCalibration:
+    axes: ForceAxes
+    def __init__(self) -> None:
+        ...
+    @property
+    def adc_bits(self) -> int:
+        ...
+    @adc_bits.setter
+    def adc_bits(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def counts_to_newton(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 2]"]:
+        """
+        M, 2x2 [N/count]: F_sensor = M (counts - offset_counts)
+        """
+    @counts_to_newton.setter
+    def counts_to_newton(self, arg1: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 2]"]) -> None:
+        ...
+    @property
+    def full_scale(self) -> float:
+        ...
+    @full_scale.setter
+    def full_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def offset_counts(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
+        ...
+    @offset_counts.setter
+    def offset_counts(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
+        ...
+class SoftLimits:
+    def __init__(self) -> None:
+        ...
+    @property
+    def force_limit(self) -> float:
+        ...
+    @force_limit.setter
+    def force_limit(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_speed(self) -> float:
+        ...
+    @max_speed.setter
+    def max_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def y_max(self) -> float:
+        ...
+    @y_max.setter
+    def y_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def y_min(self) -> float:
+        ...
+    @y_min.setter
+    def y_min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def z_max(self) -> float:
+        ...
+    @z_max.setter
+    def z_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def z_min(self) -> float:
+        ...
+    @z_min.setter
+    def z_min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class SerialOptions:
+    def __init__(self) -> None:
+        ...
+    @property
+    def baud_rate(self) -> int:
+        ...
+    @baud_rate.setter
+    def baud_rate(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def hello_timeout(self) -> float:
+        ...
+    @hello_timeout.setter
+    def hello_timeout(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def telemetry_timeout(self) -> float:
+        ...
+    @telemetry_timeout.setter
+    def telemetry_timeout(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def watchdog_periods(self) -> int:
+        ...
+    @watchdog_periods.setter
+    def watchdog_periods(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class RunOptions:
     def __init__(self) -> None:
         ...
     @property
@@ -1685,6 +2033,43 @@ class PlantOptions:
         ...
     @control_rate.setter
     def control_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_duration(self) -> float:
+        ...
+    @max_duration.setter
+    def max_duration(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def start_tolerance(self) -> float:
+        ...
+    @start_tolerance.setter
+    def start_tolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def start_y(self) -> float:
+        ...
+    @start_y.setter
+    def start_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ControllerOptions:
+    arm: ArmType
+    follower: FollowerOptions
+    force_sensor: ForceCalibration
+    limits: SoftLimits
+    pan_tilt: PanTiltArmOptions
+    planar_2r: Planar2RArmOptions
+    psd: PsdChainOptions
+    run: RunOptions
+    def __init__(self) -> None:
+        ...
+    @property
+    def joints(self) -> list[JointOptions]:
+        """
+        The arm's joints in wire order (copies; assign the list back).
+        """
+    @joints.setter
+    def joints(self, arg1: collections.abc.Sequence[JointOptions]) -> None:
         ...
     @property
     def led_offset_y(self) -> float:
@@ -1699,62 +2084,32 @@ class PlantOptions:
     def led_offset_z(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
-    def physics_rate(self) -> float:
+    def linear_axis_gain(self) -> float:
         ...
-    @physics_rate.setter
-    def physics_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    @linear_axis_gain.setter
+    def linear_axis_gain(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
-    def seed(self) -> int:
+    def tool_radius(self) -> float:
         ...
-    @seed.setter
-    def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+    @tool_radius.setter
+    def tool_radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
-class Plant:
-    def __init__(self, options: PlantOptions, contour: Contour) -> None:
+class ControllerRecord:
+    def __init__(self) -> None:
         ...
-    def chain_options(self) -> PsdChainOptions:
+    def __len__(self) -> int:
         ...
-    def encoder_joint_angles(self, counts: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(2)"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
-        ...
-    def force_in_robot_axes(self, counts: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(2)"], joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
-        ...
-    def replay(self, joint_rate_commands: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"]) -> dict:
+    def tail(self, first_tick: typing.SupportsInt | typing.SupportsIndex, first_psd: typing.SupportsInt | typing.SupportsIndex) -> dict:
         """
-        Open loop: one control tick per row of joint-rate commands (N, 2).
+        As to_dict(), from tick `first_tick` and PSD sample `first_psd` on (for a live view).
         """
-    def reset(self, joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], gap_position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = ...) -> None:
-        ...
-    def reset_at(self, tool_centre: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], gap_position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = ...) -> None:
-        ...
-    def set_led_enable_mask(self, mask: typing.SupportsInt | typing.SupportsIndex) -> None:
+    def to_dict(self) -> dict:
         """
-        LEDs lit from the next tick on (bit k: LED slot k); all lit after reset.
-        """
-    def step(self, joint_rate_command: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> dict:
-        """
-        One control tick with the joint-rate command [rad/s]: the device frame and the truth.
+        {telemetry, follower, psd[, estimate]} in the recording's layout (copies).
         """
     @property
-    def arm(self) -> PanTiltArm:
-        ...
-    @property
-    def camera(self) -> PsdCamera:
-        ...
-    @property
-    def led_enable_mask(self) -> int:
-        ...
-    @property
-    def options(self) -> PlantOptions:
-        ...
-    @property
-    def raw_frames_per_tick(self) -> int:
-        ...
-    @property
-    def substeps_per_tick(self) -> int:
-        ...
-    @property
-    def time(self) -> float:
+    def joint_count(self) -> int:
         ...
 class PositionReference:
     """
@@ -1802,38 +2157,158 @@ class PositionReference:
     def value(self) -> int:
         ...
 class Controller:
-    def __init__(self, plant: PlantOptions, follower: FollowerOptions) -> None:
+    @typing.overload
+    def __init__(self, options: ControllerOptions) -> None:
         ...
-    def record(self) -> dict:
+    @typing.overload
+    def __init__(self, plant: ..., follower: FollowerOptions) -> None:
         """
-        Per-tick record {telemetry, follower, psd} in the recording's layout (copies).
+        Deprecated: the nominal controller of a simulated plant (no start check); use ControllerOptions.
         """
+    def reset(self) -> None:
+        ...
     def set_chain_options(self, options: PsdChainOptions) -> None:
         """
         Replace the PSD chain's options (e.g. measured dark offsets and min_intensity) before the first tick.
         """
-    def step(self, time: typing.SupportsFloat | typing.SupportsIndex, encoder_counts: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(2)"], force_counts: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(2)"], psd_raw: typing.Annotated[numpy.typing.ArrayLike, numpy.int16] | None = None, psd_amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None, psd_led: typing.Annotated[numpy.typing.ArrayLike, numpy.int32] | None = None, psd_time: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    def step(self, time: typing.SupportsFloat | typing.SupportsIndex, encoder_counts: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], force_counts: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(2)"], psd_raw: typing.Annotated[numpy.typing.ArrayLike, numpy.int16] | None = None, psd_amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None, psd_led: typing.Annotated[numpy.typing.ArrayLike, numpy.int32] | None = None, psd_time: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None, record: ControllerRecord = None) -> numpy.typing.NDArray[numpy.float64]:
         """
-        One control tick from a device frame; returns the joint rates to command [rad/s].
+        One control tick from a device frame; returns the joint rates to command in wire order. With `record`, the tick is appended to it.
         """
     def use_estimator(self, calibration: ..., options: ..., reference: PositionReference) -> None:
         """
-        Run the online estimator each tick (before the first step).
+        Run the online estimator each tick (before the first step); pan_tilt only.
         """
     @property
     def chain_options(self) -> PsdChainOptions:
         ...
     @property
+    def estimate(self) -> ...:
+        """
+        The last tick's online estimate.
+        """
+    @property
     def finished(self) -> bool:
+        ...
+    @property
+    def joint_count(self) -> int:
+        ...
+    @property
+    def options(self) -> ControllerOptions:
         ...
     @property
     def position_reference(self) -> PositionReference:
         ...
     @property
+    def psd_overflows(self) -> int:
+        ...
+    @property
+    def safety_stop(self) -> bool:
+        ...
+    @property
     def state(self) -> FollowerState:
         ...
     @property
+    def stop(self) -> ControlStop:
+        ...
+    @property
     def stop_message(self) -> str:
+        ...
+class PlantOptions:
+    arm: PanTiltArmOptions
+    camera: PsdCameraOptions
+    contact: ContactOptions
+    fast_psd: bool
+    force_sensor: ForceSensorOptions
+    linear_x: DriveOptions
+    pan: DriveOptions
+    tilt: DriveOptions
+    @staticmethod
+    def preset(name: str) -> PlantOptions:
+        ...
+    def __init__(self) -> None:
+        ...
+    @property
+    def control_rate(self) -> float:
+        ...
+    @control_rate.setter
+    def control_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def led_offset_y(self) -> float:
+        ...
+    @led_offset_y.setter
+    def led_offset_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def led_offset_z(self) -> float:
+        ...
+    @led_offset_z.setter
+    def led_offset_z(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def linear_x_lead(self) -> float:
+        ...
+    @linear_x_lead.setter
+    def linear_x_lead(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def physics_rate(self) -> float:
+        ...
+    @physics_rate.setter
+    def physics_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def seed(self) -> int:
+        ...
+    @seed.setter
+    def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class Plant:
+    def __init__(self, options: PlantOptions, contour: Contour) -> None:
+        ...
+    def chain_options(self) -> PsdChainOptions:
+        ...
+    def encoder_joint_angles(self, counts: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(3)"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    def force_in_robot_axes(self, counts: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(2)"], joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    def replay(self, joint_rate_commands: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]", "flags.c_contiguous"]) -> dict:
+        """
+        Open loop: one control tick per row of joint-rate commands, (N, 3) in wire order (linear_x, pan, tilt) or (N, 2) (pan, tilt).
+        """
+    def reset(self, joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], gap_position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = ...) -> None:
+        ...
+    def reset_at(self, tool_centre: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], gap_position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = ...) -> None:
+        ...
+    def set_led_enable_mask(self, mask: typing.SupportsInt | typing.SupportsIndex) -> None:
+        """
+        LEDs lit from the next tick on (bit k: LED slot k); all lit after reset.
+        """
+    def step(self, joint_rate_command: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> dict:
+        """
+        One control tick with the joint-rate command [rad/s]: the device frame and the truth.
+        """
+    @property
+    def arm(self) -> PanTiltArm:
+        ...
+    @property
+    def camera(self) -> PsdCamera:
+        ...
+    @property
+    def led_enable_mask(self) -> int:
+        ...
+    @property
+    def options(self) -> PlantOptions:
+        ...
+    @property
+    def raw_frames_per_tick(self) -> int:
+        ...
+    @property
+    def substeps_per_tick(self) -> int:
+        ...
+    @property
+    def time(self) -> float:
         ...
 class ClosedLoopOptions:
     record_raw_psd: bool
@@ -1870,13 +2345,25 @@ class ClosedLoopOptions:
     def start_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
 class ClosedLoop:
+    @typing.overload
+    def __init__(self, plant: PlantOptions, contour: Contour, controller: ControllerOptions, options: ClosedLoopOptions) -> None:
+        """
+        The plant (the device's truth) driven by a controller built from a robot description.
+        """
+    @typing.overload
     def __init__(self, plant: PlantOptions, contour: Contour, follower: FollowerOptions, options: ClosedLoopOptions) -> None:
-        ...
+        """
+        The plant driven by the controller its own description implies (nominal_controller_options).
+        """
     def advance(self, ticks: typing.SupportsInt | typing.SupportsIndex) -> int:
         ...
     def record(self) -> dict:
         """
         Per-tick record as {group: {name: array}} (copies).
+        """
+    def record_tail(self, first_tick: typing.SupportsInt | typing.SupportsIndex, first_psd: typing.SupportsInt | typing.SupportsIndex) -> dict:
+        """
+        As record(), from tick `first_tick` and PSD sample `first_psd` on, without psd_raw (for a live view).
         """
     def use_estimator(self, calibration: ..., options: ..., reference: PositionReference) -> None:
         """
@@ -1898,7 +2385,13 @@ class ClosedLoop:
     def measured_tip(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         ...
     @property
+    def safety_stop(self) -> bool:
+        ...
+    @property
     def start_position(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def stop(self) -> ControlStop:
         ...
     @property
     def time(self) -> float:
@@ -3428,6 +3921,14 @@ def frechet_distance(a: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[
     ...
 def hausdorff_distance(a: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], b: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], densify: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> float:
     ...
+def joint_count(arm: ArmType) -> int:
+    """
+    Joints of an arm on the wire.
+    """
+def joint_names(arm: ArmType) -> list[str]:
+    """
+    Joint names of an arm in wire order.
+    """
 def joint_rates_from_velocity(arm: Arm, joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], tip_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], min_conditioning: typing.SupportsFloat | typing.SupportsIndex = 1e-06) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
     """
     Joint rates [rad/s] solving J(joints) q' = tip_velocity [m/s].
@@ -3442,9 +3943,19 @@ def measure_dark_offsets(dark_frames: typing.Annotated[numpy.typing.NDArray[nump
     """
 def modulation_cycles(modulation_frequency: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], sample_rate: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], phase: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], sample: typing.Annotated[numpy.typing.ArrayLike, numpy.int64]) -> typing.Any:
     ...
+def nominal_controller_options(plant: ..., follower: FollowerOptions, start_y: typing.SupportsFloat | typing.SupportsIndex, max_duration: typing.SupportsFloat | typing.SupportsIndex) -> ControllerOptions:
+    """
+    The controller options a simulation config implies (nominal values, no truth).
+    """
+@typing.overload
+def online_estimator_options(controller: ControllerOptions) -> ...:
+    """
+    OnlineEstimatorOptions from a robot description: pan/tilt nominal deadbands (0 if unknown), encoder quantum, LED offset.
+    """
+@typing.overload
 def online_estimator_options(plant: PlantOptions) -> ...:
     """
-    OnlineEstimatorOptions from the robot description: deadbands, encoder quantum, LED offset.
+    OnlineEstimatorOptions from a simulation config's robot: pan/tilt deadbands, encoder quantum, LED offset.
     """
 def probe_reachable(points: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], probe_radius: typing.SupportsFloat | typing.SupportsIndex, options: ProbeReachOptions = ...) -> ProbeReach:
     """
@@ -3486,6 +3997,10 @@ def tool_point_position(arm: Arm, joints: typing.Annotated[numpy.typing.ArrayLik
     """
     Position (y, z) [m] of a point at tool_offset (y, z) in the tool frame (the LED): forward(joints) + R(tool_angle) tool_offset.
     """
+def validate_controller_options(options: ControllerOptions) -> None:
+    """
+    Raises ValueError naming the first bad field.
+    """
 def validate_online_estimator_options(options: OnlineEstimatorOptions) -> None:
     """
     Throws ValueError naming a bad field.
@@ -3497,3 +4012,4 @@ PSD_NO_POSITION: int = 4
 PSD_SATURATED: int = 2
 __version__: str = '0.1.0'
 cubic_term_count: int = 10
+max_joints: int = 3

@@ -80,21 +80,26 @@ def _config(config) -> config_module.Config:
     return config_module.load(config)
 
 
-def attach_estimator(controller, cfg: config_module.Config, calibration) -> str:
+def attach_estimator(controller, cfg, calibration, description=None) -> str:
     """Give ``controller`` (a ClosedLoop or Controller) the online estimator when a calibration
     map is present; returns the position reference in force: ``"estimate"`` ([run]
-    position_reference, the default, with a calibration) or ``"encoder"``."""
+    position_reference, the default, with a calibration) or ``"encoder"``. The estimator's
+    deadbands and encoder quantum are the pan and tilt joints' of ``description`` (a
+    RobotDescription, the host's view) when given, else the simulated robot's."""
     if calibration is None:
         return "encoder"
-    reference = (_core.PositionReference.estimate if cfg.position_reference == "estimate"
+    wanted = getattr(cfg, "position_reference", "estimate")  # a robot description: the default
+    reference = (_core.PositionReference.estimate if wanted == "estimate"
                  else _core.PositionReference.encoder)
     cubic = calibration.cubic_map if hasattr(calibration, "cubic_map") else calibration
-    controller.use_estimator(cubic, _core.online_estimator_options(cfg.plant), reference)
+    options = (_core.online_estimator_options(description.controller_options()) if description is not None
+               else _core.online_estimator_options(cfg.plant))
+    controller.use_estimator(cubic, options, reference)
     return reference.name
 
 
 def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
-             calibration=None, live=None) -> Recording:
+             calibration=None, live=None, robot=None) -> Recording:
     """Run the configured experiment; ``config`` is a Config, a TOML path or a dict of sections.
 
     Returns a Recording with groups ``telemetry``, ``psd``, ``follower``, ``truth``, ``contour``
@@ -103,8 +108,17 @@ def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
     as the ``calibration`` text (JSON) and the procedure's points as ``calibration_points``.
     ``live``: a :class:`psdtrace.viewer.LiveView` handed each chunk's new ticks (it publishes
     from its own thread; the loop never waits on it).
+
+    The controller is the one the host of this robot knows: ``robot`` (a RobotDescription or a
+    ROBOT.toml path) when given — a plant that differs from its description — else the
+    description the config implies (:func:`psdtrace.robot_description.robot_from_simulation`).
+    ``attrs["safety_stop"]`` tells whether the run ended on a safety stop.
     """
+    from psdtrace import robot_description
+
     cfg = _config(config)
+    description = (robot_description.robot_from_simulation(cfg) if robot is None
+                   else robot_description.load_host_description(robot))
     points = None
     say = getattr(progress, "say", None)
     if calibration is None and cfg.calibrate:
@@ -117,9 +131,9 @@ def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
         if say is not None:
             say(f"calibration map fitted to {len(points['fit_yz'])} points")
     contour = cfg.contour()
-    loop = _core.ClosedLoop(cfg.plant, contour, cfg.follower, cfg.loop)
-    reference = attach_estimator(loop, cfg, calibration)
-    start_y, end_y = float(loop.start_position[0]), float(cfg.follower.end_y)
+    loop = _core.ClosedLoop(cfg.plant, contour, description.controller_options(), cfg.loop)
+    reference = attach_estimator(loop, cfg, calibration, description)
+    start_y, end_y = float(loop.start_position[0]), float(description.options.follower.end_y)
     if say is not None:
         say(f"following the contour from y = {1e3 * start_y:.1f} mm to y = {1e3 * end_y:.1f} mm "
             f"(at most {cfg.loop.max_duration:g} s simulated)")
@@ -148,6 +162,8 @@ def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
         "seed": int(cfg.plant.seed),
         "contour": cfg.contour_name,
         "end_reason": loop.end_reason,
+        "control_stop": loop.stop.name,
+        "safety_stop": bool(loop.safety_stop) or loop.end_reason != "end of travel",
         "control_rate": float(cfg.plant.control_rate),
         "psd_mode": "fast" if cfg.plant.fast_psd else "full",
         "follower_states": ",".join(states),
@@ -155,11 +171,14 @@ def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
         "wall_seconds": float(wall),
         "start_y": float(loop.start_position[0]),
         "start_z": float(loop.start_position[1]),
-        "tool_radius": float(cfg.plant.contact.tool_radius),
-        "end_y": float(cfg.follower.end_y),
+        "tool_radius": float(description.options.tool_radius),
+        "end_y": float(description.options.follower.end_y),
         "position_reference": reference,
+        "joint_names": ",".join(description.joint_names),
     }
     texts = {"config": cfg.text}
+    if robot is not None:
+        texts["robot"] = description.text
     if calibration is not None:
         import json
 
@@ -168,6 +187,9 @@ def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
         groups["calibration_points"] = points
     return Recording(groups=groups, attrs=attrs, texts=texts)
 
+
+#: ``psdtrace simulate`` exits with this when the run did not reach its end (a safety stop, max_duration).
+EXIT_SAFETY_STOP = 3
 
 from psdtrace._callable import make_callable  # noqa: E402  psdtrace.simulate(config) runs simulate()
 

@@ -77,7 +77,7 @@ def test_every_fitted_point_is_reached_turning_up_and_every_held_out_one_turning
     device = SimulatedPlant(cfg, workpiece=False)
     host = arm_procedure.ArmCalibrationHost(nominal, options)
     host.on_info(device.info())
-    telemetry, gaps = device.step(np.zeros(2)), []
+    telemetry, gaps = device.step(np.zeros(3)), []
     index = -1
     while True:
         command = host.step(telemetry)
@@ -216,7 +216,7 @@ def test_a_run_records_its_preflight(tmp_path):
     thread = threading.Thread(target=emulator.serve, daemon=True)
     thread.start()
     try:
-        assert main(["run", path, "--port", endpoint.path, "--output", str(output)]) == 0
+        assert main(["run", path, "--port", endpoint.path, "--output", str(output)]) == 3  # max_duration: not the end of travel
     finally:
         emulator.stop()
         thread.join(5.0)

@@ -67,7 +67,7 @@ def test_a_lockstep_run_records_what_the_in_process_simulation_records(tmp_path,
     config = write_config(tmp_path, psd_mode=psd_mode, max_duration=0.8)
     output = str(tmp_path / "run.h5")
     with Emulated(config, lockstep=True) as device:  # no preflight: its LED-off ticks would shift the plant's clock
-        assert main(["run", config, "--port", device.path, "--output", output, "--no-preflight"]) == 0
+        assert main(["run", config, "--port", device.path, "--output", output, "--no-preflight"]) == 3  # max_duration: not the end of travel
         assert not device.emulator.motors_enabled and not device.emulator.session
     run = recording_module.load(output)
     assert "preflight" not in run
@@ -152,7 +152,7 @@ def test_a_real_time_run_follows_the_in_process_path_within_a_tolerance(tmp_path
     config = write_config(tmp_path, max_duration=0.8)
     output = str(tmp_path / "run.h5")
     with EmulateProcess(config) as device:  # no preflight: the same noise draws as the in-process run
-        assert main(["run", config, "--port", device.path, "--output", output, "--no-preflight"]) == 0
+        assert main(["run", config, "--port", device.path, "--output", output, "--no-preflight"]) == 3  # max_duration: not the end of travel
     run, sim = recording_module.load(output), simulate(config)
     assert run.attrs["session_reason"] == "FINISHED" and run.attrs["stop_confirmed"]
     path_run, path_sim = run["telemetry"]["encoder_tip"], sim["telemetry"]["encoder_tip"]
@@ -405,7 +405,7 @@ def test_the_calibration_map_given_to_run_is_kept_in_the_recording_and_by_conver
     config = write_config(tmp_path, max_duration=0.05)
     output = str(tmp_path / "run.h5")
     with Emulated(config, lockstep=True) as device:
-        assert main(["run", config, "--port", device.path, "--output", output, "--calibration", str(map_path)]) == 0
+        assert main(["run", config, "--port", device.path, "--output", output, "--calibration", str(map_path)]) == EXIT_FAULT
     stored = json.loads(recording_module.load(output).texts["calibration"])
     assert stored == json.loads(json.dumps(fitted.to_dict()))
     assert calibration.from_dict(stored).to_dict() == stored  # a valid map

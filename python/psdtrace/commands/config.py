@@ -1,6 +1,7 @@
 """``psdtrace config``: a config to start from (the keys a user sets, every other value of the
-preset as a comment), ``--full`` every value, or ``--check FILE``: the file loads, its contour
-covers ``start_y`` and lies within the arm's reach."""
+preset as a comment), ``--full`` every value, ``--hardware [--from SIM.toml]`` a robot description
+(docs/robot.md), or ``--check FILE``: a robot description is validated; a simulation config loads,
+its contour covers ``start_y`` and lies within the arm's reach."""
 
 from __future__ import annotations
 
@@ -15,20 +16,34 @@ def register(commands) -> None:
                      help="print every key with its value pinned (then changing `preset =` alone changes nothing)")
     cfg.add_argument("--check", metavar="CONFIG.toml",
                      help="check a config file: it loads, its contour covers start_y and is within reach")
+    cfg.add_argument("--hardware", action="store_true",
+                     help="print a robot description (ROBOT.toml for psdtrace run) instead, each key with unit and meaning")
+    cfg.add_argument("--from", dest="from_config", metavar="SIM.toml",
+                     help="with --hardware: the description a simulation config implies (nominal values only)")
     cfg.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from psdtrace import config
+    from psdtrace import config, robot_description
 
     if args.check:
+        if robot_description.check_file(args.check) == "robot description":
+            print(f"{args.check}: ok (robot description)")
+            return 0
         loaded = config.load(args.check)
         problems = config.check_reach(loaded)
         for problem in problems:
             print(f"psdtrace: error: {problem}", file=sys.stderr)
         if problems:
             return 2
-        print(f"{args.check}: ok (contour {loaded.contour_name}, covers start_y, within reach)")
+        print(f"{args.check}: ok (simulation config; contour {loaded.contour_name}, covers start_y, within reach)")
+        return 0
+    if args.hardware or args.from_config:
+        if args.from_config:
+            description = robot_description.robot_from_simulation(config.load(args.from_config))
+        else:
+            description = robot_description.preset(args.preset)
+        print(description.to_toml(), end="")
         return 0
     print((config.defaults_toml if args.full else config.user_toml)(args.preset), end="")
     return 0

@@ -18,17 +18,16 @@ def register(commands) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from psdtrace import config as config_module
     from psdtrace import recording as recording_module
     from psdtrace.commands.run import load_calibration
     import sys
 
     from psdtrace import safe_write
-    from psdtrace.hardware.experiment import log_paths, replay
+    from psdtrace.hardware.experiment import host_description, log_paths, replay
 
     inputs = (args.log, args.log + ".json", log_paths(args.log, args.log)["sent"], args.config, args.calibration)
     safe_write.check_output(args.output, inputs, "recording")
-    cfg = config_module.load(args.config) if args.config else None
+    cfg = host_description(args.config) if args.config else None
     recording = replay(args.log, cfg, calibration=load_calibration(args.calibration),
                        backwards="first" if args.first_session else "refuse")
     recording_module.save(args.output, recording, inputs=inputs)

@@ -1,4 +1,6 @@
-"""``psdtrace run CONFIG.toml --port DEV --output run.h5``: the experiment on a device."""
+"""``psdtrace run ROBOT.toml --port DEV --output run.h5``: the experiment on a device, from the
+robot description alone (a simulation config given instead: the description it implies). Exit 0
+when the run reached the end of travel, 3 on every other end with the reason on one line."""
 
 from __future__ import annotations
 
@@ -9,7 +11,9 @@ import contextlib
 def register(commands) -> None:
     run_parser = commands.add_parser("run", help="run the experiment on a device over a serial port, "
                                                  "record it (raw log + HDF5)")
-    run_parser.add_argument("config", metavar="CONFIG.toml", help="run configuration; must match the device (see the README)")
+    run_parser.add_argument("config", metavar="ROBOT.toml",
+                            help="robot description (docs/robot.md), or a simulation config (the description it implies); "
+                                 "must match the device")
     run_parser.add_argument("--port", required=True, metavar="DEV", help="serial port of the device (/dev/ttyACM0, /dev/pts/N)")
     run_parser.add_argument("--output", required=True, metavar="RUN.h5", help="recording to write")
     run_parser.add_argument("--log", metavar="PATH", help="raw log of the frames received (default: RUN.psdlog beside RUN.h5)")
@@ -40,14 +44,13 @@ def load_calibration(path):
 def run(args: argparse.Namespace) -> int:
     import sys
 
-    from psdtrace import config as config_module
-    from psdtrace.hardware.experiment import EXIT_FAULT, log_paths, run_experiment
+    from psdtrace.hardware.experiment import EXIT_FAULT, host_description, log_paths, run_experiment
     from psdtrace.hardware.protocol import StopReason
     from psdtrace.hardware.realtime import realtime_scheduling
 
     from psdtrace.commands._live import open_live
 
-    cfg = config_module.load(args.config)
+    cfg = host_description(args.config)
     calibration = load_calibration(args.calibration)
     robot_hash = getattr(calibration, "robot_hash", None)
     if robot_hash:
@@ -58,7 +61,9 @@ def run(args: argparse.Namespace) -> int:
 
             print(f"psdtrace: warning: {args.calibration} was calibrated with another robot description than "
                   f"{args.config} (robot_hash differs)", file=sys.stderr)
-    live = open_live(args, contour=cfg.contour_points, calibration=calibration)
+    simulation = getattr(cfg, "simulation", None)  # a simulation config knows the contour
+    live = open_live(args, contour=simulation.contour_points if simulation is not None else None,
+                     calibration=calibration)
     try:
         with realtime_scheduling(50) if args.realtime else contextlib.nullcontext(False):
             outcome = run_experiment(cfg, args.port, args.output, log=args.log, force_limit=args.force_limit,

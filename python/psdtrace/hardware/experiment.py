@@ -22,10 +22,14 @@ A run:
 5. the HDF5 recording is rebuilt from ``RUN.psdlog`` by :func:`replay` — the same code as
    ``psdtrace convert`` — and written atomically, whatever the reason the run ended.
 
-Exit status: 0 the run ended normally (end of travel, max_duration); 3 it stopped on a fault
-(a follower safety stop, a force limit, a device stop or error, a lost link) — the recording is
-still written; 130 Ctrl-C or SIGTERM — the recording is still written; 2 a bad argument, config,
-port or device, before anything moved.
+The host knows only a robot description (``ROBOT.toml``, :mod:`psdtrace.robot_description`); a
+simulation config given instead stands for the description it implies
+(:func:`~psdtrace.robot_description.robot_from_simulation`).
+
+Exit status: 0 the run reached its end (end of travel); 3 every other end — a safety stop (no
+contact found, contact lost, force, a soft limit, link lost, device fault) or max_duration — with
+the reason on one line; the recording is still written; 130 Ctrl-C or SIGTERM — the recording is
+still written; 2 a bad argument, description, port or device, before anything moved.
 """
 
 from __future__ import annotations
@@ -126,11 +130,11 @@ def read_meta(log_path: str, required: bool = False) -> dict:
 
 
 def config_from_meta(log_path: str):
-    """The Config a log was recorded with, from its ``.psdlog.json`` (relative contour files
-    resolve against the original config's directory)."""
+    """The robot description a log was recorded with, from its ``.psdlog.json`` (a simulation
+    config's relative contour files resolve against the original config's directory)."""
     import tomllib
 
-    from psdtrace import config as config_module
+    from psdtrace.robot_description import description_from_text
 
     meta_path = os.fspath(log_path) + ".json"
     meta = read_meta(log_path, required=True)
@@ -139,11 +143,11 @@ def config_from_meta(log_path: str):
         raise ValueError(f"{meta_path}: damaged log sidecar (no string 'config_text'); give --config CONFIG.toml")
     source = meta.get("config_path") if isinstance(meta.get("config_path"), str) else meta_path
     try:
-        data = tomllib.loads(text)
+        tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ValueError(f"{meta_path}: damaged log sidecar (its config_text is not valid TOML: {error}); "
                          "give --config CONFIG.toml") from None
-    return config_module.from_dict(data, source=source, text=text, base_dir=os.path.dirname(os.path.abspath(source)))
+    return description_from_text(text, source, base_dir=os.path.dirname(os.path.abspath(source)))
 
 
 def info_from_meta(meta: dict) -> Optional[p.Info]:
@@ -179,27 +183,38 @@ def info_dict(info: p.Info) -> dict:
 # the device against the config
 
 
+def host_description(cfg):
+    """The RobotDescription of ``cfg`` (a RobotDescription, a simulation Config, a path or a dict)."""
+    from psdtrace.robot_description import load_host_description
+
+    return load_host_description(cfg)
+
+
 def expected_info(cfg) -> dict:
-    """What a device must report in its Info for this config (field -> (value, config key))."""
-    chain = _core.Controller(cfg.plant, cfg.follower).chain_options
-    fast = bool(cfg.plant.fast_psd)
+    """What a device must report in its Info for this description (field -> (value, key))."""
+    robot = host_description(cfg)
+    o = robot.options
+    chain = o.psd
+    names = robot.joint_names
     expected = {
-        "encoder_counts_per_revolution": ([int(cfg.plant.pan.encoder_counts_per_revolution),
-                                           int(cfg.plant.tilt.encoder_counts_per_revolution)],
-                                          "robot.pan/robot.tilt encoder_counts_per_revolution"),
-        "force_channel_count": (2, "the paper's 2-axis force sensor"),
-        "force_adc_bits": (int(cfg.plant.force_sensor.adc_bits), "force_sensor.adc_bits"),
+        "encoder_counts_per_revolution": ([int(j.encoder_counts_per_revolution) for j in o.joints],
+                                          "joints." + "/".join(names) + " encoder_counts_per_revolution"),
+        "force_channel_count": (2, "the 2-axis force sensor"),
+        "force_adc_bits": (int(o.force_sensor.adc_bits), "force_sensor.adc_bits"),
         "psd_channel_count": (4, "the 4-electrode PSD"),
-        "psd_format": (p.PsdFormat.AMPLITUDE_FLOAT32.name if fast else p.PsdFormat.RAW_INT16.name,
-                       f'run.psd_mode = "{"fast" if fast else "full"}"'),
-        "led_slot_count": (int(chain.led_count), "psd LED count"),
-        "control_rate": (float(cfg.plant.control_rate), "run.control_rate"),
-        "led_modulation_frequency": (float(chain.modulation_frequency), "psd modulation"),
-        "psd_samples_per_slot": (int(chain.samples_per_slot), "psd slot length"),
+        "led_slot_count": (int(chain.led_count), "psd.led_count"),
+        "control_rate": (float(o.run.control_rate), "run.control_rate"),
+        "led_modulation_frequency": (float(chain.modulation_frequency), "psd.modulation_frequency"),
+        "psd_samples_per_slot": (int(chain.samples_per_slot), "psd.samples_per_slot"),
     }
-    if not fast:
-        expected["psd_adc_bits"] = (int(cfg.plant.camera.adc_bits), "psd.adc_bits")
-        expected["psd_sample_rate"] = (float(chain.sample_rate), "psd sample rate")
+    simulation = robot.simulation
+    if simulation is not None:  # a simulation config also says what the device streams
+        fast = bool(simulation.plant.fast_psd)
+        expected["psd_format"] = (p.PsdFormat.AMPLITUDE_FLOAT32.name if fast else p.PsdFormat.RAW_INT16.name,
+                                  f'run.psd_mode = "{"fast" if fast else "full"}"')
+        if not fast:
+            expected["psd_adc_bits"] = (int(simulation.plant.camera.adc_bits), "psd.adc_bits")
+            expected["psd_sample_rate"] = (float(chain.sample_rate), "psd sample rate")
     return expected
 
 
@@ -208,7 +223,10 @@ def check_info(info: p.Info, cfg, port: str = "the device") -> None:
     Info matches what the config describes."""
     actual = info_dict(info)
     problems = []
-    for name, (want, key) in expected_info(cfg).items():
+    expected = expected_info(cfg)
+    if "psd_format" not in expected and info.psd_format == p.PsdFormat.RAW_INT16:
+        expected["psd_sample_rate"] = (float(host_description(cfg).options.psd.sample_rate), "psd.sample_rate")
+    for name, (want, key) in expected.items():
         have = actual[name]
         if isinstance(want, float):
             same = isinstance(have, (int, float)) and math.isclose(float(have), want, rel_tol=1e-9, abs_tol=1e-12)
@@ -217,7 +235,7 @@ def check_info(info: p.Info, cfg, port: str = "the device") -> None:
         if not same:
             problems.append(f"{name} is {have} on the device, {want} in the config ({key})")
     if problems:
-        raise DeviceMismatchError(f"device on {port} does not match {cfg.source}: " + "; ".join(problems))
+        raise DeviceMismatchError(f"device on {port} does not match {host_description(cfg).source}: " + "; ".join(problems))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -225,19 +243,24 @@ def check_info(info: p.Info, cfg, port: str = "the device") -> None:
 
 
 class TickController:
-    """The C++ Controller fed from telemetry frames, with the in-process run's end rule: the
-    run ends after the tick on which the follower reaches a terminal state (end of travel or a
-    safety stop) or the ``ceil(max_duration * control_rate)``-th tick."""
+    """The C++ Controller (built from the robot description) fed from telemetry frames, with the
+    in-process run's end rule: the run ends after the tick on which the controller stops (end of
+    travel or a safety stop) or the ``ceil(max_duration * control_rate)``-th tick. Every tick is
+    appended to ``record`` (a ``ControllerRecord``, the optional sink beside the tick)."""
 
     def __init__(self, cfg, info: p.Info, chain_options=None, calibration=None):
         from psdtrace.simulate import attach_estimator
 
-        self.core = _core.Controller(cfg.plant, cfg.follower)
+        robot = host_description(cfg)
+        self.robot = robot
+        self.core = _core.Controller(robot.controller_options())
         if chain_options is not None:  # e.g. the preflight's measured dark offsets and min_intensity
             self.core.set_chain_options(chain_options)
+        self.record = _core.ControllerRecord()
         #: "estimate" (the online estimator with the calibration; the default) or "encoder"
-        self.position_reference = attach_estimator(self.core, cfg, calibration)
-        self.max_ticks = int(math.ceil(cfg.loop.max_duration * cfg.plant.control_rate))
+        self.position_reference = attach_estimator(self.core, robot.simulation if robot.simulation is not None
+                                                   else robot, calibration, robot)
+        self.max_ticks = int(math.ceil(robot.options.run.max_duration * robot.options.run.control_rate))
         self.fast = info.psd_format == p.PsdFormat.AMPLITUDE_FLOAT32
         self.chain = self.core.chain_options
         self.led_count = max(1, int(self.chain.led_count))
@@ -274,17 +297,20 @@ class TickController:
 
     @property
     def end_reason(self) -> str:
-        state = self.core.state
         if self.core.finished:
-            return "end of travel" if state == _core.FollowerState.done else self.core.stop_message
+            return "end of travel" if self.core.stop == _core.ControlStop.end_of_travel else self.core.stop_message
         if self.ticks >= self.max_ticks:
             return "max_duration reached"
         return ""
 
     @property
     def safety_stop(self) -> bool:
-        """The follower stopped itself (force limit, contact lost, ...), not at the end of travel."""
-        return bool(self.core.finished) and self.core.state != _core.FollowerState.done
+        """The controller stopped on a safety stop (follower, soft limit, ...), not at the end of travel."""
+        return bool(self.core.safety_stop)
+
+    @property
+    def reached_end(self) -> bool:
+        return self.core.stop == _core.ControlStop.end_of_travel
 
     def step(self, telemetry: p.Telemetry) -> np.ndarray:
         """One tick from one telemetry frame; the joint rates to command [rad/s]."""
@@ -295,9 +321,10 @@ class TickController:
             slots = int(telemetry.psd_first_sample) + np.arange(rows, dtype=np.int64)
             leds = ((int(telemetry.led_slot) + np.arange(rows)) % self.led_count).astype(np.int32)
             rates = self.core.step(telemetry.device_time, encoders, forces, None, telemetry.psd.astype(np.float64),
-                                   leds, np.asarray(_core.slot_time(self.chain, slots), np.float64))
+                                   leds, np.asarray(_core.slot_time(self.chain, slots), np.float64), record=self.record)
         else:
-            rates = self.core.step(telemetry.device_time, encoders, forces, np.ascontiguousarray(telemetry.psd))
+            rates = self.core.step(telemetry.device_time, encoders, forces, np.ascontiguousarray(telemetry.psd),
+                                   record=self.record)
         self.ticks += 1
         return np.asarray(rates, dtype=np.float64)
 
@@ -429,7 +456,7 @@ class RecordingBuilder:
 
         self.summary = summary
         controller = self.controller
-        groups = dict(controller.core.record())
+        groups = dict(controller.record.to_dict())
         device = {
             "sequence": np.asarray(self.device["sequence"], np.int64),
             "device_time_us": np.asarray(self.device["device_time_us"], np.uint64),
@@ -439,7 +466,7 @@ class RecordingBuilder:
             "psd_rows": np.asarray(self.device["psd_rows"], np.int32),
         }
         if self.sent_commands is not None:
-            sent = np.full((len(device["sequence"]), 2), np.nan)
+            sent = np.full((len(device["sequence"]), controller.core.joint_count), np.nan)
             for row, sequence in enumerate(device["sequence"]):
                 rates = self.sent_commands.get(int(sequence))
                 if rates is not None:
@@ -452,7 +479,8 @@ class RecordingBuilder:
             from psdtrace.hardware.preflight import PreflightResult
 
             groups["preflight"] = PreflightResult.from_meta(self.preflight).group()
-        cfg = self.cfg
+        robot = controller.robot
+        simulation = robot.simulation
         info = self.info
         times = groups["telemetry"]["time"]
         tips = groups["telemetry"]["encoder_tip"]
@@ -461,19 +489,21 @@ class RecordingBuilder:
             "device_id": info.device_id,
             "firmware_version": info.firmware_version,
             "port": self.port,
-            "seed": int(cfg.plant.seed),
-            "contour": cfg.contour_name,
             "end_reason": controller.end_reason or self.end_note or "log ended",
             "replay_note": self.end_note,
             "log_frames_after_break": int(self.frames_after_break),
-            "control_rate": float(cfg.plant.control_rate),
-            "psd_mode": "fast" if cfg.plant.fast_psd else "full",
+            "control_stop": controller.core.stop.name,
+            "safety_stop": not controller.reached_end,
+            "robot_description": robot.kind,
+            "joint_names": ",".join(robot.joint_names),
+            "control_rate": float(robot.options.run.control_rate),
+            "psd_mode": "fast" if info.psd_format == p.PsdFormat.AMPLITUDE_FLOAT32 else "full",
             "follower_states": ",".join(state.name for state in _core.FollowerState.__members__.values()),
             "device_seconds": float(times[-1] - times[0]) if len(times) else 0.0,
             "start_y": float(tips[0, 0]) if len(tips) else float("nan"),
             "start_z": float(tips[0, 1]) if len(tips) else float("nan"),
-            "tool_radius": float(cfg.plant.contact.tool_radius),
-            "end_y": float(cfg.follower.end_y),
+            "tool_radius": float(robot.options.tool_radius),
+            "end_y": float(robot.options.follower.end_y),
             "log_frames": int(summary["frames"]),
             "log_sequence_gaps": int(summary["sequence_gaps"]),
             "log_rejected": int(summary["rejected"]),
@@ -481,7 +511,10 @@ class RecordingBuilder:
             "telemetry_after_end": int(self.ignored_telemetry),
             "psd_sample_gaps": int(self.psd_sample_gaps),
         }
-        texts = {"config": cfg.text, "device_info": json.dumps(info_dict(info))}
+        if simulation is not None:  # labels of the simulation config the description came from
+            attrs["seed"] = int(simulation.plant.seed)
+            attrs["contour"] = simulation.contour_name
+        texts = {"config": robot.text, "device_info": json.dumps(info_dict(info))}
         if self.errors:
             texts["device_errors"] = "\n".join(self.errors)
         self.recording = Recording(groups=groups, attrs=attrs, texts=texts)
@@ -493,7 +526,7 @@ def _preflight_chain(cfg, preflight: Optional[dict]):
         return None
     from psdtrace.hardware.preflight import PreflightResult
 
-    return PreflightResult.from_meta(preflight).chain_options(_core.Controller(cfg.plant, cfg.follower).chain_options)
+    return PreflightResult.from_meta(preflight).chain_options(host_description(cfg).options.psd)
 
 
 def sent_commands(path: str) -> Dict[int, np.ndarray]:
@@ -660,8 +693,8 @@ class RunFiles:
 def _run_status(result, live: Optional[TickController], signals: _Signals) -> int:
     if result.reason == StopReason.USER_INTERRUPT:
         return EXIT_TERMINATED if signals.received == signal.SIGTERM else EXIT_INTERRUPTED
-    if result.error or result.reason in _FAULT_REASONS or (live is not None and live.safety_stop):
-        return EXIT_FAULT
+    if result.error or result.reason in _FAULT_REASONS or (live is not None and not live.reached_end):
+        return EXIT_FAULT  # every safety stop, and a run that did not reach the end of travel
     return EXIT_OK
 
 
@@ -677,16 +710,18 @@ class RunOutcome:
 
 
 def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force_limit: Optional[float] = None,
-                   overwrite: bool = False, hello_timeout: float = 2.0, telemetry_timeout: float = 0.25,
-                   calibration=None, inputs=(), preflight: bool = True, live=None):
+                   overwrite: bool = False, hello_timeout: Optional[float] = None,
+                   telemetry_timeout: Optional[float] = None, calibration=None, inputs=(), preflight: bool = True,
+                   live=None):
     """``psdtrace run``: returns a :class:`RunOutcome`, which unpacks as ``(recording,
-    session_result, exit_status)`` (see the module docstring). ``force_limit`` [N]: host-side
-    stop on any force channel beyond it (default 90 % of the force sensor's full scale);
-    ``calibration``: the PSD camera's calibration map, kept beside the log and in the recording;
-    ``inputs``: the command's input files, which no output may be; ``preflight``: measure the
-    PSD dark offsets with the LEDs off and tare the force sensor first (hardware.preflight, its
-    own session, not in the run's log; its result is in the log's metadata and the recording's
-    ``preflight`` group). ``live``: a
+    session_result, exit_status)`` (see the module docstring). ``cfg``: the robot description (or
+    a simulation config: the description it implies). ``force_limit`` [N]: host-side stop on any
+    force channel beyond it (default 90 % of the force sensor's full scale); timeouts default to
+    the description's [serial]; ``calibration``: the PSD camera's calibration map, kept beside the
+    log and in the recording; ``inputs``: the command's input files, which no output may be;
+    ``preflight``: measure the PSD dark offsets with the LEDs off and tare the force sensor first
+    (hardware.preflight, its own session, not in the run's log; its result is in the log's
+    metadata and the recording's ``preflight`` group). ``live``: a
     :class:`psdtrace.viewer.LiveView` that polls the controller's new ticks from its own thread
     (the tick never waits on it).
 
@@ -697,8 +732,11 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
     from psdtrace.hardware.link import SerialLink
     from psdtrace.hardware.session import SessionOptions, run_session
 
-    sensor = cfg.plant.force_sensor
+    cfg = host_description(cfg)
+    sensor = cfg.options.force_sensor
     lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)  # [N per count]
+    hello_timeout = cfg.serial.hello_timeout if hello_timeout is None else hello_timeout
+    telemetry_timeout = cfg.serial.telemetry_timeout if telemetry_timeout is None else telemetry_timeout
     limit_newtons = 0.9 * sensor.full_scale if force_limit is None else float(force_limit)
     if not (math.isfinite(limit_newtons) and limit_newtons > 0):
         raise ValueError(f"--force-limit must be > 0 N and finite (got {limit_newtons:g})")
@@ -707,7 +745,7 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
     inputs = [path for path in inputs if path is not None]
     RunFiles.check(output, log, overwrite, inputs)  # before the port: a bad output moves nothing
 
-    link = SerialLink(port)  # a missing port raises here, before any file exists
+    link = SerialLink(port, baudrate=int(cfg.serial.baud_rate))  # a missing port raises here, before any file exists
     try:
         measured = _run_preflight(link, cfg, port, options) if preflight else None  # before any file
         files = RunFiles(output, log, overwrite, inputs)
@@ -728,7 +766,7 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
                                                calibration=calibration)
         files.started({**meta, "device_info": info_dict(info)})
         if live is not None:
-            live.follow(holder["controller"].core.record_tail)
+            live.follow(holder["controller"].record.tail)
 
     with _Signals() as signals:
         try:
@@ -770,7 +808,7 @@ def _run_preflight(link, cfg, port, session_options) -> dict:
     session before the run's; the result as the log's metadata records it."""
     from psdtrace.hardware.preflight import PreflightOptions, run_preflight
 
-    chain = _core.Controller(cfg.plant, cfg.follower).chain_options
+    chain = host_description(cfg).options.psd
     result = run_preflight(link, chain, PreflightOptions(), session_options,
                            check_info=lambda info: check_info(info, cfg, port))
     return result.to_meta()
