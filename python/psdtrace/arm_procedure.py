@@ -366,7 +366,7 @@ class ArmCalibrationHost:
 
     def points(self) -> dict:
         """The measured points: fitted and held-out uv, encoder joints, errors, counts."""
-        record = dict(self.tick_controller.core.record())
+        record = dict(self.tick_controller.record.to_dict())
         uv, error, count = average_windows(record["psd"], self.sequence.windows)
         joints = np.array(self.sequence.window_joints)
         done = len(self.sequence.windows)
@@ -402,7 +402,7 @@ class ArmCalibrationHost:
         return result, points
 
     def _device_seconds(self) -> float:
-        record = self.tick_controller.core.record()
+        record = self.tick_controller.record.to_dict()
         time = np.asarray(record["telemetry"]["time"], float)
         return float(time[-1] - time[0]) if len(time) > 1 else 0.0
 
@@ -440,8 +440,9 @@ def simulate(device_cfg, nominal: Optional[HostNominal] = None, options: Optiona
     options = options or ArmProcedureOptions()
     device = SimulatedPlant(device_cfg, workpiece=False)  # the workpiece is off the table while calibrating
     host = ArmCalibrationHost(nominal, options, preflight_options, progress=progress)
-    host.on_info(device.info())
-    telemetry = device.step(np.zeros(2))
+    info = device.info()
+    host.on_info(info)
+    telemetry = device.step(np.zeros(int(info.joint_count)))  # wire order: linear_x, pan, tilt
     for _ in range(max_ticks):
         command = host.step(telemetry)
         if command is None:

@@ -107,7 +107,7 @@ def test_the_emulator_honours_the_led_mask_and_the_preflight_measures_the_led_of
     device = SimulatedPlant(cfg)
     chain = _core.Controller(cfg.plant, cfg.follower).chain_options
     preflight = PreflightController(chain, device.info(), PreflightOptions(slots=40))
-    telemetry = device.step(np.zeros(2))
+    telemetry = device.step(np.zeros(device.info().joint_count))  # linear_x, pan, tilt
     while True:
         command = preflight.step(telemetry)
         if command is None:
@@ -125,14 +125,14 @@ def test_the_emulator_honours_the_led_mask_and_the_preflight_measures_the_led_of
     # with the measured offsets and gate the chain sees the lit LED (every slot valid, far above the gate)
     gated = result.chain_options(chain)
     assert gated.min_intensity == result.min_intensity and list(gated.dark_offset) == result.dark_offset
-    lit = np.vstack([device.step(np.zeros(2)).psd for _ in range(30)])
+    lit = np.vstack([device.step(np.zeros(3)).psd for _ in range(30)])
     out = _core.PsdChain(gated).process(np.ascontiguousarray(lit))
     intensity = np.asarray(out["intensity"] if isinstance(out, dict) else out.intensity)[1:]
     assert intensity.min() > 3 * result.min_intensity > 3 * result.led_off_intensity
     # the force tare: the arm at rest off contact reads the sensor's bias
     assert len(result.force_tare_counts) == 2
     fixed = PreflightController(chain, device.info(), PreflightOptions(slots=10, min_intensity=1e-7))
-    telemetry = device.step(np.zeros(2))
+    telemetry = device.step(np.zeros(3))
     while (command := fixed.step(telemetry)) is not None:
         device.set_led_enable_mask(command.led_enable_mask)
         telemetry = device.step(command.joint_velocity)

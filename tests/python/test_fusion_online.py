@@ -250,7 +250,7 @@ def test_recover_online_cli_writes_a_contour(tmp_path):
     cfg.write_text('[run]\nseed = 1\nmax_duration = 8.0\npsd_mode = "fast"\n')
     output = tmp_path / "run.h5"
     assert subprocess.run([sys.executable, "-m", "psdtrace", "simulate", str(cfg), "--output", str(output)],
-                          capture_output=True, text=True).returncode == 0
+                          capture_output=True, text=True).returncode == 3  # max_duration
     result = subprocess.run([sys.executable, "-m", "psdtrace", "recover", str(output), "--method", "online",
                              "--output", str(tmp_path / "online.csv")], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
