@@ -242,7 +242,7 @@ def test_run_live_publishes_from_the_controller_while_the_device_runs(tmp_path):
     try:
         with Emulated(cfg, lockstep=True) as device:
             recording, result, status = run_experiment(cfg, device.path, str(tmp_path / "run.h5"), live=live)
-        assert status == 0
+        assert status == 3  # max_duration
         wanted = {"/psdtrace/forces", "/psdtrace/joints", "/psdtrace/follower", "/psdtrace/estimate/encoder",
                   "/psdtrace/psd", "/psdtrace/scene"}
         assert _wait(lambda: wanted <= set(client.counts)), client.counts
@@ -266,8 +266,8 @@ def test_run_and_simulate_cli_with_live_complete_and_write_the_recording(tmp_pat
 
     path = write_config(tmp_path, max_duration=0.5)
     with Emulated(config_module.load(path), lockstep=True) as device:
-        assert main(["run", path, "--port", device.path, "--output", str(tmp_path / "run.h5"), "--live", "0"]) == 0
+        assert main(["run", path, "--port", device.path, "--output", str(tmp_path / "run.h5"), "--live", "0"]) == 3  # max_duration
     assert "live view on ws://127.0.0.1:" in capsys.readouterr().err
     assert len(recording_module.load(tmp_path / "run.h5")["telemetry"]["time"]) == 500
-    assert main(["simulate", path, "--output", str(tmp_path / "sim.h5"), "--live", "0", "--live-rate", "20"]) == 0
+    assert main(["simulate", path, "--output", str(tmp_path / "sim.h5"), "--live", "0", "--live-rate", "20"]) == 3  # max_duration
     assert "live view on ws://127.0.0.1:" in capsys.readouterr().err
