@@ -34,10 +34,7 @@ from typing import Any, Dict, List, Optional, Tuple
 from psdtrace import _core
 from psdtrace._options import build, field_names
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
+import tomllib
 
 ARMS = ("pan_tilt", "planar_2r")
 GEOMETRY_KEYS = {

@@ -169,7 +169,7 @@ def test_a_planar_2r_description_drives_two_joints(tmp_path):
 
 def test_every_key_of_a_description_is_documented():
     doc = (ROOT / "docs" / "robot.md").read_text()
-    for section, key, unit, meaning in rd.key_table():
+    for section, key, _unit, meaning in rd.key_table():
         assert f"| `[{section}]` | `{key}` |" in doc, f"[{section}] {key} missing from docs/robot.md"
         assert meaning, (section, key)
     # and every bound field has a meaning (no struct field without one)
