@@ -60,7 +60,7 @@ pytest: $(VENV)/.stamp-install
 	@echo "[pytest] Python tests"
 	@$(PY) -m pytest -q
 
-test: ctest pytest
+test: ctest pytest lint
 
 # The quick loop while developing: the C++ tests and every Python test not marked slow.
 pytest-fast: $(VENV)/.stamp-install

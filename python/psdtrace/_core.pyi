@@ -1808,6 +1808,10 @@ class Controller:
         """
         Per-tick record {telemetry, follower, psd} in the recording's layout (copies).
         """
+    def record_tail(self, first_tick: typing.SupportsInt | typing.SupportsIndex, first_psd: typing.SupportsInt | typing.SupportsIndex) -> dict:
+        """
+        As record(), from tick `first_tick` and PSD sample `first_psd` on (for a live view).
+        """
     def set_chain_options(self, options: PsdChainOptions) -> None:
         """
         Replace the PSD chain's options (e.g. measured dark offsets and min_intensity) before the first tick.
@@ -1877,6 +1881,10 @@ class ClosedLoop:
     def record(self) -> dict:
         """
         Per-tick record as {group: {name: array}} (copies).
+        """
+    def record_tail(self, first_tick: typing.SupportsInt | typing.SupportsIndex, first_psd: typing.SupportsInt | typing.SupportsIndex) -> dict:
+        """
+        As record(), from tick `first_tick` and PSD sample `first_psd` on, without psd_raw (for a live view).
         """
     def use_estimator(self, calibration: ..., options: ..., reference: PositionReference) -> None:
         """
