@@ -22,15 +22,16 @@ class Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
-def length_type(name: str, maximum: float | None = None, allow_zero: bool = True) -> Callable[[str], float]:
+def length_type(name: str, maximum: float | None = None, allow_zero: bool = True,
+                minimum: float = 0.0) -> Callable[[str], float]:
     """An argparse ``type=`` for a length option: ``psdtrace.units.parse_length`` (``0.5mm``,
-    ``500um``, a bare number = metres) with the option's name and largest sensible value; a bad
-    value is argparse's one-line error (exit status 2)."""
+    ``500um``, a bare number = metres) with the option's name, smallest and largest sensible
+    value; a bad value is argparse's one-line error (exit status 2)."""
     from psdtrace.units import parse_length
 
     def parse(text: str) -> float:
         try:
-            return parse_length(text, name=name, maximum=maximum, allow_zero=allow_zero)
+            return parse_length(text, name=name, minimum=minimum, maximum=maximum, allow_zero=allow_zero)
         except ValueError as error:
             raise argparse.ArgumentTypeError(str(error)) from None
 

@@ -11,17 +11,11 @@ import warnings
 
 def length(what: str, positive: bool = True, minimum: float = 0.0, maximum: float | None = None):
     """An argparse ``type`` for a length with a unit suffix (``0.01mm``, ``10um``; a bare number
-    is metres): ``psdtrace.units.parse_length``, > 0 when ``positive``, >= ``minimum``."""
-    from psdtrace.units import parse_length
+    is metres): the CLI's one length parser (:func:`psdtrace.commands.length_type`), > 0 when
+    ``positive``, >= ``minimum``."""
+    from psdtrace.commands import length_type
 
-    def parse(text: str) -> float:
-        try:
-            return parse_length(text, name=what, minimum=minimum, maximum=maximum, allow_zero=not positive)
-        except ValueError as error:
-            raise argparse.ArgumentTypeError(str(error)) from None
-
-    parse.__name__ = "length"
-    return parse
+    return length_type(what, maximum=maximum, allow_zero=not positive, minimum=minimum)
 
 
 def speed(what: str):
