@@ -20,17 +20,37 @@ endif()
 option(PSDTRACE_BUILD_PYTHON "Build the psdtrace._core extension" ${_psdtrace_python_default})
 option(PSDTRACE_BUILD_TESTS "Build the GoogleTest suite" ${_psdtrace_tests_default})
 
+# The C++ tests again under AddressSanitizer + UndefinedBehaviorSanitizer (`make check-sanitizers`,
+# part of `make test`): the core and tests/cpp only. The device library's tests build their own
+# sanitized variants in the ordinary tree (tests/device), and the CMake consumer is not rerun.
+option(PSDTRACE_SANITIZE "Build the core and its C++ tests with ASan + UBSan (any report fails)" OFF)
+set(PSDTRACE_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+if(PSDTRACE_SANITIZE)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    message(FATAL_ERROR "PSDTRACE_SANITIZE needs GCC or Clang")
+  endif()
+  if(PSDTRACE_BUILD_PYTHON)
+    message(FATAL_ERROR "PSDTRACE_SANITIZE builds the C++ tests only (PSDTRACE_BUILD_PYTHON=OFF)")
+  endif()
+  add_compile_options(${PSDTRACE_SANITIZE_FLAGS})
+  add_link_options(${PSDTRACE_SANITIZE_FLAGS})
+endif()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres REQUIRED)
 
 add_subdirectory(cpp)
-add_subdirectory(cpp/device)
+if(NOT PSDTRACE_SANITIZE)
+  add_subdirectory(cpp/device)
+endif()
 
 if(PSDTRACE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests/cpp)
-  add_subdirectory(tests/device)
+  if(NOT PSDTRACE_SANITIZE)
+    add_subdirectory(tests/device)
+  endif()
 endif()
 
 if(PSDTRACE_BUILD_PYTHON)

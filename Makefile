@@ -60,7 +60,8 @@ pytest: $(VENV)/.stamp-install
 	@echo "[pytest] Python tests"
 	@$(PY) -m pytest -q
 
-test: ctest pytest lint
+# Everything CI runs: the C++ tests (and again under the sanitizers), the Python tests, ruff + mypy.
+test: ctest check-sanitizers pytest lint
 
 # The quick loop while developing: the C++ tests and every Python test not marked slow.
 pytest-fast: $(VENV)/.stamp-install
@@ -74,17 +75,17 @@ lint: $(VENV)/.stamp-deps
 	@$(VENV)/bin/ruff check python/psdtrace tests/python
 	@$(VENV)/bin/mypy
 
-# The C++ tests again, built with AddressSanitizer + UndefinedBehaviorSanitizer (any report fails).
-SANITIZE := -O1 -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+# The C++ tests again, built with AddressSanitizer + UndefinedBehaviorSanitizer (any report fails):
+# its own tree (CMake option PSDTRACE_SANITIZE: the core and tests/cpp only, no extension, no
+# device library) at -O1, the level ASan's documentation asks for a usable speed.
 check-sanitizers: $(VENV)/.stamp-deps
 	@echo "[sanitizers] C++ tests under ASan + UBSan"
-	@$(VENV)/bin/cmake -S . -B $(BUILD)/asan -G Ninja -DCMAKE_BUILD_TYPE=None \
+	@$(VENV)/bin/cmake -S . -B $(BUILD)/asan -G Ninja -DCMAKE_BUILD_TYPE=None "-DCMAKE_CXX_FLAGS=-O1" \
 	  -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV)/bin/ninja) -DPSDTRACE_BUILD_TESTS=ON -DPSDTRACE_NATIVE=OFF \
-	  "-DCMAKE_CXX_FLAGS=$(SANITIZE)" "-DCMAKE_C_FLAGS=$(SANITIZE)" \
-	  "-DCMAKE_EXE_LINKER_FLAGS=$(SANITIZE)" >/dev/null
+	  -DPSDTRACE_SANITIZE=ON >/dev/null
 	@$(VENV)/bin/cmake --build $(BUILD)/asan -j $(JOBS)
 	@cd $(BUILD)/asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-	  ../../$(VENV)/bin/ctest --output-on-failure -j $(JOBS) -E CMakeConsumer
+	  ../../$(VENV)/bin/ctest --output-on-failure -j $(JOBS)
 
 demo: $(VENV)/.stamp-install
 	@$(VENV)/bin/psdtrace demo

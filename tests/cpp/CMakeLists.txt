@@ -15,6 +15,9 @@ target_link_libraries(psdtrace_alloc_tests PRIVATE psdtrace::core GTest::gtest_m
 gtest_discover_tests(psdtrace_alloc_tests DISCOVERY_TIMEOUT 60)
 
 # The installed core works for a CMake user (find_package(psdtrace), psdtrace::core).
+if(PSDTRACE_SANITIZE)
+  return()  # the sanitizer tree reruns the tests above only
+endif()
 if(PSDTRACE_NATIVE)
   set(_consumer_flags "-march=native")
 endif()

@@ -18,7 +18,7 @@ add_custom_command(
   COMMENT "golden protocol vectors -> C")
 add_custom_target(device_golden_header DEPENDS ${GOLDEN_HEADER})
 
-set(SANITIZE -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+set(SANITIZE ${PSDTRACE_SANITIZE_FLAGS})  # the top-level CMakeLists.txt
 
 # device_test(NAME SOURCES... [DEFINES d...] [SANITIZE] [ARGS a...])
 function(device_test name)
