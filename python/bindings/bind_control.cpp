@@ -3,6 +3,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+#include <pybind11/typing.h>
 
 #include <limits>
 #include <optional>
@@ -124,6 +125,14 @@ void bind_control(py::module_& m) {
       .def_readwrite("linear_axis_gain", &ControllerOptions::linear_axis_gain);
   m.def("validate_controller_options", [](const ControllerOptions& o) { validate(o); }, py::arg("options"),
         "Raises ValueError naming the first bad field.");
+  py::enum_<PositionReference>(m, "PositionReference")
+      .value("encoder", PositionReference::encoder)
+      .value("estimate", PositionReference::estimate);
+}
+
+// The controller and the functions whose signatures name the plant's, the calibration's and the
+// fusion's types: registered after those (module.cpp), so that the stubs name every type.
+void bind_controller(py::module_& m) {
   m.def("nominal_controller_options", &nominal_controller_options, py::arg("plant"), py::arg("follower"),
         py::arg("start_y"), py::arg("max_duration"),
         "The controller options a simulation config implies (nominal values, no truth).");
@@ -139,9 +148,6 @@ void bind_control(py::module_& m) {
            py::arg("first_tick"), py::arg("first_psd"),
            "As to_dict(), from tick `first_tick` and PSD sample `first_psd` on (for a live view).");
 
-  py::enum_<PositionReference>(m, "PositionReference")
-      .value("encoder", PositionReference::encoder)
-      .value("estimate", PositionReference::estimate);
   m.def("online_estimator_options", py::overload_cast<const ControllerOptions&>(&online_estimator_options),
         py::arg("controller"),
         "OnlineEstimatorOptions from a robot description: pan/tilt nominal deadbands (0 if unknown), encoder "
@@ -159,10 +165,11 @@ void bind_control(py::module_& m) {
       .def(
           "step",
           [](Controller& controller, double time, const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& encoder_counts,
-             const std::array<std::int32_t, 2>& force_counts, std::optional<py::array_t<std::int16_t, py::array::c_style>> psd_raw,
+             const py::array_t<std::int32_t, py::array::c_style | py::array::forcecast>& force_counts,
+             std::optional<py::array_t<std::int16_t, py::array::c_style>> psd_raw,
              std::optional<py::array_t<double, py::array::c_style>> psd_amplitude,
              std::optional<py::array_t<std::int32_t, py::array::c_style>> psd_led,
-             std::optional<py::array_t<double, py::array::c_style>> psd_time, ControllerRecord* record) {
+             std::optional<py::array_t<double, py::array::c_style>> psd_time, py::typing::Optional<ControllerRecord> record) {
             Measurement m;
             m.time = time;
             if (encoder_counts.ndim() != 1 || static_cast<std::size_t>(encoder_counts.size()) > max_joints) {
@@ -170,7 +177,10 @@ void bind_control(py::module_& m) {
             }
             m.joint_count = static_cast<std::size_t>(encoder_counts.size());
             for (std::size_t k = 0; k < m.joint_count; ++k) m.encoder_counts[k] = encoder_counts.data()[k];
-            m.force_counts = force_counts;
+            if (force_counts.ndim() != 1 || force_counts.size() != 2) {
+              throw py::value_error("force_counts must have shape (2,)");
+            }
+            m.force_counts = {force_counts.data()[0], force_counts.data()[1]};
             if (psd_raw && psd_raw->size() % 4 != 0) throw py::value_error("psd_raw must have shape (N, 4)");
             m.psd_frames = psd_raw ? static_cast<std::size_t>(psd_raw->size() / 4) : 0;
             m.psd_raw = m.psd_frames ? psd_raw->data() : nullptr;
@@ -185,7 +195,7 @@ void bind_control(py::module_& m) {
             m.psd_time = slots ? psd_time->data() : nullptr;
             Command command;
             controller.step(m, command);
-            if (record != nullptr) record->append(m, command, controller.tick_psd());
+            if (!record.is_none()) record.cast<ControllerRecord&>().append(m, command, controller.tick_psd());
             py::array_t<double> rates(static_cast<py::ssize_t>(command.joint_count));
             std::copy(command.joint_rates.begin(), command.joint_rates.begin() + command.joint_count,
                       rates.mutable_data());

@@ -12,6 +12,7 @@ void bind_kinematics(py::module_& m);
 void bind_drive(py::module_& m);
 void bind_follower(py::module_& m);
 void bind_control(py::module_& m);
+void bind_controller(py::module_& m);
 void bind_plant(py::module_& m);
 void bind_sim(py::module_& m);
 void bind_recovery(py::module_& m);
@@ -30,11 +31,13 @@ PYBIND11_MODULE(_core, m) {
   psdtrace::bindings::bind_drive(m);
   psdtrace::bindings::bind_follower(m);
   psdtrace::bindings::bind_sim(m);
-  psdtrace::bindings::bind_control(m);
-  psdtrace::bindings::bind_plant(m);  // after sim, kinematics, follower: it uses their types
   psdtrace::bindings::bind_recovery(m);
   psdtrace::bindings::bind_metrics(m);
   psdtrace::bindings::bind_calibration(m);
   psdtrace::bindings::bind_fusion(m);
-  psdtrace::bindings::bind_device(m);  // after plant: it serves a Plant
+  // Each after the areas whose types its signatures name (else a stub shows "..." for the type):
+  psdtrace::bindings::bind_control(m);     // the options and record of the control area
+  psdtrace::bindings::bind_plant(m);       // sim, kinematics, follower, calibration, fusion, control options
+  psdtrace::bindings::bind_controller(m);  // plant, calibration, fusion
+  psdtrace::bindings::bind_device(m);      // it serves a Plant
 }

@@ -1667,735 +1667,6 @@ class PsdNoiseModel:
     @property
     def chain_options(self) -> PsdChainOptions:
         ...
-class ArmType:
-    """
-    Members:
-    
-      pan_tilt
-    
-      planar_2r
-    """
-    __members__: typing.ClassVar[dict[str, ArmType]]
-    pan_tilt: typing.ClassVar[ArmType]
-    planar_2r: typing.ClassVar[ArmType]
-    @typing.overload
-    def __eq__(self, other: ArmType) -> bool:
-        ...
-    @typing.overload
-    def __eq__(self, other: typing.Any) -> bool:
-        ...
-    def __getstate__(self) -> int:
-        ...
-    def __hash__(self) -> int:
-        ...
-    def __index__(self) -> int:
-        ...
-    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    def __int__(self) -> int:
-        ...
-    @typing.overload
-    def __ne__(self, other: ArmType) -> bool:
-        ...
-    @typing.overload
-    def __ne__(self, other: typing.Any) -> bool:
-        ...
-    def __repr__(self) -> str:
-        ...
-    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    def __str__(self) -> str:
-        ...
-    @property
-    def name(self) -> str:
-        ...
-    @property
-    def value(self) -> int:
-        ...
-class EncoderSide:
-    """
-    Members:
-    
-      motor
-    
-      joint
-    """
-    __members__: typing.ClassVar[dict[str, EncoderSide]]
-    joint: typing.ClassVar[EncoderSide]
-    motor: typing.ClassVar[EncoderSide]
-    @typing.overload
-    def __eq__(self, other: EncoderSide) -> bool:
-        ...
-    @typing.overload
-    def __eq__(self, other: typing.Any) -> bool:
-        ...
-    def __getstate__(self) -> int:
-        ...
-    def __hash__(self) -> int:
-        ...
-    def __index__(self) -> int:
-        ...
-    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    def __int__(self) -> int:
-        ...
-    @typing.overload
-    def __ne__(self, other: EncoderSide) -> bool:
-        ...
-    @typing.overload
-    def __ne__(self, other: typing.Any) -> bool:
-        ...
-    def __repr__(self) -> str:
-        ...
-    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    def __str__(self) -> str:
-        ...
-    @property
-    def name(self) -> str:
-        ...
-    @property
-    def value(self) -> int:
-        ...
-class ForceAxes:
-    """
-    Members:
-    
-      tool
-    
-      robot
-    """
-    __members__: typing.ClassVar[dict[str, ForceAxes]]
-    robot: typing.ClassVar[ForceAxes]
-    tool: typing.ClassVar[ForceAxes]
-    @typing.overload
-    def __eq__(self, other: ForceAxes) -> bool:
-        ...
-    @typing.overload
-    def __eq__(self, other: typing.Any) -> bool:
-        ...
-    def __getstate__(self) -> int:
-        ...
-    def __hash__(self) -> int:
-        ...
-    def __index__(self) -> int:
-        ...
-    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    def __int__(self) -> int:
-        ...
-    @typing.overload
-    def __ne__(self, other: ForceAxes) -> bool:
-        ...
-    @typing.overload
-    def __ne__(self, other: typing.Any) -> bool:
-        ...
-    def __repr__(self) -> str:
-        ...
-    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    def __str__(self) -> str:
-        ...
-    @property
-    def name(self) -> str:
-        ...
-    @property
-    def value(self) -> int:
-        ...
-class ControlStop:
-    """
-    Members:
-    
-      none
-    
-      end_of_travel
-    
-      follower
-    
-      position_limit
-    
-      joint_limit
-    
-      force_limit
-    
-      start_position
-    
-      bad_measurement
-    """
-    __members__: typing.ClassVar[dict[str, ControlStop]]
-    bad_measurement: typing.ClassVar[ControlStop]
-    end_of_travel: typing.ClassVar[ControlStop]
-    follower: typing.ClassVar[ControlStop]
-    force_limit: typing.ClassVar[ControlStop]
-    joint_limit: typing.ClassVar[ControlStop]
-    none: typing.ClassVar[ControlStop]
-    position_limit: typing.ClassVar[ControlStop]
-    start_position: typing.ClassVar[ControlStop]
-    @typing.overload
-    def __eq__(self, other: ControlStop) -> bool:
-        ...
-    @typing.overload
-    def __eq__(self, other: typing.Any) -> bool:
-        ...
-    def __getstate__(self) -> int:
-        ...
-    def __hash__(self) -> int:
-        ...
-    def __index__(self) -> int:
-        ...
-    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    def __int__(self) -> int:
-        ...
-    @typing.overload
-    def __ne__(self, other: ControlStop) -> bool:
-        ...
-    @typing.overload
-    def __ne__(self, other: typing.Any) -> bool:
-        ...
-    def __repr__(self) -> str:
-        ...
-    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    def __str__(self) -> str:
-        ...
-    @property
-    def name(self) -> str:
-        ...
-    @property
-    def value(self) -> int:
-        ...
-class JointOptions:
-    encoder_side: EncoderSide
-    def __init__(self) -> None:
-        ...
-    @property
-    def deadband_minus(self) -> float:
-        ...
-    @deadband_minus.setter
-    def deadband_minus(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def deadband_plus(self) -> float:
-        ...
-    @deadband_plus.setter
-    def deadband_plus(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def encoder_counts_per_revolution(self) -> int:
-        ...
-    @encoder_counts_per_revolution.setter
-    def encoder_counts_per_revolution(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def gear_ratio(self) -> float:
-        ...
-    @gear_ratio.setter
-    def gear_ratio(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def max(self) -> float:
-        ...
-    @max.setter
-    def max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def max_rate(self) -> float:
-        ...
-    @max_rate.setter
-    def max_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def min(self) -> float:
-        ...
-    @min.setter
-    def min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def sign(self) -> int:
-        ...
-    @sign.setter
-    def sign(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def travel_per_revolution(self) -> float:
-        ...
-    @travel_per_revolution.setter
-    def travel_per_revolution(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def zero_offset(self) -> float:
-        ...
-    @zero_offset.setter
-    def zero_offset(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-class ForceCalibration:
-    axes: ForceAxes
-    def __init__(self) -> None:
-        ...
-    @property
-    def adc_bits(self) -> int:
-        ...
-    @adc_bits.setter
-    def adc_bits(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def counts_to_newton(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 2]"]:
-        """
-        M, 2x2 [N/count]: F_sensor = M (counts - offset_counts)
-        """
-    @counts_to_newton.setter
-    def counts_to_newton(self, arg1: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 2]"]) -> None:
-        ...
-    @property
-    def full_scale(self) -> float:
-        ...
-    @full_scale.setter
-    def full_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def offset_counts(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
-        ...
-    @offset_counts.setter
-    def offset_counts(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
-        ...
-class SoftLimits:
-    def __init__(self) -> None:
-        ...
-    @property
-    def force_limit(self) -> float:
-        ...
-    @force_limit.setter
-    def force_limit(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def max_speed(self) -> float:
-        ...
-    @max_speed.setter
-    def max_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def y_max(self) -> float:
-        ...
-    @y_max.setter
-    def y_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def y_min(self) -> float:
-        ...
-    @y_min.setter
-    def y_min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def z_max(self) -> float:
-        ...
-    @z_max.setter
-    def z_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def z_min(self) -> float:
-        ...
-    @z_min.setter
-    def z_min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-class SerialOptions:
-    def __init__(self) -> None:
-        ...
-    @property
-    def baud_rate(self) -> int:
-        ...
-    @baud_rate.setter
-    def baud_rate(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def hello_timeout(self) -> float:
-        ...
-    @hello_timeout.setter
-    def hello_timeout(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def telemetry_timeout(self) -> float:
-        ...
-    @telemetry_timeout.setter
-    def telemetry_timeout(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def watchdog_periods(self) -> int:
-        ...
-    @watchdog_periods.setter
-    def watchdog_periods(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-class RunOptions:
-    def __init__(self) -> None:
-        ...
-    @property
-    def control_rate(self) -> float:
-        ...
-    @control_rate.setter
-    def control_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def max_duration(self) -> float:
-        ...
-    @max_duration.setter
-    def max_duration(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def start_tolerance(self) -> float:
-        ...
-    @start_tolerance.setter
-    def start_tolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def start_y(self) -> float:
-        ...
-    @start_y.setter
-    def start_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-class ControllerOptions:
-    arm: ArmType
-    follower: FollowerOptions
-    force_sensor: ForceCalibration
-    limits: SoftLimits
-    pan_tilt: PanTiltArmOptions
-    planar_2r: Planar2RArmOptions
-    psd: PsdChainOptions
-    run: RunOptions
-    def __init__(self) -> None:
-        ...
-    @property
-    def joints(self) -> list[JointOptions]:
-        """
-        The arm's joints in wire order (copies; assign the list back).
-        """
-    @joints.setter
-    def joints(self, arg1: collections.abc.Sequence[JointOptions]) -> None:
-        ...
-    @property
-    def led_offset_y(self) -> float:
-        ...
-    @led_offset_y.setter
-    def led_offset_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def led_offset_z(self) -> float:
-        ...
-    @led_offset_z.setter
-    def led_offset_z(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def linear_axis_gain(self) -> float:
-        ...
-    @linear_axis_gain.setter
-    def linear_axis_gain(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def tool_radius(self) -> float:
-        ...
-    @tool_radius.setter
-    def tool_radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-class ControllerRecord:
-    def __init__(self) -> None:
-        ...
-    def __len__(self) -> int:
-        ...
-    def tail(self, first_tick: typing.SupportsInt | typing.SupportsIndex, first_psd: typing.SupportsInt | typing.SupportsIndex) -> dict:
-        """
-        As to_dict(), from tick `first_tick` and PSD sample `first_psd` on (for a live view).
-        """
-    def to_dict(self) -> dict:
-        """
-        {telemetry, follower, psd[, estimate]} in the recording's layout (copies).
-        """
-    @property
-    def joint_count(self) -> int:
-        ...
-class PositionReference:
-    """
-    Members:
-    
-      encoder
-    
-      estimate
-    """
-    __members__: typing.ClassVar[dict[str, PositionReference]]
-    encoder: typing.ClassVar[PositionReference]
-    estimate: typing.ClassVar[PositionReference]
-    @typing.overload
-    def __eq__(self, other: PositionReference) -> bool:
-        ...
-    @typing.overload
-    def __eq__(self, other: typing.Any) -> bool:
-        ...
-    def __getstate__(self) -> int:
-        ...
-    def __hash__(self) -> int:
-        ...
-    def __index__(self) -> int:
-        ...
-    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    def __int__(self) -> int:
-        ...
-    @typing.overload
-    def __ne__(self, other: PositionReference) -> bool:
-        ...
-    @typing.overload
-    def __ne__(self, other: typing.Any) -> bool:
-        ...
-    def __repr__(self) -> str:
-        ...
-    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    def __str__(self) -> str:
-        ...
-    @property
-    def name(self) -> str:
-        ...
-    @property
-    def value(self) -> int:
-        ...
-class Controller:
-    @typing.overload
-    def __init__(self, options: ControllerOptions) -> None:
-        ...
-    @typing.overload
-    def __init__(self, plant: ..., follower: FollowerOptions) -> None:
-        """
-        Deprecated: the nominal controller of a simulated plant (no start check); use ControllerOptions.
-        """
-    def reset(self) -> None:
-        ...
-    def set_chain_options(self, options: PsdChainOptions) -> None:
-        """
-        Replace the PSD chain's options (e.g. measured dark offsets and min_intensity) before the first tick.
-        """
-    def step(self, time: typing.SupportsFloat | typing.SupportsIndex, encoder_counts: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], force_counts: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(2)"], psd_raw: typing.Annotated[numpy.typing.ArrayLike, numpy.int16] | None = None, psd_amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None, psd_led: typing.Annotated[numpy.typing.ArrayLike, numpy.int32] | None = None, psd_time: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None, record: ControllerRecord = None) -> numpy.typing.NDArray[numpy.float64]:
-        """
-        One control tick from a device frame; returns the joint rates to command in wire order. With `record`, the tick is appended to it.
-        """
-    def use_estimator(self, calibration: ..., options: ..., reference: PositionReference) -> None:
-        """
-        Run the online estimator each tick (before the first step); pan_tilt only.
-        """
-    @property
-    def chain_options(self) -> PsdChainOptions:
-        ...
-    @property
-    def estimate(self) -> ...:
-        """
-        The last tick's online estimate.
-        """
-    @property
-    def finished(self) -> bool:
-        ...
-    @property
-    def joint_count(self) -> int:
-        ...
-    @property
-    def options(self) -> ControllerOptions:
-        ...
-    @property
-    def position_reference(self) -> PositionReference:
-        ...
-    @property
-    def psd_overflows(self) -> int:
-        ...
-    @property
-    def safety_stop(self) -> bool:
-        ...
-    @property
-    def state(self) -> FollowerState:
-        ...
-    @property
-    def stop(self) -> ControlStop:
-        ...
-    @property
-    def stop_message(self) -> str:
-        ...
-class PlantOptions:
-    arm: PanTiltArmOptions
-    camera: PsdCameraOptions
-    contact: ContactOptions
-    fast_psd: bool
-    force_sensor: ForceSensorOptions
-    linear_x: DriveOptions
-    pan: DriveOptions
-    tilt: DriveOptions
-    @staticmethod
-    def preset(name: str) -> PlantOptions:
-        ...
-    def __init__(self) -> None:
-        ...
-    @property
-    def control_rate(self) -> float:
-        ...
-    @control_rate.setter
-    def control_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def led_offset_y(self) -> float:
-        ...
-    @led_offset_y.setter
-    def led_offset_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def led_offset_z(self) -> float:
-        ...
-    @led_offset_z.setter
-    def led_offset_z(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def linear_x_lead(self) -> float:
-        ...
-    @linear_x_lead.setter
-    def linear_x_lead(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def physics_rate(self) -> float:
-        ...
-    @physics_rate.setter
-    def physics_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def seed(self) -> int:
-        ...
-    @seed.setter
-    def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-class Plant:
-    def __init__(self, options: PlantOptions, contour: Contour) -> None:
-        ...
-    def chain_options(self) -> PsdChainOptions:
-        ...
-    def encoder_joint_angles(self, counts: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(3)"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
-        ...
-    def force_in_robot_axes(self, counts: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(2)"], joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
-        ...
-    def replay(self, joint_rate_commands: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]", "flags.c_contiguous"]) -> dict:
-        """
-        Open loop: one control tick per row of joint-rate commands, (N, 3) in wire order (linear_x, pan, tilt) or (N, 2) (pan, tilt).
-        """
-    def reset(self, joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], gap_position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = ...) -> None:
-        ...
-    def reset_at(self, tool_centre: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], gap_position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = ...) -> None:
-        ...
-    def set_led_enable_mask(self, mask: typing.SupportsInt | typing.SupportsIndex) -> None:
-        """
-        LEDs lit from the next tick on (bit k: LED slot k); all lit after reset.
-        """
-    def step(self, joint_rate_command: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> dict:
-        """
-        One control tick with the joint-rate command [rad/s]: the device frame and the truth.
-        """
-    @property
-    def arm(self) -> PanTiltArm:
-        ...
-    @property
-    def camera(self) -> PsdCamera:
-        ...
-    @property
-    def led_enable_mask(self) -> int:
-        ...
-    @property
-    def options(self) -> PlantOptions:
-        ...
-    @property
-    def raw_frames_per_tick(self) -> int:
-        ...
-    @property
-    def substeps_per_tick(self) -> int:
-        ...
-    @property
-    def time(self) -> float:
-        ...
-class ClosedLoopOptions:
-    record_raw_psd: bool
-    def __init__(self) -> None:
-        ...
-    @property
-    def gap_position_pan(self) -> float:
-        ...
-    @gap_position_pan.setter
-    def gap_position_pan(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def gap_position_tilt(self) -> float:
-        ...
-    @gap_position_tilt.setter
-    def gap_position_tilt(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def max_duration(self) -> float:
-        ...
-    @max_duration.setter
-    def max_duration(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def start_clearance(self) -> float:
-        ...
-    @start_clearance.setter
-    def start_clearance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def start_y(self) -> float:
-        ...
-    @start_y.setter
-    def start_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-class ClosedLoop:
-    @typing.overload
-    def __init__(self, plant: PlantOptions, contour: Contour, controller: ControllerOptions, options: ClosedLoopOptions) -> None:
-        """
-        The plant (the device's truth) driven by a controller built from a robot description.
-        """
-    @typing.overload
-    def __init__(self, plant: PlantOptions, contour: Contour, follower: FollowerOptions, options: ClosedLoopOptions) -> None:
-        """
-        The plant driven by the controller its own description implies (nominal_controller_options).
-        """
-    def advance(self, ticks: typing.SupportsInt | typing.SupportsIndex) -> int:
-        ...
-    def record(self) -> dict:
-        """
-        Per-tick record as {group: {name: array}} (copies).
-        """
-    def record_tail(self, first_tick: typing.SupportsInt | typing.SupportsIndex, first_psd: typing.SupportsInt | typing.SupportsIndex) -> dict:
-        """
-        As record(), from tick `first_tick` and PSD sample `first_psd` on, without psd_raw (for a live view).
-        """
-    def use_estimator(self, calibration: ..., options: ..., reference: PositionReference) -> None:
-        """
-        The controller's online estimator (before the first tick).
-        """
-    @property
-    def chain_options(self) -> PsdChainOptions:
-        ...
-    @property
-    def end_reason(self) -> str:
-        ...
-    @property
-    def finished(self) -> bool:
-        ...
-    @property
-    def max_ticks(self) -> int:
-        ...
-    @property
-    def measured_tip(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
-        ...
-    @property
-    def safety_stop(self) -> bool:
-        ...
-    @property
-    def start_position(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
-        ...
-    @property
-    def stop(self) -> ControlStop:
-        ...
-    @property
-    def time(self) -> float:
-        ...
 class RecoveryOptions:
     def __init__(self) -> None:
         ...
@@ -3726,6 +2997,735 @@ class OnlineTrack:
     @property
     def tool_centre_covariance(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]"]:
         ...
+class ArmType:
+    """
+    Members:
+    
+      pan_tilt
+    
+      planar_2r
+    """
+    __members__: typing.ClassVar[dict[str, ArmType]]
+    pan_tilt: typing.ClassVar[ArmType]
+    planar_2r: typing.ClassVar[ArmType]
+    @typing.overload
+    def __eq__(self, other: ArmType) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: ArmType) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class EncoderSide:
+    """
+    Members:
+    
+      motor
+    
+      joint
+    """
+    __members__: typing.ClassVar[dict[str, EncoderSide]]
+    joint: typing.ClassVar[EncoderSide]
+    motor: typing.ClassVar[EncoderSide]
+    @typing.overload
+    def __eq__(self, other: EncoderSide) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: EncoderSide) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class ForceAxes:
+    """
+    Members:
+    
+      tool
+    
+      robot
+    """
+    __members__: typing.ClassVar[dict[str, ForceAxes]]
+    robot: typing.ClassVar[ForceAxes]
+    tool: typing.ClassVar[ForceAxes]
+    @typing.overload
+    def __eq__(self, other: ForceAxes) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: ForceAxes) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class ControlStop:
+    """
+    Members:
+    
+      none
+    
+      end_of_travel
+    
+      follower
+    
+      position_limit
+    
+      joint_limit
+    
+      force_limit
+    
+      start_position
+    
+      bad_measurement
+    """
+    __members__: typing.ClassVar[dict[str, ControlStop]]
+    bad_measurement: typing.ClassVar[ControlStop]
+    end_of_travel: typing.ClassVar[ControlStop]
+    follower: typing.ClassVar[ControlStop]
+    force_limit: typing.ClassVar[ControlStop]
+    joint_limit: typing.ClassVar[ControlStop]
+    none: typing.ClassVar[ControlStop]
+    position_limit: typing.ClassVar[ControlStop]
+    start_position: typing.ClassVar[ControlStop]
+    @typing.overload
+    def __eq__(self, other: ControlStop) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: ControlStop) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class JointOptions:
+    encoder_side: EncoderSide
+    def __init__(self) -> None:
+        ...
+    @property
+    def deadband_minus(self) -> float:
+        ...
+    @deadband_minus.setter
+    def deadband_minus(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def deadband_plus(self) -> float:
+        ...
+    @deadband_plus.setter
+    def deadband_plus(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def encoder_counts_per_revolution(self) -> int:
+        ...
+    @encoder_counts_per_revolution.setter
+    def encoder_counts_per_revolution(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def gear_ratio(self) -> float:
+        ...
+    @gear_ratio.setter
+    def gear_ratio(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max(self) -> float:
+        ...
+    @max.setter
+    def max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_rate(self) -> float:
+        ...
+    @max_rate.setter
+    def max_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def min(self) -> float:
+        ...
+    @min.setter
+    def min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def sign(self) -> int:
+        ...
+    @sign.setter
+    def sign(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def travel_per_revolution(self) -> float:
+        ...
+    @travel_per_revolution.setter
+    def travel_per_revolution(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def zero_offset(self) -> float:
+        ...
+    @zero_offset.setter
+    def zero_offset(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ForceCalibration:
+    axes: ForceAxes
+    def __init__(self) -> None:
+        ...
+    @property
+    def adc_bits(self) -> int:
+        ...
+    @adc_bits.setter
+    def adc_bits(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def counts_to_newton(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 2]"]:
+        """
+        M, 2x2 [N/count]: F_sensor = M (counts - offset_counts)
+        """
+    @counts_to_newton.setter
+    def counts_to_newton(self, arg1: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 2]"]) -> None:
+        ...
+    @property
+    def full_scale(self) -> float:
+        ...
+    @full_scale.setter
+    def full_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def offset_counts(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
+        ...
+    @offset_counts.setter
+    def offset_counts(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
+        ...
+class SoftLimits:
+    def __init__(self) -> None:
+        ...
+    @property
+    def force_limit(self) -> float:
+        ...
+    @force_limit.setter
+    def force_limit(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_speed(self) -> float:
+        ...
+    @max_speed.setter
+    def max_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def y_max(self) -> float:
+        ...
+    @y_max.setter
+    def y_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def y_min(self) -> float:
+        ...
+    @y_min.setter
+    def y_min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def z_max(self) -> float:
+        ...
+    @z_max.setter
+    def z_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def z_min(self) -> float:
+        ...
+    @z_min.setter
+    def z_min(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class SerialOptions:
+    def __init__(self) -> None:
+        ...
+    @property
+    def baud_rate(self) -> int:
+        ...
+    @baud_rate.setter
+    def baud_rate(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def hello_timeout(self) -> float:
+        ...
+    @hello_timeout.setter
+    def hello_timeout(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def telemetry_timeout(self) -> float:
+        ...
+    @telemetry_timeout.setter
+    def telemetry_timeout(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def watchdog_periods(self) -> int:
+        ...
+    @watchdog_periods.setter
+    def watchdog_periods(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class RunOptions:
+    def __init__(self) -> None:
+        ...
+    @property
+    def control_rate(self) -> float:
+        ...
+    @control_rate.setter
+    def control_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_duration(self) -> float:
+        ...
+    @max_duration.setter
+    def max_duration(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def start_tolerance(self) -> float:
+        ...
+    @start_tolerance.setter
+    def start_tolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def start_y(self) -> float:
+        ...
+    @start_y.setter
+    def start_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ControllerOptions:
+    arm: ArmType
+    follower: FollowerOptions
+    force_sensor: ForceCalibration
+    limits: SoftLimits
+    pan_tilt: PanTiltArmOptions
+    planar_2r: Planar2RArmOptions
+    psd: PsdChainOptions
+    run: RunOptions
+    def __init__(self) -> None:
+        ...
+    @property
+    def joints(self) -> list[JointOptions]:
+        """
+        The arm's joints in wire order (copies; assign the list back).
+        """
+    @joints.setter
+    def joints(self, arg1: collections.abc.Sequence[JointOptions]) -> None:
+        ...
+    @property
+    def led_offset_y(self) -> float:
+        ...
+    @led_offset_y.setter
+    def led_offset_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def led_offset_z(self) -> float:
+        ...
+    @led_offset_z.setter
+    def led_offset_z(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def linear_axis_gain(self) -> float:
+        ...
+    @linear_axis_gain.setter
+    def linear_axis_gain(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tool_radius(self) -> float:
+        ...
+    @tool_radius.setter
+    def tool_radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class PositionReference:
+    """
+    Members:
+    
+      encoder
+    
+      estimate
+    """
+    __members__: typing.ClassVar[dict[str, PositionReference]]
+    encoder: typing.ClassVar[PositionReference]
+    estimate: typing.ClassVar[PositionReference]
+    @typing.overload
+    def __eq__(self, other: PositionReference) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: PositionReference) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class PlantOptions:
+    arm: PanTiltArmOptions
+    camera: PsdCameraOptions
+    contact: ContactOptions
+    fast_psd: bool
+    force_sensor: ForceSensorOptions
+    linear_x: DriveOptions
+    pan: DriveOptions
+    tilt: DriveOptions
+    @staticmethod
+    def preset(name: str) -> PlantOptions:
+        ...
+    def __init__(self) -> None:
+        ...
+    @property
+    def control_rate(self) -> float:
+        ...
+    @control_rate.setter
+    def control_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def led_offset_y(self) -> float:
+        ...
+    @led_offset_y.setter
+    def led_offset_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def led_offset_z(self) -> float:
+        ...
+    @led_offset_z.setter
+    def led_offset_z(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def linear_x_lead(self) -> float:
+        ...
+    @linear_x_lead.setter
+    def linear_x_lead(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def physics_rate(self) -> float:
+        ...
+    @physics_rate.setter
+    def physics_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def seed(self) -> int:
+        ...
+    @seed.setter
+    def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class Plant:
+    def __init__(self, options: PlantOptions, contour: Contour) -> None:
+        ...
+    def chain_options(self) -> PsdChainOptions:
+        ...
+    def encoder_joint_angles(self, counts: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(3)"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    def force_in_robot_axes(self, counts: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(2)"], joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    def replay(self, joint_rate_commands: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]", "flags.c_contiguous"]) -> dict:
+        """
+        Open loop: one control tick per row of joint-rate commands, (N, 3) in wire order (linear_x, pan, tilt) or (N, 2) (pan, tilt).
+        """
+    def reset(self, joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], gap_position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = ...) -> None:
+        ...
+    def reset_at(self, tool_centre: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], gap_position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"] = ...) -> None:
+        ...
+    def set_led_enable_mask(self, mask: typing.SupportsInt | typing.SupportsIndex) -> None:
+        """
+        LEDs lit from the next tick on (bit k: LED slot k); all lit after reset.
+        """
+    def step(self, joint_rate_command: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> dict:
+        """
+        One control tick with the joint-rate command [rad/s]: the device frame and the truth.
+        """
+    @property
+    def arm(self) -> PanTiltArm:
+        ...
+    @property
+    def camera(self) -> PsdCamera:
+        ...
+    @property
+    def led_enable_mask(self) -> int:
+        ...
+    @property
+    def options(self) -> PlantOptions:
+        ...
+    @property
+    def raw_frames_per_tick(self) -> int:
+        ...
+    @property
+    def substeps_per_tick(self) -> int:
+        ...
+    @property
+    def time(self) -> float:
+        ...
+class ClosedLoopOptions:
+    record_raw_psd: bool
+    def __init__(self) -> None:
+        ...
+    @property
+    def gap_position_pan(self) -> float:
+        ...
+    @gap_position_pan.setter
+    def gap_position_pan(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def gap_position_tilt(self) -> float:
+        ...
+    @gap_position_tilt.setter
+    def gap_position_tilt(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_duration(self) -> float:
+        ...
+    @max_duration.setter
+    def max_duration(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def start_clearance(self) -> float:
+        ...
+    @start_clearance.setter
+    def start_clearance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def start_y(self) -> float:
+        ...
+    @start_y.setter
+    def start_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class ClosedLoop:
+    @typing.overload
+    def __init__(self, plant: PlantOptions, contour: Contour, controller: ControllerOptions, options: ClosedLoopOptions) -> None:
+        """
+        The plant (the device's truth) driven by a controller built from a robot description.
+        """
+    @typing.overload
+    def __init__(self, plant: PlantOptions, contour: Contour, follower: FollowerOptions, options: ClosedLoopOptions) -> None:
+        """
+        The plant driven by the controller its own description implies (nominal_controller_options).
+        """
+    def advance(self, ticks: typing.SupportsInt | typing.SupportsIndex) -> int:
+        ...
+    def record(self) -> dict:
+        """
+        Per-tick record as {group: {name: array}} (copies).
+        """
+    def record_tail(self, first_tick: typing.SupportsInt | typing.SupportsIndex, first_psd: typing.SupportsInt | typing.SupportsIndex) -> dict:
+        """
+        As record(), from tick `first_tick` and PSD sample `first_psd` on, without psd_raw (for a live view).
+        """
+    def use_estimator(self, calibration: CubicMap, options: OnlineEstimatorOptions, reference: PositionReference) -> None:
+        """
+        The controller's online estimator (before the first tick).
+        """
+    @property
+    def chain_options(self) -> PsdChainOptions:
+        ...
+    @property
+    def end_reason(self) -> str:
+        ...
+    @property
+    def finished(self) -> bool:
+        ...
+    @property
+    def max_ticks(self) -> int:
+        ...
+    @property
+    def measured_tip(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def safety_stop(self) -> bool:
+        ...
+    @property
+    def start_position(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
+    def stop(self) -> ControlStop:
+        ...
+    @property
+    def time(self) -> float:
+        ...
+class ControllerRecord:
+    def __init__(self) -> None:
+        ...
+    def __len__(self) -> int:
+        ...
+    def tail(self, first_tick: typing.SupportsInt | typing.SupportsIndex, first_psd: typing.SupportsInt | typing.SupportsIndex) -> dict:
+        """
+        As to_dict(), from tick `first_tick` and PSD sample `first_psd` on (for a live view).
+        """
+    def to_dict(self) -> dict:
+        """
+        {telemetry, follower, psd[, estimate]} in the recording's layout (copies).
+        """
+    @property
+    def joint_count(self) -> int:
+        ...
+class Controller:
+    @typing.overload
+    def __init__(self, options: ControllerOptions) -> None:
+        ...
+    @typing.overload
+    def __init__(self, plant: PlantOptions, follower: FollowerOptions) -> None:
+        """
+        Deprecated: the nominal controller of a simulated plant (no start check); use ControllerOptions.
+        """
+    def reset(self) -> None:
+        ...
+    def set_chain_options(self, options: PsdChainOptions) -> None:
+        """
+        Replace the PSD chain's options (e.g. measured dark offsets and min_intensity) before the first tick.
+        """
+    def step(self, time: typing.SupportsFloat | typing.SupportsIndex, encoder_counts: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], force_counts: typing.Annotated[numpy.typing.ArrayLike, numpy.int32], psd_raw: typing.Annotated[numpy.typing.ArrayLike, numpy.int16] | None = None, psd_amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None, psd_led: typing.Annotated[numpy.typing.ArrayLike, numpy.int32] | None = None, psd_time: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None, record: ControllerRecord | None = None) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        One control tick from a device frame; returns the joint rates to command in wire order. With `record`, the tick is appended to it.
+        """
+    def use_estimator(self, calibration: CubicMap, options: OnlineEstimatorOptions, reference: PositionReference) -> None:
+        """
+        Run the online estimator each tick (before the first step); pan_tilt only.
+        """
+    @property
+    def chain_options(self) -> PsdChainOptions:
+        ...
+    @property
+    def estimate(self) -> OnlineEstimate:
+        """
+        The last tick's online estimate.
+        """
+    @property
+    def finished(self) -> bool:
+        ...
+    @property
+    def joint_count(self) -> int:
+        ...
+    @property
+    def options(self) -> ControllerOptions:
+        ...
+    @property
+    def position_reference(self) -> PositionReference:
+        ...
+    @property
+    def psd_overflows(self) -> int:
+        ...
+    @property
+    def safety_stop(self) -> bool:
+        ...
+    @property
+    def state(self) -> FollowerState:
+        ...
+    @property
+    def stop(self) -> ControlStop:
+        ...
+    @property
+    def stop_message(self) -> str:
+        ...
 class DeviceSimOptions:
     device_id: str
     firmware_version: str
@@ -3943,19 +3943,19 @@ def measure_dark_offsets(dark_frames: typing.Annotated[numpy.typing.NDArray[nump
     """
 def modulation_cycles(modulation_frequency: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], sample_rate: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], phase: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], sample: typing.Annotated[numpy.typing.ArrayLike, numpy.int64]) -> typing.Any:
     ...
-def nominal_controller_options(plant: ..., follower: FollowerOptions, start_y: typing.SupportsFloat | typing.SupportsIndex, max_duration: typing.SupportsFloat | typing.SupportsIndex) -> ControllerOptions:
+def nominal_controller_options(plant: PlantOptions, follower: FollowerOptions, start_y: typing.SupportsFloat | typing.SupportsIndex, max_duration: typing.SupportsFloat | typing.SupportsIndex) -> ControllerOptions:
     """
     The controller options a simulation config implies (nominal values, no truth).
     """
 @typing.overload
-def online_estimator_options(controller: ControllerOptions) -> ...:
-    """
-    OnlineEstimatorOptions from a robot description: pan/tilt nominal deadbands (0 if unknown), encoder quantum, LED offset.
-    """
-@typing.overload
-def online_estimator_options(plant: PlantOptions) -> ...:
+def online_estimator_options(plant: PlantOptions) -> OnlineEstimatorOptions:
     """
     OnlineEstimatorOptions from a simulation config's robot: pan/tilt deadbands, encoder quantum, LED offset.
+    """
+@typing.overload
+def online_estimator_options(controller: ControllerOptions) -> OnlineEstimatorOptions:
+    """
+    OnlineEstimatorOptions from a robot description: pan/tilt nominal deadbands (0 if unknown), encoder quantum, LED offset.
     """
 def probe_reachable(points: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], probe_radius: typing.SupportsFloat | typing.SupportsIndex, options: ProbeReachOptions = ...) -> ProbeReach:
     """

@@ -22,12 +22,16 @@ from __future__ import annotations
 import hashlib
 import math
 from dataclasses import dataclass, field
-from typing import List, Optional, Sequence, Tuple
+from typing import TYPE_CHECKING, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from psdtrace import _core
 from psdtrace.hardware import protocol as p
+
+if TYPE_CHECKING:
+    from psdtrace.hardware.experiment import TickController
+    from psdtrace.hardware.preflight import PreflightController, PreflightResult
 
 JOINTS = ("pan", "tilt")
 
@@ -211,8 +215,8 @@ class ArmSequence:
         self.low, self.high = (np.asarray(x, float) for x in joint_limits)
         self.index = 0
         self.phase = self.MOVE
-        self.phase_since = None
-        self.point_since = None
+        self.phase_since = math.nan  # device time [s] the phase began
+        self.point_since: Optional[float] = None
         self.stopped = np.zeros(2, bool)
         self.windows: List[Tuple[float, float]] = []
         self.window_joints: List[np.ndarray] = []
@@ -306,11 +310,11 @@ class ArmCalibrationHost:
         self.plan = plan(nominal, options)
         self.preflight_options = preflight_options or PreflightOptions(min_intensity=nominal.min_intensity)
         self.progress = progress
-        self.preflight = None
-        self.preflight_result = None
-        self.tick_controller = None
-        self.sequence = None
-        self.info = None
+        self.preflight: Optional[PreflightController] = None
+        self.preflight_result: Optional[PreflightResult] = None
+        self.tick_controller: Optional[TickController] = None
+        self.sequence: Optional[ArmSequence] = None
+        self.info: Optional[p.Info] = None
         self.scale = nominal.encoder_scale()
         self.led_mask = 1
 
@@ -327,29 +331,48 @@ class ArmCalibrationHost:
         a = self.nominal.plant.arm
         self.sequence = ArmSequence(self.plan, self.options, ((a.pan_min, a.tilt_min), (a.pan_max, a.tilt_max)))
 
-    def _start_motion(self) -> None:
+    def _started(self) -> Tuple[p.Info, PreflightController, ArmSequence]:
+        """The device's Info, the preflight and the motion (set by :meth:`on_info`)."""
+        if self.info is None or self.preflight is None or self.sequence is None:
+            raise ValueError("arm procedure: telemetry before the device's Info")
+        return self.info, self.preflight, self.sequence
+
+    def _measured(self) -> Tuple[TickController, ArmSequence]:
+        """The controller that ran the PSD chain and the motion (after the preflight)."""
+        if self.tick_controller is None or self.sequence is None:
+            raise ValueError("arm procedure: no point measured (the preflight did not finish)")
+        return self.tick_controller, self.sequence
+
+    def _start_motion(self) -> TickController:
         from psdtrace.hardware.experiment import TickController
 
-        self.preflight_result = self.preflight.result
+        info, preflight, _ = self._started()
+        result = preflight.result
+        if result is None:
+            raise ValueError("arm procedure: the preflight ended without a result")
+        self.preflight_result = result
         cfg = _ControllerConfig(self.nominal)
-        self.tick_controller = TickController(cfg, self.info, chain_options=self.preflight_result.chain_options(
+        self.tick_controller = TickController(cfg, info, chain_options=result.chain_options(
             _core.Controller(self.nominal.plant, self.nominal.follower).chain_options))
+        return self.tick_controller
 
     def step(self, telemetry: p.Telemetry) -> Optional[p.Command]:
-        if self.tick_controller is None:
-            command = self.preflight.step(telemetry)
+        info, preflight, sequence = self._started()
+        controller = self.tick_controller
+        if controller is None:
+            command = preflight.step(telemetry)
             if command is not None:
                 return command
-            self._start_motion()
-        self.tick_controller.step(telemetry)  # the PSD chain (its follower's rates are not used)
+            controller = self._start_motion()
+        controller.step(telemetry)  # the PSD chain (its follower's rates are not used)
         joints = np.asarray(telemetry.encoder_counts, np.float64)[-2:] * self.scale  # pan, tilt (the last two)
-        before = self.sequence.index
-        rates = self.sequence(telemetry.device_time, joints)
-        if self.progress is not None and self.sequence.index != before:
-            self.progress(self.sequence.index, len(self.plan))
-        if self.sequence.done:
+        before = sequence.index
+        rates = sequence(telemetry.device_time, joints)
+        if self.progress is not None and sequence.index != before:
+            self.progress(sequence.index, len(self.plan))
+        if sequence.done:
             return None
-        rates = np.concatenate([np.zeros(int(self.info.joint_count) - 2), np.asarray(rates, np.float64)])
+        rates = np.concatenate([np.zeros(int(info.joint_count) - 2), np.asarray(rates, np.float64)])
         return p.Command(rates, led_enable_mask=self.led_mask)  # the linear x axis (if any) held
 
     def __call__(self, frame: p.Frame) -> Optional[p.Command]:
@@ -357,7 +380,7 @@ class ArmCalibrationHost:
         PSD data) ends the session normally — Stop is sent and confirmed — and is kept in
         ``error`` for the caller to raise."""
         try:
-            return self.step(frame.message)
+            return self.step(frame.telemetry)
         except ValueError as error:
             self.error = error
             return None
@@ -366,16 +389,17 @@ class ArmCalibrationHost:
 
     def points(self) -> dict:
         """The measured points: fitted and held-out uv, encoder joints, errors, counts."""
-        record = dict(self.tick_controller.record.to_dict())
-        uv, error, count = average_windows(record["psd"], self.sequence.windows)
-        joints = np.array(self.sequence.window_joints)
-        done = len(self.sequence.windows)
+        controller, sequence = self._measured()
+        record = dict(controller.record.to_dict())
+        uv, error, count = average_windows(record["psd"], sequence.windows)
+        joints = np.array(sequence.window_joints)
+        done = len(sequence.windows)
         held = self.plan.held_out[:done]
         seen = np.all(np.isfinite(uv), axis=1)
         return {"uv": uv[seen & ~held], "joints": joints[seen & ~held], "error": error[seen & ~held],
                 "holdout_uv": uv[seen & held], "holdout_joints": joints[seen & held],
                 "led_targets": self.plan.led_targets[:done], "count": count, "seen": seen, "held_out": held,
-                "windows": np.array(self.sequence.windows)}
+                "windows": np.array(sequence.windows)}
 
     def fit(self, loss: str = "huber", loss_scale=None, prune: bool = True):
         """The arm-carried fit of the measured points (C++)."""
@@ -391,18 +415,21 @@ class ArmCalibrationHost:
             led_offset=self.nominal.led_offset, weights=weights, approach_direction=self.options.direction,
             gap_centre=self.nominal.gap_centre, robot_hash=self.nominal.robot_hash, loss=loss,
             loss_scale=loss_scale, prune=prune)
-        result.report["procedure"] = {
+        report = result.report
+        assert report is not None  # a fitted map always has its report
+        report["procedure"] = {
             "name": "arm", "grid": list(self.options.grid), "settle": self.options.settle,
             "average": self.options.average, "approach_distance": self.options.approach_distance,
             "approach_rate": self.options.approach_rate, "points": int(len(self.plan)),
             "fitted_points": int(len(points["uv"])), "holdout_points": int(len(points["holdout_uv"])),
             "field_box": list(self.plan.box), "device_seconds": float(self._device_seconds()),
         }
-        result.report["preflight"] = self.preflight_result.to_meta() if self.preflight_result else None
+        report["preflight"] = self.preflight_result.to_meta() if self.preflight_result else None
         return result, points
 
     def _device_seconds(self) -> float:
-        record = self.tick_controller.record.to_dict()
+        controller, _ = self._measured()
+        record = controller.record.to_dict()
         time = np.asarray(record["telemetry"]["time"], float)
         return float(time[-1] - time[0]) if len(time) > 1 else 0.0
 
@@ -462,11 +489,8 @@ def map_error_against(camera_options, calibration, box, count: int = 21, axis=(1
     camera = _core.PsdCamera(camera_options)
     ys, zs = np.linspace(box[0], box[1], count), np.linspace(box[2], box[3], count)
     positions = np.array([(y, z) for z in zs for y in ys])
-    uv = []
-    for position in positions:
-        spot = camera.spot(position, np.asarray(axis, float))
-        uv.append((spot.u_apparent, spot.v_apparent))
-    uv = np.ascontiguousarray(uv, float)
+    spots = [camera.spot(position, np.asarray(axis, float)) for position in positions]
+    uv = np.ascontiguousarray([(spot.u_apparent, spot.v_apparent) for spot in spots], float)
     error = np.linalg.norm(calibration.evaluate(uv) - positions, axis=1)
     return {"rms": float(np.sqrt(np.mean(error**2))), "max": float(error.max()), "points": int(len(error))}
 

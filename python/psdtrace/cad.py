@@ -34,7 +34,7 @@ import math
 import os
 import warnings
 from dataclasses import dataclass, field
-from typing import List, Optional, Tuple
+from typing import Any, List, Optional, Tuple
 
 import numpy as np
 
@@ -178,7 +178,7 @@ def _entity_points(entity, chord_units: float) -> Optional[Tuple[np.ndarray, boo
         points = _polyline_points(entity, vertices, closed, chord_units)
         return _wcs(entity, points, float(entity.dxf.elevation.z) if entity.dxf.hasattr("elevation") else 0.0), closed
     if kind in ("ARC", "CIRCLE"):
-        center = entity.dxf.center
+        center: Any = entity.dxf.center  # an ezdxf Vec3
         if kind == "ARC":
             start = math.radians(entity.dxf.start_angle)
             sweep = math.radians((entity.dxf.end_angle - entity.dxf.start_angle) % 360.0) or 2 * math.pi
@@ -189,8 +189,8 @@ def _entity_points(entity, chord_units: float) -> Optional[Tuple[np.ndarray, boo
             points[-1] = points[0]
         return _wcs(entity, points, float(center.z)), kind == "CIRCLE"
     if kind in ("ELLIPSE", "SPLINE"):
-        vertices = list(entity.flattening(chord_units))
-        points = np.array([[v.x, v.y] for v in vertices], dtype=float)
+        flattened: List[Any] = list(entity.flattening(chord_units))  # ezdxf Vec3
+        points = np.array([[v.x, v.y] for v in flattened], dtype=float)
         closed = len(points) > 2 and bool(np.allclose(points[0], points[-1], atol=chord_units * 1e-3))
         return points, closed
     return None

@@ -29,8 +29,8 @@ WORKSPACE_Z = (-0.05, 0.05)
 
 
 def _grid(columns: int, rows: int, y_range, z_range, offset: float = 0.0) -> np.ndarray:
-    ys = np.linspace(*y_range, columns)
-    zs = np.linspace(*z_range, rows)
+    ys = np.linspace(y_range[0], y_range[1], columns)
+    zs = np.linspace(z_range[0], z_range[1], rows)
     if offset:
         ys = (ys[:-1] + ys[1:]) / 2
         zs = (zs[:-1] + zs[1:]) / 2

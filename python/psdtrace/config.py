@@ -156,7 +156,7 @@ def _read_contour_file(path: str, section: dict, where: str):
     from psdtrace.contour_io import is_cad, read_contour
     from psdtrace.units import parse_length
 
-    options = {}
+    options: Dict[str, Any] = {}
     if "layer" in section:
         if not isinstance(section["layer"], str) or not section["layer"]:
             raise ConfigError(f"{where} layer must be a layer name (a string)")
@@ -223,13 +223,11 @@ def _contour(section: dict, where: str, base_dir: str):
                           f"\"{name}\" uses [contour.{name}]; remove [contour.{other}] or set builtin = \"{other}\"")
     prefix = where[:-len("[contour]")]
     if name == "sinusoid":
-        options = _apply(_core.SinusoidContourOptions, None, _table(section, "sinusoid", where), f"{prefix}[contour.sinusoid]")
-        factory = _core.Contour.sinusoid
+        sinusoid = _apply(_core.SinusoidContourOptions, None, _table(section, "sinusoid", where), f"{prefix}[contour.sinusoid]")
     else:
-        options = _apply(_core.Step90ContourOptions, None, _table(section, "step90", where), f"{prefix}[contour.step90]")
-        factory = _core.Contour.step90
+        step90 = _apply(_core.Step90ContourOptions, None, _table(section, "step90", where), f"{prefix}[contour.step90]")
     try:
-        contour = factory(options)
+        contour = _core.Contour.sinusoid(sinusoid) if name == "sinusoid" else _core.Contour.step90(step90)
     except ValueError as error:
         raise ConfigError(f"{prefix}[contour.{name}] {error}") from None
     return np.asarray(contour.points), name
@@ -541,7 +539,8 @@ def defaults_toml(preset: str = "paper") -> str:
 def defaults_table(preset: str = "paper") -> list[tuple[str, str, Any]]:
     """(section, key, default) for every key, read from the structs (for the README)."""
     plant = _core.PlantOptions.preset(preset)
-    rows = []
+    rows: list[tuple[str, str, Any]] = []
+    default: Any
     for key, (_kind, default, _meaning) in RUN_KEYS.items():
         if key in _PLANT_RUN_KEYS:
             default = getattr(plant, key)

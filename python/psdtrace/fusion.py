@@ -14,7 +14,7 @@ import json
 import math
 import tomllib
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Optional
+from typing import Any, Dict, Mapping, Optional
 
 import numpy as np
 
@@ -125,9 +125,9 @@ def fuse(recording, options: Mapping[str, Any] | None = None, config=None,
     fusion = _core.Fusion(arm, fusion_options)
     result = fusion.run(tick_time, encoder_joints, quantum, psd_time, led, weight)
 
-    identified = {name: _estimate_dict(result.backlash[j]) for j, name in enumerate(JOINTS)}
+    identified: Dict[str, Any] = {name: _estimate_dict(result.backlash[j]) for j, name in enumerate(JOINTS)}
     identified["frame_offset"] = [float(x) for x in result.frame_offset]
-    true = None
+    true: Optional[Dict[str, Any]] = None
     if "truth" in recording and cfg is not None:  # a simulated run: its config holds the true values
         plant_options = cfg.plant
         gaps = (cfg.loop.gap_position_pan, cfg.loop.gap_position_tilt)

@@ -15,7 +15,7 @@
 from __future__ import annotations
 
 import os
-from typing import Dict, Optional
+from typing import Any, Dict, Optional
 
 import numpy as np
 
@@ -45,7 +45,7 @@ def suffixed(path: str, suffix: str) -> str:
 
 #: drawing order and style of each path: the PSD cloud at the bottom, the truth under the
 #: encoder path, the fused and online paths above the truth in a style of their own
-STYLES = {
+STYLES: dict[str, dict[str, Any]] = {
     "psd": dict(lw=0.5, alpha=0.55, zorder=1),
     "real": dict(lw=3.0, alpha=0.45, zorder=2),
     "encoder": dict(lw=1.3, alpha=1.0, zorder=3),
@@ -363,10 +363,10 @@ def _binned_residual(ax, where, residual, width: float = 0.005) -> None:
         bias_y.append(mean[0])
         bias_z.append(mean[1])
         noise.append(np.sqrt(((r - mean) ** 2).sum(axis=1).mean()))
-    centres = np.asarray(centres) * 1e3
-    ax.plot(centres, np.asarray(bias_y) * 1e3, color="C0", label="mean residual y (map bias)")
-    ax.plot(centres, np.asarray(bias_z) * 1e3, color="C1", label="mean residual z (map bias)")
-    ax.plot(centres, np.asarray(noise) * 1e3, color="C2", ls="--", label="RMS about the mean (PSD noise, per 1 ms sample)")
+    centre_mm = np.asarray(centres) * 1e3
+    ax.plot(centre_mm, np.asarray(bias_y) * 1e3, color="C0", label="mean residual y (map bias)")
+    ax.plot(centre_mm, np.asarray(bias_z) * 1e3, color="C1", label="mean residual z (map bias)")
+    ax.plot(centre_mm, np.asarray(noise) * 1e3, color="C2", ls="--", label="RMS about the mean (PSD noise, per 1 ms sample)")
     ax.axhline(0.0, color="0.5", lw=0.8)
     ax.set_xlabel("true LED y [mm]")
     ax.set_ylabel("residual [mm]")

@@ -62,6 +62,15 @@ class PsdOutput:
     """
 
     __slots__ = ("time", "u", "v", "intensity", "valid", "status", "led", "amplitude", "phase")
+    time: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    intensity: np.ndarray
+    valid: np.ndarray
+    status: np.ndarray
+    led: np.ndarray
+    amplitude: np.ndarray
+    phase: np.ndarray
 
     def __init__(self, arrays: dict):
         for name in self.__slots__:

@@ -45,6 +45,7 @@ def resample(points, spacing: float | None = None, count: int | None = None) -> 
         if isinstance(count, bool) or not isinstance(count, (int, np.integer)):
             raise ValueError(f"count must be an integer (got {count!r})")
         return _core.resample_by_count(rows, int(count))
+    assert spacing is not None  # exactly one of the two (checked above)
     return _core.resample_by_spacing(rows, float(spacing))
 
 

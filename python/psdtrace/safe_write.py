@@ -201,7 +201,7 @@ def atomic_output(path: str | os.PathLike[str], *, inputs: Iterable[Any] = (), b
                 pass
 
 
-def write_bytes(path, data: bytes, *, inputs: Iterable[Any] = (), what: str = "output") -> None:
+def write_bytes(path, data: bytes | bytearray | memoryview, *, inputs: Iterable[Any] = (), what: str = "output") -> None:
     """Write ``data`` to ``path`` atomically (see :func:`atomic_output`)."""
     with atomic_output(path, inputs=inputs, what=what) as handle:
         handle.write(data)

@@ -87,6 +87,7 @@ def online(n: int, repeats: int = 3) -> dict:
     cpu = time.process_time()
     once()
     cpu = time.process_time() - cpu
+    assert track is not None
     # The batch call loops in C++ (tick + update + estimate + storing the outputs): its time per
     # tick is what the controller spends on the estimator. cpu_us_per_tick: one more run timed on
     # the process's CPU clock (less inflated than wall time on a loaded machine).

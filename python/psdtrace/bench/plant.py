@@ -18,13 +18,14 @@ from psdtrace.simulate import simulate
 
 
 def _config(fast: bool, duration: float | None):
-    run = {"psd_mode": "fast" if fast else "full"}
+    run: dict[str, str | float] = {"psd_mode": "fast" if fast else "full"}
     if duration is not None:
         run["max_duration"] = duration
     return config.from_dict({"run": run, "contour": {"builtin": "sinusoid"}, "robot": {"preset": "paper"}})
 
 
-def _closed_loop(fast: bool, duration: float | None) -> tuple[float, float]:
+def _closed_loop(fast: bool, duration: float | None) -> tuple[float, float, float]:
+    """(simulated, wall, CPU) seconds of one closed-loop run."""
     cfg = _config(fast, duration)
     loop = _core.ClosedLoop(cfg.plant, cfg.contour(), cfg.follower, cfg.loop)
     start, cpu = time.perf_counter(), time.process_time()

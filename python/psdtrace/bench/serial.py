@@ -105,7 +105,7 @@ def _device_stream(fd: int, seconds: float, rate: float, rows: int) -> dict:
 def _device_control(fd: int, ticks: int, period: float, rows: int) -> dict:
     """Send telemetry every ``period`` s, take commands back; measure the round trip."""
     decoder = p.FrameDecoder()
-    sent_at = {}
+    sent_at: dict[int, float] = {}
     latencies = []
     payloads = [p.encode_payload(_telemetry(i, rows)) for i in range(16)]
     from cobs import cobs
@@ -307,7 +307,7 @@ def _control(ticks: int, period: float, rows: int, realtime: bool, live: bool = 
     from psdtrace.hardware.experiment import steady_host_loop
 
     device = _Device("control", ticks, period, rows, int(realtime))
-    sends = []
+    sends: list[float] = []
     subscriber = _LiveSubscriber(sends) if live else None
     try:
         with realtime_scheduling(50) if realtime else contextlib.nullcontext(False) as granted, \
@@ -350,8 +350,9 @@ def _control_emulator(ticks: int, realtime: bool) -> dict:
 
     process = subprocess.Popen([sys.executable, "-m", "psdtrace", "emulate", "--pty", *(["--realtime"] if realtime else [])],
                                stdout=subprocess.PIPE, text=True)
-    sends = []
+    sends: list[float] = []
     watchdog_trips = 0
+    assert process.stdout is not None  # stdout=PIPE
     try:
         path = process.stdout.readline().strip()
         if not path.startswith("/dev/"):

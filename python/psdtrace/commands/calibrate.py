@@ -224,8 +224,10 @@ def _run_device(args) -> int:
               "nothing written", file=sys.stderr)
         return 3
     calibration, points = host.fit(loss=args.loss or "huber", loss_scale=args.loss_scale, prune=not args.no_prune)
-    calibration.report["device"] = {"port": args.port, "device_id": result.info.device_id,
-                                    "firmware_version": result.info.firmware_version,
+    info = result.info
+    assert info is not None and calibration.report is not None  # the sequence ran, so the Info came; a fit reports
+    calibration.report["device"] = {"port": args.port, "device_id": info.device_id,
+                                    "firmware_version": info.firmware_version,
                                     "stop_confirmed": bool(result.stop_confirmed)}
     calibration.save(args.output, inputs=(args.points,))
     _print(calibration, points, args.output)

@@ -42,7 +42,7 @@ import signal
 import sys
 import time
 from dataclasses import fields
-from typing import Dict, List, Optional
+from typing import TYPE_CHECKING, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -51,6 +51,9 @@ from psdtrace.errors import InputError
 from psdtrace.hardware import protocol as p
 from psdtrace.hardware.link import LinkError
 from psdtrace.hardware.protocol import StopReason
+
+if TYPE_CHECKING:
+    from psdtrace.recording import Recording
 
 EXIT_OK = 0
 EXIT_FAULT = 3
@@ -141,7 +144,8 @@ def config_from_meta(log_path: str):
     text = meta.get("config_text")
     if not isinstance(text, str):
         raise ValueError(f"{meta_path}: damaged log sidecar (no string 'config_text'); give --config CONFIG.toml")
-    source = meta.get("config_path") if isinstance(meta.get("config_path"), str) else meta_path
+    config_path = meta.get("config_path")
+    source = config_path if isinstance(config_path, str) else meta_path
     try:
         tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
@@ -275,6 +279,8 @@ class TickController:
         from psdtrace.hardware.session import MalformedFrame
 
         message, info = frame.message, self.info
+        if not isinstance(message, p.Telemetry):
+            raise MalformedFrame(f"malformed telemetry frame (sequence {frame.sequence}): a {type(message).__name__} message")
         problems = []
         if message.encoder_counts.shape[0] != info.joint_count:
             problems.append(f"{message.encoder_counts.shape[0]} encoder counts, the Info says {info.joint_count} joints")
@@ -331,7 +337,7 @@ class TickController:
     def __call__(self, frame: p.Frame) -> Optional[p.Command]:
         """``run_session``'s controller: a Command answering ``frame``, or None once finished."""
         self.check(frame)
-        rates = self.step(frame.message)
+        rates = self.step(frame.telemetry)
         if self.finished:
             return None
         return p.Command(rates, led_enable_mask=self.led_mask, reference_sequence=frame.sequence)
@@ -377,13 +383,20 @@ class RecordingBuilder:
         self.psd_sample_gaps = 0
         self._next_psd_sample: Optional[int] = None
         self.summary: dict = {}
-        self.recording = None
+        self.recording: Optional[Recording] = None
 
     def begin(self, info: p.Info, header) -> None:
         check_info(info, self.cfg, self.port)
         self.info = info
         self.controller = TickController(self.cfg, info, chain_options=_preflight_chain(self.cfg, self.preflight),
                                          calibration=self.calibration)
+
+    def _begun(self) -> Tuple[TickController, p.Info]:
+        """The replay's controller and the device's Info (set by :meth:`begin`, which
+        :func:`~psdtrace.hardware.psdlog.convert` calls before any other frame)."""
+        if self.controller is None or self.info is None:
+            raise ValueError(f"{self.source}: a frame before the device's Info")
+        return self.controller, self.info
 
     def _order_problem(self, frame: p.Frame) -> str:
         """Why ``frame`` cannot follow the frames before it ("" if it can)."""
@@ -416,7 +429,7 @@ class RecordingBuilder:
             return
         self._last_sequence = frame.sequence
         message = frame.message
-        controller = self.controller
+        controller, _ = self._begun()
         if isinstance(message, p.Info):  # hello answered twice before any telemetry
             return
         if isinstance(message, p.Stop):
@@ -455,9 +468,9 @@ class RecordingBuilder:
         from psdtrace.recording import Recording
 
         self.summary = summary
-        controller = self.controller
+        controller, info = self._begun()
         groups = dict(controller.record.to_dict())
-        device = {
+        device: Dict[str, np.ndarray] = {
             "sequence": np.asarray(self.device["sequence"], np.int64),
             "device_time_us": np.asarray(self.device["device_time_us"], np.uint64),
             "status": np.asarray(self.device["status"], np.uint8),
@@ -481,7 +494,6 @@ class RecordingBuilder:
             groups["preflight"] = PreflightResult.from_meta(self.preflight).group()
         robot = controller.robot
         simulation = robot.simulation
-        info = self.info
         times = groups["telemetry"]["time"]
         tips = groups["telemetry"]["encoder_tip"]
         attrs = {
@@ -572,12 +584,14 @@ def replay(log_path, cfg=None, sent_log: Optional[str] = None, port: Optional[st
                                backwards=backwards,
                                source=log_path)
     summary = psdlog.convert(log_path, builder, info=info_from_meta(meta))
+    recording = builder.recording
+    assert recording is not None  # convert() calls finish()
     if summary.get("info_from_sidecar"):
-        builder.recording.attrs["info_from_sidecar"] = True
+        recording.attrs["info_from_sidecar"] = True
     document = calibration.to_dict() if calibration is not None else meta.get("calibration")
     if document is not None:
-        builder.recording.texts["calibration"] = json.dumps(document)
-    return builder.recording
+        recording.texts["calibration"] = json.dumps(document)
+    return recording
 
 
 # ---------------------------------------------------------------------------------------------

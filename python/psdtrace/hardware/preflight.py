@@ -172,7 +172,7 @@ class PreflightController:
         return self.command(0)
 
     def __call__(self, frame: p.Frame) -> Optional[p.Command]:
-        return self.step(frame.message)
+        return self.step(frame.telemetry)
 
     def _finish(self) -> PreflightResult:
         rows = np.concatenate(self._psd, axis=0)

@@ -19,7 +19,7 @@ import enum
 import struct
 import zlib
 from dataclasses import dataclass, fields
-from typing import ClassVar, Dict, List, NamedTuple, Optional, Tuple, Type, Union
+from typing import Any, Callable, ClassVar, Dict, List, NamedTuple, Optional, Tuple, Type, Union
 
 import numpy as np
 from cobs import cobs
@@ -51,7 +51,7 @@ class PsdFormat(enum.IntEnum):
     AMPLITUDE_FLOAT32 = 1  # already-demodulated electrode amplitudes, float32 (n, channels)
 
 
-PSD_DTYPES = {PsdFormat.RAW_INT16: np.dtype("<i2"), PsdFormat.AMPLITUDE_FLOAT32: np.dtype("<f4")}
+PSD_DTYPES: Dict[PsdFormat, np.dtype] = {PsdFormat.RAW_INT16: np.dtype("<i2"), PsdFormat.AMPLITUDE_FLOAT32: np.dtype("<f4")}
 
 
 class StopReason(enum.IntEnum):
@@ -261,6 +261,13 @@ class Frame(NamedTuple):
     message: Message
     wire: bytes
 
+    @property
+    def telemetry(self) -> Telemetry:
+        """The message, which must be Telemetry (a ValueError naming the frame otherwise)."""
+        if not isinstance(self.message, Telemetry):
+            raise ValueError(f"frame {self.sequence}: a {type(self.message).__name__} message where telemetry was expected")
+        return self.message
+
 
 class _LengthError(Exception):
     pass
@@ -448,7 +455,7 @@ def _unpack_error(payload: bytes) -> Error:
     return Error(code=code, text=payload[_ERROR_FIXED.size:].decode("utf-8", errors="replace"))
 
 
-_CODECS: Dict[MessageType, Tuple[Type[_Message], object, object]] = {
+_CODECS: Dict[MessageType, Tuple[Type[_Message], Callable[[Any], bytes], Callable[[bytes], Any]]] = {
     MessageType.HELLO: (Hello, _pack_hello, _unpack_hello),
     MessageType.INFO: (Info, _pack_info, _unpack_info),
     MessageType.TELEMETRY: (Telemetry, _pack_telemetry, _unpack_telemetry),

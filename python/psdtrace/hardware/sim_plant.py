@@ -60,9 +60,9 @@ class SimulatedPlant(Plant):
         self._first_sample = 0  # raw samples (full mode) or LED slots (fast mode) sent so far
         self._info = p.Info(
             device_id="psdtrace-emulator", firmware_version=f"psdtrace {__version__}",
-            encoder_counts_per_revolution=[cfg.plant.linear_x.encoder_counts_per_revolution,
-                                           cfg.plant.pan.encoder_counts_per_revolution,
-                                           cfg.plant.tilt.encoder_counts_per_revolution],
+            encoder_counts_per_revolution=np.array([cfg.plant.linear_x.encoder_counts_per_revolution,
+                                                    cfg.plant.pan.encoder_counts_per_revolution,
+                                                    cfg.plant.tilt.encoder_counts_per_revolution]),
             force_channel_count=2, psd_channel_count=4, led_slot_count=int(self.chain.led_count),
             psd_format=p.PsdFormat.AMPLITUDE_FLOAT32 if self.fast_psd else p.PsdFormat.RAW_INT16,
             psd_adc_bits=int(cfg.plant.camera.adc_bits), force_adc_bits=int(cfg.plant.force_sensor.adc_bits),
@@ -100,6 +100,7 @@ class SimulatedPlant(Plant):
         if counts.min() < _INT32.min or counts.max() > _INT32.max:
             raise ValueError(f"encoder counts {counts.tolist()} do not fit the protocol's int32")
         first = self._first_sample
+        psd: np.ndarray
         if self.fast_psd:
             psd = np.asarray(frame["psd_amplitude"], dtype=np.float32).reshape(-1, 4)
             leds = np.asarray(frame["psd_led"])
