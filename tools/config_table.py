@@ -35,17 +35,16 @@ def comments() -> dict:
     return found
 
 
-STRUCTS = {
-    "robot": "PlantOptions", "robot.arm": "PanTiltArmOptions", "robot.pan": "DriveOptions",
-    "robot.tilt": "DriveOptions", "robot.contact": "ContactOptions", "force_sensor": "ForceSensorOptions",
-    "psd": "PsdCameraOptions", "follower": "FollowerOptions", "contour.sinusoid": "SinusoidContourOptions",
-    "contour.step90": "Step90ContourOptions",
-}
+#: section -> the C++ struct whose field comments document its keys (config.SECTION_TABLE)
+STRUCTS = {"robot": "PlantOptions", **{section.name: section.struct for section in config.SECTION_TABLE}}
 
 
 def table() -> str:
     found = comments()
-    notes = {("run", key): meaning for key, (_, _, meaning) in config.RUN_KEYS.items()}
+    notes = {}
+    for key, (_, _, meaning) in config.RUN_KEYS.items():
+        struct = config._run_struct(key)  # a forwarded key: its struct field's comment
+        notes[("run", key)] = found.get((struct.__name__, key), meaning) if struct is not None else meaning
     notes[("contour", "tip_radius")] = "radius of the tool disc [m] (robot.contact.tool_radius)"
     for (struct, key), note in found.items():
         for section, name in STRUCTS.items():

@@ -13,7 +13,7 @@ Sections::
     [contour]       builtin = "sinusoid" | "step90"  or  file = "contour.csv" | "part.dxf";  tip_radius;
                     for a drawing: layer, chord (default "0.01mm"), flip, join_tolerance
     [contour.sinusoid], [contour.step90]   shape of the built-ins
-    [robot]         preset = "paper" | "typical", led_offset_y, led_offset_z
+    [robot]         preset = "paper" | "typical", linear_x_lead, led_offset_y, led_offset_z (PlantOptions)
     [robot.arm] [robot.linear_x] [robot.pan] [robot.tilt] [robot.contact]   overrides of the preset
                     (robot.linear_x: the linear x axis drive, linear_x_lead [m/rev] in [robot])
     [force_sensor]  the force sensor model
@@ -35,7 +35,7 @@ import re
 import numpy as np
 import sys
 from dataclasses import dataclass, field
-from typing import Any, Dict
+from typing import Any, Dict, Optional, Tuple
 
 from psdtrace import _core
 from psdtrace._options import build, field_names
@@ -44,29 +44,107 @@ from psdtrace.units import check_contour_scale
 
 import tomllib
 
-RUN_KEYS = {
-    # key: (type, default, meaning); plant/loop/follower keys are forwarded to their structs
-    "seed": (int, None, "seed of every random source"),
-    "control_rate": (float, None, "control ticks per second [Hz]"),
-    "physics_rate": (float, None, "physics substeps per second [Hz]"),
-    "start_y": (float, None, "start of the tool centre [m]"),
-    "start_clearance": (float, None, "start height above the contour's highest point under the tool [m]"),
-    "end_y": (float, None, "end of travel [m] (follower.end_y)"),
-    "max_duration": (float, None, "stop after this much simulated time [s]"),
+#: [run] keys of the run itself (no C++ struct holds them): key -> (type, default, meaning)
+RUN_OWN_KEYS: Dict[str, Tuple[type, Any, str]] = {
     "psd_mode": (str, "full", "\"full\": raw electrode samples through the chain; \"fast\": at the chain's output rate"),
-    "record_raw_psd": (bool, None, "keep the raw electrode frames in the recording"),
     "calibrate": (bool, True, "calibrate the simulated PSD camera before the run"),
-    "gap_position_pan": (float, None, "initial gap position of the pan gear [rad]"),
-    "gap_position_tilt": (float, None, "initial gap position of the tilt gear [rad]"),
     "position_reference": (str, "estimate", "position for the end of travel: \"estimate\" (online estimator; "
                            "needs a calibration, else the encoders) or \"encoder\""),
 }
 POSITION_REFERENCES = ("estimate", "encoder")
-_PLANT_RUN_KEYS = {"seed", "control_rate", "physics_rate"}
-_LOOP_RUN_KEYS = {"start_y", "start_clearance", "max_duration", "record_raw_psd", "gap_position_pan", "gap_position_tilt"}
-SECTIONS = ("run", "contour", "robot", "force_sensor", "psd", "follower", "limits")
-_ROBOT_KEYS = ("led_offset_y", "led_offset_z", "linear_x_lead")
-_ROBOT_PARTS = ("arm", "linear_x", "pan", "tilt", "contact")
+PSD_MODES = ("full", "fast")
+#: [run] keys forwarded to a struct: PlantOptions (these), FollowerOptions (end_y) and every
+#: field of ClosedLoopOptions; their types and defaults are the struct's.
+_PLANT_RUN_KEYS = ("seed", "control_rate", "physics_rate")
+_FOLLOWER_RUN_KEYS = ("end_y",)
+
+
+@dataclass(frozen=True)
+class Section:
+    """One TOML section of a simulation config and the bound C++ options struct it sets: the
+    struct gives the keys, their types and defaults (the preset's for a part of the plant)."""
+
+    name: str  #: as written: "robot.pan"
+    struct: str  #: the bound struct's name in psdtrace._core
+    part: Optional[str] = None  #: the PlantOptions field it sets (None: a struct of its own)
+    starter: bool = True  #: shown in ``psdtrace config``'s starting config
+    full: bool = True  #: shown by ``psdtrace config --full``
+
+    @property
+    def options_type(self):
+        return getattr(_core, self.struct)
+
+    def defaults(self, plant):
+        """The struct this section starts from, for the plant options of a preset."""
+        return getattr(plant, self.part) if self.part else self.options_type()
+
+
+#: Every section after [run], [contour] and [robot] (their keys: see _robot_keys, RUN_OWN_KEYS),
+#: in the order `psdtrace config` prints them: config loading, `psdtrace config` and the
+#: configuration reference (tools/config_table.py) read this one table.
+SECTION_TABLE: Tuple[Section, ...] = (
+    Section("contour.sinusoid", "SinusoidContourOptions"),
+    Section("contour.step90", "Step90ContourOptions"),
+    Section("robot.arm", "PanTiltArmOptions", part="arm"),
+    Section("robot.linear_x", "DriveOptions", part="linear_x", starter=False),
+    Section("robot.pan", "DriveOptions", part="pan"),
+    Section("robot.tilt", "DriveOptions", part="tilt"),
+    Section("robot.contact", "ContactOptions", part="contact"),
+    Section("force_sensor", "ForceSensorOptions", part="force_sensor"),
+    Section("psd", "PsdCameraOptions", part="camera"),
+    Section("follower", "FollowerOptions"),
+    Section("limits", "SoftLimits", starter=False, full=False),
+)
+_PLANT_SECTIONS = {section.part: section for section in SECTION_TABLE if section.part}
+_ROBOT_PARTS = tuple(part for part, section in _PLANT_SECTIONS.items() if section.name.startswith("robot."))
+SECTIONS = ("run", "contour", "robot") + tuple(dict.fromkeys(s.name.split(".")[0] for s in SECTION_TABLE
+                                                             if not s.name.startswith(("robot.", "contour."))))
+
+
+def _robot_keys() -> Tuple[str, ...]:
+    """[robot]'s own keys: the PlantOptions fields that are not a part, not set from [run]."""
+    plant = _core.PlantOptions()
+    return tuple(name for name in field_names(_core.PlantOptions)
+                 if name not in _PLANT_SECTIONS and name not in _PLANT_RUN_KEYS and name != "fast_psd"
+                 and not hasattr(getattr(plant, name), "__dict__") and not callable(getattr(plant, name)))
+
+
+_ROBOT_KEYS = _robot_keys()
+_LOOP_RUN_KEYS = tuple(field_names(_core.ClosedLoopOptions))
+
+
+def _run_struct(key: str):
+    """The struct type a [run] key is forwarded to (None: a key of the run itself)."""
+    if key in _PLANT_RUN_KEYS:
+        return _core.PlantOptions
+    if key in _LOOP_RUN_KEYS:
+        return _core.ClosedLoopOptions
+    if key in _FOLLOWER_RUN_KEYS:
+        return _core.FollowerOptions
+    return None
+
+
+def _run_keys() -> Dict[str, Tuple[type, Any, str]]:
+    """Every [run] key -> (type, default, meaning), in the order documented: the types and
+    defaults of the forwarded keys read from their structs (their meaning is the C++ field's
+    comment, see tools/config_table.py)."""
+    order = ("seed", "control_rate", "physics_rate", "start_y", "start_clearance", "end_y", "max_duration",
+             "psd_mode", "record_raw_psd", "calibrate", "gap_position_pan", "gap_position_tilt", "position_reference")
+    keys = dict.fromkeys(order) | dict.fromkeys(_PLANT_RUN_KEYS + _LOOP_RUN_KEYS + _FOLLOWER_RUN_KEYS) \
+        | dict.fromkeys(RUN_OWN_KEYS)
+    out: Dict[str, Tuple[type, Any, str]] = {}
+    for key in keys:
+        struct = _run_struct(key)
+        if struct is None:
+            out[key] = RUN_OWN_KEYS[key]
+        else:
+            default = getattr(struct(), key)
+            out[key] = (type(default), default, f"{struct.__name__}.{key}")
+    return out
+
+
+#: [run] key -> (type, default, meaning) (derived: see _run_keys)
+RUN_KEYS = _run_keys()
 
 
 @dataclass
@@ -78,8 +156,8 @@ class Config:
     follower: Any
     contour_points: Any  # (N, 2) array, metres
     contour_name: str
-    calibrate: bool = True
-    position_reference: str = "estimate"  #: "estimate" (when a calibration is present) or "encoder"
+    calibrate: bool = RUN_OWN_KEYS["calibrate"][1]
+    position_reference: str = RUN_OWN_KEYS["position_reference"][1]  #: "estimate" (with a calibration) or "encoder"
     text: str = ""
     source: str = "<defaults>"
     raw: Dict[str, Any] = field(default_factory=dict)
@@ -132,14 +210,10 @@ def _check_plant(source: str, plant, contour, contour_section: dict) -> None:
         head, _, tail = field_name.partition(".")
         if field_name in _PLANT_RUN_KEYS:
             where, key = "[run]", field_name
-        elif field_name in ("led_offset_y", "led_offset_z"):
+        elif field_name in _ROBOT_KEYS:
             where, key = "[robot]", field_name
-        elif head == "camera" and tail:
-            where, key = "[psd]", tail
-        elif head == "force_sensor" and tail:
-            where, key = "[force_sensor]", tail
-        elif head in ("arm", "pan", "tilt", "contact") and tail:
-            where, key = f"[robot.{head}]", tail
+        elif head in _PLANT_SECTIONS and tail:
+            where, key = f"[{_PLANT_SECTIONS[head].name}]", tail
             if head == "contact" and tail == "tool_radius" and "tip_radius" in contour_section:
                 where, key = "[contour]", "tip_radius"
         else:  # a part's own check names its field alone: keep the part's section
@@ -331,8 +405,9 @@ def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base
             raise ConfigError(f"{source}: [robot] unknown key {key!r}; allowed keys: preset, {', '.join(_ROBOT_KEYS)}, "
                               f"{', '.join(_ROBOT_PARTS)}")
     _apply(_core.PlantOptions, plant, robot, f"{source}: [robot]")
-    _apply(_core.ForceSensorOptions, plant.force_sensor, _table(data, "force_sensor", source), f"{source}: [force_sensor]")
-    _apply(_core.PsdCameraOptions, plant.camera, _table(data, "psd", source), f"{source}: [psd]")
+    for part in ("force_sensor", "camera"):
+        name = _PLANT_SECTIONS[part].name
+        _apply(type(getattr(plant, part)), getattr(plant, part), _table(data, name, source), f"{source}: [{name}]")
 
     run = _table(data, "run", source)
     for key, value in run.items():
@@ -340,11 +415,11 @@ def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base
             raise ConfigError(f"{source}: [run] unknown key {key!r}; allowed keys: {', '.join(RUN_KEYS)}")
         _run_value(source, key, value)
     _apply(_core.PlantOptions, plant, {k: run[k] for k in _PLANT_RUN_KEYS if k in run}, f"{source}: [run]")
-    psd_mode = run.get("psd_mode", "full")
-    if psd_mode not in ("full", "fast"):
+    psd_mode = run.get("psd_mode", RUN_OWN_KEYS["psd_mode"][1])
+    if psd_mode not in PSD_MODES:
         raise ConfigError(f"{source}: [run] psd_mode must be \"full\" or \"fast\" (got {psd_mode!r})")
     plant.fast_psd = psd_mode == "fast"
-    position_reference = run.get("position_reference", "estimate")
+    position_reference = run.get("position_reference", RUN_OWN_KEYS["position_reference"][1])
     if position_reference not in POSITION_REFERENCES:
         raise ConfigError(f"run.position_reference must be \"estimate\" or \"encoder\" (got {position_reference!r})")
     loop = _apply(_core.ClosedLoopOptions, None, {k: run[k] for k in _LOOP_RUN_KEYS if k in run}, f"{source}: [run]")
@@ -418,7 +493,7 @@ def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base
     if not text:
         text = to_toml(data)
     return Config(plant=plant, loop=loop, follower=follower, contour_points=points, contour_name=contour_name,
-                  calibrate=bool(run.get("calibrate", True)), position_reference=position_reference, text=text,
+                  calibrate=bool(run.get("calibrate", RUN_OWN_KEYS["calibrate"][1])), position_reference=position_reference, text=text,
                   source=source, raw=copy.deepcopy(data), limits=limits)
 
 
@@ -491,8 +566,7 @@ def user_toml(preset: str = "paper") -> str:
         sections.setdefault(name, []).append((key, value))
     sections["contour"].insert(0, ("builtin", "sinusoid"))
     sections["robot"].insert(0, ("preset", preset))
-    order = ["run", "contour", "contour.sinusoid", "contour.step90", "robot", "robot.arm", "robot.pan",
-             "robot.tilt", "robot.contact", "force_sensor", "psd", "follower"]
+    order = _printed_sections(starter=True)
     lines = [f"# psdtrace run configuration, SI units (m, s, N, rad). Preset {preset!r}.",
              "# Uncommented keys are set by this file. A commented key shows the value it takes from the",
              "# preset (or the default): uncomment it to set it. Changing `preset =` changes every commented",
@@ -527,8 +601,7 @@ def defaults_toml(preset: str = "paper") -> str:
         sections.setdefault(name, []).append((key, value))
     sections["contour"].insert(0, ("builtin", "sinusoid"))
     sections["robot"].insert(0, ("preset", preset))
-    order = ["run", "contour", "contour.sinusoid", "contour.step90", "robot", "robot.arm", "robot.linear_x", "robot.pan",
-             "robot.tilt", "robot.contact", "force_sensor", "psd", "follower"]
+    order = _printed_sections(starter=False)
     lines = [f"# psdtrace run configuration: every key at its default for preset {preset!r}; SI units.",
              "# [contour] takes builtin = \"sinusoid\" | \"step90\" or file = \"contour.csv\" (header y,z, metres)."]
     for name in order:
@@ -536,30 +609,25 @@ def defaults_toml(preset: str = "paper") -> str:
     return "\n".join(lines) + "\n"
 
 
+def _printed_sections(starter: bool) -> list[str]:
+    """The sections `psdtrace config` prints (``starter``) or `--full` prints, in table order."""
+    shown = [section.name for section in SECTION_TABLE if (section.starter if starter else section.full)]
+    contour = [name for name in shown if name.startswith("contour.")]
+    return ["run", "contour", *contour, "robot", *[name for name in shown if name not in contour]]
+
+
 def defaults_table(preset: str = "paper") -> list[tuple[str, str, Any]]:
-    """(section, key, default) for every key, read from the structs (for the README)."""
+    """(section, key, default) for every key, read from the structs (for the configuration
+    reference and ``psdtrace config``), section by section in SECTION_TABLE's order."""
     plant = _core.PlantOptions.preset(preset)
     rows: list[tuple[str, str, Any]] = []
-    default: Any
     for key, (_kind, default, _meaning) in RUN_KEYS.items():
-        if key in _PLANT_RUN_KEYS:
-            default = getattr(plant, key)
-        elif key in _LOOP_RUN_KEYS:
-            default = getattr(_core.ClosedLoopOptions(), key)
-        elif key == "end_y":
-            default = _core.FollowerOptions().end_y
-        rows.append(("run", key, default))
+        struct = _run_struct(key)
+        rows.append(("run", key, getattr(plant, key) if struct is _core.PlantOptions else default))
     rows.append(("contour", "tip_radius", plant.contact.tool_radius))
     rows += [("robot", key, getattr(plant, key)) for key in _ROBOT_KEYS]
-    for section, options in (("force_sensor", plant.force_sensor), ("psd", plant.camera),
-                             ("follower", _core.FollowerOptions()), ("limits", _core.SoftLimits())):
-        rows += [(section, name, getattr(options, name)) for name in field_names(type(options))]
-    for part in _ROBOT_PARTS:
-        options = getattr(plant, part)
-        rows += [(f"robot.{part}", name, getattr(options, name)) for name in field_names(type(options))
-                 if not (part == "contact" and name == "tool_radius")]
-    for builtin in ("sinusoid", "step90"):
-        options = getattr(_core, f"{builtin.capitalize()}ContourOptions" if builtin == "sinusoid"
-                          else "Step90ContourOptions")()
-        rows += [(f"contour.{builtin}", name, getattr(options, name)) for name in field_names(type(options))]
+    for section in SECTION_TABLE:
+        options = section.defaults(plant)
+        rows += [(section.name, name, getattr(options, name)) for name in field_names(section.options_type)
+                 if not (section.part == "contact" and name == "tool_radius")]  # written [contour] tip_radius
     return rows

@@ -26,7 +26,7 @@ import math
 import os
 import time
 from importlib import resources
-from typing import Dict, List, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -59,7 +59,7 @@ def _progress(label: str):
     return Progress(label, delay=0.0)
 
 
-def run_experiments(output: str, seed: int = 1, fast: bool = False, log=print) -> Dict[str, dict]:
+def run_experiments(output: str, seed: Optional[int] = None, fast: bool = False, log=print) -> Dict[str, dict]:
     """Calibrate, run, recover, measure, plot. Returns the summary dict (metres)."""
     from psdtrace import config as config_module
     from psdtrace import calibration_procedure, metrics, plotting, recovery
@@ -71,7 +71,8 @@ def run_experiments(output: str, seed: int = 1, fast: bool = False, log=print) -
     configs = {}
     for key, filename, _, _ in EXPERIMENTS:
         cfg = config_module.load(example_config(filename))
-        cfg.plant.seed = seed
+        if seed is not None:  # else the example config's own [run] seed
+            cfg.plant.seed = seed
         if fast:
             cfg.plant.fast_psd = True
         configs[key] = cfg
@@ -132,7 +133,7 @@ def run_experiments(output: str, seed: int = 1, fast: bool = False, log=print) -
     table = summary_table(summary)
     safe_write.write_text(os.path.join(output, "summary.md"),
                           "# psdtrace demo: the paper's experiments on the `paper` preset\n\n"
-                          f"Seed {seed}, {'fast' if fast else 'full'} PSD simulation. Distances to the true contour "
+                          f"Seed {configs[EXPERIMENTS[0][0]].plant.seed}, {'fast' if fast else 'full'} PSD simulation. Distances to the true contour "
                           "as the tool's disc touches it (concave corners sharper than the tool radius filleted), "
                           "over the traced span, in mm (summary.json has them in metres).\n\n" + headline(summary) + "\n\n" + table + "\n")
     log(f"[demo {len(EXPERIMENTS) + 2}/{len(EXPERIMENTS) + 2}] results (mm), {time.perf_counter() - started:.1f} s")

@@ -201,7 +201,7 @@ def _run_device(args) -> int:
     host = _ap().ArmCalibrationHost(nominal, options, progress=_progress)
     sensor = cfg.plant.force_sensor
     lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)
-    session_options = SessionOptions(hello_timeout=2.0, telemetry_timeout=0.5,
+    session_options = SessionOptions(telemetry_timeout=0.5,
                                      force_limit_adc=int(0.9 * sensor.full_scale / lsb))
 
     def on_info(info):

@@ -8,7 +8,7 @@ import argparse
 def register(commands) -> None:
     demo = commands.add_parser("demo", help="run the main job on the embedded simulator")
     demo.add_argument("--output", default="demo-output", help="output directory (default: %(default)s)")
-    demo.add_argument("--seed", type=int, default=1, help="random seed (default: %(default)s)")
+    demo.add_argument("--seed", type=int, help="random seed (default: the example configs' [run] seed)")
     demo.add_argument("--fast", action="store_true", help="simulate the PSD at the chain's output rate (quicker)")
     demo.set_defaults(handler=run)
 

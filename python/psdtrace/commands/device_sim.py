@@ -7,6 +7,8 @@ import argparse
 import sys
 from typing import Optional, Sequence
 
+from psdtrace import _core
+
 
 class _Parser(argparse.ArgumentParser):
     """One-line usage errors, exit status 2 (as ``psdtrace``'s parser)."""
@@ -26,8 +28,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--lockstep", action="store_true",
                         help="start each control period when the host's command arrives, not on the clock "
                              "(reproducible runs, equal to psdtrace emulate --lockstep)")
-    parser.add_argument("--watchdog-periods", type=int, default=2, metavar="K",
-                        help="stop the motors after K control periods without a command (default: %(default)s)")
+    parser.add_argument("--watchdog-periods", type=int, metavar="K",
+                        help="stop the motors after K control periods without a command (default: "
+                             f"{_core.SerialOptions().watchdog_periods}, the default [serial] watchdog_periods)")
     parser.add_argument("--force-limit", type=float, metavar="N",
                         help="device force hard limit [N] (default: 90%% of the sensor range)")
     parser.add_argument("--report", action="store_true", help="print the device's counters on stderr at the end")

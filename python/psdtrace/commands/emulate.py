@@ -6,6 +6,8 @@ import argparse
 import contextlib
 import sys
 
+from psdtrace import _core
+
 
 def register(commands) -> None:
     emulate = commands.add_parser("emulate", help="serve the simulated plant over a pty or a serial port, as a device")
@@ -15,8 +17,9 @@ def register(commands) -> None:
     where.add_argument("--port", metavar="DEV", help="serve this serial port instead")
     emulate.add_argument("--force-limit", type=float, metavar="N",
                          help="device force hard limit [N] (default: 90%% of the sensor range)")
-    emulate.add_argument("--watchdog-periods", type=int, default=2, metavar="K",
-                         help="stop the motors after K control periods without a command (default: %(default)s)")
+    emulate.add_argument("--watchdog-periods", type=int, metavar="K",
+                         help="stop the motors after K control periods without a command (default: "
+                              f"{_core.SerialOptions().watchdog_periods}, the default [serial] watchdog_periods)")
     emulate.add_argument("--realtime", action="store_true", help="serve under SCHED_FIFO when permitted (steadier periods)")
     emulate.add_argument("--lockstep", action="store_true",
                          help="start each control period when the host's command arrives, not on the clock "
@@ -34,7 +37,8 @@ def run(args: argparse.Namespace) -> int:
     from psdtrace.hardware.sim_plant import SimulatedPlant
 
     plant = SimulatedPlant(args.config, workpiece=not args.no_workpiece)
-    options = emulator.EmulatorOptions(watchdog_periods=args.watchdog_periods, force_limit_adc=plant.force_limit_adc(args.force_limit),
+    unset = {"watchdog_periods": args.watchdog_periods} if args.watchdog_periods is not None else {}
+    options = emulator.EmulatorOptions(**unset, force_limit_adc=plant.force_limit_adc(args.force_limit),
                                        lockstep=bool(args.lockstep))
     try:
         with realtime_scheduling(60) if args.realtime else contextlib.nullcontext(False):

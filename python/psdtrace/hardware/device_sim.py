@@ -21,10 +21,12 @@ from psdtrace.hardware.emulator import PtyEndpoint
 from psdtrace.hardware.sim_plant import SimulatedPlant
 
 
-def device_options(plant: SimulatedPlant, watchdog_periods: int = 2, force_limit: Optional[int] = None,
+def device_options(plant: SimulatedPlant, watchdog_periods: Optional[int] = None, force_limit: Optional[int] = None,
                    lockstep: bool = False, lockstep_timeout: float = 1.0) -> _core.DeviceSimOptions:
     """The C++ device's options from the plant's info (the one the emulator answers hello with)."""
     info = plant.info()
+    if watchdog_periods is None:
+        watchdog_periods = _core.SerialOptions().watchdog_periods
     if int(watchdog_periods) < 1:
         raise ValueError(f"--watchdog-periods must be >= 1 (got {watchdog_periods})")
     options = _core.DeviceSimOptions()

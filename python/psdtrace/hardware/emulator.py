@@ -40,6 +40,7 @@ from typing import List, Optional, TextIO
 
 import numpy as np
 
+from psdtrace import _core
 from psdtrace.hardware import protocol as p
 from psdtrace.hardware.protocol import TelemetryStatus
 
@@ -62,7 +63,7 @@ class Plant(abc.ABC):
 
 @dataclass
 class EmulatorOptions:
-    watchdog_periods: int = 2  #: control periods without a command before the motors stop [periods]
+    watchdog_periods: int = _core.SerialOptions().watchdog_periods  #: control periods without a command before the motors stop [periods]
     force_limit_adc: Optional[int] = None  #: |force ADC| above this stops the motors, latched [counts]; None: off
     max_pending_bytes: int = 1 << 16  #: unsent output beyond this: telemetry frames are dropped [bytes]
     #: Lockstep: the next control period starts when the command answering the last telemetry

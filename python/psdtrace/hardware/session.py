@@ -34,6 +34,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
+from psdtrace import _core
 from psdtrace.errors import PsdtraceError
 from psdtrace.hardware import protocol as p
 from psdtrace.hardware.link import LinkError, LinkLost, SerialLink
@@ -47,8 +48,9 @@ class MalformedFrame(PsdtraceError, ValueError):
 
 @dataclass
 class SessionOptions:
-    hello_timeout: float = 1.0  #: time for the device to answer hello [s]
-    telemetry_timeout: float = 0.25  #: no telemetry for this long: link lost [s] (the device watchdog has stopped the motors long before)
+    # The link's timeouts default to the C++ SerialOptions (a robot description's [serial]).
+    hello_timeout: float = _core.SerialOptions().hello_timeout  #: time for the device to answer hello [s]
+    telemetry_timeout: float = _core.SerialOptions().telemetry_timeout  #: no telemetry for this long: link lost [s] (the device watchdog has stopped the motors long before)
     stop_timeout: float = 0.5  #: time for the device to confirm the final stop [s]
     force_limit_adc: Optional[int] = None  #: host-side force stop on |force ADC| above this [counts]; None: off
     continue_after_watchdog: bool = True  #: go on after a device watchdog stop (the next command restarts)
