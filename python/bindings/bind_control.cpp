@@ -4,6 +4,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <limits>
 #include <optional>
 #include <string>
@@ -124,6 +125,52 @@ void bind_control(py::module_& m) {
       .def_readwrite("linear_axis_gain", &ControllerOptions::linear_axis_gain);
   m.def("validate_controller_options", [](const ControllerOptions& o) { validate(o); }, py::arg("options"),
         "Raises ValueError naming the first bad field.");
+  m.def(
+      "joint_positions",
+      [](const ControllerOptions& o, const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& counts) {
+        const std::size_t joints = joint_count(o.arm);
+        if (counts.ndim() != 1 || static_cast<std::size_t>(counts.size()) != joints) {
+          throw py::value_error("encoder counts must have shape (" + std::to_string(joints) + ",) for this arm");
+        }
+        py::array_t<double> out(static_cast<py::ssize_t>(joints));
+        for (std::size_t k = 0; k < joints; ++k) out.mutable_data()[k] = joint_position(o.joints[k], counts.data()[k]);
+        return out;
+      },
+      py::arg("options"), py::arg("encoder_counts"),
+      "Joint positions in wire order [rad or m] from the encoder counts (the Controller's own conversion).");
+  m.def("first_arm_joint", &first_arm_joint, py::arg("arm"),
+        "Wire index of the arm's first kinematic joint (pan_tilt: 1, planar_2r: 0).");
+  m.def(
+      "wire_joint_rates",
+      [](const ControllerOptions& o, const py::array_t<double, py::array::c_style | py::array::forcecast>& positions,
+         const std::array<double, 2>& arm_rates) {
+        const std::size_t joints = joint_count(o.arm);
+        if (positions.ndim() != 1 || static_cast<std::size_t>(positions.size()) != joints) {
+          throw py::value_error("joint_positions must have shape (" + std::to_string(joints) + ",) for this arm");
+        }
+        std::array<double, max_joints> wire_positions{};
+        for (std::size_t k = 0; k < joints; ++k) wire_positions[k] = positions.data()[k];
+        for (double value : wire_positions) {
+          if (!std::isfinite(value)) throw py::value_error("joint_positions must be finite");
+        }
+        if (!std::isfinite(arm_rates[0]) || !std::isfinite(arm_rates[1])) throw py::value_error("arm_rates must be finite");
+        const std::size_t first = first_arm_joint(o.arm);
+        const Eigen::Vector2d arm_joints(wire_positions[first], wire_positions[first + 1]);
+        std::array<double, max_joints> rates{};
+        if (o.arm == ArmType::pan_tilt) {
+          wire_joint_rates(o, PanTiltArm(o.pan_tilt), arm_joints, Eigen::Vector2d(arm_rates[0], arm_rates[1]),
+                           wire_positions, rates);
+        } else {
+          wire_joint_rates(o, Planar2RArm(o.planar_2r), arm_joints, Eigen::Vector2d(arm_rates[0], arm_rates[1]),
+                           wire_positions, rates);
+        }
+        py::array_t<double> out(static_cast<py::ssize_t>(joints));
+        std::copy(rates.begin(), rates.begin() + static_cast<std::ptrdiff_t>(joints), out.mutable_data());
+        return out;
+      },
+      py::arg("options"), py::arg("joint_positions"), py::arg("arm_rates"),
+      "Wire-order joint rates (device directions) that turn the arm's two kinematic joints at arm_rates [rad/s]: "
+      "the Controller's own step 7 (linear x axis keeping the plane, max_rate scaling, signs).");
   m.def("nominal_controller_options", &nominal_controller_options, py::arg("plant"), py::arg("follower"),
         py::arg("start_y"), py::arg("max_duration"),
         "The controller options a simulation config implies (nominal values, no truth).");

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'ArmFitOptions', 'ArmFitReport', 'ArmType', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'ControlStop', 'Controller', 'ControllerOptions', 'ControllerRecord', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'EncoderSide', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceAxes', 'ForceCalibration', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'JointOptions', 'MaterialSide', 'OnlineEstimate', 'OnlineEstimator', 'OnlineEstimatorOptions', 'OnlineStatus', 'OnlineTrack', 'OnlineUpdate', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'PositionReference', 'ProbeReach', 'ProbeReachOptions', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'RunOptions', 'SerialOptions', 'SetAsidePoint', 'SinusoidContourOptions', 'SoftLimits', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'UnreachableStretch', 'align_to_ticks', 'arc_length', 'backlash_path_cost', 'contact_path', 'contour_metrics', 'covered_span', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'cut_to_span', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'fit_arm_calibration', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_count', 'joint_names', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'max_joints', 'measure_dark_offsets', 'modulation_cycles', 'nominal_controller_options', 'online_estimator_options', 'probe_reachable', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'run_online_estimator', 'slot_time', 'smooth_random_walk', 'square_wave', 'tool_point_position', 'validate_controller_options', 'validate_online_estimator_options', 'validate_recovery_options']
+__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'ArmFitOptions', 'ArmFitReport', 'ArmType', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'ControlStop', 'Controller', 'ControllerOptions', 'ControllerRecord', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'EncoderSide', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceAxes', 'ForceCalibration', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'JointOptions', 'MaterialSide', 'OnlineEstimate', 'OnlineEstimator', 'OnlineEstimatorOptions', 'OnlineStatus', 'OnlineTrack', 'OnlineUpdate', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'PositionReference', 'ProbeReach', 'ProbeReachOptions', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'RunOptions', 'SerialOptions', 'SetAsidePoint', 'SinusoidContourOptions', 'SoftLimits', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'UnreachableStretch', 'align_to_ticks', 'arc_length', 'backlash_path_cost', 'contact_path', 'contour_metrics', 'covered_span', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'cut_to_span', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'first_arm_joint', 'fit_arm_calibration', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_count', 'joint_names', 'joint_positions', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'max_joints', 'measure_dark_offsets', 'modulation_cycles', 'nominal_controller_options', 'online_estimator_options', 'probe_reachable', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'run_online_estimator', 'slot_time', 'smooth_random_walk', 'square_wave', 'tool_point_position', 'validate_controller_options', 'validate_online_estimator_options', 'validate_recovery_options', 'wire_joint_rates']
 class PsdFormula:
     """
     Members:
@@ -3903,6 +3903,10 @@ def encoder_tool_centres(arm: Arm, encoder_joints: typing.Annotated[numpy.typing
     """
 def find_corners(polyline: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], corner_angle: typing.SupportsFloat | typing.SupportsIndex) -> list[int]:
     ...
+def first_arm_joint(arm: ArmType) -> int:
+    """
+    Wire index of the arm's first kinematic joint (pan_tilt: 1, planar_2r: 0).
+    """
 def fit_arm_calibration(arm: Arm, options: ArmFitOptions, uv: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], joints: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], weights: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], holdout_uv: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], holdout_joints: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"]) -> tuple[CubicMap, ArmFitReport]:
     """
     Arm-carried calibration: the cubic map jointly with one edge offset per joint (fitted points uv, encoder joints (N, 2)), gap widths from the other-direction points (M, 2); returns (CubicMap, ArmFitReport).
@@ -3928,6 +3932,10 @@ def joint_count(arm: ArmType) -> int:
 def joint_names(arm: ArmType) -> list[str]:
     """
     Joint names of an arm in wire order.
+    """
+def joint_positions(options: ControllerOptions, encoder_counts: typing.Annotated[numpy.typing.ArrayLike, numpy.int64]) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    Joint positions in wire order [rad or m] from the encoder counts (the Controller's own conversion).
     """
 def joint_rates_from_velocity(arm: Arm, joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], tip_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], min_conditioning: typing.SupportsFloat | typing.SupportsIndex = 1e-06) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
     """
@@ -4007,6 +4015,10 @@ def validate_online_estimator_options(options: OnlineEstimatorOptions) -> None:
     """
 def validate_recovery_options(options: RecoveryOptions) -> None:
     ...
+def wire_joint_rates(options: ControllerOptions, joint_positions: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], arm_rates: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    Wire-order joint rates (device directions) that turn the arm's two kinematic joints at arm_rates [rad/s]: the Controller's own step 7 (linear x axis keeping the plane, max_rate scaling, signs).
+    """
 PSD_LOW_INTENSITY: int = 1
 PSD_NO_POSITION: int = 4
 PSD_SATURATED: int = 2

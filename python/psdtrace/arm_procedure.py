@@ -21,8 +21,8 @@ from __future__ import annotations
 
 import hashlib
 import math
-from dataclasses import dataclass, field
-from typing import List, Optional, Sequence, Tuple
+from dataclasses import dataclass
+from typing import Any, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -66,32 +66,66 @@ class ArmProcedureOptions:
 
 @dataclass
 class HostNominal:
-    """What the host knows of the robot (nominal values only)."""
+    """What the host knows of the robot: its description (nominal values only, never the device's
+    truth) and, when it is known, the field its camera's nominal placement sees."""
 
-    plant: _core.PlantOptions  #: nominal arm, drives (encoders, gears), LED offset, camera, chain
-    follower: _core.FollowerOptions
-    limits: Tuple[float, float, float, float]  #: tool-centre workspace (y_min, y_max, z_min, z_max) [m]
+    robot: Any  #: a robot_description.RobotDescription (arm, joints in wire order, LED offset, PSD chain)
+    limits: Tuple[float, float, float, float]  #: tool-centre workspace the grid stays in (y_min, y_max, z_min, z_max) [m]
+    #: the LED box the camera's nominal placement images onto its PSD [m]; None: unknown (a
+    #: ROBOT.toml has no camera): the grid spans the limits and the points the camera does not
+    #: see are left out of the fit
+    field: Optional[Tuple[float, float, float, float]] = None
     gap_centre: Tuple[float, float] = (0.0, 0.0)  #: encoder - joint at the middle of each gap [rad]
     min_intensity: Optional[float] = None  #: fixed by the robot description; None: measured at preflight
-    description_text: str = ""  #: the robot description the host read (hashed into cal.json)
-    source: str = "<nominal>"
+
+    @property
+    def source(self) -> str:
+        return str(self.robot.source)
+
+    @property
+    def description_text(self) -> str:
+        """The robot description the host read (hashed into cal.json)."""
+        return str(self.robot.text or "")
+
+    @property
+    def options(self):
+        """The bound ``ControllerOptions`` of the description."""
+        return self.robot.options
 
     @property
     def arm(self):
-        return _core.PanTiltArm(self.plant.arm)
+        from psdtrace.robot_description import arm
+
+        return arm(self.robot)
+
+    @property
+    def joint_names(self) -> Tuple[str, str]:
+        """The arm's two kinematic joints (cal.json's keys)."""
+        first, second = self.robot.arm_joint_names
+        return first, second
+
+    @property
+    def first_arm_joint(self) -> int:
+        return int(_core.first_arm_joint(self.options.arm))
+
+    @property
+    def arm_joint_limits(self) -> Tuple[Tuple[float, float], Tuple[float, float]]:
+        """((min, min), (max, max)) of the two kinematic joints [rad] (the description's soft limits)."""
+        joints = self.options.joints[self.first_arm_joint:self.first_arm_joint + 2]
+        return (joints[0].min, joints[1].min), (joints[0].max, joints[1].max)
 
     @property
     def led_offset(self) -> Tuple[float, float]:
-        return float(self.plant.led_offset_y), float(self.plant.led_offset_z)
+        return float(self.options.led_offset_y), float(self.options.led_offset_z)
+
+    @property
+    def chain(self):
+        """The PSD chain options of the description."""
+        return self.options.psd
 
     @property
     def robot_hash(self) -> str:
         return description_hash(self.description_text)
-
-    def encoder_scale(self) -> np.ndarray:
-        """rad per encoder count of each joint (motor-shaft encoder through the gear)."""
-        return np.array([2 * math.pi / (d.encoder_counts_per_revolution * d.gear_ratio)
-                         for d in (self.plant.pan, self.plant.tilt)])
 
 
 def description_hash(text: str) -> str:
@@ -99,18 +133,51 @@ def description_hash(text: str) -> str:
     return "sha256:" + hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
+def _box(name: str, box, source: str) -> Tuple[float, float, float, float]:
+    try:
+        values = tuple(float(x) for x in box)
+    except (TypeError, ValueError):
+        raise ValueError(f"{source}: {name} must be four lengths (y_min, y_max, z_min, z_max) [m] (got {box!r})") from None
+    if len(values) != 4 or not all(math.isfinite(x) for x in values) or not (values[1] > values[0] and values[3] > values[2]):
+        raise ValueError(f"{source}: {name} must be four finite lengths with y_min < y_max, z_min < z_max (got {box!r})")
+    return values  # type: ignore[return-value]
+
+
+def nominal_from_robot(robot, field=None, limits=None) -> HostNominal:
+    """The host's nominal description from a robot description (``robot_description.load_robot``
+    or ``load_host_description``): the arm, the joints in wire order, the LED offset, the PSD chain
+    and ``[limits]`` (the grid's workspace unless ``limits`` narrows it). ``field`` (y_min, y_max,
+    z_min, z_max) [m]: the LED box the camera sees, when known; else the grid spans the limits and
+    the points the camera does not see are left out. ``[psd] min_intensity``, when the file sets
+    it, is kept (else the preflight measures it)."""
+    source = str(robot.source)
+    if robot.options.arm != _core.ArmType.pan_tilt and robot.options.arm != _core.ArmType.planar_2r:
+        raise ValueError(f"{source}: unknown arm {robot.options.arm}")
+    box = robot.options.limits
+    workspace = _box("[limits]", (box.y_min, box.y_max, box.z_min, box.z_max), source)
+    if limits is not None:
+        limits = _box("the workspace", limits, source)
+        workspace = (max(workspace[0], limits[0]), min(workspace[1], limits[1]),
+                     max(workspace[2], limits[2]), min(workspace[3], limits[3]))
+        if not (workspace[1] > workspace[0] and workspace[3] > workspace[2]):
+            raise ValueError(f"{source}: the workspace {limits} lies outside [limits]")
+    return HostNominal(robot=robot, limits=workspace, field=None if field is None else _box("--field", field, source),
+                       min_intensity=robot.fixed_min_intensity)
+
+
 def nominal_from_config(cfg) -> HostNominal:
-    """The host's nominal description from a simulation config: its nominal values only (the
-    arm, drives and camera as configured; nothing of the emulated device's truth beyond what
-    the config file says). ``[limits]`` is not in a simulation config yet: the workspace is that
-    of the board procedure (y +-0.12 m, z +-0.05 m around the camera's axis)."""
+    """The host's nominal description from a simulation config: the robot description it implies
+    (``robot_description.robot_from_simulation``: nominal values only) and its camera's nominal
+    field. A simulation config has no ``[limits]`` for this: the workspace is that of the board
+    procedure (y +-0.12 m, z +-0.05 m around the camera's axis)."""
     from psdtrace.calibration_procedure import WORKSPACE_Y, WORKSPACE_Z
+    from psdtrace.robot_description import robot_from_simulation
 
     camera = cfg.plant.camera
     limits = (camera.optical_axis_y + WORKSPACE_Y[0], camera.optical_axis_y + WORKSPACE_Y[1],
               camera.optical_axis_z + WORKSPACE_Z[0], camera.optical_axis_z + WORKSPACE_Z[1])
-    return HostNominal(plant=cfg.plant, follower=cfg.follower, limits=limits, description_text=cfg.text or "",
-                       source=cfg.source)
+    robot = robot_from_simulation(cfg)
+    return nominal_from_robot(robot, field=camera_field(camera), limits=limits)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -163,12 +230,13 @@ class Plan:
 
 def plan(nominal: HostNominal, options: ArmProcedureOptions) -> Plan:
     """The fitted grid (NY x NZ) and the held-out grid (half pitch), interleaved row by row in a
-    serpentine, over the camera's nominal field inside the limits."""
-    field_box = camera_field(nominal.plant.camera)
+    serpentine, over the camera's nominal field inside the limits (the limits alone when the field
+    is unknown)."""
     y0, y1, z0, z1 = nominal.limits
     offset = nominal.led_offset
     # the limits bound the tool centre; the LED sits at the LED offset from it
     limit_box = (y0 + offset[0], y1 + offset[0], z0 + offset[1], z1 + offset[1])
+    field_box = nominal.field if nominal.field is not None else limit_box
     box = (max(field_box[0], limit_box[0]), min(field_box[1], limit_box[1]),
            max(field_box[2], limit_box[2]), min(field_box[3], limit_box[3]))
     if not (box[1] > box[0] and box[3] > box[2]):
@@ -188,7 +256,8 @@ def plan(nominal: HostNominal, options: ArmProcedureOptions) -> Plan:
         for y, z, is_held in rows:
             q = _tool_centre_for_led(arm, np.array([y, z]), offset)
             if q is None:
-                raise ValueError(f"{nominal.source}: calibration point ({y:.4f}, {z:.4f}) m is out of the arm's reach")
+                raise ValueError(f"{nominal.source}: calibration point ({y:.4f}, {z:.4f}) m is out of the arm's reach "
+                                 "(narrow [limits], or give the camera's field with --field)")
             targets.append((y, z))
             joints.append(q)
             held.append(is_held)
@@ -311,29 +380,28 @@ class ArmCalibrationHost:
         self.tick_controller = None
         self.sequence = None
         self.info = None
-        self.scale = nominal.encoder_scale()
         self.led_mask = 1
+        self.first = nominal.first_arm_joint
 
     def on_info(self, info: p.Info) -> None:
         from psdtrace.hardware.preflight import PreflightController
 
-        if info.joint_count not in (2, 3):
-            raise ValueError(f"the device reports {info.joint_count} joints; the arm procedure drives pan and tilt "
-                             "(2, or 3 with the linear x axis first)")
+        names = self.nominal.robot.joint_names
+        if info.joint_count != len(names):
+            raise ValueError(f"the device reports {info.joint_count} joints; {self.nominal.source} describes "
+                             f"{len(names)} ({', '.join(names)}, in wire order)")
         self.info = info
-        chain = _core.Controller(self.nominal.plant, self.nominal.follower).chain_options
+        chain = self.nominal.chain
         self.led_mask = (1 << max(1, int(chain.led_count))) - 1
         self.preflight = PreflightController(chain, info, self.preflight_options)
-        a = self.nominal.plant.arm
-        self.sequence = ArmSequence(self.plan, self.options, ((a.pan_min, a.tilt_min), (a.pan_max, a.tilt_max)))
+        self.sequence = ArmSequence(self.plan, self.options, self.nominal.arm_joint_limits)
 
     def _start_motion(self) -> None:
         from psdtrace.hardware.experiment import TickController
 
         self.preflight_result = self.preflight.result
-        cfg = _ControllerConfig(self.nominal)
-        self.tick_controller = TickController(cfg, self.info, chain_options=self.preflight_result.chain_options(
-            _core.Controller(self.nominal.plant, self.nominal.follower).chain_options))
+        self.tick_controller = TickController(self.nominal.robot, self.info,
+                                              chain_options=self.preflight_result.chain_options(self.nominal.chain))
 
     def step(self, telemetry: p.Telemetry) -> Optional[p.Command]:
         if self.tick_controller is None:
@@ -342,15 +410,23 @@ class ArmCalibrationHost:
                 return command
             self._start_motion()
         self.tick_controller.step(telemetry)  # the PSD chain (its follower's rates are not used)
-        joints = np.asarray(telemetry.encoder_counts, np.float64)[-2:] * self.scale  # pan, tilt (the last two)
+        # the Controller's own conversions: counts -> joint positions (sign, zero, gear), and the
+        # arm's joint rates -> wire rates (pan_tilt's linear axis keeping the plane, max_rate, signs)
+        positions = np.asarray(_core.joint_positions(self.nominal.options, telemetry.encoder_counts), np.float64)
+        joints = positions[self.first:self.first + 2]
+        low, high = self.nominal.arm_joint_limits
+        outside = [name for name, q, lo, hi in zip(self.nominal.joint_names, joints, low, high) if not lo <= q <= hi]
+        if outside:
+            raise ValueError(f"joint {outside[0]} at {joints[self.nominal.joint_names.index(outside[0])]:.4f} is outside "
+                             f"its limits [joints.{outside[0]}] min/max of {self.nominal.source} (a safety stop)")
         before = self.sequence.index
         rates = self.sequence(telemetry.device_time, joints)
         if self.progress is not None and self.sequence.index != before:
             self.progress(self.sequence.index, len(self.plan))
         if self.sequence.done:
             return None
-        rates = np.concatenate([np.zeros(int(self.info.joint_count) - 2), np.asarray(rates, np.float64)])
-        return p.Command(rates, led_enable_mask=self.led_mask)  # the linear x axis (if any) held
+        wire = _core.wire_joint_rates(self.nominal.options, positions, np.asarray(rates, np.float64))
+        return p.Command(np.asarray(wire, np.float64), led_enable_mask=self.led_mask)
 
     def __call__(self, frame: p.Frame) -> Optional[p.Command]:
         """``run_session``'s controller: an error inside the procedure (a point not reached, no
@@ -383,13 +459,16 @@ class ArmCalibrationHost:
 
         points = self.points()
         if len(points["uv"]) < 12:
-            raise ValueError(f"arm calibration: only {len(points['uv'])} fitted points were seen by the camera")
+            hint = "" if self.nominal.field is not None else " (give the box it sees with --field, or narrow [limits])"
+            raise ValueError(f"arm calibration: only {len(points['uv'])} fitted points were seen by the camera{hint}")
+        seen = points["led_targets"][points["seen"]]
         weights = 1.0 / np.maximum(points["error"], 1e-9) ** 2
         weights /= weights.mean()
         result = calibration.fit_arm(
             points["uv"], points["joints"], points["holdout_uv"], points["holdout_joints"], self.nominal.arm,
             led_offset=self.nominal.led_offset, weights=weights, approach_direction=self.options.direction,
-            gap_centre=self.nominal.gap_centre, robot_hash=self.nominal.robot_hash, loss=loss,
+            gap_centre=self.nominal.gap_centre, robot_hash=self.nominal.robot_hash, joint_names=self.nominal.joint_names,
+            loss=loss,
             loss_scale=loss_scale, prune=prune)
         result.report["procedure"] = {
             "name": "arm", "grid": list(self.options.grid), "settle": self.options.settle,
@@ -397,6 +476,8 @@ class ArmCalibrationHost:
             "approach_rate": self.options.approach_rate, "points": int(len(self.plan)),
             "fitted_points": int(len(points["uv"])), "holdout_points": int(len(points["holdout_uv"])),
             "field_box": list(self.plan.box), "device_seconds": float(self._device_seconds()),
+            "unseen_points": int((~points["seen"]).sum()),
+            "seen_box": [float(seen[:, 0].min()), float(seen[:, 0].max()), float(seen[:, 1].min()), float(seen[:, 1].max())],
         }
         result.report["preflight"] = self.preflight_result.to_meta() if self.preflight_result else None
         return result, points
@@ -405,23 +486,6 @@ class ArmCalibrationHost:
         record = self.tick_controller.record.to_dict()
         time = np.asarray(record["telemetry"]["time"], float)
         return float(time[-1] - time[0]) if len(time) > 1 else 0.0
-
-
-@dataclass
-class _ControllerConfig:
-    """The two fields of a Config that TickController reads, from a HostNominal."""
-
-    nominal: HostNominal
-    loop: object = field(default=None)
-
-    def __post_init__(self):
-        self.plant = self.nominal.plant
-        self.follower = self.nominal.follower
-
-        class _Loop:
-            max_duration = 1.0e9
-
-        self.loop = _Loop()
 
 
 # ---------------------------------------------------------------------------------------------

@@ -28,6 +28,8 @@ VERSION = 2
 #: Joints whose edge offsets and gap widths a version-2 file carries (the driven joints that move
 #: the LED in the camera's plane; the paper's linear x axis does not).
 ARM_JOINTS = ("pan", "tilt")
+#: cal.json's joint names per arm: the two kinematic joints (pan_tilt, planar_2r)
+ARM_JOINT_NAMES = (ARM_JOINTS, ("shoulder", "elbow"))
 TERMS: list[str] = list(_core.cubic_term_names())
 LOSSES = list(_core.FitLoss.__members__)
 _OUTPUTS = ("y", "z")
@@ -169,8 +171,9 @@ def from_dict(document: Mapping[str, Any], where: str = "calibration") -> Calibr
             block = document.get(key)
             if block is None:
                 continue
-            if not isinstance(block, Mapping) or set(block) - set(ARM_JOINTS):
-                raise ValueError(f"{where}.{key} must be null or an object with keys among {list(ARM_JOINTS)}")
+            if not isinstance(block, Mapping) or not any(set(block) <= set(names) for names in ARM_JOINT_NAMES):
+                raise ValueError(f"{where}.{key} must be null or an object with keys among "
+                                 + " or ".join(str(list(names)) for names in ARM_JOINT_NAMES))
             extra[key] = {name: _number(block, name, f"{where}.{key}") for name in block}
         directions = document.get("approach_direction")
         if directions is not None:
@@ -267,6 +270,7 @@ def fit_arm(
     loss: str | None = None,
     loss_scale: float | None = None,
     prune: bool | None = None,
+    joint_names: tuple[str, str] = ARM_JOINTS,
     **options,
 ) -> CalibrationMap:
     """The arm-carried calibration fit (C++ ``fit_arm_calibration``): the cubic map jointly with
@@ -277,12 +281,16 @@ def fit_arm(
     points approached from the other direction. ``arm`` a ``_core.Arm`` (the robot's nominal
     kinematics), ``led_offset`` (y, z) in the tool frame [m]. ``approach_direction`` +1 / -1 per
     joint, ``gap_centre`` where the encoder's zero lies in each gap [rad] (0: the middle),
-    ``initial_gap_width`` the start [rad]. Other keywords are ``FitOptions`` fields. Returns a
+    ``initial_gap_width`` the start [rad]. ``joint_names``: the keys of the two joints in the
+    result (``ARM_JOINT_NAMES``: pan, tilt or shoulder, elbow). Other keywords are ``FitOptions`` fields. Returns a
     map whose ``joint_offsets``, ``gaps``, ``approach_direction`` and ``report["arm"]`` hold what
     was identified.
     """
     values = {name: value for name, value in (("loss", loss), ("loss_scale", loss_scale), ("prune", prune)) if value is not None}
     values.update(options)
+    names = tuple(joint_names)
+    if names not in ARM_JOINT_NAMES:
+        raise ValueError(f"joint_names must be one of {list(ARM_JOINT_NAMES)} (got {joint_names!r})")
     fit_options = build(_core.FitOptions, values, where="fit")
     arm_options = _core.ArmFitOptions()
     arm_options.fit = fit_options
@@ -311,13 +319,13 @@ def fit_arm(
     result = report_dict(report.map, fit_options)
     held = len(holdout_uv) > 0
     result["arm"] = {
-        "edge_offset": dict(zip(ARM_JOINTS, map(float, report.edge_offset))),
-        "holdout_edge_offset": dict(zip(ARM_JOINTS, map(float, report.holdout_edge_offset))),
-        "gap_width": dict(zip(ARM_JOINTS, map(float, report.gap_width))),
+        "edge_offset": dict(zip(names, map(float, report.edge_offset))),
+        "holdout_edge_offset": dict(zip(names, map(float, report.holdout_edge_offset))),
+        "gap_width": dict(zip(names, map(float, report.gap_width))),
         "gap_iterations": int(report.gap_iterations),
         "gaps_converged": bool(report.gaps_converged),
-        "approach_direction": dict(zip(ARM_JOINTS, directions)),
-        "gap_centre": dict(zip(ARM_JOINTS, map(float, arm_options.gap_centre))),
+        "approach_direction": dict(zip(names, directions)),
+        "gap_centre": dict(zip(names, map(float, arm_options.gap_centre))),
         "offset_prior_sigma": float(arm_options.offset_prior_sigma),
         "led_offset": list(led),
         "holdout_residuals": np.asarray(report.holdout_residuals).tolist(),  # (M, 2) [m], map - reference
@@ -492,7 +500,7 @@ def _json_safe(value):
 
 
 __all__: Sequence[str] = [
-    "ARM_JOINTS", "CalibrationMap", "FORMAT", "LOSSES", "TERMS", "VERSION", "fit", "fit_arm", "format_report",
+    "ARM_JOINTS", "ARM_JOINT_NAMES", "CalibrationMap", "FORMAT", "LOSSES", "TERMS", "VERSION", "fit", "fit_arm", "format_report",
     "from_dict", "load",
     "read_points_csv", "report_dict",
 ]

@@ -171,6 +171,8 @@ class RobotDescription:
     kind: str = "robot"  # "robot" (a ROBOT.toml) or "simulation" (implied by a simulation config)
     simulation: Any = None  # the simulation Config it was derived from (kind == "simulation"), for labels only
     extra: Dict[str, Any] = field(default_factory=dict)
+    #: [psd] min_intensity when the ROBOT.toml sets it (the preflight then keeps it); None: measured
+    fixed_min_intensity: Optional[float] = None
 
     def controller_options(self):
         """The bound C++ ``ControllerOptions`` (a copy is not made: treat it as read-only)."""
@@ -183,6 +185,12 @@ class RobotDescription:
     @property
     def joint_names(self) -> List[str]:
         return list(_core.joint_names(self.options.arm))
+
+    @property
+    def arm_joint_names(self) -> List[str]:
+        """The arm's two kinematic joints (pan, tilt / shoulder, elbow), in wire order."""
+        first = int(_core.first_arm_joint(self.options.arm))
+        return self.joint_names[first:first + 2]
 
     @property
     def control_rate(self) -> float:
@@ -295,7 +303,10 @@ def robot_from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = ""
         _apply(source, "run", _core.FollowerOptions, options.follower, {"end_y": end_y})
     options.follower.control_period = 1.0 / options.run.control_rate
     _validate(source, options, serial)
-    return RobotDescription(options=options, serial=serial, source=source, text=text, kind="robot")
+    psd = data.get("psd", {})
+    fixed = float(options.psd.min_intensity) if isinstance(psd, dict) and "min_intensity" in psd else None
+    return RobotDescription(options=options, serial=serial, source=source, text=text, kind="robot",
+                            fixed_min_intensity=fixed)
 
 
 def _validate(source: str, options, serial) -> None:
@@ -518,6 +529,9 @@ def to_toml(description: RobotDescription, comments: bool = True) -> str:
             note = (f"  # [{unit}] {text}" if unit else f"  # {text}") if comments else ""
             if isinstance(value, float) and math.isnan(value):
                 lines.append(f"# {key} = (unknown: omitted){note}")
+            elif section == "psd" and key == "min_intensity" and description.fixed_min_intensity is None:
+                why = "measured at each preflight unless set here"
+                lines.append(f"# {key} = {_value(value)}" + (f"{note}; {why}" if note else f"  # {why}"))
             else:
                 lines.append(f"{key} = {_value(value)}{note}")
     return "\n".join(lines) + "\n"

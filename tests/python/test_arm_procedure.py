@@ -261,3 +261,90 @@ def test_goals_on_a_device_unlike_the_nominal(preset, map_goal):
     offset = math.hypot(values["mean_offset_y"], values["mean_offset_z"])
     print(f"{preset}: following run PSD contour mean offset {1e3 * offset:.3f} mm")
     assert offset <= 0.5e-3
+
+
+@pytest.mark.slow
+def test_calibrate_on_a_device_from_a_robot_description(tmp_path, capsys):
+    """The host reads a ROBOT.toml (no camera placement: the grid spans its [limits] box, the
+    points the camera does not see are left out) and calibrates a device whose camera and gaps
+    differ from its nominal values, over the emulator; cal.json carries the file's hash."""
+    from psdtrace import robot_description
+
+    device_cfg = config.from_dict(device_dict("paper", seed=4))
+    robot = robot_description.robot_from_simulation(config.from_dict({"run": {"psd_mode": "fast"}}))
+    text = robot.to_toml(comments=False)
+    limits = "[limits]\ny_min = -0.13\ny_max = 0.13\nz_min = -0.06\nz_max = 0.06\n"
+    text = text.replace(text[text.index("[limits]"):text.index("[", text.index("[limits]") + 1)], limits)
+    path = tmp_path / "robot.toml"
+    path.write_text(text)
+    described = robot_description.load_robot(path)
+    assert described.kind == "robot" and described.fixed_min_intensity is None  # measured at the preflight
+    output = tmp_path / "cal.json"
+    with _Emulated(device_cfg, lockstep=True) as device:
+        status = main(["calibrate", "--port", device.path, str(path), "--output", str(output),
+                       "--settle", "0.2"])  # the default grid (7,5) and window
+        assert status == 0, capsys.readouterr().err
+    document = json.loads(output.read_text())
+    assert document["robot_hash"] == arm_procedure.description_hash(path.read_text())
+    procedure = document["report"]["procedure"]
+    assert procedure["fitted_points"] + procedure["holdout_points"] + procedure["unseen_points"] == procedure["points"]
+    from psdtrace import calibration as calibration_module
+
+    calibration = calibration_module.load(output)
+    box = tuple(procedure["seen_box"])
+    error = arm_procedure.map_error_against(device_cfg.plant.camera, calibration, box)
+    print(f"robot description: map error RMS {1e3 * error['rms']:.4f} mm over {box}, gaps {calibration.gaps}, "
+          f"{procedure['unseen_points']} of {procedure['points']} points not seen")
+    assert error["rms"] <= 0.3e-3
+    for name, drive in zip(("pan", "tilt"), (device_cfg.plant.pan, device_cfg.plant.tilt)):
+        truth = drive.deadband_plus - drive.deadband_minus
+        assert abs(calibration.gaps[name] - truth) <= 0.1 * truth, name
+
+
+def test_the_plan_from_a_robot_description_spans_its_limits_or_the_given_field(tmp_path, capsys):
+    from psdtrace import robot_description
+    from psdtrace.commands.calibrate import parse_field
+
+    robot = robot_description.robot_from_simulation(config.from_dict({"run": {"psd_mode": "fast"}}))
+    robot.options.limits.y_min, robot.options.limits.y_max = -0.1, 0.08
+    robot.options.limits.z_min, robot.options.limits.z_max = -0.04, 0.05
+    nominal = arm_procedure.nominal_from_robot(robot)
+    assert nominal.field is None and nominal.limits == pytest.approx((-0.1, 0.08, -0.04, 0.05))
+    assert nominal.joint_names == ("pan", "tilt") and nominal.first_arm_joint == 1
+    plan = arm_procedure.plan(nominal, arm_procedure.ArmProcedureOptions(grid=(5, 4)))
+    led_y, led_z = nominal.led_offset
+    fraction = arm_procedure.ArmProcedureOptions().field_fraction
+    centre_y, half_y = (-0.1 + 0.08) / 2 + led_y, (0.08 + 0.1) / 2 * fraction
+    centre_z, half_z = (-0.04 + 0.05) / 2 + led_z, (0.05 + 0.04) / 2 * fraction
+    assert plan.box == pytest.approx((centre_y - half_y, centre_y + half_y, centre_z - half_z, centre_z + half_z))
+    # a field narrows the grid to the box the camera sees
+    field = (-0.05, 0.05, -0.02, 0.04)
+    narrowed = arm_procedure.plan(arm_procedure.nominal_from_robot(robot, field=field),
+                                  arm_procedure.ArmProcedureOptions(grid=(5, 4)))
+    assert narrowed.box[0] >= -0.05 and narrowed.box[1] <= 0.05 and narrowed.box[2] >= -0.02 and narrowed.box[3] <= 0.04
+    # the C++ conversions the host uses: counts -> joint positions, arm rates -> wire rates
+    counts = np.array([1000, -2000, 3000], np.int64)
+    positions = _core.joint_positions(robot.options, counts)
+    for k, joint in enumerate(robot.options.joints):
+        per = joint.encoder_counts_per_revolution * (joint.gear_ratio if joint.encoder_side == _core.EncoderSide.motor else 1)
+        assert positions[k] == pytest.approx(joint.zero_offset + joint.sign * joint.travel_per_revolution * counts[k] / per)
+    rates = np.array([0.01, -0.02])
+    signs = np.array([joint.sign for joint in robot.options.joints], float)
+    wire = _core.wire_joint_rates(robot.options, positions, rates)  # the plane error saturates the linear axis
+    limits = np.array([joint.max_rate for joint in robot.options.joints])
+    assert np.all(np.abs(wire) <= limits * (1 + 1e-12)) and wire[1] / wire[2] == pytest.approx(
+        rates[0] * signs[1] / (rates[1] * signs[2]))
+    robot.options.linear_axis_gain = 0.0  # the feed-forward alone keeps the tool in its plane
+    wire = _core.wire_joint_rates(robot.options, positions, rates)
+    length, pan, tilt = robot.options.pan_tilt.link_length, positions[1], positions[2]
+    feed = length * math.cos(tilt) * math.sin(pan) * rates[0] + length * math.sin(tilt) * math.cos(pan) * rates[1]
+    assert wire == pytest.approx(signs * np.array([feed, *rates]), rel=1e-12)
+    with pytest.raises(ValueError, match="finite"):
+        _core.wire_joint_rates(robot.options, positions, np.array([math.nan, 0.0]))
+    assert parse_field("-60mm:60mm,150mm:0.23") == pytest.approx((-0.06, 0.06, 0.15, 0.23))
+    for bad in ("1:2", "-1:1,2:1", "a:b,c:d"):
+        with pytest.raises(ValueError, match="--field"):
+            parse_field(bad)
+    path = write_toml(tmp_path / "cfg.toml", {"run": {"psd_mode": "fast"}})
+    assert main(["calibrate", "--simulate", path, "--field=0:1,0:1", "--output", str(tmp_path / "c.json")]) == 2
+    assert "--field is an option of the procedure on a device" in capsys.readouterr().err

@@ -22,7 +22,10 @@ SIMULATOR_ONLY = ("noise_std", "seed", "ambient", "bias", "contour", "preset", "
 
 
 def body(text):
-    return "\n".join(line for line in text.splitlines() if not line.startswith("# Implied"))
+    """A description's text without the header line naming its source and without the commented
+    (not set: measured at each preflight) min_intensity line, whose value is only a hint."""
+    return "\n".join(line for line in text.splitlines()
+                     if not line.startswith("# Implied") and not line.startswith("# min_intensity ="))
 
 
 def psdtrace_process(*args):
@@ -52,6 +55,7 @@ def test_config_hardware_prints_a_description_that_loads_back_the_same(tmp_path,
     path.write_text(text)
     loaded = rd.load_robot(path)
     assert body(loaded.to_toml()) == body(rd.preset(preset).to_toml())  # every value survives the round trip
+    assert loaded.fixed_min_intensity is None  # not written: the preflight measures it
     assert loaded.joint_names == ["linear_x", "pan", "tilt"]
     # every key line carries a unit and a meaning, and no simulator key is there
     for line in text.splitlines():
@@ -63,7 +67,9 @@ def test_config_hardware_prints_a_description_that_loads_back_the_same(tmp_path,
     assert loaded.options.joints[1].deadband_plus == plant.pan.deadband_plus
     lsb = plant.force_sensor.full_scale / 2 ** (plant.force_sensor.adc_bits - 1)
     np.testing.assert_array_equal(loaded.options.force_sensor.counts_to_newton, [[lsb, 0], [0, lsb]])
-    assert loaded.options.psd.min_intensity > 0  # the chain matching the camera, its gate included
+    # the chain matching the camera; its gate is a hint only (a commented line): the preflight measures it
+    hint = next(line for line in text.splitlines() if line.startswith("# min_intensity ="))
+    assert float(hint.split("=")[1].split("#")[0]) > 0 and loaded.fixed_min_intensity is None
 
 
 def test_the_description_of_a_simulation_config_holds_its_nominal_values_only(tmp_path):
@@ -232,3 +238,15 @@ def test_the_linear_axis_keeps_the_tool_in_the_plane(tmp_path):
     assert np.max(np.abs(truth["plane_error"])) < 0.01
     counts = run["telemetry"]["encoder_counts"]
     assert counts.shape[1] == 3 and np.ptp(counts[:, 0]) > 10
+
+
+def test_a_min_intensity_set_in_the_file_is_kept_else_measured(tmp_path):
+    text = rd.preset("paper").to_toml(comments=False)
+    unset = tmp_path / "unset.toml"
+    unset.write_text(text)
+    assert rd.load_robot(unset).fixed_min_intensity is None
+    fixed = tmp_path / "fixed.toml"
+    fixed.write_text(text.replace("[psd]\n", "[psd]\nmin_intensity = 2.5e-8\n"))
+    robot = rd.load_robot(fixed)
+    assert robot.fixed_min_intensity == 2.5e-8 and robot.options.psd.min_intensity == 2.5e-8
+    assert "\nmin_intensity = 2.5e-08" in robot.to_toml(comments=False)  # written back as set

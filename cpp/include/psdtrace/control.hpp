@@ -139,6 +139,24 @@ struct ControllerOptions {
 //! Throws InvalidArgument naming the first bad field ("joints.pan.gear_ratio", "limits.y_max", ...).
 void validate(const ControllerOptions& options);
 
+//! Wire index of the first of the arm's two kinematic joints (pan_tilt: 1, after the linear x
+//! axis; planar_2r: 0).
+std::size_t first_arm_joint(ArmType arm) noexcept;
+
+//! A joint's position from its encoder count [rad or m]: zero offset + sign x travel of the
+//! counted turns (through the gear for a motor-side encoder).
+double joint_position(const JointOptions& joint, std::int64_t counts) noexcept;
+
+//! The wire-order joint rates that turn the arm's two kinematic joints at `arm_rates` [rad/s]:
+//! pan_tilt's linear x axis keeps the tool centre in its plane (feed-forward of the arm's rates
+//! plus linear_axis_gain on the plane error of `joint_positions`), every joint scaled together to
+//! respect its max_rate, each in the device's direction (sign). `arm` must be the options' arm
+//! (a PanTiltArm for pan_tilt); `joint_positions` this tick's, wire order. The rates past
+//! joint_count(arm) are zero.
+void wire_joint_rates(const ControllerOptions& options, const Arm& arm, const Eigen::Vector2d& arm_joints,
+                      const Eigen::Vector2d& arm_rates, const std::array<double, max_joints>& joint_positions,
+                      std::array<double, max_joints>& rates) noexcept;
+
 //! One tick's measurements (what a device sends). The PSD buffers are borrowed for the call.
 struct Measurement {
   double time = 0.0;                                 //!< device time [s]

@@ -15,6 +15,10 @@ std::unique_ptr<Arm> make_arm(const ControllerOptions& o) {
   return std::make_unique<Planar2RArm>(o.planar_2r);
 }
 
+}  // namespace
+
+std::size_t first_arm_joint(ArmType arm) noexcept { return arm == ArmType::pan_tilt ? 1 : 0; }
+
 double joint_position(const JointOptions& j, std::int64_t counts) noexcept {
   const double c = static_cast<double>(counts);
   const double turns = j.encoder_side == EncoderSide::motor
@@ -23,15 +27,13 @@ double joint_position(const JointOptions& j, std::int64_t counts) noexcept {
   return j.zero_offset + static_cast<double>(j.sign) * turns;
 }
 
-}  // namespace
-
 OnlineEstimatorOptions online_estimator_options(const ControllerOptions& options) {
   OnlineEstimatorOptions o;
   o.led_offset_y = options.led_offset_y;
   o.led_offset_z = options.led_offset_z;
-  const std::size_t first_arm_joint = options.arm == ArmType::pan_tilt ? 1 : 0;
+  const std::size_t first = first_arm_joint(options.arm);
   for (int j = 0; j < 2; ++j) {
-    const JointOptions& joint = options.joints[first_arm_joint + static_cast<std::size_t>(j)];
+    const JointOptions& joint = options.joints[first + static_cast<std::size_t>(j)];
     o.deadband_plus[j] = std::isfinite(joint.deadband_plus) ? joint.deadband_plus : 0.0;
     o.deadband_minus[j] = std::isfinite(joint.deadband_minus) ? joint.deadband_minus : 0.0;
     const double counts = joint.encoder_side == EncoderSide::motor
@@ -129,8 +131,8 @@ void Controller::step(const Measurement& m, Command& out) noexcept {
   for (std::size_t k = 0; k < joints_ && k < m.joint_count; ++k) {
     out.joint_positions[k] = joint_position(o.joints[k], m.encoder_counts[k]);
   }
-  const std::size_t first_arm_joint = o.arm == ArmType::pan_tilt ? 1 : 0;
-  out.arm_joints = Eigen::Vector2d(out.joint_positions[first_arm_joint], out.joint_positions[first_arm_joint + 1]);
+  const std::size_t first = first_arm_joint(o.arm);
+  out.arm_joints = Eigen::Vector2d(out.joint_positions[first], out.joint_positions[first + 1]);
   out.encoder_tip = arm_->forward(out.arm_joints);
 
   // 3. Force counts -> newtons (sensor frame) -> robot axes.
@@ -240,14 +242,21 @@ void Controller::step(const Measurement& m, Command& out) noexcept {
   if (!joint_rates_from_velocity(*arm_, out.arm_joints, out.velocity, arm_rates)) {
     arm_rates.setZero();  // singular: hold still
   }
+  wire_joint_rates(o, *arm_, out.arm_joints, arm_rates, out.joint_positions, out.joint_rates);
+}
+
+void wire_joint_rates(const ControllerOptions& o, const Arm& arm, const Eigen::Vector2d& arm_joints,
+                      const Eigen::Vector2d& arm_rates, const std::array<double, max_joints>& joint_positions,
+                      std::array<double, max_joints>& out) noexcept {
+  const std::size_t joints = joint_count(o.arm);
   std::array<double, max_joints> rates{};
   if (o.arm == ArmType::pan_tilt) {
     const double l = o.pan_tilt.link_length;
-    const double pan = out.arm_joints[0], tilt = out.arm_joints[1];
+    const double pan = arm_joints[0], tilt = arm_joints[1];
     const double feed_forward = l * std::cos(tilt) * std::sin(pan) * arm_rates[0] +
                                 l * std::sin(tilt) * std::cos(pan) * arm_rates[1];
-    const double wanted = static_cast<const PanTiltArm&>(*arm_).linear_axis(out.arm_joints);
-    rates[0] = feed_forward + o.linear_axis_gain * (wanted - out.joint_positions[0]);
+    const double wanted = static_cast<const PanTiltArm&>(arm).linear_axis(arm_joints);
+    rates[0] = feed_forward + o.linear_axis_gain * (wanted - joint_positions[0]);
     rates[1] = arm_rates[0];
     rates[2] = arm_rates[1];
   } else {
@@ -255,13 +264,14 @@ void Controller::step(const Measurement& m, Command& out) noexcept {
     rates[1] = arm_rates[1];
   }
   double scale = 1.0;
-  for (std::size_t k = 0; k < joints_; ++k) {
+  for (std::size_t k = 0; k < joints; ++k) {
     const double magnitude = std::abs(rates[k]);
     if (magnitude > o.joints[k].max_rate) scale = std::min(scale, o.joints[k].max_rate / magnitude);
   }
-  for (std::size_t k = 0; k < joints_; ++k) {
+  out.fill(0.0);
+  for (std::size_t k = 0; k < joints; ++k) {
     const double rate = scale < 1.0 ? rates[k] * scale : rates[k];
-    out.joint_rates[k] = o.joints[k].sign == 1 ? rate : -rate;  // in the device's direction
+    out[k] = o.joints[k].sign == 1 ? rate : -rate;  // in the device's direction
   }
 }
 

@@ -24,6 +24,9 @@ def register(commands) -> None:
     calibrate.add_argument("--approach-distance", metavar="RAD",
                            help="arm procedure: each joint's final approach starts this far back; more than the "
                                 "largest gap [rad] (default 0.2)")
+    calibrate.add_argument("--field", metavar="Y0:Y1,Z0:Z1",
+                           help="--port: the box of LED positions the camera sees, e.g. =-60mm:60mm,150mm:230mm "
+                                "(default: the [limits] box; points the camera does not see are left out)")
     calibrate.add_argument("--output", required=True, metavar="FILE", help="calibration map to write (JSON)")
     calibrate.add_argument("--loss", help="linear, huber or cauchy (default: huber)")
     from psdtrace.commands import length_type
@@ -49,6 +52,8 @@ def run(args: argparse.Namespace) -> int:
     safe_write.check_output(args.output, inputs, "calibration map")
     if args.procedure is not None and args.simulate is None:
         raise ValueError("--procedure needs --simulate CONFIG.toml")
+    if args.field is not None:
+        raise ValueError("--field is an option of the procedure on a device (--port)")
     for name in ("grid", "settle", "average", "approach_distance"):
         if getattr(args, name) is not None and args.procedure != "arm":
             raise ValueError(f"--{name} is an option of the arm procedure (--port, or --simulate with --procedure arm)")
@@ -91,7 +96,19 @@ def _ap():
     return arm_procedure
 
 
+def parse_field(text):
+    """``--field Y0:Y1,Z0:Z1`` (lengths, a bare number is metres) as (y0, y1, z0, z1) [m]."""
+    from psdtrace.units import parse_length
 
+    if text is None:
+        return None
+    parts = [part.split(":") for part in str(text).split(",")]
+    if len(parts) != 2 or any(len(part) != 2 for part in parts):
+        raise ValueError(f"--field must be Y0:Y1,Z0:Z1, e.g. --field=-60mm:60mm,150mm:230mm (got {text!r})")
+    values = [parse_length(value.strip(), name="--field", minimum=-math.inf) for part in parts for value in part]
+    if not (values[1] > values[0] and values[3] > values[2]):
+        raise ValueError(f"--field must have Y0 < Y1 and Z0 < Z1 (got {text!r})")
+    return tuple(values)
 
 
 def _seconds(text, option: str):
@@ -180,11 +197,11 @@ def _run_simulated(args) -> int:
 
 def _run_device(args) -> int:
     """The procedure on a device over a serial port (the emulator included)."""
-    from psdtrace import config
-    from psdtrace.hardware.experiment import check_info
+    from psdtrace.hardware.experiment import check_info, session_options
     from psdtrace.hardware.link import SerialLink
     from psdtrace.hardware.protocol import StopReason
-    from psdtrace.hardware.session import SessionOptions, run_session
+    from psdtrace.hardware.session import run_session
+    from psdtrace.robot_description import load_host_description
 
     if args.points is None:
         raise ValueError("calibrate --port DEV needs ROBOT.toml (the robot description)")
@@ -195,22 +212,23 @@ def _run_device(args) -> int:
     from psdtrace import safe_write
 
     safe_write.check_output(args.output, (args.points,), "calibration map")  # before anything moves
-    cfg = config.load(args.points)
-    nominal = _ap().nominal_from_config(cfg)
+    # what the host knows: a ROBOT.toml, or the nominal description a simulation config implies
+    robot = load_host_description(args.points)
+    field = parse_field(args.field)
+    if robot.kind == "simulation" and field is None:
+        nominal = _ap().nominal_from_config(robot.simulation)  # its nominal camera gives the field
+    else:
+        nominal = _ap().nominal_from_robot(robot, field=field)
     options = procedure_options(args)
     host = _ap().ArmCalibrationHost(nominal, options, progress=_progress)
-    sensor = cfg.plant.force_sensor
-    lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)
-    session_options = SessionOptions(hello_timeout=2.0, telemetry_timeout=0.5,
-                                     force_limit_adc=int(0.9 * sensor.full_scale / lsb))
 
     def on_info(info):
-        check_info(info, cfg, args.port)
+        check_info(info, nominal.robot, args.port)
         host.on_info(info)
 
-    link = SerialLink(args.port)
+    link = SerialLink(args.port, baudrate=int(nominal.robot.serial.baud_rate))
     try:
-        result = run_session(link, host, session_options, on_info=on_info)
+        result = run_session(link, host, session_options(nominal.robot), on_info=on_info)
     finally:
         link.close()
     if host.error is not None:

@@ -730,18 +730,10 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
     rebuilt from them; a failed hello leaves no new file and the previous run's files intact."""
     from psdtrace import recording as recording_module
     from psdtrace.hardware.link import SerialLink
-    from psdtrace.hardware.session import SessionOptions, run_session
+    from psdtrace.hardware.session import run_session
 
     cfg = host_description(cfg)
-    sensor = cfg.options.force_sensor
-    lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)  # [N per count]
-    hello_timeout = cfg.serial.hello_timeout if hello_timeout is None else hello_timeout
-    telemetry_timeout = cfg.serial.telemetry_timeout if telemetry_timeout is None else telemetry_timeout
-    limit_newtons = 0.9 * sensor.full_scale if force_limit is None else float(force_limit)
-    if not (math.isfinite(limit_newtons) and limit_newtons > 0):
-        raise ValueError(f"--force-limit must be > 0 N and finite (got {limit_newtons:g})")
-    options = SessionOptions(hello_timeout=hello_timeout, telemetry_timeout=telemetry_timeout,
-                             force_limit_adc=int(limit_newtons / lsb))
+    options = session_options(cfg, hello_timeout, telemetry_timeout, force_limit)
     inputs = [path for path in inputs if path is not None]
     RunFiles.check(output, log, overwrite, inputs)  # before the port: a bad output moves nothing
 
@@ -803,13 +795,33 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
     return RunOutcome(recording, result, status)
 
 
+def session_options(robot, hello_timeout: Optional[float] = None, telemetry_timeout: Optional[float] = None,
+                    force_limit: Optional[float] = None):
+    """The session's options for a robot description: its ``[serial]`` timeouts (unless given)
+    and the host-side force stop at ``force_limit`` [N] (default 90 % of the sensor's full scale)
+    in ADC counts."""
+    from psdtrace.hardware.session import SessionOptions
+
+    robot = host_description(robot)
+    sensor = robot.options.force_sensor
+    lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)  # [N per count]
+    hello_timeout = robot.serial.hello_timeout if hello_timeout is None else hello_timeout
+    telemetry_timeout = robot.serial.telemetry_timeout if telemetry_timeout is None else telemetry_timeout
+    limit_newtons = 0.9 * sensor.full_scale if force_limit is None else float(force_limit)
+    if not (math.isfinite(limit_newtons) and limit_newtons > 0):
+        raise ValueError(f"--force-limit must be > 0 N and finite (got {limit_newtons:g})")
+    return SessionOptions(hello_timeout=hello_timeout, telemetry_timeout=telemetry_timeout,
+                          force_limit_adc=int(limit_newtons / lsb))
+
+
 def _run_preflight(link, cfg, port, session_options) -> dict:
     """PSD dark offsets with the LEDs off and the force tare (hardware.preflight), as its own
     session before the run's; the result as the log's metadata records it."""
     from psdtrace.hardware.preflight import PreflightOptions, run_preflight
 
-    chain = host_description(cfg).options.psd
-    result = run_preflight(link, chain, PreflightOptions(), session_options,
+    robot = host_description(cfg)
+    result = run_preflight(link, robot.options.psd, PreflightOptions(min_intensity=robot.fixed_min_intensity),
+                           session_options,
                            check_info=lambda info: check_info(info, cfg, port))
     return result.to_meta()
 
