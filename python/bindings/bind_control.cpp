@@ -248,6 +248,8 @@ void bind_control(py::module_& m) {
            py::arg("reference"), "Run the online estimator each tick (before the first step); pan_tilt only.")
       .def_property_readonly("position_reference", &Controller::position_reference)
       .def_property_readonly("estimate", &Controller::estimate, "The last tick's online estimate.")
+      .def("set_force_offset", &Controller::set_force_offset, py::arg("offset_counts"),
+           "Replace the force sensor's zero reading [counts] (the preflight's tare) before the first tick.")
       .def("set_chain_options", &Controller::set_chain_options, py::arg("options"),
            "Replace the PSD chain's options (e.g. measured dark offsets and min_intensity) before the first tick.")
       .def_property_readonly("options", &Controller::options)

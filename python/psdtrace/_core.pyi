@@ -2171,6 +2171,10 @@ class Controller:
         """
         Replace the PSD chain's options (e.g. measured dark offsets and min_intensity) before the first tick.
         """
+    def set_force_offset(self, offset_counts: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]) -> None:
+        """
+        Replace the force sensor's zero reading [counts] (the preflight's tare) before the first tick.
+        """
     def step(self, time: typing.SupportsFloat | typing.SupportsIndex, encoder_counts: typing.Annotated[numpy.typing.ArrayLike, numpy.int64], force_counts: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(2)"], psd_raw: typing.Annotated[numpy.typing.ArrayLike, numpy.int16] | None = None, psd_amplitude: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None, psd_led: typing.Annotated[numpy.typing.ArrayLike, numpy.int32] | None = None, psd_time: typing.Annotated[numpy.typing.ArrayLike, numpy.float64] | None = None, record: ControllerRecord = None) -> numpy.typing.NDArray[numpy.float64]:
         """
         One control tick from a device frame; returns the joint rates to command in wire order. With `record`, the tick is appended to it.

@@ -401,7 +401,8 @@ class ArmCalibrationHost:
 
         self.preflight_result = self.preflight.result
         self.tick_controller = TickController(self.nominal.robot, self.info,
-                                              chain_options=self.preflight_result.chain_options(self.nominal.chain))
+                                              chain_options=self.preflight_result.chain_options(self.nominal.chain),
+                                              force_offset=self.preflight_result.force_tare_counts)
 
     def step(self, telemetry: p.Telemetry) -> Optional[p.Command]:
         if self.tick_controller is None:

@@ -207,7 +207,10 @@ def test_calibrate_on_a_device_over_the_emulator(tmp_path, capsys):
 def test_a_run_records_its_preflight(tmp_path):
     from psdtrace import recording
 
-    path = write_toml(tmp_path / "run.toml", {"run": {"psd_mode": "fast", "max_duration": 0.3}})
+    # a sensor bias of its own (the device's truth), and no tare by the follower: the preflight's is it
+    path = write_toml(tmp_path / "run.toml", {"run": {"psd_mode": "fast", "max_duration": 0.3},
+                                              "force_sensor": {"bias": [0.8, -0.5]},
+                                              "follower": {"zeroing_duration": 0.0}})
     output = tmp_path / "run.h5"
     cfg = config.load(path)
     plant = SimulatedPlant(cfg)
@@ -226,6 +229,12 @@ def test_a_run_records_its_preflight(tmp_path):
     assert pre["slots"][0] >= PreflightOptions().slots - 1 and pre["min_intensity"][0] > 0
     assert pre["min_intensity"][0] == pytest.approx(pre["led_off_intensity"][0] + 6 * pre["led_off_intensity"][1])
     assert np.all(run["psd"]["valid"][-100:])  # the LEDs are lit again for the run
+    # the tare is the controller's zero: off contact, the measured force is the noise around 0, not the bias
+    lsb = cfg.plant.force_sensor.full_scale / 2 ** (cfg.plant.force_sensor.adc_bits - 1)
+    tare = pre["force_tare_counts"]
+    assert np.all(np.abs(tare * lsb - [0.8, -0.5]) < 0.05)
+    early = run["telemetry"]["force"][:50]
+    assert np.all(np.abs(early.mean(axis=0)) < 0.05), early.mean(axis=0)
 
 
 # ---------------------------------------------------------------------------------------------

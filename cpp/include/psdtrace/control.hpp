@@ -300,6 +300,9 @@ class Controller {
   //! offsets and min_intensity a device's preflight measured. Before the first tick; throws
   //! InvalidArgument naming a bad field.
   void set_chain_options(const PsdChainOptions& options);
+  //! Replace the force sensor's zero reading c0 [counts] (a preflight's tare, off contact) before
+  //! the first tick; throws InvalidArgument unless both are finite.
+  void set_force_offset(const std::array<double, 2>& offset_counts);
 
  private:
   void halt(ControlStop why, Command& out) noexcept;

@@ -107,6 +107,12 @@ void Controller::set_chain_options(const PsdChainOptions& options) {
   tick_psd_.reserve(chain_.max_outputs(psd_frame_capacity_) + psd_slot_capacity_);
 }
 
+void Controller::set_force_offset(const std::array<double, 2>& offset_counts) {
+  check::finite("force_sensor.offset_counts[0]", offset_counts[0]);
+  check::finite("force_sensor.offset_counts[1]", offset_counts[1]);
+  options_.force_sensor.offset_counts = offset_counts;
+}
+
 void Controller::halt(ControlStop why, Command& out) noexcept {
   if (stop_ == ControlStop::none) stop_ = why;
   out.stop = stop_;

@@ -248,7 +248,7 @@ class TickController:
     travel or a safety stop) or the ``ceil(max_duration * control_rate)``-th tick. Every tick is
     appended to ``record`` (a ``ControllerRecord``, the optional sink beside the tick)."""
 
-    def __init__(self, cfg, info: p.Info, chain_options=None, calibration=None):
+    def __init__(self, cfg, info: p.Info, chain_options=None, calibration=None, force_offset=None):
         from psdtrace.simulate import attach_estimator
 
         robot = host_description(cfg)
@@ -256,6 +256,8 @@ class TickController:
         self.core = _core.Controller(robot.controller_options())
         if chain_options is not None:  # e.g. the preflight's measured dark offsets and min_intensity
             self.core.set_chain_options(chain_options)
+        if force_offset is not None:  # the preflight's force tare, off contact [counts]
+            self.core.set_force_offset(force_offset)
         self.record = _core.ControllerRecord()
         #: "estimate" (the online estimator with the calibration; the default) or "encoder"
         self.position_reference = attach_estimator(self.core, robot.simulation if robot.simulation is not None
@@ -383,7 +385,7 @@ class RecordingBuilder:
         check_info(info, self.cfg, self.port)
         self.info = info
         self.controller = TickController(self.cfg, info, chain_options=_preflight_chain(self.cfg, self.preflight),
-                                         calibration=self.calibration)
+                                         calibration=self.calibration, force_offset=_preflight_tare(self.preflight))
 
     def _order_problem(self, frame: p.Frame) -> str:
         """Why ``frame`` cannot follow the frames before it ("" if it can)."""
@@ -527,6 +529,14 @@ def _preflight_chain(cfg, preflight: Optional[dict]):
     from psdtrace.hardware.preflight import PreflightResult
 
     return PreflightResult.from_meta(preflight).chain_options(host_description(cfg).options.psd)
+
+
+def _preflight_tare(preflight: Optional[dict]):
+    """The force sensor's zero reading a preflight measured off contact [counts] (None: the
+    description's ``offset_counts``)."""
+    if preflight is None:
+        return None
+    return [float(x) for x in preflight["force_tare_counts"]]
 
 
 def sent_commands(path: str) -> Dict[int, np.ndarray]:
@@ -755,7 +765,7 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
     def on_info(info: p.Info) -> None:
         check_info(info, cfg, port)
         holder["controller"] = TickController(cfg, info, chain_options=_preflight_chain(cfg, measured),
-                                               calibration=calibration)
+                                               calibration=calibration, force_offset=_preflight_tare(measured))
         files.started({**meta, "device_info": info_dict(info)})
         if live is not None:
             live.follow(holder["controller"].record.tail)
