@@ -21,11 +21,18 @@ topic                           schema                     content, one message 
 ``/psdtrace/estimate/encoder``  ``foxglove.PoseInFrame``   tick: the tip from the encoders [m]
 ``/psdtrace/estimate/psd``      ``foxglove.PoseInFrame``   PSD sample (with a calibration): the LED
                                                            through the calibration map [m]
+``/psdtrace/estimate/online``   ``foxglove.PoseInFrame``   tick (with the online estimator): its tool
+                                                           centre [m]
+``/psdtrace/estimate/online_state`` JSON ``psdtrace.OnlineEstimate`` tick (the same): tool centre,
+                                                           LED [m], covariance (yy, yz, zz) [m^2],
+                                                           1-sigma (y, z) [m], gap positions
+                                                           (pan, tilt) [rad], status
 ``/psdtrace/truth/tip``         ``foxglove.PoseInFrame``   tick (simulated): the true tip [m]
 ``/psdtrace/scene``             ``foxglove.SceneUpdate``   at the first tick: the true contour
                                                            (entity ``contour/true``, lifetime 0 =
                                                            static); at the last tick: each recovered
-                                                           path (``path/encoder``, ``path/psd``, ...)
+                                                           path (``path/encoder``, ``path/psd``,
+                                                           ``path/fused``, ``path/online``)
 ==============================  =========================  ==========================================
 
 JSON messages carry ``timestamp`` {sec, nsec} as well. The live view publishes the same topics,
@@ -56,12 +63,14 @@ TOPICS = {
     "encoder": "/psdtrace/estimate/encoder",
     "led": "/psdtrace/estimate/psd",
     "truth_tip": "/psdtrace/truth/tip",
+    "online": "/psdtrace/estimate/online",
+    "online_state": "/psdtrace/estimate/online_state",
     "scene": "/psdtrace/scene",
 }
 JOINT_NAMES = ("pan", "tilt")
 #: colours of the scene's lines (the paper's figures): RGBA
 LINE_COLOURS = {"true": (0.84, 0.15, 0.16, 1.0), "encoder": (0.12, 0.47, 0.71, 1.0), "psd": (0.17, 0.63, 0.17, 1.0),
-                "fused": (0.58, 0.40, 0.74, 1.0)}
+                "fused": (0.58, 0.40, 0.74, 1.0), "online": (1.0, 0.50, 0.05, 1.0)}
 
 _VECTOR = {"type": "object", "properties": {"y": {"type": "number"}, "z": {"type": "number"}}}
 _TIMESTAMP = {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}}
@@ -72,6 +81,13 @@ SCHEMAS = {
         "timestamp": _TIMESTAMP, "state": {"type": "integer"}, "state_name": {"type": "string"},
         "in_contact": {"type": "boolean"}, "command_velocity": _VECTOR,
         "joint_rate_command": {"type": "object", "properties": {"pan": {"type": "number"}, "tilt": {"type": "number"}}}}},
+    "online_state": {"title": "psdtrace.OnlineEstimate", "type": "object", "properties": {
+        "timestamp": _TIMESTAMP, "tool_centre": _VECTOR, "led": _VECTOR,
+        "covariance": {"type": "object", "properties": {"yy": {"type": "number"}, "yz": {"type": "number"},
+                                                        "zz": {"type": "number"}}},
+        "sigma": _VECTOR,
+        "gap": {"type": "object", "properties": {"pan": {"type": "number"}, "tilt": {"type": "number"}}},
+        "status": {"type": "integer"}}},
     "psd": {"title": "psdtrace.PsdSample", "type": "object", "properties": {
         "timestamp": _TIMESTAMP, "u": {"type": "number"}, "v": {"type": "number"},
         "intensity": {"type": "number"}, "valid": {"type": "boolean"}, "status": {"type": "integer"},
@@ -86,6 +102,12 @@ def _ns(seconds: float) -> int:
 def _stamp(seconds: float) -> dict:
     total = _ns(seconds)
     return {"sec": total // 1_000_000_000, "nsec": total % 1_000_000_000}
+
+
+def _finite(value) -> Optional[float]:
+    """A float for JSON, None (null) where it is not finite (JSON has no NaN)."""
+    value = float(value)
+    return value if math.isfinite(value) else None
 
 
 def _state_names() -> Dict[int, str]:
@@ -112,6 +134,8 @@ class Channels:
         self.encoder = PoseInFrameChannel(TOPICS["encoder"], context=context)
         self.led = PoseInFrameChannel(TOPICS["led"], context=context)
         self.truth_tip = PoseInFrameChannel(TOPICS["truth_tip"], context=context)
+        self.online = PoseInFrameChannel(TOPICS["online"], context=context)
+        self.online_state = json_channel("online_state")
         self.scene = SceneUpdateChannel(TOPICS["scene"], context=context)
         self.state_names = _state_names()
 
@@ -149,6 +173,12 @@ class Channels:
         velocity, rates = np.asarray(follower["command_velocity"]), np.asarray(follower["joint_rate_command"])
         has_truth = truth is not None and len(truth.get("tip", ())) == len(times)
         truth = truth if truth is not None else {}
+        estimate = groups.get("estimate") or {}
+        has_estimate = len(estimate.get("tool_centre", ())) == len(times) and len(times) > 0
+        if has_estimate:
+            centre, led = np.asarray(estimate["tool_centre"]), np.asarray(estimate["led"])
+            covariance, gap = np.asarray(estimate["covariance"]), np.asarray(estimate["gap"])
+            status = np.asarray(estimate["status"])
         for i in rows:
             t = float(times[i])
             ns = _ns(t)
@@ -164,6 +194,16 @@ class Channels:
                 "joint_rate_command": {"pan": float(rates[i, 0]), "tilt": float(rates[i, 1])}}).encode(), log_time=ns)
             self.joints.log(self._joints(t, joints[i], rates[i]), log_time=ns)
             self.encoder.log(self._pose(t, tip[i, 0], tip[i, 1]), log_time=ns)
+            if has_estimate and np.all(np.isfinite(centre[i])):
+                self.online.log(self._pose(t, centre[i, 0], centre[i, 1]), log_time=ns)
+                c = covariance[i]
+                self.online_state.log(json.dumps({
+                    "timestamp": _stamp(t), "tool_centre": {"y": float(centre[i, 0]), "z": float(centre[i, 1])},
+                    "led": {"y": _finite(led[i, 0]), "z": _finite(led[i, 1])},
+                    "covariance": {"yy": _finite(c[0]), "yz": _finite(c[1]), "zz": _finite(c[3])},
+                    "sigma": {"y": _finite(math.sqrt(max(float(c[0]), 0.0))), "z": _finite(math.sqrt(max(float(c[3]), 0.0)))},
+                    "gap": {"pan": _finite(gap[i, 0]), "tilt": _finite(gap[i, 1])},
+                    "status": int(status[i])}).encode(), log_time=ns)
             if has_truth:
                 self.truth_joints.log(self._joints(t, truth["joints"][i]), log_time=ns)
                 self.truth_tip.log(self._pose(t, truth["tip"][i, 0], truth["tip"][i, 1]), log_time=ns)
@@ -216,13 +256,15 @@ class Channels:
 # MCAP
 
 
-def recovered_paths(recording, methods=("encoder", "psd"), calibration=None) -> Dict[str, np.ndarray]:
+def recovered_paths(recording, methods=None, calibration=None) -> Dict[str, np.ndarray]:
     """``{method: contour (N, 2)}`` recovered from ``recording`` (psdtrace.recovery) for the
-    methods it allows (PSD methods only with a calibration); a method that recovers nothing is left out."""
+    methods it allows (``methods``: default every one of ``recovery.METHODS`` — encoder, psd,
+    fused, online; the PSD methods only with a calibration, online only where the run recorded
+    its estimate); a method that recovers nothing is left out."""
     from psdtrace import recovery
 
     paths = {}
-    for method in methods:
+    for method in (tuple(recovery.METHODS) if methods is None else methods):
         if method in recovery.NEEDS_CALIBRATION and calibration is None and not recording.texts.get("calibration"):
             continue
         try:
@@ -234,7 +276,7 @@ def recovered_paths(recording, methods=("encoder", "psd"), calibration=None) -> 
     return paths
 
 
-def export_mcap(recording, path: str | os.PathLike, every: int = 1, methods=("encoder", "psd"),
+def export_mcap(recording, path: str | os.PathLike, every: int = 1, methods=None,
                 calibration=None, inputs=()) -> Dict[str, int]:
     """Write ``recording`` (a Recording or an HDF5 path) as MCAP at ``path`` (atomically);
     ``every``: keep every ``every``-th tick and PSD sample. Returns the ticks and PSD samples
@@ -397,7 +439,7 @@ class LiveView:
             self.published["scene_updates"] += 1
         keep = self._decimate(times, "_next_tick_time")
         if len(keep):
-            self.channels.log_ticks(_rows(groups, ("telemetry", "follower", "truth"), keep))
+            self.channels.log_ticks(_rows(groups, ("telemetry", "follower", "truth", "estimate"), keep))
             self.published["ticks"] += len(keep)
         psd = groups.get("psd")
         if psd is not None and len(psd["time"]):

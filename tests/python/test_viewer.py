@@ -71,13 +71,27 @@ def test_mcap_channels_schemas_counts_and_times(run_file, tmp_path):
         "/psdtrace/psd": "psdtrace.PsdSample", "/psdtrace/joints": "foxglove.JointStates",
         "/psdtrace/truth/joints": "foxglove.JointStates", "/psdtrace/estimate/encoder": "foxglove.PoseInFrame",
         "/psdtrace/estimate/psd": "foxglove.PoseInFrame", "/psdtrace/truth/tip": "foxglove.PoseInFrame",
-        "/psdtrace/scene": "foxglove.SceneUpdate"}
+        "/psdtrace/estimate/online": "foxglove.PoseInFrame",
+        "/psdtrace/estimate/online_state": "psdtrace.OnlineEstimate", "/psdtrace/scene": "foxglove.SceneUpdate"}
     per_topic = {summary.channels[i].topic: n for i, n in summary.statistics.channel_message_counts.items()}
     for topic in TICK_TOPICS:
         assert per_topic[topic] == len(times) == counts["ticks"]
     assert per_topic["/psdtrace/psd"] == len(psd_times)
     assert per_topic["/psdtrace/estimate/psd"] == int(np.asarray(run["psd"]["valid"]).sum())
     assert per_topic["/psdtrace/scene"] == 2  # the true contour first, the recovered paths last
+    # the online estimate: one pose and one state per tick where it is finite, the recording's values
+    centre = np.asarray(run["estimate"]["tool_centre"])
+    estimated = np.flatnonzero(np.all(np.isfinite(centre), axis=1))
+    assert len(estimated) > 0.9 * len(times)
+    assert per_topic["/psdtrace/estimate/online"] == per_topic["/psdtrace/estimate/online_state"] == len(estimated)
+    j = len(estimated) // 2
+    state = json.loads(messages["/psdtrace/estimate/online_state"][j][1].data)
+    i = estimated[j]
+    assert messages["/psdtrace/estimate/online_state"][j][1].log_time == round(times[i] * 1e9)
+    assert state["tool_centre"]["y"] == pytest.approx(centre[i, 0], rel=1e-12)
+    assert state["covariance"]["zz"] == pytest.approx(run["estimate"]["covariance"][i, 3], rel=1e-12)
+    assert state["sigma"]["y"] == pytest.approx(np.sqrt(run["estimate"]["covariance"][i, 0]), rel=1e-12)
+    assert state["gap"]["pan"] == pytest.approx(run["estimate"]["gap"][i, 0], rel=1e-12, abs=1e-18)
     first = min(times[0], psd_times[0])
     last = max(times[-1], psd_times[-1])
     assert summary.statistics.message_start_time == round(first * 1e9)
@@ -98,7 +112,9 @@ def test_mcap_channels_schemas_counts_and_times(run_file, tmp_path):
     (_, contour_update), (_, paths_update) = messages["/psdtrace/scene"]
     assert contour_update.log_time == round(times[0] * 1e9) and b"contour/true" in contour_update.data
     assert paths_update.log_time == round(times[-1] * 1e9)
-    assert b"path/encoder" in paths_update.data and b"path/psd" in paths_update.data
+    for method in ("encoder", "psd", "fused", "online"):  # every method the recording allows
+        assert f"path/{method}".encode() in paths_update.data, method
+    assert counts["paths"] == 4
     assert len(contour_update.data) > 12 * len(run["contour"]["points"])  # every point is in it
 
 

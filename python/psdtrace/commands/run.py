@@ -72,10 +72,10 @@ def run(args: argparse.Namespace) -> int:
                                      live=live)
         recording = outcome.recording
         if live is not None and recording is not None and len(recording["telemetry"]["time"]):
-            from psdtrace.viewer import recovered_paths  # the recovered encoder path, at the end
+            from psdtrace.viewer import recovered_paths  # every recovered path, at the end
 
             live.lines(float(recording["telemetry"]["time"][-1]),
-                       {f"path/{name}": points for name, points in recovered_paths(recording, ("encoder",)).items()})
+                       {f"path/{name}": points for name, points in recovered_paths(recording).items()})
     finally:
         if live is not None:
             live.close()

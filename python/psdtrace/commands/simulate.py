@@ -37,11 +37,11 @@ def run(args: argparse.Namespace) -> int:
     bar = Progress(f"simulate {os.path.basename(args.config)}")
     try:
         result = simulate(cfg, progress=bar, live=live, robot=getattr(args, "robot", None))
-        if live is not None:  # the recovered encoder path, at the end
+        if live is not None:  # every recovered path, at the end
             from psdtrace.viewer import recovered_paths
 
             live.lines(float(result["telemetry"]["time"][-1]),
-                       {f"path/{name}": points for name, points in recovered_paths(result, ("encoder",)).items()})
+                       {f"path/{name}": points for name, points in recovered_paths(result).items()})
     finally:
         bar.close()
         if live is not None:
