@@ -45,7 +45,7 @@ def table() -> str:
     for key, (_, _, meaning) in config.RUN_KEYS.items():
         struct = config._run_struct(key)  # a forwarded key: its struct field's comment
         notes[("run", key)] = found.get((struct.__name__, key), meaning) if struct is not None else meaning
-    notes[("contour", "tip_radius")] = "radius of the tool disc [m] (robot.contact.tool_radius)"
+    notes[("contour", "tool_radius")] = "radius of the tool disc [m] (robot.contact.tool_radius; the old name tip_radius is still read)"
     for (struct, key), note in found.items():
         for section, name in STRUCTS.items():
             if name == struct:

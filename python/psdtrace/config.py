@@ -10,14 +10,17 @@ Sections::
     [run]           seed, control_rate, physics_rate, start_y, start_clearance, end_y,
                     max_duration, psd_mode ("full" | "fast"), record_raw_psd, calibrate,
                     gap_position_pan, gap_position_tilt
-    [contour]       builtin = "sinusoid" | "step90"  or  file = "contour.csv" | "part.dxf";  tip_radius;
+    [contour]       builtin = "sinusoid" | "step90"  or  file = "contour.csv" | "part.dxf";  tool_radius
+                    (the old name tip_radius is read with a one-line deprecation message);
                     for a drawing: layer, chord (default "0.01mm"), flip, join_tolerance
     [contour.sinusoid], [contour.step90]   shape of the built-ins
     [robot]         preset = "paper" | "typical", linear_x_lead, led_offset_y, led_offset_z (PlantOptions)
     [robot.arm] [robot.linear_x] [robot.pan] [robot.tilt] [robot.contact]   overrides of the preset
                     (robot.linear_x: the linear x axis drive, linear_x_lead [m/rev] in [robot])
     [force_sensor]  the force sensor model
-    [psd]           the PSD camera model (optics, PSD, LED, ambient light, electronics)
+    [camera]        the simulated PSD camera (optics, PSD, LED, ambient light, electronics);
+                    the old name [psd] is read with a one-line deprecation message (in a robot
+                    description, [psd] is the PSD chain)
     [follower]      the force follower's gains and thresholds
     [limits]        the host's soft limits (SoftLimits; see docs/robot.md)
 
@@ -91,7 +94,7 @@ SECTION_TABLE: Tuple[Section, ...] = (
     Section("robot.tilt", "DriveOptions", part="tilt"),
     Section("robot.contact", "ContactOptions", part="contact"),
     Section("force_sensor", "ForceSensorOptions", part="force_sensor"),
-    Section("psd", "PsdCameraOptions", part="camera"),
+    Section("camera", "PsdCameraOptions", part="camera"),
     Section("follower", "FollowerOptions"),
     Section("limits", "SoftLimits", starter=False, full=False),
 )
@@ -99,6 +102,43 @@ _PLANT_SECTIONS = {section.part: section for section in SECTION_TABLE if section
 _ROBOT_PARTS = tuple(part for part, section in _PLANT_SECTIONS.items() if section.name.startswith("robot."))
 SECTIONS = ("run", "contour", "robot") + tuple(dict.fromkeys(s.name.split(".")[0] for s in SECTION_TABLE
                                                              if not s.name.startswith(("robot.", "contour."))))
+#: old spellings still read for one release, with a one-line deprecation message:
+#: section -> its new name, and [contour] key -> its new name
+DEPRECATED_SECTIONS = {"psd": "camera"}
+DEPRECATED_CONTOUR_KEYS = {"tip_radius": "tool_radius"}
+
+
+def deprecated(message: str) -> None:
+    """One line on stderr for an old spelling that is still read (removed in the next release)."""
+    print(f"psdtrace: deprecated: {message}", file=sys.stderr)
+
+
+def _rename(table: Dict[str, Any], old: str, new: str, written: Dict[str, str], source: str, warn: bool,
+            label=lambda name: name) -> None:
+    """Move ``table[old]`` to ``table[new]`` (both given: refused), noting the old name in ``written``."""
+    if old not in table:
+        return
+    if new in table:
+        raise ConfigError(f"{source}: {label(old)} and {label(new)} are both given; {label(old)} is the old name of "
+                          f"{label(new)}: keep {label(new)} only")
+    if warn:
+        deprecated(f"{source}: {label(old)} is now {label(new)}; rename it")
+    table[new] = table.pop(old)
+    written[new] = old
+
+
+def _renamed(data: Dict[str, Any], source: str, warn: bool) -> tuple[Dict[str, Any], Dict[str, str]]:
+    """``data`` with the deprecated section and [contour] key names moved to the new ones, and
+    the names as the user wrote them (new name -> written name, for the messages)."""
+    written: Dict[str, str] = {}
+    out = dict(data)
+    for old, new in DEPRECATED_SECTIONS.items():
+        _rename(out, old, new, written, source, warn, label=lambda name: f"[{name}]")
+    if isinstance(out.get("contour"), dict):
+        out["contour"] = dict(out["contour"])
+        for old, new in DEPRECATED_CONTOUR_KEYS.items():
+            _rename(out["contour"], old, new, written, source, warn, label=lambda name: f"[contour] {name}")
+    return out, written
 
 
 def _robot_keys() -> Tuple[str, ...]:
@@ -196,9 +236,10 @@ def _check(what: str, construct) -> None:
 _FIELD = re.compile(r"^([A-Za-z_][\w.\[\]]*) (.*)$")
 
 
-def _check_plant(source: str, plant, contour, contour_section: dict) -> None:
+def _check_plant(source: str, plant, contour, contour_section: dict, written: Dict[str, str]) -> None:
     """The C++ plant validation, its message naming the key where the user writes it:
-    ``control_rate`` -> [run], ``camera.x`` -> [psd] x, ``pan.x`` -> [robot.pan] x, ..."""
+    ``control_rate`` -> [run], ``camera.x`` -> [camera] x, ``pan.x`` -> [robot.pan] x, ...
+    (``written``: the old names the user wrote, see :func:`_renamed`)."""
     try:
         _core.Plant(plant, contour)
     except ValueError as error:
@@ -213,9 +254,10 @@ def _check_plant(source: str, plant, contour, contour_section: dict) -> None:
         elif field_name in _ROBOT_KEYS:
             where, key = "[robot]", field_name
         elif head in _PLANT_SECTIONS and tail:
-            where, key = f"[{_PLANT_SECTIONS[head].name}]", tail
-            if head == "contact" and tail == "tool_radius" and "tip_radius" in contour_section:
-                where, key = "[contour]", "tip_radius"
+            name = _PLANT_SECTIONS[head].name
+            where, key = f"[{written.get(name, name)}]", tail
+            if head == "contact" and tail == "tool_radius" and "tool_radius" in contour_section:
+                where, key = "[contour]", written.get("tool_radius", "tool_radius")
         else:  # a part's own check names its field alone: keep the part's section
             raise ConfigError(f"{source}: {message}") from None
         raise ConfigError(f"{source}: {where} {key} {rest}") from None
@@ -262,7 +304,7 @@ def _read_contour_file(path: str, section: dict, where: str):
 
 
 def _contour(section: dict, where: str, base_dir: str):
-    allowed = {"builtin", "file", "tip_radius", "sinusoid", "step90"} | set(_CAD_KEYS)
+    allowed = {"builtin", "file", "tool_radius", "sinusoid", "step90"} | set(_CAD_KEYS)
     for key in section:
         if key not in allowed:
             raise ConfigError(f"{where} unknown key {key!r}; allowed keys: {', '.join(sorted(allowed))}")
@@ -377,15 +419,17 @@ def to_toml(data: Dict[str, Any]) -> str:
     return "\n".join(lines).rstrip("\n") + "\n"
 
 
-def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base_dir: str = ".") -> Config:
+def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base_dir: str = ".",
+              warn_deprecated: bool = True) -> Config:
     """A Config from parsed TOML data; raises ConfigError with one line naming the file, the
     section and the key as written. Without ``text`` the data is written as TOML
     (:func:`to_toml`) so that a recording keeps the config."""
     if not isinstance(data, dict):
         raise ConfigError(f"{source}: expected a TOML document (got {type(data).__name__})")
     for key in data:
-        if key not in SECTIONS:
+        if key not in SECTIONS and key not in DEPRECATED_SECTIONS:
             raise ConfigError(f"{source}: unknown section [{key}]; sections: {', '.join(SECTIONS)}")
+    data, written = _renamed(data, source, warn_deprecated)
 
     robot = dict(_table(data, "robot", source))
     preset = robot.pop("preset", "paper")
@@ -407,7 +451,8 @@ def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base
     _apply(_core.PlantOptions, plant, robot, f"{source}: [robot]")
     for part in ("force_sensor", "camera"):
         name = _PLANT_SECTIONS[part].name
-        _apply(type(getattr(plant, part)), getattr(plant, part), _table(data, name, source), f"{source}: [{name}]")
+        _apply(type(getattr(plant, part)), getattr(plant, part), _table(data, name, source),
+               f"{source}: [{written.get(name, name)}]")
 
     run = _table(data, "run", source)
     for key, value in run.items():
@@ -426,12 +471,13 @@ def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base
 
     contour_section = _table(data, "contour", source)
     points, contour_name = _contour(contour_section, f"{source}: [contour]", base_dir)
-    if "tip_radius" in contour_section:
+    radius_key = written.get("tool_radius", "tool_radius")  # as written ([contour] tip_radius: the old name)
+    if "tool_radius" in contour_section:
         try:
-            build(_core.ContactOptions, {"tool_radius": contour_section["tip_radius"]}, base=plant.contact,
+            build(_core.ContactOptions, {"tool_radius": contour_section["tool_radius"]}, base=plant.contact,
                   where=f"{source}: [contour]")
         except ValueError as error:
-            raise ConfigError(str(error).replace("tool_radius", "tip_radius", 1)) from None
+            raise ConfigError(str(error).replace("tool_radius", radius_key, 1)) from None
     contour = _core.Contour(points)
     # The parts first (each names its own section), then the plant as a whole: control_rate must
     # be sound before the follower's period is derived from it.
@@ -450,15 +496,15 @@ def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base
         text_ = str(error)
         raise ConfigError(f"{source}: [limits] {text_[len('limits.'):] if text_.startswith('limits.') else text_}") from None
     _check(f"{source}: [force_sensor]", lambda: _core.ForceSensor(plant.force_sensor))
-    _check(f"{source}: [psd]", lambda: _core.PsdCamera(plant.camera))
+    _check(f"{source}: [{written.get('camera', 'camera')}]", lambda: _core.PsdCamera(plant.camera))
     try:
         _core.ContactModel(contour, plant.contact)
     except ValueError as error:
         message = str(error)
-        if "tip_radius" in contour_section and message.startswith("tool_radius"):
-            raise ConfigError(f"{source}: [contour] tip_radius{message[len('tool_radius'):]}") from None
+        if "tool_radius" in contour_section and message.startswith("tool_radius"):
+            raise ConfigError(f"{source}: [contour] {radius_key}{message[len('tool_radius'):]}") from None
         raise ConfigError(f"{source}: [robot.contact] {message}") from None
-    _check_plant(source, plant, contour, contour_section)
+    _check_plant(source, plant, contour, contour_section, written)
 
     follower_values = dict(_table(data, "follower", source))
     # A key another section overrides is refused naming the one that wins (the same value, as
@@ -495,6 +541,21 @@ def from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = "", base
     return Config(plant=plant, loop=loop, follower=follower, contour_points=points, contour_name=contour_name,
                   calibrate=bool(run.get("calibrate", RUN_OWN_KEYS["calibrate"][1])), position_reference=position_reference, text=text,
                   source=source, raw=copy.deepcopy(data), limits=limits)
+
+
+def recording_data(text: str) -> Dict[str, Any]:
+    """The config TOML a recording keeps (``texts["config"]``), parsed, with its [contour] cut
+    to the tool radius: the run's contour is in the recording, its file is not read again."""
+    data = tomllib.loads(text)
+    contour = data.get("contour", {}) if isinstance(data.get("contour", {}), dict) else {}
+    data["contour"] = {key: contour[key] for key in ("tool_radius", *DEPRECATED_CONTOUR_KEYS) if key in contour}
+    return data
+
+
+def from_recording(data: Dict[str, Any], text: str = "", source: str = "recording config") -> Config:
+    """The Config of a recorded simulation run from :func:`recording_data` (an old recording's
+    spellings are read without a deprecation message: the file is not the user's to edit)."""
+    return from_dict(data, source=source, text=text, warn_deprecated=False)
 
 
 def load(path: str | os.PathLike) -> Config:
@@ -624,10 +685,10 @@ def defaults_table(preset: str = "paper") -> list[tuple[str, str, Any]]:
     for key, (_kind, default, _meaning) in RUN_KEYS.items():
         struct = _run_struct(key)
         rows.append(("run", key, getattr(plant, key) if struct is _core.PlantOptions else default))
-    rows.append(("contour", "tip_radius", plant.contact.tool_radius))
+    rows.append(("contour", "tool_radius", plant.contact.tool_radius))
     rows += [("robot", key, getattr(plant, key)) for key in _ROBOT_KEYS]
     for section in SECTION_TABLE:
         options = section.defaults(plant)
         rows += [(section.name, name, getattr(options, name)) for name in field_names(section.options_type)
-                 if not (section.part == "contact" and name == "tool_radius")]  # written [contour] tip_radius
+                 if not (section.part == "contact" and name == "tool_radius")]  # written [contour] tool_radius
     return rows

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import math
-import tomllib
 from dataclasses import dataclass, field
 from typing import Any, Dict, Mapping, Optional
 
@@ -50,13 +49,10 @@ def _config(recording):
     text = recording.texts.get("config", "") if hasattr(recording, "texts") else ""
     if not text:
         return None
-    data = tomllib.loads(text)
+    data = config_module.recording_data(text)
     if is_robot_description(data):  # a robot run: no simulation config (and no truth)
         return None
-    # The contour of the run is in the recording; do not read its file again.
-    contour = data.get("contour", {}) if isinstance(data.get("contour", {}), dict) else {}
-    data["contour"] = {"tip_radius": contour["tip_radius"]} if "tip_radius" in contour else {}
-    return config_module.from_dict(data, source="recording config")
+    return config_module.from_recording(data)
 
 
 def _calibration(recording):

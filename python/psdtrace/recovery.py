@@ -24,7 +24,6 @@ from psdtrace import _core
 from psdtrace._options import build
 from psdtrace._validate import as_rows
 
-import tomllib
 
 
 def arc_length(points) -> np.ndarray:
@@ -82,11 +81,7 @@ def plant_options(recording):
     if not text:
         raise ValueError("the recording has no config text (texts['config']): the arm, LED offset and tool radius "
                          "of the run are unknown; record it with psdtrace simulate / run, or store the config TOML")
-    data = tomllib.loads(text)
-    # The contour of the run is in the recording; do not read its file again.
-    contour = data.get("contour", {}) if isinstance(data.get("contour", {}), dict) else {}
-    data["contour"] = {"tip_radius": contour["tip_radius"]} if "tip_radius" in contour else {}
-    return config_module.from_dict(data, source="recording config").plant
+    return config_module.from_recording(config_module.recording_data(text)).plant
 
 
 def arm_of(recording):

@@ -446,9 +446,7 @@ def description_of_recording(recording) -> RobotDescription:
     data = tomllib.loads(text)
     if is_robot_description(data):
         return robot_from_dict(data, source="recording config", text=text)
-    contour = data.get("contour", {}) if isinstance(data.get("contour", {}), dict) else {}
-    data["contour"] = {"tip_radius": contour["tip_radius"]} if "tip_radius" in contour else {}
-    return robot_from_simulation(config_module.from_dict(data, source="recording config", text=text))
+    return robot_from_simulation(config_module.from_recording(config_module.recording_data(text), text=text))
 
 
 def arm(description: RobotDescription):

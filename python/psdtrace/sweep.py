@@ -109,7 +109,24 @@ def config_keys() -> set:
 
     keys = {f"{section}.{key}" for section, key, _ in config_module.defaults_table("paper")}
     keys |= {"robot.preset", "contour.builtin", "contour.file"}
+    # the old spellings of a config ([psd] for [camera], [contour] tip_radius) keep their addresses
+    keys |= {f"{old}.{key.split('.', 1)[1]}" for old, new in config_module.DEPRECATED_SECTIONS.items()
+             for key in list(keys) if key.startswith(f"{new}.")}
+    keys |= {f"contour.{old}" for old in config_module.DEPRECATED_CONTOUR_KEYS}
     return keys
+
+
+def _config_address(key: str) -> str:
+    """Where an address lands in the config data: an old spelling at its new name (a sweep's
+    results keep the address as written)."""
+    from psdtrace import config as config_module
+
+    section, _, rest = key.partition(".")
+    if section in config_module.DEPRECATED_SECTIONS:
+        return f"{config_module.DEPRECATED_SECTIONS[section]}.{rest}"
+    if section == "contour" and rest in config_module.DEPRECATED_CONTOUR_KEYS:
+        return f"contour.{config_module.DEPRECATED_CONTOUR_KEYS[rest]}"
+    return key
 
 
 def _split(key: str) -> tuple:
@@ -130,7 +147,7 @@ def apply_values(base: Dict[str, Any], values: Dict[str, Any], seed: Optional[in
     if seed is not None:
         assigned["run.seed"] = int(seed)
     for key, value in assigned.items():
-        sections, name = _split(key)
+        sections, name = _split(_config_address(key))
         table = data
         for section in sections:
             table = table.setdefault(section, {})

@@ -22,7 +22,7 @@ IDEAL = {
         "contact": {"friction_coefficient": 0.0, "stiffness": 2.0e5, "damping": 100.0},
     },
     "force_sensor": {"noise_std": 0.0, "bias": [0.0, 0.0], "adc_bits": 20},
-    "psd": {"shot_noise": False, "current_noise_density": 0.0, "ambient_current": 0.0, "dark_current": 0.0,
+    "camera": {"shot_noise": False, "current_noise_density": 0.0, "ambient_current": 0.0, "dark_current": 0.0,
             "adc_bits": 16, "transimpedance_gain": 2.0e7},
     "contour": {"builtin": "sinusoid"},
 }

@@ -617,7 +617,7 @@ def test_bad_control_rates_blame_control_rate(tmp_path, capsys, value, blamed):
 @pytest.mark.parametrize("text, expected", [
     ("[robot]\nled_offset_z = nan\n", "[robot] led_offset_z must be float: a finite number (got nan)"),
     ("[follower]\nforce_setpoint = true\n", "[follower] force_setpoint must be float: a number (got true)"),
-    ("[psd]\nfocal_length = inf\n", "[psd] focal_length must be float: a finite number (got inf)"),
+    ("[camera]\nfocal_length = inf\n", "[camera] focal_length must be float: a finite number (got inf)"),
     ("[run]\nseed = 1.5\n", "[run] seed must be int: a whole number (got 1.5)"),
     ("[run]\ncalibrate = 1\n", "[run] calibrate must be true or false (got 1)"),
     ("[follower]\ncontrol_period = 0.002\n", "[follower] control_period is set from [run] control_rate"),
@@ -627,7 +627,7 @@ def test_bad_control_rates_blame_control_rate(tmp_path, capsys, value, blamed):
     ("[run]\nstart_y = -0.1\nend_y = 0.05\n", "[run] start_y must be > [run] end_y"),
     ("[run]\nstart_y = 0.05\n[follower]\nend_y = 0.05\n", "[run] start_y must be > [follower] end_y"),
     ("[run]\nmax_duration = 0\n", "[run] max_duration must be"),
-    ("[contour]\ntip_radius = -0.001\n", "[contour] tip_radius must be"),
+    ("[contour]\ntool_radius = -0.001\n", "[contour] tool_radius must be"),
     ("[robot.pan]\nencoder_counts_per_revolution = -1\n", "[robot.pan] encoder_counts_per_revolution must be"),
     ("[force_sensor]\nbias = [1.0, 2.0, 3.0]\n", "[force_sensor] bias must be a list of 2 numbers (got [1.0, 2.0, 3.0])"),
     ("[force_sensor]\nbias = [1.0, nan]\n", "[force_sensor] bias[1] must be a finite number (got nan)"),

@@ -106,9 +106,11 @@ def test_same_seed_same_recording():
         ({"follower": {"gain": 1.0}}, r"\[follower\] unknown key 'gain'"),
         ({"robot": {"preset": "cheap"}}, "preset must be"),
         ({"robot": {"pan": {"gear_ratio": 0.0}}}, r"\[robot.pan\] gear_ratio"),
-        ({"psd": {"focal_length": "long"}}, r"\[psd\] focal_length must be float"),
+        ({"camera": {"focal_length": "long"}}, r"\[camera\] focal_length must be float"),
+        ({"psd": {"focal_length": "long"}}, r"\[psd\] focal_length must be float"),  # the old name, as written
         ({"contour": {"builtin": "circle"}}, "builtin must be"),
-        ({"contour": {"tip_radius": -0.001}}, r"\[contour\] tip_radius"),
+        ({"contour": {"tool_radius": -0.001}}, r"\[contour\] tool_radius"),
+        ({"contour": {"tip_radius": -0.001}}, r"\[contour\] tip_radius"),  # the old name, as written
         ({"run": {"control_rate": 1000.0, "physics_rate": 1500.0}}, r"\[run\] physics_rate"),
     ],
 )
@@ -157,3 +159,37 @@ def test_every_config_key_is_documented_and_defaults_round_trip(tmp_path):
     path.write_text(config.defaults_toml("typical"))
     cfg = config.load(path)
     assert cfg.plant.pan.gear_ratio == _core.PlantOptions.preset("typical").pan.gear_ratio
+
+
+# ---------------------------------------------------------------------------------------------
+# old spellings: read for one release, with one deprecation line each
+
+
+@pytest.mark.parametrize("old, new", [
+    ({"psd": {"focal_length": 0.031, "camera_distance": 0.52}}, {"camera": {"focal_length": 0.031, "camera_distance": 0.52}}),
+    ({"contour": {"builtin": "step90", "tip_radius": 0.004}}, {"contour": {"builtin": "step90", "tool_radius": 0.004}}),
+])
+def test_an_old_spelling_loads_the_same_config_with_one_deprecation_line(old, new, capsys):
+    renamed = config.from_dict(new, source="new.toml")
+    assert capsys.readouterr().err == ""
+    kept = config.from_dict(old, source="old.toml")
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("psdtrace: deprecated: old.toml: ") and " is now " in lines[0], lines
+    assert kept.plant.camera.focal_length == renamed.plant.camera.focal_length
+    assert kept.plant.camera.camera_distance == renamed.plant.camera.camera_distance
+    assert kept.plant.contact.tool_radius == renamed.plant.contact.tool_radius
+
+
+@pytest.mark.parametrize("data", [{"psd": {"focal_length": 0.03}, "camera": {"focal_length": 0.03}},
+                                  {"contour": {"tip_radius": 0.004, "tool_radius": 0.004}}])
+def test_an_old_and_a_new_spelling_together_are_refused(data):
+    with pytest.raises(ValueError, match="old name of"):
+        config.from_dict(data)
+
+
+def test_an_old_recording_config_is_read_without_a_deprecation_line(capsys):
+    data = config.recording_data('[psd]\nfocal_length = 0.031\n[contour]\nfile = "gone.csv"\ntip_radius = 0.004\n')
+    assert data["contour"] == {"tip_radius": 0.004}  # the run's contour is in the recording, not re-read
+    cfg = config.from_recording(data)
+    assert capsys.readouterr().err == ""
+    assert cfg.plant.camera.focal_length == 0.031 and cfg.plant.contact.tool_radius == 0.004
