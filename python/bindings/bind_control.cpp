@@ -139,6 +139,9 @@ void bind_control(py::module_& m) {
       },
       py::arg("options"), py::arg("encoder_counts"),
       "Joint positions in wire order [rad or m] from the encoder counts (the Controller's own conversion).");
+  m.def("encoder_quantum", &encoder_quantum, py::arg("joint"),
+        "One encoder count in joint units [rad or m] (travel per revolution over the counts per joint revolution).");
+  m.def("force_lsb", &force_lsb, py::arg("sensor"), "One count of the force ADC [N]: full_scale / 2^(adc_bits - 1).");
   m.def("first_arm_joint", &first_arm_joint, py::arg("arm"),
         "Wire index of the arm's first kinematic joint (pan_tilt: 1, planar_2r: 0).");
   m.def(

@@ -22,13 +22,14 @@ void bind_follower(py::module_& m) {
       .value("stopped_approach_timeout", FollowerState::stopped_approach_timeout)
       .value("stopped_invalid_input", FollowerState::stopped_invalid_input);
 
-  py::enum_<StopReason>(m, "StopReason")
-      .value("none", StopReason::none)
-      .value("end_of_travel", StopReason::end_of_travel)
-      .value("force_limit", StopReason::force_limit)
-      .value("contact_lost", StopReason::contact_lost)
-      .value("approach_timeout", StopReason::approach_timeout)
-      .value("invalid_input", StopReason::invalid_input);
+  py::enum_<FollowerStop>(m, "FollowerStop", "Why the follower stopped.")
+      .value("none", FollowerStop::none)
+      .value("end_of_travel", FollowerStop::end_of_travel)
+      .value("force_limit", FollowerStop::force_limit)
+      .value("contact_lost", FollowerStop::contact_lost)
+      .value("approach_timeout", FollowerStop::approach_timeout)
+      .value("invalid_input", FollowerStop::invalid_input);
+  m.attr("StopReason") = m.attr("FollowerStop");  // the old name, kept for one release
 
   m.def("follower_is_terminal", &is_terminal, py::arg("state"),
         "True for done and the stopped_* states.");

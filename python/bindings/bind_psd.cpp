@@ -104,6 +104,20 @@ void bind_psd(py::module_& m) {
         return times;
       },
       py::arg("options"), py::arg("slots"), "Centre of the averaging window of each LED slot index (N,) [s].");
+  m.def(
+      "slot_led",
+      [](const PsdChainOptions& options, const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& slots) {
+        if (options.led_count < 1) throw py::value_error("led_count must be >= 1");
+        py::array_t<std::int32_t> leds(slots.size());
+        std::int32_t* out = leds.mutable_data();
+        const std::int64_t* in = slots.data();
+        for (py::ssize_t i = 0; i < slots.size(); ++i) {
+          if (in[i] < 0) throw py::value_error("slots must be >= 0");
+          out[i] = slot_led(options, in[i]);
+        }
+        return leds;
+      },
+      py::arg("options"), py::arg("slots"), "The LED lit in each LED slot index (N,) (the chain's own rule).");
 
   m.def("measure_dark_offsets", &measure_dark_offsets, py::arg("dark_frames").noconvert(),
         "Per-channel mean of raw frames (N, 4) taken with every LED off.");

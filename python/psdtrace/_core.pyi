@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'ArmFitOptions', 'ArmFitReport', 'ArmType', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'ControlStop', 'Controller', 'ControllerOptions', 'ControllerRecord', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'EncoderSide', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'ForceAxes', 'ForceCalibration', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'JointOptions', 'MaterialSide', 'OnlineEstimate', 'OnlineEstimator', 'OnlineEstimatorOptions', 'OnlineStatus', 'OnlineTrack', 'OnlineUpdate', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'PositionReference', 'ProbeReach', 'ProbeReachOptions', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'RunOptions', 'SerialOptions', 'SetAsidePoint', 'SinusoidContourOptions', 'SoftLimits', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'UnreachableStretch', 'align_to_ticks', 'arc_length', 'backlash_path_cost', 'contact_path', 'contour_metrics', 'covered_span', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'cut_to_span', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_tool_centres', 'find_corners', 'first_arm_joint', 'fit_arm_calibration', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'frechet_distance', 'hausdorff_distance', 'joint_count', 'joint_names', 'joint_positions', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'max_joints', 'measure_dark_offsets', 'modulation_cycles', 'nominal_controller_options', 'online_estimator_options', 'probe_reachable', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'run_online_estimator', 'slot_time', 'smooth_random_walk', 'square_wave', 'tool_point_position', 'validate_controller_options', 'validate_online_estimator_options', 'validate_recovery_options', 'wire_joint_rates']
+__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'ArmFitOptions', 'ArmFitReport', 'ArmType', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'ControlStop', 'Controller', 'ControllerOptions', 'ControllerRecord', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'EncoderSide', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'FollowerStop', 'ForceAxes', 'ForceCalibration', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'JointOptions', 'MaterialSide', 'OnlineEstimate', 'OnlineEstimator', 'OnlineEstimatorOptions', 'OnlineStatus', 'OnlineTrack', 'OnlineUpdate', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'PositionReference', 'ProbeReach', 'ProbeReachOptions', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'RunOptions', 'SerialOptions', 'SetAsidePoint', 'SinusoidContourOptions', 'SoftLimits', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'UnreachableStretch', 'align_to_ticks', 'arc_length', 'backlash_path_cost', 'contact_path', 'contour_metrics', 'covered_span', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'cut_to_span', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_quantum', 'encoder_tool_centres', 'find_corners', 'first_arm_joint', 'fit_arm_calibration', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'force_lsb', 'frechet_distance', 'hausdorff_distance', 'joint_count', 'joint_names', 'joint_positions', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'max_joints', 'measure_dark_offsets', 'modulation_cycles', 'nominal_controller_options', 'online_estimator_options', 'probe_reachable', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'run_online_estimator', 'slot_led', 'slot_time', 'smooth_random_walk', 'square_wave', 'tool_point_position', 'validate_controller_options', 'validate_online_estimator_options', 'validate_recovery_options', 'wire_joint_rates']
 class PsdFormula:
     """
     Members:
@@ -683,8 +683,10 @@ class FollowerState:
     @property
     def value(self) -> int:
         ...
-class StopReason:
+class FollowerStop:
     """
+    Why the follower stopped.
+    
     Members:
     
       none
@@ -699,15 +701,15 @@ class StopReason:
     
       invalid_input
     """
-    __members__: typing.ClassVar[dict[str, StopReason]]
-    approach_timeout: typing.ClassVar[StopReason]
-    contact_lost: typing.ClassVar[StopReason]
-    end_of_travel: typing.ClassVar[StopReason]
-    force_limit: typing.ClassVar[StopReason]
-    invalid_input: typing.ClassVar[StopReason]
-    none: typing.ClassVar[StopReason]
+    __members__: typing.ClassVar[dict[str, FollowerStop]]
+    approach_timeout: typing.ClassVar[FollowerStop]
+    contact_lost: typing.ClassVar[FollowerStop]
+    end_of_travel: typing.ClassVar[FollowerStop]
+    force_limit: typing.ClassVar[FollowerStop]
+    invalid_input: typing.ClassVar[FollowerStop]
+    none: typing.ClassVar[FollowerStop]
     @typing.overload
-    def __eq__(self, other: StopReason) -> bool:
+    def __eq__(self, other: FollowerStop) -> bool:
         ...
     @typing.overload
     def __eq__(self, other: typing.Any) -> bool:
@@ -723,7 +725,7 @@ class StopReason:
     def __int__(self) -> int:
         ...
     @typing.overload
-    def __ne__(self, other: StopReason) -> bool:
+    def __ne__(self, other: FollowerStop) -> bool:
         ...
     @typing.overload
     def __ne__(self, other: typing.Any) -> bool:
@@ -1029,7 +1031,7 @@ class ForceFollower:
     def stop_message(self) -> str:
         ...
     @property
-    def stop_reason(self) -> StopReason:
+    def stop_reason(self) -> FollowerStop:
         ...
     @property
     def tare_offset_y(self) -> float:
@@ -3901,6 +3903,10 @@ def encoder_counts_to_joint_angle(counts: typing.Annotated[numpy.typing.ArrayLik
     """
     Motor-shaft encoder counts -> joint angle [rad]: 2 pi counts / (C N).
     """
+def encoder_quantum(joint: JointOptions) -> float:
+    """
+    One encoder count in joint units [rad or m] (travel per revolution over the counts per joint revolution).
+    """
 def encoder_tool_centres(arm: Arm, encoder_joints: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]"]:
     """
     Forward kinematics of the encoder joint angles (N, 2) [m].
@@ -3924,6 +3930,10 @@ def follower_is_following(state: FollowerState) -> bool:
 def follower_is_terminal(state: FollowerState) -> bool:
     """
     True for done and the stopped_* states.
+    """
+def force_lsb(sensor: ForceCalibration) -> float:
+    """
+    One count of the force ADC [N]: full_scale / 2^(adc_bits - 1).
     """
 def frechet_distance(a: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], b: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 2]", "flags.c_contiguous"], spacing: typing.SupportsFloat | typing.SupportsIndex) -> float:
     ...
@@ -3993,6 +4003,10 @@ def run_online_estimator(arm: PanTiltArmOptions, options: OnlineEstimatorOptions
     """
     The online estimator over a whole recording, causally; see psdtrace/online_estimator.hpp.
     """
+def slot_led(options: PsdChainOptions, slots: typing.Annotated[numpy.typing.ArrayLike, numpy.int64]) -> numpy.typing.NDArray[numpy.int32]:
+    """
+    The LED lit in each LED slot index (N,) (the chain's own rule).
+    """
 def slot_time(options: PsdChainOptions, slots: typing.Annotated[numpy.typing.ArrayLike, numpy.int64]) -> numpy.typing.NDArray[numpy.float64]:
     """
     Centre of the averaging window of each LED slot index (N,) [s].
@@ -4029,3 +4043,4 @@ PSD_SATURATED: int = 2
 __version__: str = '0.1.0'
 cubic_term_count: int = 10
 max_joints: int = 3
+StopReason = FollowerStop

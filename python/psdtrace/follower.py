@@ -20,7 +20,8 @@ FollowerOptions = _core.FollowerOptions
 FollowerInput = _core.FollowerInput
 FollowerCommand = _core.FollowerCommand
 FollowerState = _core.FollowerState
-StopReason = _core.StopReason
+FollowerStop = _core.FollowerStop  #: why the follower stopped
+StopReason = FollowerStop  #: the old name of FollowerStop (kept for one release)
 
 #: State names in enum order (the integer recorded per tick is the index here).
 STATE_NAMES = tuple(FollowerState.__members__)

@@ -456,12 +456,8 @@ def arm(description: RobotDescription):
 
 
 def encoder_quantum(description: RobotDescription) -> List[float]:
-    """One encoder count in joint units, per joint in wire order [rad or m]."""
-    out = []
-    for joint in description.options.joints:
-        per = joint.encoder_counts_per_revolution * (joint.gear_ratio if joint.encoder_side == _core.EncoderSide.motor else 1.0)
-        out.append(joint.travel_per_revolution / per)
-    return out
+    """One encoder count in joint units, per joint in wire order [rad or m] (the controller's own)."""
+    return [float(_core.encoder_quantum(joint)) for joint in description.options.joints]
 
 
 # ---------------------------------------------------------------------------------------------

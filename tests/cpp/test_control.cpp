@@ -361,3 +361,38 @@ TEST(Control, BadOptionsNameTheirKey) {
   o.joints[1].deadband_plus = o.joints[1].deadband_minus = std::numeric_limits<double>::quiet_NaN();
   EXPECT_NO_THROW(Controller{o});
 }
+
+// The host's unit helpers against their definitions, on seeded random joints and sensors; the
+// simulated sensor's LSB and the chain's slot LEDs agree with them.
+TEST(ControlUnits, EncoderQuantumForceLsbAndSlotLedFollowTheirDefinitions) {
+  std::mt19937 rng(15);
+  std::uniform_int_distribution<int> counts(64, 20000), bits(2, 24), leds(1, 8);
+  std::uniform_real_distribution<double> gear(1.0, 120.0), travel(0.001, 7.0), scale(0.5, 500.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    JointOptions joint;
+    joint.encoder_counts_per_revolution = counts(rng);
+    joint.gear_ratio = gear(rng);
+    joint.travel_per_revolution = travel(rng);
+    joint.encoder_side = trial % 2 ? EncoderSide::motor : EncoderSide::joint;
+    const double per_joint_turn = joint.encoder_counts_per_revolution * (trial % 2 ? joint.gear_ratio : 1.0);
+    EXPECT_DOUBLE_EQ(encoder_quantum(joint), joint.travel_per_revolution / per_joint_turn);
+    // one count more moves the joint by one quantum (sign +1, zero offset 0)
+    EXPECT_NEAR(joint_position(joint, 1001) - joint_position(joint, 1000), encoder_quantum(joint),
+                1e-9 * encoder_quantum(joint) + 1e-15);
+
+    ForceCalibration host;
+    host.adc_bits = bits(rng);
+    host.full_scale = scale(rng);
+    EXPECT_DOUBLE_EQ(force_lsb(host), host.full_scale / std::pow(2.0, host.adc_bits - 1));
+    ForceSensorOptions simulated;
+    simulated.adc_bits = host.adc_bits;
+    simulated.full_scale = host.full_scale;
+    EXPECT_DOUBLE_EQ(ForceSensor(simulated).lsb(), force_lsb(host));
+
+    PsdChainOptions chain;
+    chain.led_count = leds(rng);
+    for (std::int64_t slot : {std::int64_t{0}, std::int64_t{trial}, std::int64_t{1} << 40}) {
+      EXPECT_EQ(slot_led(chain, slot), static_cast<std::int32_t>(slot % chain.led_count));
+    }
+  }
+}

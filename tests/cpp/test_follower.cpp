@@ -158,7 +158,7 @@ TEST(Follower, ApproachTimeoutStops) {
   EXPECT_EQ(d.follower.state(), S::approach);
   d.run(3, 0.0, 0.0);
   EXPECT_EQ(d.follower.state(), S::stopped_approach_timeout);
-  EXPECT_EQ(d.follower.stop_reason(), StopReason::approach_timeout);
+  EXPECT_EQ(d.follower.stop_reason(), FollowerStop::approach_timeout);
   EXPECT_EQ(d.out.velocity_z, 0.0);
   EXPECT_NE(std::string(d.follower.stop_message()).find("approach_timeout"), std::string::npos);
 }
@@ -432,13 +432,13 @@ TEST(Follower, ForceLimitStopsAndStaysStopped) {
   EXPECT_EQ(d.tick(6.0, 8.1), S::stopped_force_limit);  // 10.06 N
   EXPECT_EQ(d.out.velocity_y, 0.0);
   EXPECT_EQ(d.out.velocity_z, 0.0);
-  EXPECT_EQ(d.follower.stop_reason(), StopReason::force_limit);
+  EXPECT_EQ(d.follower.stop_reason(), FollowerStop::force_limit);
   EXPECT_NE(std::string(d.follower.stop_message()).find("force_limit"), std::string::npos);
   EXPECT_EQ(d.run(50, 0.0, 1.5), S::stopped_force_limit);
   EXPECT_EQ(d.out.velocity_y, 0.0);
   d.follower.reset();
   EXPECT_EQ(d.follower.state(), S::zeroing);
-  EXPECT_EQ(d.follower.stop_reason(), StopReason::none);
+  EXPECT_EQ(d.follower.stop_reason(), FollowerStop::none);
 }
 
 TEST(Follower, ForceLimitAlsoDuringApproachAndZeroing) {
@@ -470,7 +470,7 @@ TEST(Follower, ContactLostLongerThanTheTimeoutStops) {
   int ticks = 2;
   while (d.tick(0.0, 0.0) != S::stopped_contact_lost) ++ticks;
   EXPECT_NEAR(ticks * o.control_period, o.contact_lost_timeout, 2.5e-3);
-  EXPECT_EQ(d.follower.stop_reason(), StopReason::contact_lost);
+  EXPECT_EQ(d.follower.stop_reason(), FollowerStop::contact_lost);
   EXPECT_EQ(d.out.velocity_z, 0.0);
 }
 
@@ -499,7 +499,7 @@ TEST(Follower, EndOfTravelIsDoneInBothDirections) {
     EXPECT_EQ(follower.step({t += 1e-3, 0.0, 1.5, o.end_y - direction * 1e-6, 0.0}, out), S::follow);
     EXPECT_EQ(follower.step({t += 1e-3, 0.0, 1.5, o.end_y, 0.0}, out), S::done);
     EXPECT_EQ(out.velocity_y, 0.0);
-    EXPECT_EQ(follower.stop_reason(), StopReason::end_of_travel);
+    EXPECT_EQ(follower.stop_reason(), FollowerStop::end_of_travel);
     EXPECT_EQ(follower.step({t += 1e-3, 0.0, 1.5, 0.0, 0.0}, out), S::done);  // stays done
   }
 }
@@ -511,7 +511,7 @@ TEST(Follower, NonFiniteInputStops) {
   d.follower.step({d.time, std::nan(""), 1.5, 0.0, 0.0}, out);
   EXPECT_EQ(out.state, S::stopped_invalid_input);
   EXPECT_EQ(out.velocity_y, 0.0);
-  EXPECT_EQ(d.follower.stop_reason(), StopReason::invalid_input);
+  EXPECT_EQ(d.follower.stop_reason(), FollowerStop::invalid_input);
 }
 
 TEST(Follower, TravelTowardPlusYMirrorsMinusY) {

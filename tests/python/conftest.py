@@ -25,3 +25,28 @@ def pytest_collection_modifyitems(config, items):
         module = item.module.__name__.rpartition(".")[2] if item.module else ""
         if module in SLOW_MODULES or any(word in item.name for word in SLOW_WORDS):
             item.add_marker(pytest.mark.slow)
+
+
+# ---------------------------------------------------------------------------------------------
+# runs shared by the whole session (simulated once, read by several test modules: never modify them)
+
+#: the seeded paper runs: paper preset, seed 1 (the default), fast PSD, the camera calibrated first
+PAPER_FAST = {"run": {"psd_mode": "fast"}}
+
+
+@pytest.fixture(scope="session")
+def paper_fast_run():
+    """``paper_fast_run(shape)`` -> ``(cfg, recording)``: the seeded paper run on the built-in
+    ``shape`` ("sinusoid" or "step90"), simulated once per session (test_simulate, test_fusion)."""
+    from psdtrace import config
+    from psdtrace.simulate import simulate
+
+    runs: dict = {}
+
+    def run(shape: str):
+        if shape not in runs:
+            cfg = config.from_dict({"contour": {"builtin": shape}, **PAPER_FAST})
+            runs[shape] = (cfg, simulate(cfg))
+        return runs[shape]
+
+    return run

@@ -196,7 +196,7 @@ def test_safety_stops():
     d.to_follow()
     assert d.tick(0.0, 10.5) == S.stopped_force_limit
     assert (d.command.velocity_y, d.command.velocity_z) == (0.0, 0.0)
-    assert d.follower.stop_reason == fl.StopReason.force_limit
+    assert d.follower.stop_reason == fl.FollowerStop.force_limit
     assert "force_limit" in d.follower.stop_message
     assert d.run(10, 0.0, 1.5) == S.stopped_force_limit  # stays stopped until reset
     d.follower.reset()
@@ -225,7 +225,7 @@ def test_end_of_travel_is_done(direction):
     assert follower.step(0.001, 0.0, 1.5, 0.0999 * direction, 0.0).state == S.follow
     command = follower.step(0.002, 0.0, 1.5, 0.1 * direction, 0.0)
     assert command.state == S.done and command.velocity_y == 0.0
-    assert follower.stop_reason == fl.StopReason.end_of_travel
+    assert follower.stop_reason == fl.FollowerStop.end_of_travel
 
 
 def test_plus_y_mirrors_minus_y():
@@ -335,3 +335,11 @@ def test_closed_loop_on_a_toy_plant(name, direction, stiffness):
     else:
         assert following == []
     assert len(r["entered"]) <= 25
+
+
+def test_the_follower_stop_enum_keeps_its_old_name():
+    from psdtrace import _core
+
+    assert fl.StopReason is fl.FollowerStop is _core.FollowerStop and _core.StopReason is _core.FollowerStop
+    assert [member for member in fl.FollowerStop.__members__] == [
+        "none", "end_of_travel", "force_limit", "contact_lost", "approach_timeout", "invalid_input"]

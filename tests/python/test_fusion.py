@@ -6,9 +6,8 @@ import copy
 import numpy as np
 import pytest
 
-from psdtrace import _core, config, fusion
+from psdtrace import _core, fusion
 from psdtrace.bench import fusion as fusion_bench
-from psdtrace.simulate import simulate
 
 FOLLOWING = ("follow", "uphill", "downhill", "wall_rising", "edge_falling")
 
@@ -45,9 +44,8 @@ def test_identification_recovers_known_backlash_on_synthetic_data(seed):
 
 
 @pytest.fixture(scope="module", params=["sinusoid", "step90"])
-def paper_run(request):
-    cfg = config.from_dict({"contour": {"builtin": request.param}, "run": {"psd_mode": "fast"}})
-    recording = simulate(cfg)
+def paper_run(request, paper_fast_run):
+    cfg, recording = paper_fast_run(request.param)  # shared with test_simulate (conftest.py)
     return request.param, recording, cfg, fusion.fuse(recording, config=cfg)
 
 

@@ -56,10 +56,18 @@ def _contour_section(shape, tmp_path_factory):
     return {"file": contour_shapes.write(path, contour_shapes.SHAPES[shape]())}
 
 
+_RUNS: dict = {}  # (shape, seed, reference) -> recording: each closed loop simulated once per session
+
+
 def _run(shape, seed, calibration, tmp_path_factory, reference="estimate"):
-    cfg = config.from_dict({"run": {"seed": seed, "position_reference": reference}, "robot": {"preset": "paper"},
-                            "contour": _contour_section(shape, tmp_path_factory)})
-    return simulate.simulate(cfg, calibration=calibration)
+    """The seeded closed loop on ``shape`` (paper preset, full PSD), simulated once (several
+    tests read the same runs; never modify the returned recording)."""
+    key = (shape, seed, reference, id(calibration))
+    if key not in _RUNS:
+        cfg = config.from_dict({"run": {"seed": seed, "position_reference": reference}, "robot": {"preset": "paper"},
+                                "contour": _contour_section(shape, tmp_path_factory)})
+        _RUNS[key] = (calibration, simulate.simulate(cfg, calibration=calibration))  # the map kept: its id stays unique
+    return _RUNS[key][1]
 
 
 # ---------------------------------------------------------------------------------------------

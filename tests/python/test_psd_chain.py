@@ -133,3 +133,17 @@ def test_gil_is_released_during_a_long_call():
         stop.set()
         worker.join()
     assert during > 1000  # the counting thread ran while C++ worked
+
+
+def test_slot_led_is_the_chains_own_rule_and_checks_its_input():
+    from psdtrace import _core
+
+    options = _core.PsdChainOptions()
+    options.led_count = 3
+    slots = np.arange(0, 50, dtype=np.int64)
+    np.testing.assert_array_equal(_core.slot_led(options, slots), slots % 3)
+    with pytest.raises(ValueError, match="slots must be >= 0"):
+        _core.slot_led(options, [-1])
+    options.led_count = 0
+    with pytest.raises(ValueError, match="led_count must be >= 1"):
+        _core.slot_led(options, [0])

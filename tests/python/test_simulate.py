@@ -57,8 +57,8 @@ def test_same_seed_same_frames_full_psd():
 
 
 @pytest.mark.parametrize("shape", ["sinusoid", "step90"])
-def test_simulated_experiments_reach_the_end_of_travel(shape):
-    result = simulate({"contour": {"builtin": shape}, **FAST})
+def test_simulated_experiments_reach_the_end_of_travel(shape, paper_fast_run):
+    _, result = paper_fast_run(shape)  # {"contour": {"builtin": shape}, **FAST}, shared (conftest.py)
     assert result.attrs["end_reason"] == "end of travel"
     follower, truth = result["follower"], result["truth"]
     following = np.isin(follower["state"], [int(_core.FollowerState.__members__[n])

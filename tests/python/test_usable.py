@@ -13,8 +13,14 @@ from psdtrace.simulate import Progress, travel_fraction
 SHORT = {"run": {"psd_mode": "fast", "calibrate": False, "max_duration": 1.5}, "contour": {"builtin": "step90"}}
 
 
-def test_top_level_api_as_documented(tmp_path):
-    run = psdtrace.simulate(SHORT)  # a dict config
+@pytest.fixture(scope="module")
+def short_run():
+    """One short run from a dict config, shared by the tests below (never modified)."""
+    return psdtrace.simulate(SHORT)
+
+
+def test_top_level_api_as_documented(tmp_path, short_run):
+    run = short_run  # psdtrace.simulate(SHORT): a dict config
     assert isinstance(run, psdtrace.Recording)
     stored = tomllib.loads(run.texts["config"])  # the dict is kept as TOML text
     assert stored["run"]["max_duration"] == 1.5 and stored["contour"]["builtin"] == "step90"
@@ -53,8 +59,8 @@ def test_public_names_have_docstrings():
                 assert (value.__doc__ or "").strip(), f"{module.__name__}.{name} has no docstring"
 
 
-def test_a_recording_without_config_is_an_error_not_a_preset():
-    run = psdtrace.simulate(SHORT)
+def test_a_recording_without_config_is_an_error_not_a_preset(short_run):
+    run = short_run
     bare = recording.Recording(groups=run.groups, attrs=run.attrs, texts={})
     with pytest.raises(ValueError, match="no config"):
         psdtrace.recover(bare, "encoder")

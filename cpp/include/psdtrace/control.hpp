@@ -147,6 +147,13 @@ std::size_t first_arm_joint(ArmType arm) noexcept;
 //! counted turns (through the gear for a motor-side encoder).
 double joint_position(const JointOptions& joint, std::int64_t counts) noexcept;
 
+//! One encoder count in joint units [rad or m]: travel_per_revolution / counts per revolution of
+//! the joint (encoder_counts_per_revolution x gear_ratio for a motor-side encoder).
+double encoder_quantum(const JointOptions& joint) noexcept;
+
+//! One count of the force ADC [N]: +-full_scale over adc_bits, full_scale / 2^(adc_bits - 1).
+double force_lsb(const ForceCalibration& sensor) noexcept;
+
 //! The wire-order joint rates that turn the arm's two kinematic joints at `arm_rates` [rad/s]:
 //! pan_tilt's linear x axis keeps the tool centre in its plane (feed-forward of the arm's rates
 //! plus linear_axis_gain on the plane error of `joint_positions`), every joint scaled together to

@@ -108,7 +108,9 @@ struct FollowerCommand {
   bool in_contact = false;    //!< contact flag (with hysteresis)
 };
 
-enum class StopReason : std::uint8_t {
+//! Why the follower stopped (the controller's ControlStop says why the run stopped; the serial
+//! protocol's Stop message carries the device's own stop reason, psdtrace_stop_reason).
+enum class FollowerStop : std::uint8_t {
   none,
   end_of_travel,
   force_limit,
@@ -116,6 +118,8 @@ enum class StopReason : std::uint8_t {
   approach_timeout,
   invalid_input,
 };
+//! The old name of FollowerStop (kept for one release).
+using StopReason [[deprecated("use FollowerStop")]] = FollowerStop;
 
 class ForceFollower {
  public:
@@ -139,13 +143,13 @@ class ForceFollower {
   double last_time() const noexcept { return last_time_; }
   //! Ticks processed since construction or reset().
   std::int64_t ticks() const noexcept { return ticks_; }
-  StopReason stop_reason() const noexcept { return stop_reason_; }
+  FollowerStop stop_reason() const noexcept { return stop_reason_; }
   //! Human-readable reason of a terminal state with the values that caused it ("" otherwise).
   const char* stop_message() const noexcept { return stop_message_; }
 
  private:
   void enter(FollowerState next, double time) noexcept;
-  void stop(FollowerState terminal, StopReason reason, double time) noexcept;
+  void stop(FollowerState terminal, FollowerStop reason, double time) noexcept;
   FollowerState classify(double force_back, double force_z, double rate,
                          double force_back_reading, double force_z_reading) const noexcept;
   void command_for_state(double force_back, double force_z, FollowerCommand& out) const noexcept;
@@ -155,7 +159,7 @@ class ForceFollower {
   long long zeroing_samples_ = 0;
   // State.
   FollowerState state_ = FollowerState::zeroing;
-  StopReason stop_reason_ = StopReason::none;
+  FollowerStop stop_reason_ = FollowerStop::none;
   double state_entry_time_ = 0.0;
   bool entry_time_pending_ = true;  // the first tick defines the entry time
   double last_time_ = 0.0;  // NaN until the first tick (set by reset())

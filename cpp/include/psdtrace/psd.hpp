@@ -115,6 +115,9 @@ std::uint8_t position_from_amplitudes(const PsdChainOptions& options, const std:
 //! Time of slot `slot`'s output: the centre of its averaging window [s].
 double slot_time(const PsdChainOptions& options, std::int64_t slot) noexcept;
 
+//! The LED lit in slot `slot` (slot >= 0): the LEDs take the slots in turn, slot mod led_count.
+std::int32_t slot_led(const PsdChainOptions& options, std::int64_t slot) noexcept;
+
 //! Appends one demodulated sample to `out` (what PsdChain does at the end of each slot).
 void append_sample(PsdSamples& out, double time, double u, double v, double intensity, std::uint8_t status,
                    std::int32_t led, const std::array<double, 4>& amplitude, const std::array<double, 4>& phase);

@@ -27,6 +27,17 @@ double joint_position(const JointOptions& j, std::int64_t counts) noexcept {
   return j.zero_offset + static_cast<double>(j.sign) * turns;
 }
 
+double encoder_quantum(const JointOptions& joint) noexcept {
+  const double counts = joint.encoder_side == EncoderSide::motor
+                            ? static_cast<double>(joint.encoder_counts_per_revolution) * joint.gear_ratio
+                            : static_cast<double>(joint.encoder_counts_per_revolution);
+  return joint.travel_per_revolution / counts;
+}
+
+double force_lsb(const ForceCalibration& sensor) noexcept {
+  return sensor.full_scale / std::ldexp(1.0, sensor.adc_bits - 1);
+}
+
 OnlineEstimatorOptions online_estimator_options(const ControllerOptions& options) {
   OnlineEstimatorOptions o;
   o.led_offset_y = options.led_offset_y;
@@ -36,10 +47,7 @@ OnlineEstimatorOptions online_estimator_options(const ControllerOptions& options
     const JointOptions& joint = options.joints[first + static_cast<std::size_t>(j)];
     o.deadband_plus[j] = std::isfinite(joint.deadband_plus) ? joint.deadband_plus : 0.0;
     o.deadband_minus[j] = std::isfinite(joint.deadband_minus) ? joint.deadband_minus : 0.0;
-    const double counts = joint.encoder_side == EncoderSide::motor
-                              ? static_cast<double>(joint.encoder_counts_per_revolution) * joint.gear_ratio
-                              : static_cast<double>(joint.encoder_counts_per_revolution);
-    o.encoder_quantum[j] = joint.travel_per_revolution / counts;
+    o.encoder_quantum[j] = encoder_quantum(joint);
   }
   return o;
 }

@@ -29,7 +29,7 @@ ForceFollower::ForceFollower(const FollowerOptions& options) : options_(options)
 
 void ForceFollower::reset() noexcept {
   state_ = zeroing_samples_ > 0 ? FollowerState::zeroing : FollowerState::approach;
-  stop_reason_ = StopReason::none;
+  stop_reason_ = FollowerStop::none;
   state_entry_time_ = 0.0;
   entry_time_pending_ = true;
   last_time_ = std::numeric_limits<double>::quiet_NaN();
@@ -60,7 +60,7 @@ void ForceFollower::enter(FollowerState next, double time) noexcept {
   lost_pending_ = false;
 }
 
-void ForceFollower::stop(FollowerState terminal, StopReason reason, double time) noexcept {
+void ForceFollower::stop(FollowerState terminal, FollowerStop reason, double time) noexcept {
   enter(terminal, time);
   stop_reason_ = reason;
 }
@@ -165,7 +165,7 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
   if (!(std::isfinite(time) && std::isfinite(input.force_y) && std::isfinite(input.force_z) &&
         std::isfinite(input.tip_y) && std::isfinite(input.tip_z))) {
     if (std::isfinite(time)) last_time_ = time;
-    stop(FollowerState::stopped_invalid_input, StopReason::invalid_input,
+    stop(FollowerState::stopped_invalid_input, FollowerStop::invalid_input,
          std::isfinite(time) ? time : last_time_);
     std::snprintf(stop_message_, sizeof stop_message_,
                   "non-finite input at tick %lld (time %g, force %g %g, tip %g %g)",
@@ -245,12 +245,12 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
   out.in_contact = in_contact_;
 
   if (magnitude > o.force_limit) {
-    stop(FollowerState::stopped_force_limit, StopReason::force_limit, time);
+    stop(FollowerState::stopped_force_limit, FollowerStop::force_limit, time);
     std::snprintf(stop_message_, sizeof stop_message_,
                   "force magnitude %.4g N over force_limit %.4g N at time %.6g s (Fy %.4g, Fz %.4g)",
                   magnitude, o.force_limit, time, force_y, force_z);
   } else if (direction_ * (input.tip_y - o.end_y) >= 0.0) {
-    stop(FollowerState::done, StopReason::end_of_travel, time);
+    stop(FollowerState::done, FollowerStop::end_of_travel, time);
     std::snprintf(stop_message_, sizeof stop_message_,
                   "end of travel: tip_y %.6g m reached end_y %.6g m at time %.6g s", input.tip_y,
                   o.end_y, time);
@@ -258,7 +258,7 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
     if (in_contact_ && o.gain_normal * (force_z - o.force_setpoint) >= -o.approach_speed) {
       enter(FollowerState::follow, time);
     } else if (time - state_entry_time_ >= o.approach_timeout) {
-      stop(FollowerState::stopped_approach_timeout, StopReason::approach_timeout, time);
+      stop(FollowerState::stopped_approach_timeout, FollowerStop::approach_timeout, time);
       std::snprintf(stop_message_, sizeof stop_message_,
                     "no contact within approach_timeout %.4g s (|F| %.4g N at time %.6g s)",
                     o.approach_timeout, magnitude, time);
@@ -274,7 +274,7 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
         // Past a falling edge the tool descends free until it meets the face or the floor.
         const bool edge = state_ == FollowerState::edge_falling;
         const double lost_for = time - lost_since_;
-        stop(FollowerState::stopped_contact_lost, StopReason::contact_lost, time);
+        stop(FollowerState::stopped_contact_lost, FollowerStop::contact_lost, time);
         std::snprintf(stop_message_, sizeof stop_message_, "contact lost for %.4g s (> %s %.4g s) at time %.6g s",
                       lost_for, edge ? "edge_descent_timeout" : "contact_lost_timeout",
                       edge ? o.edge_descent_timeout : o.contact_lost_timeout, time);

@@ -148,6 +148,10 @@ std::uint8_t position_from_amplitudes(const PsdChainOptions& options, const std:
   return status;
 }
 
+std::int32_t slot_led(const PsdChainOptions& options, std::int64_t slot) noexcept {
+  return static_cast<std::int32_t>(slot % options.led_count);
+}
+
 double slot_time(const PsdChainOptions& options, std::int64_t slot) noexcept {
   const double window = options.samples_per_slot - options.settle_samples;
   return options.start_time +
@@ -372,7 +376,7 @@ void PsdChain::finish_slot(PsdSamples& out) {
     if (max_abs_[c] >= options_.adc_full_scale) status |= psd_saturated;
   }
   if (status != psd_ok) u = v = 0.0;
-  append_sample(out, slot_time(options_, slot_index_), u, v, intensity, status, static_cast<std::int32_t>(slot_index_ % options_.led_count),
+  append_sample(out, slot_time(options_, slot_index_), u, v, intensity, status, slot_led(options_, static_cast<std::int64_t>(slot_index_)),
                 amplitude, lag);
 
   ++slot_index_;

@@ -327,7 +327,7 @@ class TickController:
         if self.fast:  # one row per LED slot, numbered from psd_first_sample; LEDs lit in turn
             rows = telemetry.psd.shape[0]
             slots = int(telemetry.psd_first_sample) + np.arange(rows, dtype=np.int64)
-            leds = ((int(telemetry.led_slot) + np.arange(rows)) % self.led_count).astype(np.int32)
+            leds = _core.slot_led(self.chain, int(telemetry.led_slot) + np.arange(rows, dtype=np.int64))
             rates = self.core.step(telemetry.device_time, encoders, forces, None, telemetry.psd.astype(np.float64),
                                    leds, np.asarray(_core.slot_time(self.chain, slots), np.float64), record=self.record)
         else:
@@ -828,7 +828,7 @@ def session_options(robot, hello_timeout: Optional[float] = None, telemetry_time
 
     robot = host_description(robot)
     sensor = robot.options.force_sensor
-    lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)  # [N per count]
+    lsb = _core.force_lsb(sensor)  # [N per count]
     hello_timeout = robot.serial.hello_timeout if hello_timeout is None else hello_timeout
     telemetry_timeout = robot.serial.telemetry_timeout if telemetry_timeout is None else telemetry_timeout
     limit_newtons = 0.9 * sensor.full_scale if force_limit is None else float(force_limit)

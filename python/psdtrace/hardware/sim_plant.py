@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from psdtrace import _core
 from psdtrace.hardware import protocol as p
 from psdtrace.hardware.emulator import Plant
 
@@ -84,7 +85,7 @@ class SimulatedPlant(Plant):
         """A device force hard limit of ``newtons`` (default: 90 % of the sensor's full scale) in
         the force sensor's ADC counts (what ``psdtrace emulate`` and ``psdtrace-device-sim`` apply)."""
         sensor = self.config.plant.force_sensor
-        lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)  # [N per count]
+        lsb = _core.ForceSensor(sensor).lsb  # [N per count]
         limit = 0.9 * sensor.full_scale if newtons is None else float(newtons)
         if not limit > 0:
             raise ValueError(f"--force-limit must be > 0 N (got {limit:g})")
@@ -104,10 +105,10 @@ class SimulatedPlant(Plant):
         if self.fast_psd:
             psd = np.asarray(frame["psd_amplitude"], dtype=np.float32).reshape(-1, 4)
             leds = np.asarray(frame["psd_led"])
-            led_slot = int(leds[0]) if leds.size else first % int(self.chain.led_count)
+            led_slot = int(leds[0]) if leds.size else int(_core.slot_led(self.chain, [first])[0])
         else:
             psd = np.asarray(frame["psd_raw"], dtype=np.int16).reshape(-1, 4)
-            led_slot = (first // int(self.chain.samples_per_slot)) % int(self.chain.led_count)
+            led_slot = int(_core.slot_led(self.chain, [first // int(self.chain.samples_per_slot)])[0])
         self._first_sample += psd.shape[0]
         return p.Telemetry(
             device_time_us=int(round(float(frame["time"]) * 1e6)), encoder_counts=counts.astype(np.int32),
