@@ -37,7 +37,12 @@ def run(args: argparse.Namespace) -> int:
     options = emulator.EmulatorOptions(watchdog_periods=args.watchdog_periods, force_limit_adc=plant.force_limit_adc(args.force_limit),
                                        lockstep=bool(args.lockstep))
     try:
-        with realtime_scheduling(60) if args.realtime else contextlib.nullcontext(False):
+        from psdtrace.hardware.experiment import steady_host_loop
+
+        # --realtime: SCHED_FIFO, and the same guard as the host's loop (no GC pause, memory locked,
+        # a short GIL switch interval)
+        with realtime_scheduling(60) if args.realtime else contextlib.nullcontext(False), \
+                steady_host_loop() if args.realtime else contextlib.nullcontext(False):
             if args.port:
                 emulator.serve_port(plant, args.port, options, out=sys.stderr)
             else:

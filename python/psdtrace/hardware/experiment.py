@@ -839,9 +839,11 @@ def _run_preflight(link, cfg, port, session_options) -> dict:
 @contextlib.contextmanager
 def steady_host_loop():
     """The host loop's timing guard: Python's garbage collector frozen and disabled (no
-    collection pause mid-run; what exists is moved out of its generations), and the process's
-    memory locked in RAM where permitted (``mlockall``: no page fault on a swapped-out page).
-    Both are restored afterwards. Yields whether the memory lock was granted."""
+    collection pause mid-run; what exists is moved out of its generations), the process's
+    memory locked in RAM where permitted (``mlockall``: no page fault on a swapped-out page),
+    and the interpreter's thread switch interval cut to ``SWITCH_INTERVAL`` (a thread woken by
+    its frame — the link's reader, the loop — waits at most that long for the GIL instead of
+    Python's 5 ms). All are restored afterwards. Yields whether the memory lock was granted."""
     import gc
 
     from psdtrace.hardware.realtime import lock_memory
@@ -850,10 +852,17 @@ def steady_host_loop():
     gc.freeze()
     was_enabled = gc.isenabled()
     gc.disable()
+    switch_interval = sys.getswitchinterval()
+    sys.setswitchinterval(SWITCH_INTERVAL)
     try:
         with lock_memory() as locked:
             yield locked
     finally:
+        sys.setswitchinterval(switch_interval)
         if was_enabled:
             gc.enable()
         gc.unfreeze()
+
+
+#: the GIL switch interval during a real-time loop [s]: a tenth of the 1 ms control period
+SWITCH_INTERVAL = 1e-4
