@@ -186,6 +186,24 @@ void bind_kinematics(py::module_& m) {
       "forward(joints) + R(tool_angle) tool_offset.");
 
   m.def(
+      "led_position",
+      [](const Arm& arm, const Eigen::Vector2d& joints, const Eigen::Vector2d& led_offset) {
+        return led_position(arm, joints, led_offset);
+      },
+      py::arg("arm"), py::arg("joints"), py::arg("led_offset"),
+      "Position (y, z) [m] of the LED at led_offset (y, z) in the tool frame: "
+      "forward(joints) + R(tool_angle) led_offset (the same as tool_point_position).");
+
+  m.def(
+      "tool_centre_from_led",
+      [](const Arm& arm, const Eigen::Vector2d& joints, const Eigen::Vector2d& led, const Eigen::Vector2d& led_offset) {
+        return tool_centre_from_led(arm, joints, led, led_offset);
+      },
+      py::arg("arm"), py::arg("joints"), py::arg("led"), py::arg("led_offset"),
+      "Tool centre (y, z) [m] of an LED seen at `led` with the arm at `joints`: "
+      "led - R(tool_angle) led_offset (the inverse of led_position).");
+
+  m.def(
       "encoder_counts_to_joint_angle",
       [](const DoubleArray& counts, double counts_per_revolution, double gear_ratio) -> py::object {
         Eigen::Map<const Eigen::VectorXd> flat(counts.data(), counts.size());

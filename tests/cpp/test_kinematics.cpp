@@ -130,6 +130,37 @@ TEST(PanTiltArm, SensorAxesAreTheProjectedPanAndTiltDirections) {
   EXPECT_TRUE(arm.sensor_axes({0.0, 0.0}).isIdentity(1e-15));
 }
 
+TEST(Kinematics, LedPositionIsTheToolCentrePlusTheOffsetTurnedByThePolarRotation) {
+  PanTiltArm arm(pan_tilt_options());
+  std::mt19937_64 rng(11);
+  for (int trial = 0; trial < 300; ++trial) {
+    const Eigen::Vector2d q = random_joints(rng, -1.1, 1.1, -1.1, 1.1);
+    const Eigen::Vector2d offset = random_joints(rng, -0.05, 0.05, -0.05, 0.05);
+    // Independent reference: the rotation part of the sensor axes (polar decomposition by SVD).
+    Eigen::JacobiSVD<Eigen::Matrix2d> svd(arm.sensor_axes(q), Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const Eigen::Matrix2d r = svd.matrixU() * svd.matrixV().transpose();
+    const Eigen::Vector2d expected = arm.forward(q) + r * offset;
+    const Eigen::Vector2d led = led_position(arm, q, offset);
+    EXPECT_LT((led - expected).norm(), 1e-12);
+    EXPECT_EQ(tool_point_position(arm, q, offset), led);  // the older name is the same function
+    EXPECT_LT((tool_centre_from_led(arm, q, led, offset) - arm.forward(q)).norm(), 1e-15);
+    // The precomputed-trig form of the plant: the same pose to rounding.
+    const PanTiltArm::Trig trig = PanTiltArm::trig(q);
+    const ToolRotation fast = PanTiltArm::tool_rotation_from(trig);
+    const ToolRotation slow = ToolRotation::of(arm.tool_angle(q));
+    EXPECT_NEAR(fast.c, slow.c, 4e-16);
+    EXPECT_NEAR(fast.s, slow.s, 4e-16);
+    EXPECT_LT((led_position(arm.forward_from(trig), fast, offset) - led).norm(), 1e-16);
+  }
+  // The planar arm: tool_angle = q0 + q1.
+  Planar2RArm planar{Planar2RArmOptions{}};
+  const Eigen::Vector2d q(0.4, -1.1), offset(0.01, 0.02);
+  const double a = 0.4 - 1.1;
+  const Eigen::Vector2d expected =
+      planar.forward(q) + Eigen::Vector2d(std::cos(a) * 0.01 - std::sin(a) * 0.02, std::sin(a) * 0.01 + std::cos(a) * 0.02);
+  EXPECT_LT((led_position(planar, q, offset) - expected).norm(), 1e-16);
+}
+
 TEST(Planar2RArm, InverseOfForwardIsIdentityOnItsElbowBranch) {
   for (bool positive : {true, false}) {
     Planar2RArmOptions o;

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import psdtrace
+from psdtrace import _core
 
 
 def pan_tilt_reference(joints, link_length, pivot_height, plane_x):
@@ -147,3 +148,18 @@ def test_unreachable_and_bad_shapes_raise_value_error():
 def test_bad_options_raise_value_error_naming_the_field(cls, fields, name):
     with pytest.raises(ValueError, match=name):
         cls(**fields)
+
+
+@pytest.mark.parametrize("name", sorted(ARMS))
+def test_led_position_is_the_tool_centre_plus_the_turned_offset(name):
+    """led_position against the polar rotation of the sensor axes (NumPy SVD), and its inverse."""
+    arm = ARMS[name]()
+    rng = np.random.default_rng(29)
+    for q in rng.uniform(-1.0, 1.0, size=(50, 2)):
+        offset = rng.uniform(-0.05, 0.05, size=2)
+        u, _, vt = np.linalg.svd(arm.sensor_axes(q))
+        expected = arm.forward(q) + (u @ vt) @ offset
+        led = np.asarray(_core.led_position(arm, q, offset))
+        np.testing.assert_allclose(led, expected, atol=1e-12)
+        np.testing.assert_array_equal(np.asarray(_core.tool_point_position(arm, q, offset)), led)
+        np.testing.assert_allclose(_core.tool_centre_from_led(arm, q, led, offset), arm.forward(q), atol=1e-15)

@@ -16,6 +16,27 @@
 
 namespace psdtrace {
 
+//! cos and sin of a tool angle: the rotation R(tool_angle) of the tool frame in the YZ plane
+//! (computed once, used for every point on the tool and for the sensor frame).
+struct ToolRotation {
+  double c = 1.0;  //!< cos(tool_angle)
+  double s = 0.0;  //!< sin(tool_angle)
+  static ToolRotation of(double tool_angle) noexcept { return {std::cos(tool_angle), std::sin(tool_angle)}; }
+  //! R(tool_angle) v.
+  Eigen::Vector2d apply(const Eigen::Vector2d& v) const noexcept {
+    return {c * v.x() - s * v.y(), s * v.x() + c * v.y()};
+  }
+};
+
+//! The LED (or any point fixed on the tool at `led_offset` (y, z) in the tool frame) from the
+//! tool centre and the tool frame's rotation: tool_centre + R(tool_angle) * led_offset. Every
+//! LED pose in psdtrace (plant, recovery, calibration) goes through this formula; this form
+//! takes precomputed trigonometry (PanTiltArm::tool_rotation_from) for the simulator's hot loop.
+inline Eigen::Vector2d led_position(const Eigen::Vector2d& tool_centre, const ToolRotation& rotation,
+                                    const Eigen::Vector2d& led_offset) noexcept {
+  return tool_centre + rotation.apply(led_offset);
+}
+
 //! The interface every arm implements, so the plant, the follower and the recovery work with
 //! any of them.
 class Arm {
@@ -117,6 +138,15 @@ class PanTiltArm final : public Arm {
   }
   static Eigen::Vector3d tool_axis_from(const Trig& t) noexcept { return {t.cp * t.ct, t.cp * t.st, t.sp}; }
   static double tool_angle_from(const Trig& t) noexcept { return std::atan2(t.sp * t.st, t.ct + t.cp); }
+  //! cos and sin of tool_angle_from(t) without atan2/cos/sin: (b, a) / |(a, b)| with
+  //! a = sin(phi) sin(theta), b = cos(theta) + cos(phi) (> 0 within the joint limits); equal to
+  //! ToolRotation::of(tool_angle_from(t)) to rounding (a few ulp).
+  static ToolRotation tool_rotation_from(const Trig& t) noexcept {
+    const double a = t.sp * t.st, b = t.ct + t.cp;
+    const double r = std::sqrt(a * a + b * b);
+    if (!(r > 0.0)) return {};
+    return {b / r, a / r};
+  }
 
  private:
   PanTiltArmOptions options_;
@@ -179,11 +209,18 @@ inline double encoder_counts_to_joint_angle(double counts, double counts_per_rev
   return 6.283185307179586476925 * counts / (counts_per_revolution * gear_ratio);
 }
 
-//! Position (y, z) [m] of a point fixed on the tool (the LED) at offset (led_offset_y,
-//! led_offset_z) in the tool frame: forward(joints) + R(tool_angle(joints)) * offset.
-//! The one place this rotation is written for calibration code.
-Eigen::Vector2d tool_point_position(const Arm& arm, const Eigen::Vector2d& joints,
-                                    const Eigen::Vector2d& tool_offset) noexcept;
+//! Position (y, z) [m] of the LED (a point fixed on the tool at led_offset = (led_offset_y,
+//! led_offset_z) in the tool frame) at `joints`: forward(joints) + R(tool_angle(joints)) *
+//! led_offset (the inline led_position above, with the arm's own trigonometry).
+Eigen::Vector2d led_position(const Arm& arm, const Eigen::Vector2d& joints, const Eigen::Vector2d& led_offset) noexcept;
+//! The inverse for a seen LED: the tool centre led - R(tool_angle(joints)) * led_offset.
+Eigen::Vector2d tool_centre_from_led(const Arm& arm, const Eigen::Vector2d& joints, const Eigen::Vector2d& led,
+                                     const Eigen::Vector2d& led_offset) noexcept;
+//! The same as led_position (the older name, kept for calibration code and the bindings).
+inline Eigen::Vector2d tool_point_position(const Arm& arm, const Eigen::Vector2d& joints,
+                                           const Eigen::Vector2d& tool_offset) noexcept {
+  return led_position(arm, joints, tool_offset);
+}
 
 //! Batch forms over row-major (N, 2) arrays; they throw InvalidArgument on a size mismatch.
 void forward_batch(const Arm& arm, const Eigen::Ref<const RowMatrixX2d>& joints,

@@ -19,12 +19,13 @@ void check_rows(const char* name, Eigen::Index rows, Eigen::Index expected) {
 
 }  // namespace
 
-Eigen::Vector2d tool_point_position(const Arm& arm, const Eigen::Vector2d& joints,
-                                    const Eigen::Vector2d& tool_offset) noexcept {
-  const double angle = arm.tool_angle(joints);
-  const double c = std::cos(angle), s = std::sin(angle);
-  return arm.forward(joints) + Eigen::Vector2d(c * tool_offset[0] - s * tool_offset[1],
-                                               s * tool_offset[0] + c * tool_offset[1]);
+Eigen::Vector2d led_position(const Arm& arm, const Eigen::Vector2d& joints, const Eigen::Vector2d& led_offset) noexcept {
+  return led_position(arm.forward(joints), ToolRotation::of(arm.tool_angle(joints)), led_offset);
+}
+
+Eigen::Vector2d tool_centre_from_led(const Arm& arm, const Eigen::Vector2d& joints, const Eigen::Vector2d& led,
+                                     const Eigen::Vector2d& led_offset) noexcept {
+  return led - ToolRotation::of(arm.tool_angle(joints)).apply(led_offset);
 }
 
 bool joint_rates_from_velocity(const Arm& arm, const Eigen::Vector2d& joints,

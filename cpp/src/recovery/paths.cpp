@@ -119,6 +119,7 @@ RowMatrixX2d psd_tool_centres(const Arm& arm, const Eigen::Ref<const RowMatrixX2
   check::finite("led_offset_y", led_offset_y);
   check::finite("led_offset_z", led_offset_z);
   RowMatrixX2d centres(led_position.rows(), 2);
+  const Eigen::Vector2d offset(led_offset_y, led_offset_z);
   for (Eigen::Index i = 0; i < led_position.rows(); ++i) {
     const Eigen::Vector2d q = encoder_joints.row(i).transpose();
     const Eigen::Vector2d led = led_position.row(i).transpose();
@@ -126,10 +127,7 @@ RowMatrixX2d psd_tool_centres(const Arm& arm, const Eigen::Ref<const RowMatrixX2
       centres.row(i) = Eigen::RowVector2d(kNaN, kNaN);
       continue;
     }
-    const double angle = arm.tool_angle(q);
-    const double c = std::cos(angle), s = std::sin(angle);
-    const Eigen::Vector2d offset(c * led_offset_y - s * led_offset_z, s * led_offset_y + c * led_offset_z);
-    centres.row(i) = (led - offset).transpose();
+    centres.row(i) = tool_centre_from_led(arm, q, led, offset).transpose();
   }
   return centres;
 }

@@ -200,11 +200,9 @@ LedPose Plant::led_pose(const Eigen::Vector2d& joints) const noexcept {
 }
 
 LedPose Plant::led_pose(const Eigen::Vector2d& centre, const PanTiltArm::Trig& trig) const noexcept {
-  const double angle = PanTiltArm::tool_angle_from(trig);
-  const double c = std::cos(angle), s = std::sin(angle);
   LedPose led;
-  led.position = centre + Eigen::Vector2d(c * options_.led_offset_y - s * options_.led_offset_z,
-                                          s * options_.led_offset_y + c * options_.led_offset_z);
+  led.position = led_position(centre, ToolRotation::of(PanTiltArm::tool_angle_from(trig)),
+                              Eigen::Vector2d(options_.led_offset_y, options_.led_offset_z));
   led.axis = PanTiltArm::tool_axis_from(trig);
   return led;
 }
