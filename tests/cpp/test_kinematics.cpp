@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 
+#include <array>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -222,6 +223,33 @@ TEST(Kinematics, EncoderCountsToJointAngleUsesTheGearRatio) {
   EXPECT_NEAR(angles[1], M_PI, 1e-15);
   EXPECT_THROW(encoder_counts_to_joint_angle_batch(counts, 0, 2.0, angles), InvalidArgument);
   EXPECT_THROW(encoder_counts_to_joint_angle_batch(counts, 10, -1.0, angles), InvalidArgument);
+}
+
+TEST(Kinematics, CountsToJointPositionAndForceAreTheSensorModelsInverted) {
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    const double counts = std::round(1e5 * unit(rng));
+    const double cpr = 64.0 + std::round(2000.0 * std::abs(unit(rng))), gear = 1.0 + 99.0 * std::abs(unit(rng));
+    const double lead = 0.001 + 0.02 * std::abs(unit(rng));
+    // One joint revolution is cpr * gear counts and moves the joint by the travel per revolution.
+    EXPECT_NEAR(encoder_counts_to_joint_position(counts, cpr, gear, lead), lead * (counts / (cpr * gear)),
+                1e-15 * std::abs(counts) * lead);
+    EXPECT_EQ(encoder_counts_to_joint_angle(counts, cpr, gear),
+              encoder_counts_to_joint_position(counts, cpr, gear, 2.0 * M_PI));
+    // Force: F_s = M (c - c0), then F = A^-T F_s, i.e. A^T F = F_s.
+    const std::array<std::int32_t, 2> c{{static_cast<std::int32_t>(2000 * unit(rng)), static_cast<std::int32_t>(2000 * unit(rng))}};
+    const std::array<double, 4> m{{0.01 + 0.001 * unit(rng), 0.001 * unit(rng), 0.001 * unit(rng), 0.01 + 0.001 * unit(rng)}};
+    const std::array<double, 2> c0{{5.0 * unit(rng), 5.0 * unit(rng)}};
+    Eigen::Matrix2d gain;
+    gain << m[0], m[1], m[2], m[3];
+    const Eigen::Vector2d sensed = force_counts_to_newton(c, m, c0);
+    EXPECT_LT((sensed - gain * Eigen::Vector2d(c[0] - c0[0], c[1] - c0[1])).norm(), 1e-12);
+    Eigen::Matrix2d axes;
+    axes << 1.0 + 0.2 * unit(rng), 0.3 * unit(rng), 0.3 * unit(rng), 1.0 + 0.2 * unit(rng);
+    const Eigen::Vector2d robot = sensor_force_to_robot(axes, sensed);
+    EXPECT_LT((axes.transpose() * robot - sensed).norm(), 1e-12 * (1.0 + sensed.norm()));
+  }
 }
 
 TEST(Kinematics, BatchInverseNamesTheUnreachableRow) {

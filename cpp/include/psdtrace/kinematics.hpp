@@ -8,7 +8,9 @@
 //! tool_angle = 0 means the sensor axes are the robot's y and z axes (for an arm whose tool
 //! hangs in the plane, the tool pointing straight down, -z).
 
+#include <array>
 #include <cmath>
+#include <cstdint>
 
 #include <Eigen/Core>
 
@@ -201,12 +203,45 @@ inline Eigen::Vector2d joint_torques_from_tip_force(const Arm& arm, const Eigen:
   return arm.jacobian(joints).transpose() * force;
 }
 
+//! Incremental encoder counts (quadrature-decoded edges) -> joint position:
+//! travel_per_revolution * counts / (counts_per_revolution * gear_ratio), in the joint's unit
+//! (rad with travel 2 pi, m for a linear axis with its lead). gear_ratio = the gear between the
+//! encoder and the joint (1 for an encoder on the joint side). The one place the plant, the
+//! controller and the recovery turn counts into joint positions.
+//! Preconditions (not checked here): counts_per_revolution > 0, gear_ratio > 0.
+inline double encoder_counts_to_joint_position(double counts, double counts_per_revolution, double gear_ratio,
+                                               double travel_per_revolution) noexcept {
+  return travel_per_revolution * counts / (counts_per_revolution * gear_ratio);
+}
+
 //! Incremental encoder on the MOTOR shaft: joint angle [rad] = 2 pi counts /
 //! (counts_per_revolution * gear_ratio). counts are quadrature-decoded counts (edges).
 //! Preconditions (not checked here): counts_per_revolution > 0, gear_ratio > 0.
 inline double encoder_counts_to_joint_angle(double counts, double counts_per_revolution,
                                             double gear_ratio) noexcept {
-  return 6.283185307179586476925 * counts / (counts_per_revolution * gear_ratio);
+  return encoder_counts_to_joint_position(counts, counts_per_revolution, gear_ratio, 6.283185307179586476925);
+}
+
+//! Force-sensor ADC counts -> newtons in the sensor frame: counts_to_newton (row-major 2x2,
+//! N per count) * (counts - offset_counts).
+inline Eigen::Vector2d force_counts_to_newton(const std::array<std::int32_t, 2>& counts,
+                                              const std::array<double, 4>& counts_to_newton,
+                                              const std::array<double, 2>& offset_counts) noexcept {
+  const double u = static_cast<double>(counts[0]) - offset_counts[0];
+  const double v = static_cast<double>(counts[1]) - offset_counts[1];
+  return {counts_to_newton[0] * u + counts_to_newton[1] * v, counts_to_newton[2] * u + counts_to_newton[3] * v};
+}
+
+//! A force measured in the sensor frame back to robot axes: the sensor reads F_s = A^T F with
+//! A = Arm::sensor_axes(joints), so F = A^-T F_s (closed-form 2x2 inverse; A must be regular,
+//! which it is within the arms' joint limits).
+inline Eigen::Vector2d sensor_force_to_robot(const Eigen::Matrix2d& sensor_axes,
+                                             const Eigen::Vector2d& sensor_force) noexcept {
+  const Eigen::Matrix2d& a = sensor_axes;
+  const double inverse_det = 1.0 / (a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0));
+  // (A^T)^-1 = [[a11, -a10], [-a01, a00]] / det
+  return {(a(1, 1) * sensor_force[0] - a(1, 0) * sensor_force[1]) * inverse_det,
+          (a(0, 0) * sensor_force[1] - a(0, 1) * sensor_force[0]) * inverse_det};
 }
 
 //! Position (y, z) [m] of the LED (a point fixed on the tool at led_offset = (led_offset_y,

@@ -16,10 +16,9 @@ std::unique_ptr<Arm> make_arm(const ControllerOptions& o) {
 }
 
 double joint_position(const JointOptions& j, std::int64_t counts) noexcept {
-  const double c = static_cast<double>(counts);
-  const double turns = j.encoder_side == EncoderSide::motor
-                           ? j.travel_per_revolution * c / (j.encoder_counts_per_revolution * j.gear_ratio)
-                           : j.travel_per_revolution * c / j.encoder_counts_per_revolution;
+  const double turns = encoder_counts_to_joint_position(static_cast<double>(counts), j.encoder_counts_per_revolution,
+                                                       j.encoder_side == EncoderSide::motor ? j.gear_ratio : 1.0,
+                                                       j.travel_per_revolution);
   return j.zero_offset + static_cast<double>(j.sign) * turns;
 }
 
@@ -135,14 +134,8 @@ void Controller::step(const Measurement& m, Command& out) noexcept {
 
   // 3. Force counts -> newtons (sensor frame) -> robot axes.
   const ForceCalibration& f = o.force_sensor;
-  const Eigen::Vector2d counts(static_cast<double>(m.force_counts[0]) - f.offset_counts[0],
-                               static_cast<double>(m.force_counts[1]) - f.offset_counts[1]);
-  Eigen::Matrix2d gain;
-  gain << f.counts_to_newton[0], f.counts_to_newton[1], f.counts_to_newton[2], f.counts_to_newton[3];
-  const Eigen::Vector2d sensed = gain * counts;
-  out.force = f.axes == ForceAxes::tool
-                  ? Eigen::Vector2d(arm_->sensor_axes(out.arm_joints).transpose().inverse() * sensed)  // F_s = A^T F
-                  : sensed;
+  const Eigen::Vector2d sensed = force_counts_to_newton(m.force_counts, f.counts_to_newton, f.offset_counts);
+  out.force = f.axes == ForceAxes::tool ? sensor_force_to_robot(arm_->sensor_axes(out.arm_joints), sensed) : sensed;
 
   // 4. The PSD chain on this tick's samples, or the demodulated slots (within the reserved room).
   tick_psd_.clear();

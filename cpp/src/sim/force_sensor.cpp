@@ -5,6 +5,7 @@
 #include <string>
 
 #include "psdtrace/error.hpp"
+#include "psdtrace/kinematics.hpp"
 #include "common/detail/constants.hpp"
 
 namespace psdtrace {
@@ -106,7 +107,7 @@ void ForceSensor::measure_batch(const Eigen::Ref<const RowMatrixX2d>& forces_rob
 }
 
 Eigen::Vector2d ForceSensor::counts_to_force(const std::array<std::int32_t, 2>& counts) const noexcept {
-  return {counts[0] * lsb_, counts[1] * lsb_};
+  return force_counts_to_newton(counts, {{lsb_, 0.0, 0.0, lsb_}}, {{0.0, 0.0}});
 }
 
 }  // namespace psdtrace

@@ -217,9 +217,7 @@ Eigen::Vector2d Plant::encoder_joint_angles(const std::array<std::int64_t, 3>& c
 
 Eigen::Vector2d Plant::force_in_robot_axes(const std::array<std::int32_t, 2>& counts,
                                            const Eigen::Vector2d& joints) const noexcept {
-  // F_sensor = A^T F  =>  F = A^-T F_sensor.
-  const Eigen::Matrix2d axes = arm_.sensor_axes(joints);
-  return axes.transpose().inverse() * force_sensor_.counts_to_force(counts);
+  return sensor_force_to_robot(arm_.sensor_axes(joints), force_sensor_.counts_to_force(counts));
 }
 
 void Plant::fast_psd_slot(std::int64_t slot, const LedPose& led, PlantFrame& frame) {
