@@ -202,10 +202,12 @@ def test_version_2_round_trip_and_version_1_still_loads(tmp_path):
     old = calibration.load(path)
     assert old.version == 1 and old.gaps is None and old.joint_offsets is None and old.deadband_priors() is None
     np.testing.assert_array_equal(old.evaluate(probe), fitted.evaluate(probe))
-    broken = dict(document, gaps={"elbow": 0.1})
-    path.write_text(json.dumps(broken))
-    with pytest.raises(ValueError, match="gaps must be null or an object"):
-        calibration.load(path)
+    for gaps in ({"wrist": 0.1}, {"pan": 0.1, "elbow": 0.1}):  # an unknown joint; two arms' names mixed
+        path.write_text(json.dumps(dict(document, gaps=gaps)))
+        with pytest.raises(ValueError, match="gaps must be null or an object"):
+            calibration.load(path)
+    path.write_text(json.dumps(dict(document, gaps={"shoulder": 0.1, "elbow": 0.02})))  # a planar_2r arm's
+    assert calibration.load(path).gaps == {"shoulder": 0.1, "elbow": 0.02}
 
 
 def test_fusion_takes_the_identified_gaps_as_priors():
