@@ -59,3 +59,14 @@ def test_plant_and_simulation_benchmarks_report_their_keys(tmp_path):
     data = json.loads(report.read_text())
     assert data["plant"]["realtime_factor"] > 0 and data["plant"]["raw_psd_frames"] > 0
     assert data["simulation"]["realtime_factor_fast"] > 0 and data["simulation"]["realtime_factor_full"] > 0
+
+
+def test_a_range_option_may_start_with_a_minus():
+    from psdtrace.commands import join_range_values
+
+    assert join_range_values(["plot", "r.h5", "--zoom", "-40:20", "--output", "f.png"]) == \
+        ["plot", "r.h5", "--zoom=-40:20", "--output", "f.png"]
+    assert join_range_values(["calibrate", "--field", "-.06:0.06,-0.03:0.05"]) == ["calibrate", "--field=-.06:0.06,-0.03:0.05"]
+    # an option after a range option is still an option; other options are left alone
+    assert join_range_values(["plot", "--zoom", "--output", "x"]) == ["plot", "--zoom", "--output", "x"]
+    assert join_range_values(["simulate", "--seed", "-1"]) == ["simulate", "--seed", "-1"]

@@ -34,6 +34,9 @@ def test_plot_methods_and_zoom(recording_path, tmp_path, capsys):
     zoomed = tmp_path / "zoom.png"
     assert main(["plot", str(recording_path), "--output", str(zoomed), "--methods", "fused", "--zoom=60:100"]) == 0
     assert _png(zoomed) != whole
+    negative = tmp_path / "negative.png"  # a range starting with a minus needs no "="
+    assert main(["plot", str(recording_path), "--output", str(negative), "--methods", "fused", "--zoom", "-40:20"]) == 0
+    assert _png(negative) != whole
 
 
 @pytest.mark.parametrize("argv, message", [

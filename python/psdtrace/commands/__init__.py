@@ -54,11 +54,34 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: options whose value is a range that may start with a minus sign (``--zoom -40:20``)
+RANGE_OPTIONS = ("--zoom", "--field")
+
+
+def join_range_values(argv: Sequence[str]) -> list[str]:
+    """``--zoom -40:20`` as ``--zoom=-40:20`` (argparse would take ``-40:20`` for an option)."""
+    out: list[str] = []
+    tokens = list(argv)
+    index = 0
+    while index < len(tokens):
+        token = tokens[index]
+        following = tokens[index + 1] if index + 1 < len(tokens) else None
+        negative = following is not None and following[:1] == "-" and (following[1:2].isdigit() or (
+            following[1:2] == "." and following[2:3].isdigit()))
+        if token in RANGE_OPTIONS and negative:
+            out.append(f"{token}={following}")
+            index += 2
+            continue
+        out.append(token)
+        index += 1
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one subcommand; bad input is one line on stderr and exit status 2, a bug raises."""
     parser = build_parser()
     try:
-        args = parser.parse_args(argv)
+        args = parser.parse_args(join_range_values(sys.argv[1:] if argv is None else argv))
         handler: Callable[[argparse.Namespace], int] | None = getattr(args, "handler", None)
         if handler is None:
             parser.print_help()

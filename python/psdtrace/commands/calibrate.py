@@ -25,7 +25,7 @@ def register(commands) -> None:
                            help="arm procedure: each joint's final approach starts this far back; more than the "
                                 "largest gap [rad] (default 0.2)")
     calibrate.add_argument("--field", metavar="Y0:Y1,Z0:Z1",
-                           help="--port: the box of LED positions the camera sees, e.g. =-60mm:60mm,150mm:230mm "
+                           help="--port: the box of LED positions the camera sees, e.g. -60mm:60mm,-30mm:50mm "
                                 "(default: the [limits] box; points the camera does not see are left out)")
     calibrate.add_argument("--output", required=True, metavar="FILE", help="calibration map to write (JSON)")
     calibrate.add_argument("--loss", help="linear, huber or cauchy (default: huber)")
@@ -104,7 +104,7 @@ def parse_field(text):
         return None
     parts = [part.split(":") for part in str(text).split(",")]
     if len(parts) != 2 or any(len(part) != 2 for part in parts):
-        raise ValueError(f"--field must be Y0:Y1,Z0:Z1, e.g. --field=-60mm:60mm,150mm:230mm (got {text!r})")
+        raise ValueError(f"--field must be Y0:Y1,Z0:Z1, e.g. --field -60mm:60mm,-30mm:50mm (got {text!r})")
     values = [parse_length(value.strip(), name="--field", minimum=-math.inf) for part in parts for value in part]
     if not (values[1] > values[0] and values[3] > values[2]):
         raise ValueError(f"--field must have Y0 < Y1 and Z0 < Z1 (got {text!r})")
