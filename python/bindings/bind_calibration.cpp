@@ -153,7 +153,8 @@ void bind_calibration(py::module_& m) {
       .def_readwrite("initial_gap_width", &ArmFitOptions::initial_gap_width)
       .def_readwrite("offset_prior_sigma", &ArmFitOptions::offset_prior_sigma)
       .def_readwrite("max_gap_iterations", &ArmFitOptions::max_gap_iterations)
-      .def_readwrite("gap_tolerance", &ArmFitOptions::gap_tolerance);
+      .def_readwrite("gap_tolerance", &ArmFitOptions::gap_tolerance)
+      .def_readwrite("prune_significance", &ArmFitOptions::prune_significance);
 
   py::class_<ArmFitReport>(m, "ArmFitReport")
       .def_readonly("map", &ArmFitReport::map)

@@ -3162,6 +3162,12 @@ class ArmFitOptions:
     @offset_prior_sigma.setter
     def offset_prior_sigma(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+    @property
+    def prune_significance(self) -> float:
+        ...
+    @prune_significance.setter
+    def prune_significance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class ArmFitReport:
     @property
     def edge_offset(self) -> typing.Annotated[list[float], "FixedSize(2)"]:

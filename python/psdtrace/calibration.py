@@ -266,6 +266,7 @@ def fit_arm(
     gap_centre=(0.0, 0.0),
     initial_gap_width=(0.0, 0.0),
     offset_prior_sigma: float | None = None,
+    prune_significance: float | None = None,
     robot_hash: str | None = None,
     loss: str | None = None,
     loss_scale: float | None = None,
@@ -281,7 +282,8 @@ def fit_arm(
     points approached from the other direction. ``arm`` a ``_core.Arm`` (the robot's nominal
     kinematics), ``led_offset`` (y, z) in the tool frame [m]. ``approach_direction`` +1 / -1 per
     joint, ``gap_centre`` where the encoder's zero lies in each gap [rad] (0: the middle),
-    ``initial_gap_width`` the start [rad]. ``joint_names``: the keys of the two joints in the
+    ``initial_gap_width`` the start [rad]. ``prune_significance``: a term contributing more than
+    this many times the held-out RMS error is kept (``ArmFitOptions``). ``joint_names``: the keys of the two joints in the
     result (``ARM_JOINT_NAMES``: pan, tilt or shoulder, elbow). Other keywords are ``FitOptions`` fields. Returns a
     map whose ``joint_offsets``, ``gaps``, ``approach_direction`` and ``report["arm"]`` hold what
     was identified.
@@ -304,6 +306,8 @@ def fit_arm(
     arm_options.initial_gap_width = list(_pair("initial_gap_width", initial_gap_width))
     if offset_prior_sigma is not None:
         arm_options.offset_prior_sigma = float(offset_prior_sigma)
+    if prune_significance is not None:
+        arm_options.prune_significance = float(prune_significance)
     uv = as_rows("uv", uv, 2)
     joints = as_rows("joints", joints, 2)
     holdout_uv = as_rows("holdout uv", holdout_uv, 2) if len(holdout_uv) else np.empty((0, 2))
@@ -327,6 +331,7 @@ def fit_arm(
         "approach_direction": dict(zip(names, directions)),
         "gap_centre": dict(zip(names, map(float, arm_options.gap_centre))),
         "offset_prior_sigma": float(arm_options.offset_prior_sigma),
+        "prune_significance": _finite_or_none(arm_options.prune_significance),  # None: off (inf)
         "led_offset": list(led),
         "holdout_residuals": np.asarray(report.holdout_residuals).tolist(),  # (M, 2) [m], map - reference
     }
@@ -377,10 +382,14 @@ def _pruned_dict(term: _core.PrunedTerm) -> dict:
         "output": _OUTPUTS[term.output],
         "term": TERMS[term.term],
         "magnitude": term.magnitude,
-        "holdout_error_before": term.holdout_error_before,
-        "holdout_error_after": term.holdout_error_after,
-        "holdout_rms_after": term.holdout_rms_after,
+        "holdout_error_before": _finite_or_none(term.holdout_error_before),
+        "holdout_error_after": _finite_or_none(term.holdout_error_after),  # None: kept as significant, not tried
+        "holdout_rms_after": _finite_or_none(term.holdout_rms_after),
     }
+
+
+def _finite_or_none(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None
 
 
 def format_report(calibration: CalibrationMap) -> str:
@@ -425,7 +434,12 @@ def format_report(calibration: CalibrationMap) -> str:
             lines.append(f"    point {point['index']}: u,v = {mm(point['u'])}, {mm(point['v'])}; "
                          f"y,z = {mm(point['y'])}, {mm(point['z'])}; residual {mm(point['residual'])}")
     rejected = report.get("prune_rejected")
-    if rejected:
+    if rejected and rejected.get("holdout_error_after") is None:
+        lines.append(
+            f"  kept {rejected['output']}: {rejected['term']} (magnitude {mm(rejected['magnitude'])}) and every larger "
+            f"term: more than {report['arm']['prune_significance']:g} x the held-out RMS error (significant)"
+        )
+    elif rejected:
         lines.append(
             f"  kept {rejected['output']}: {rejected['term']} (magnitude {mm(rejected['magnitude'])}): without it the "
             f"held-out error would be {mm(rejected['holdout_error_after'])} > limit {mm(report['prune_limit'])}"

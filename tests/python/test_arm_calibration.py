@@ -222,3 +222,31 @@ def test_fusion_takes_the_identified_gaps_as_priors():
         _core.Fusion(arm(), options)
     options.prior_deadband_minus = [-0.05, -0.01]
     _core.Fusion(arm(), options)  # accepted
+
+
+@pytest.mark.parametrize("seed", [21, 22, 23])
+def test_pruning_never_removes_a_term_larger_than_the_significance_bound(seed):
+    """Noisy points on a small grid: every pruned term contributed at most prune_significance x
+    the held-out RMS (the held-out set's own edge offsets absorb part of a missing term, so its
+    error alone cannot judge a large one); with the bound off, pruning only answers to the
+    held-out error."""
+    data = case(seed, noise=3e-6, grid=(6, 4))  # ~0.1 mm in the plane: the paper's PSD after averaging
+    kept = calibration.fit_arm(data["uv"], data["joints"], data["holdout_uv"], data["holdout_joints"], arm(),
+                               led_offset=LED, prune_significance=2.0)
+    bound = 2.0 * kept.report["holdout_rms_residual"]
+    assert kept.report["arm"]["prune_significance"] == 2.0
+    # the bound is judged on the model before each prune; the final held-out RMS is within a few % of it
+    assert all(term["magnitude"] <= 1.2 * bound for term in kept.report["pruned"])
+    rejected = kept.report["prune_rejected"]
+    assert rejected is not None
+    if rejected["holdout_error_after"] is None:  # stopped by the bound: that term was over it
+        assert rejected["magnitude"] > 0.8 * bound
+        assert "(significant)" in calibration.format_report(kept)
+    off = calibration.fit_arm(data["uv"], data["joints"], data["holdout_uv"], data["holdout_joints"], arm(),
+                              led_offset=LED, prune_significance=math.inf)
+    assert off.report["arm"]["prune_significance"] is None
+    assert len(off.report["pruned"]) >= len(kept.report["pruned"])
+    for bad in (0.0, -1.0, math.nan):
+        with pytest.raises(ValueError, match="prune_significance"):
+            calibration.fit_arm(data["uv"], data["joints"], data["holdout_uv"], data["holdout_joints"], arm(),
+                                led_offset=LED, prune_significance=bad)

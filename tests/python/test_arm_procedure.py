@@ -357,3 +357,19 @@ def test_the_plan_from_a_robot_description_spans_its_limits_or_the_given_field(t
     path = write_toml(tmp_path / "cfg.toml", {"run": {"psd_mode": "fast"}})
     assert main(["calibrate", "--simulate", path, "--field=0:1,0:1", "--output", str(tmp_path / "c.json")]) == 2
     assert "--field is an option of the procedure on a device" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [3, 4])
+def test_a_small_grid_keeps_its_significant_terms(seed):
+    """6 x 4 points with short windows on the paper's noisy PSD: pruning must not drop a term the
+    held-out set's own edge offsets half absorb (it did: 0.63 mm on these seeds before the
+    significance bound)."""
+    host_cfg = config.from_dict({"run": {"psd_mode": "fast"}})
+    device_cfg = config.from_dict(device_dict("paper", seed=seed))
+    options = arm_procedure.ArmProcedureOptions(grid=(6, 4), settle=0.2, average=0.4)
+    calibration, _, host = arm_procedure.simulate(device_cfg, nominal=arm_procedure.nominal_from_config(host_cfg),
+                                                  options=options)
+    error = arm_procedure.map_error_against(device_cfg.plant.camera, calibration, host.plan.box)
+    print(f"seed {seed}: map error RMS {1e3 * error['rms']:.3f} mm, {len(calibration.report['pruned'])} terms pruned")
+    assert error["rms"] <= 0.3e-3

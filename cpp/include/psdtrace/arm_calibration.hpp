@@ -63,6 +63,10 @@ struct ArmFitOptions {
   double offset_prior_sigma = 1.0e-5;  //!< how far an edge may leave the convention [rad] (> 0)
   int max_gap_iterations = 20;         //!< alternations of the joint and the gap solve (>= 1)
   double gap_tolerance = 1.0e-9;       //!< gap widths settled when they move less [rad] (> 0)
+  //! Pruning keeps a term whose RMS contribution over the points exceeds this many times the
+  //! held-out RMS error: the held-out set fits edge offsets of its own, which absorb part of a
+  //! missing term, so its error alone can let a clearly significant term go [1] (> 0; inf: off)
+  double prune_significance = 3.0;
 };
 
 struct ArmFitReport {

@@ -324,6 +324,9 @@ void validate(const ArmFitOptions& options) {
   check::positive("offset_prior_sigma", options.offset_prior_sigma);
   check::at_least("max_gap_iterations", options.max_gap_iterations, 1);
   check::positive("gap_tolerance", options.gap_tolerance);
+  if (!(options.prune_significance > 0.0)) {  // +inf allowed (off); NaN and <= 0 refused
+    check::fail("prune_significance", "> 0 (inf: off)", options.prune_significance);
+  }
 }
 
 }  // namespace
@@ -418,6 +421,11 @@ ArmFitResult fit_arm_calibration(const Arm& arm, const ArmFitOptions& options,
         }
       }
       if (best_output < 0) break;
+      const double held_rms = rms_of(full.held.residuals);
+      if (best_magnitude > options.prune_significance * held_rms) {  // significant: kept without a trial
+        out.prune_rejected = PrunedTerm{best_output, best_term, best_magnitude, current, not_a_number, not_a_number};
+        break;
+      }
       std::array<CubicMask, 2> trial_masks = masks;
       trial_masks[std::size_t(best_output)][std::size_t(best_term)] = false;
       Full trial = fit_all(arm, options, training, holdout_points, trial_masks, full.gap, loss.get());
