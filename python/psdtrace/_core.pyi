@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'ArmFitOptions', 'ArmFitReport', 'ArmType', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'ControlStop', 'Controller', 'ControllerOptions', 'ControllerRecord', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'EncoderSide', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'FollowerStop', 'ForceAxes', 'ForceCalibration', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'JointOptions', 'MaterialSide', 'OnlineEstimate', 'OnlineEstimator', 'OnlineEstimatorOptions', 'OnlineStatus', 'OnlineTrack', 'OnlineUpdate', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'PositionReference', 'ProbeReach', 'ProbeReachOptions', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'RunOptions', 'SerialOptions', 'SetAsidePoint', 'SinusoidContourOptions', 'SoftLimits', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'UnreachableStretch', 'align_to_ticks', 'arc_length', 'backlash_path_cost', 'contact_path', 'contour_metrics', 'covered_span', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'cut_to_span', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_quantum', 'encoder_tool_centres', 'find_corners', 'first_arm_joint', 'fit_arm_calibration', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'force_lsb', 'frechet_distance', 'hausdorff_distance', 'joint_count', 'joint_names', 'joint_positions', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'max_joints', 'measure_dark_offsets', 'modulation_cycles', 'nominal_controller_options', 'online_estimator_options', 'probe_reachable', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'run_online_estimator', 'slot_led', 'slot_time', 'smooth_random_walk', 'square_wave', 'tool_point_position', 'validate_controller_options', 'validate_online_estimator_options', 'validate_recovery_options', 'wire_joint_rates']
+__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'ArmFitOptions', 'ArmFitReport', 'ArmType', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'ControlStop', 'Controller', 'ControllerOptions', 'ControllerRecord', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'EncoderSide', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'FollowerStop', 'ForceAxes', 'ForceCalibration', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'JointOptions', 'MaterialSide', 'OnlineEstimate', 'OnlineEstimator', 'OnlineEstimatorOptions', 'OnlineStatus', 'OnlineTrack', 'OnlineUpdate', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'PositionReference', 'ProbeReach', 'ProbeReachOptions', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'RunOptions', 'SerialOptions', 'SetAsidePoint', 'SinusoidContourOptions', 'SoftLimits', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'UnreachableStretch', 'align_to_ticks', 'arc_length', 'backlash_path_cost', 'contact_path', 'contour_metrics', 'covered_span', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'cut_to_span', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_quantum', 'encoder_tool_centres', 'find_corners', 'first_arm_joint', 'fit_arm_calibration', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'force_lsb', 'frechet_distance', 'hausdorff_distance', 'joint_count', 'joint_names', 'joint_positions', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'led_position', 'max_joints', 'measure_dark_offsets', 'modulation_cycles', 'nominal_controller_options', 'online_estimator_options', 'probe_reachable', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'run_online_estimator', 'slot_led', 'slot_time', 'smooth_random_walk', 'square_wave', 'tool_centre_from_led', 'tool_point_position', 'validate_controller_options', 'validate_online_estimator_options', 'validate_recovery_options', 'wire_joint_rates']
 class PsdFormula:
     """
     Members:
@@ -2431,6 +2431,12 @@ class ArmFitOptions:
     @offset_prior_sigma.setter
     def offset_prior_sigma(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+    @property
+    def prune_significance(self) -> float:
+        ...
+    @prune_significance.setter
+    def prune_significance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class ArmFitReport:
     @property
     def edge_offset(self) -> typing.Annotated[list[float], "FixedSize(2)"]:
@@ -3959,6 +3965,10 @@ def joint_torques_from_tip_force(arm: Arm, joints: typing.Annotated[numpy.typing
     """
     Joint torques [N m] balancing a force (Fy, Fz) [N] at the tool centre: J^T F.
     """
+def led_position(arm: Arm, joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], led_offset: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    """
+    Position (y, z) [m] of the LED at led_offset (y, z) in the tool frame: forward(joints) + R(tool_angle) led_offset (the same as tool_point_position).
+    """
 def measure_dark_offsets(dark_frames: typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 4]", "flags.c_contiguous"]) -> typing.Annotated[list[float], "FixedSize(4)"]:
     """
     Per-channel mean of raw frames (N, 4) taken with every LED off.
@@ -4018,6 +4028,10 @@ def smooth_random_walk(time: typing.Annotated[numpy.typing.NDArray[numpy.float64
 def square_wave(cycles: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> typing.Any:
     """
     The LED modulation at a number of cycles: +1 on [-1/4, 1/4) mod 1, else -1.
+    """
+def tool_centre_from_led(arm: Arm, joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], led: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], led_offset: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    """
+    Tool centre (y, z) [m] of an LED seen at `led` with the arm at `joints`: led - R(tool_angle) led_offset (the inverse of led_position).
     """
 def tool_point_position(arm: Arm, joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"], tool_offset: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[2, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
     """

@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 
+#include <array>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -130,6 +131,37 @@ TEST(PanTiltArm, SensorAxesAreTheProjectedPanAndTiltDirections) {
   EXPECT_TRUE(arm.sensor_axes({0.0, 0.0}).isIdentity(1e-15));
 }
 
+TEST(Kinematics, LedPositionIsTheToolCentrePlusTheOffsetTurnedByThePolarRotation) {
+  PanTiltArm arm(pan_tilt_options());
+  std::mt19937_64 rng(11);
+  for (int trial = 0; trial < 300; ++trial) {
+    const Eigen::Vector2d q = random_joints(rng, -1.1, 1.1, -1.1, 1.1);
+    const Eigen::Vector2d offset = random_joints(rng, -0.05, 0.05, -0.05, 0.05);
+    // Independent reference: the rotation part of the sensor axes (polar decomposition by SVD).
+    Eigen::JacobiSVD<Eigen::Matrix2d> svd(arm.sensor_axes(q), Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const Eigen::Matrix2d r = svd.matrixU() * svd.matrixV().transpose();
+    const Eigen::Vector2d expected = arm.forward(q) + r * offset;
+    const Eigen::Vector2d led = led_position(arm, q, offset);
+    EXPECT_LT((led - expected).norm(), 1e-12);
+    EXPECT_EQ(tool_point_position(arm, q, offset), led);  // the older name is the same function
+    EXPECT_LT((tool_centre_from_led(arm, q, led, offset) - arm.forward(q)).norm(), 1e-15);
+    // The precomputed-trig form of the plant: the same pose to rounding.
+    const PanTiltArm::Trig trig = PanTiltArm::trig(q);
+    const ToolRotation fast = PanTiltArm::tool_rotation_from(trig);
+    const ToolRotation slow = ToolRotation::of(arm.tool_angle(q));
+    EXPECT_NEAR(fast.c, slow.c, 4e-16);
+    EXPECT_NEAR(fast.s, slow.s, 4e-16);
+    EXPECT_LT((led_position(arm.forward_from(trig), fast, offset) - led).norm(), 1e-16);
+  }
+  // The planar arm: tool_angle = q0 + q1.
+  Planar2RArm planar{Planar2RArmOptions{}};
+  const Eigen::Vector2d q(0.4, -1.1), offset(0.01, 0.02);
+  const double a = 0.4 - 1.1;
+  const Eigen::Vector2d expected =
+      planar.forward(q) + Eigen::Vector2d(std::cos(a) * 0.01 - std::sin(a) * 0.02, std::sin(a) * 0.01 + std::cos(a) * 0.02);
+  EXPECT_LT((led_position(planar, q, offset) - expected).norm(), 1e-16);
+}
+
 TEST(Planar2RArm, InverseOfForwardIsIdentityOnItsElbowBranch) {
   for (bool positive : {true, false}) {
     Planar2RArmOptions o;
@@ -191,6 +223,33 @@ TEST(Kinematics, EncoderCountsToJointAngleUsesTheGearRatio) {
   EXPECT_NEAR(angles[1], M_PI, 1e-15);
   EXPECT_THROW(encoder_counts_to_joint_angle_batch(counts, 0, 2.0, angles), InvalidArgument);
   EXPECT_THROW(encoder_counts_to_joint_angle_batch(counts, 10, -1.0, angles), InvalidArgument);
+}
+
+TEST(Kinematics, CountsToJointPositionAndForceAreTheSensorModelsInverted) {
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    const double counts = std::round(1e5 * unit(rng));
+    const double cpr = 64.0 + std::round(2000.0 * std::abs(unit(rng))), gear = 1.0 + 99.0 * std::abs(unit(rng));
+    const double lead = 0.001 + 0.02 * std::abs(unit(rng));
+    // One joint revolution is cpr * gear counts and moves the joint by the travel per revolution.
+    EXPECT_NEAR(encoder_counts_to_joint_position(counts, cpr, gear, lead), lead * (counts / (cpr * gear)),
+                1e-15 * std::abs(counts) * lead);
+    EXPECT_EQ(encoder_counts_to_joint_angle(counts, cpr, gear),
+              encoder_counts_to_joint_position(counts, cpr, gear, 2.0 * M_PI));
+    // Force: F_s = M (c - c0), then F = A^-T F_s, i.e. A^T F = F_s.
+    const std::array<std::int32_t, 2> c{{static_cast<std::int32_t>(2000 * unit(rng)), static_cast<std::int32_t>(2000 * unit(rng))}};
+    const std::array<double, 4> m{{0.01 + 0.001 * unit(rng), 0.001 * unit(rng), 0.001 * unit(rng), 0.01 + 0.001 * unit(rng)}};
+    const std::array<double, 2> c0{{5.0 * unit(rng), 5.0 * unit(rng)}};
+    Eigen::Matrix2d gain;
+    gain << m[0], m[1], m[2], m[3];
+    const Eigen::Vector2d sensed = force_counts_to_newton(c, m, c0);
+    EXPECT_LT((sensed - gain * Eigen::Vector2d(c[0] - c0[0], c[1] - c0[1])).norm(), 1e-12);
+    Eigen::Matrix2d axes;
+    axes << 1.0 + 0.2 * unit(rng), 0.3 * unit(rng), 0.3 * unit(rng), 1.0 + 0.2 * unit(rng);
+    const Eigen::Vector2d robot = sensor_force_to_robot(axes, sensed);
+    EXPECT_LT((axes.transpose() * robot - sensed).norm(), 1e-12 * (1.0 + sensed.norm()));
+  }
 }
 
 TEST(Kinematics, BatchInverseNamesTheUnreachableRow) {
