@@ -15,7 +15,7 @@ BUILD_DEPS := "scikit-build-core>=0.10" "pybind11>=2.12" ninja cmake
 CPP_SOURCES := $(shell find cpp python/bindings tests/cpp tests/device -name '*.cpp' -o -name '*.hpp' -o -name '*.c' -o -name '*.h' -o -name CMakeLists.txt 2>/dev/null)
 PY_SOURCES := $(shell find python/psdtrace examples -name '*.py' -o -name '*.pyi' -o -name '*.toml' 2>/dev/null)
 
-.PHONY: all setup system-deps install demo test test-fast ctest pytest pytest-fast lint check-sanitizers bench stubs docs clean
+.PHONY: all setup system-deps install demo test test-fast ctest pytest pytest-fast lint check-sanitizers sanitizer-tree sanitizer-run bench stubs docs clean
 all: test
 
 system-deps:
@@ -61,7 +61,18 @@ pytest: $(VENV)/.stamp-install
 	@$(PY) -m pytest -q
 
 # Everything CI runs: the C++ tests (and again under the sanitizers), the Python tests, ruff + mypy.
-test: ctest check-sanitizers pytest lint
+# pytest keeps one core busy: the sanitized tree builds meanwhile at the lowest priority (its log
+# in build/asan-build.log), then its tests run.
+test: ctest $(VENV)/.stamp-install
+	@echo "[sanitizers] building the ASan + UBSan tree (nice 19) while pytest runs"
+	@mkdir -p $(BUILD); rm -f $(BUILD)/asan-build.status; \
+	( nice -n 19 $(MAKE) --no-print-directory sanitizer-tree > $(BUILD)/asan-build.log 2>&1; \
+	  echo $$? > $(BUILD)/asan-build.status ) & \
+	status=0; $(MAKE) --no-print-directory pytest || status=$$?; wait; \
+	if [ "$$(cat $(BUILD)/asan-build.status)" != 0 ]; then cat $(BUILD)/asan-build.log; exit 1; fi; \
+	exit $$status
+	@$(MAKE) --no-print-directory sanitizer-run
+	@$(MAKE) --no-print-directory lint
 
 # The quick loop while developing: the C++ tests and every Python test not marked slow.
 pytest-fast: $(VENV)/.stamp-install
@@ -77,15 +88,19 @@ lint: $(VENV)/.stamp-deps
 
 # The C++ tests again, built with AddressSanitizer + UndefinedBehaviorSanitizer (any report fails):
 # its own tree (CMake option PSDTRACE_SANITIZE: the core and tests/cpp only, no extension, no
-# device library) at -O1, the level ASan's documentation asks for a usable speed.
-check-sanitizers: $(VENV)/.stamp-deps
-	@echo "[sanitizers] C++ tests under ASan + UBSan"
+# device library) at -O1, the level ASan's documentation asks for a usable speed (-O0 for the
+# Ceres fits: cpp/CMakeLists.txt).
+SANITIZER_ENV := ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+sanitizer-tree: $(VENV)/.stamp-deps
 	@$(VENV)/bin/cmake -S . -B $(BUILD)/asan -G Ninja -DCMAKE_BUILD_TYPE=None "-DCMAKE_CXX_FLAGS=-O1" \
 	  -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV)/bin/ninja) -DPSDTRACE_BUILD_TESTS=ON -DPSDTRACE_NATIVE=OFF \
 	  -DPSDTRACE_SANITIZE=ON >/dev/null
 	@$(VENV)/bin/cmake --build $(BUILD)/asan -j $(JOBS)
-	@cd $(BUILD)/asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-	  ../../$(VENV)/bin/ctest --output-on-failure -j $(JOBS)
+sanitizer-run:
+	@echo "[sanitizers] C++ tests under ASan + UBSan"
+	@cd $(BUILD)/asan && $(SANITIZER_ENV) ../../$(VENV)/bin/ctest --output-on-failure -j $(JOBS)
+check-sanitizers: sanitizer-tree
+	@$(MAKE) --no-print-directory sanitizer-run
 
 demo: $(VENV)/.stamp-install
 	@$(VENV)/bin/psdtrace demo

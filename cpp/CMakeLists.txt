@@ -3,6 +3,12 @@ include(GNUInstallDirs)
 file(GLOB_RECURSE PSDTRACE_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(psdtrace_core STATIC ${PSDTRACE_CORE_SOURCES})
 add_library(psdtrace::core ALIAS psdtrace_core)
+if(PSDTRACE_SANITIZE)
+  # The Ceres autodiff fits take half of the sanitized tree's compile time at -O1 and their tests
+  # a few seconds at any level: -O0 there (the last -O wins).
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/fit.cpp
+                              ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/arm_fit.cpp PROPERTIES COMPILE_OPTIONS -O0)
+endif()
 set_target_properties(psdtrace_core PROPERTIES EXPORT_NAME core)
 target_include_directories(psdtrace_core
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
