@@ -3,7 +3,10 @@
 // parameters on an encoder path with reversals; and the public evaluation used by pytest.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -50,15 +53,61 @@ Problem make_problem(std::uint64_t seed) {
   return p;
 }
 
-// DISABLED: on this synthetic set GradientChecker reports width derivatives off by up to ~40 %
-// at bins next to a switching instant of the play operator (first pinning, end of a gap
-// transit), stable over relative steps 1e-9..1e-6, while the pytest finite-difference check
-// (test_fusion_online.py) agrees to 3e-7 on its data. Not resolved in issue 14: see the note.
-TEST(FusionGradient, DISABLED_BacklashPathCostJacobianMatchesCeresNumericDifferences) {
+// How close, per bin and joint, a comparison of the play operator comes to flipping under a
+// parameter change of at most `reach` [rad] (on y - bound): the cost is continuous there but its
+// derivative jumps (a switching instant moves), so a finite difference that reaches across is
+// not a derivative. Only comparisons whose two sides depend differently on the parameters count
+// (a joint pinned on d_plus compared with d_plus again does not), and a pin decided by more than
+// `reach` erases the history before it (the output is then that edge's, whatever came before).
+// Returns, per bin, the smallest such margin at its two ticks since the last erase.
+std::vector<double> switching_margins(const RowMatrixX2d& encoder, int joint, const double* p,
+                                      const std::vector<detail::FusionBin>& bins, double reach) {
+  const detail::PlayParameters play{p[0], p[1], p[2]};
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> at_tick(static_cast<std::size_t>(encoder.rows()));
+  double y = encoder(0, joint) - play.initial_gap();
+  int pinned = 0;  // +1 on d_plus, -1 on d_minus, 0 since the start
+  double margin = inf;
+  for (Eigen::Index k = 0; k < encoder.rows(); ++k) {
+    const double lower = encoder(k, joint) - play.plus(), upper = encoder(k, joint) - play.minus();
+    if (y < lower) {
+      margin = pinned != 1 && lower - y <= reach ? std::min(margin, lower - y) : (pinned != 1 ? inf : margin);
+      y = lower;
+      pinned = 1;
+    } else if (y > upper) {
+      if (pinned != 1) margin = std::min(margin, y - lower);
+      margin = pinned != -1 && y - upper <= reach ? std::min(margin, y - upper) : (pinned != -1 ? inf : margin);
+      y = upper;
+      pinned = -1;
+    } else {
+      if (pinned != 1) margin = std::min(margin, y - lower);
+      if (pinned != -1) margin = std::min(margin, upper - y);
+    }
+    at_tick[static_cast<std::size_t>(k)] = margin;
+  }
+  std::vector<double> out;
+  for (const detail::FusionBin& bin : bins) {
+    const std::size_t next = std::min<std::size_t>(static_cast<std::size_t>(bin.tick) + 1, at_tick.size() - 1);
+    out.push_back(std::min(at_tick[static_cast<std::size_t>(bin.tick)], at_tick[next]));
+  }
+  return out;
+}
+
+// ceres::GradientChecker differentiates with Ridders' method, whose first step is
+// ridders_relative_initial_step_size of each parameter (default 1e-2: 5e-4 rad for a 0.05 rad
+// gap, wider than the encoder quantum of 1.9e-4 rad): its differences straddled the play
+// operator's switching instants and the extrapolation mixed both sides' slopes (the ~40 % "errors"
+// the check once reported, insensitive to relative_step_size, which only forward/central
+// differences use). With a first step of 1e-6 of each parameter the differences stay on one side
+// except at bins within reach of a switch (switching_margins): those (joint, bin) entries are
+// left out, and counted; every other entry must agree to 1e-4 relative, with a floor of 1e-8
+// of its column's largest entry (rounding: a ~1e-7 entry beside ~300 ones).
+TEST(FusionGradient, BacklashPathCostJacobianMatchesCeresNumericDifferences) {
   PanTiltArmOptions arm_options;
   arm_options.link_length = 0.35;
   arm_options.plane_x = 0.35;
   const PanTiltArm arm(arm_options);
+  constexpr double initial_step = 1e-6;
   for (std::uint64_t seed : {1u, 2u, 3u}) {
     const Problem problem = make_problem(seed);
     std::mt19937_64 rng(seed + 100);
@@ -71,15 +120,51 @@ TEST(FusionGradient, DISABLED_BacklashPathCostJacobianMatchesCeresNumericDiffere
     const detail::BacklashPathCost cost(arm, Eigen::Vector2d(0.0, 0.012), problem.encoder, problem.bins,
                                         Eigen::Vector2d(1e-3, 1e-3), 2.0);
     ceres::NumericDiffOptions numeric;
-    numeric.relative_step_size = 1e-6;
+    numeric.ridders_relative_initial_step_size = initial_step;
     const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
     ceres::GradientChecker checker(&cost, no_manifolds, numeric);
-    ceres::GradientChecker::ProbeResults results;
+    // ProbeResults holds Eigen matrices that libceres allocates (Debian's build: 16-byte Eigen
+    // alignment, plain malloc); destroying them in code built with -march=native (64-byte
+    // alignment: Eigen's own aligned free) corrupts the heap. So one object, reachable for the
+    // whole run, is filled and resized only by Ceres and never destroyed here.
+    static ceres::GradientChecker::ProbeResults* const probe = new ceres::GradientChecker::ProbeResults;
+    ceres::GradientChecker::ProbeResults& results = *probe;
     const double* blocks[3] = {pan, tilt, offset};
-    const bool ok = checker.Probe(blocks, 1e-4, &results);
-    EXPECT_TRUE(ok) << "seed " << seed << ": max relative error " << results.maximum_relative_error << "\n"
-                    << results.error_log.substr(0, 3000);
-    EXPECT_TRUE(results.return_value);
+    checker.Probe(blocks, 1e-4, &results);
+    ASSERT_TRUE(results.return_value);
+    ASSERT_EQ(results.jacobians.size(), 3u);
+    // A parameter change of initial_step of each parameter moves y - bound by at most
+    // |d width| + width |d gap_fraction| (the centre moves both sides alike); 10 x that is the reach.
+    const double* joint_parameters[2] = {pan, tilt};
+    std::vector<double> margins[2];
+    for (int j = 0; j < 2; ++j) {
+      const double* p = joint_parameters[j];
+      const double reach = 10.0 * initial_step * (std::abs(p[1]) + std::abs(p[1] * p[2]));
+      margins[j] = switching_margins(problem.encoder, j, p, problem.bins, reach);
+      for (double& m : margins[j]) m = m <= reach ? -1.0 : m;  // -1: left out
+    }
+    int checked = 0, left_out = 0;
+    for (int block = 0; block < 3; ++block) {
+      const auto& user = results.jacobians[static_cast<std::size_t>(block)];
+      const auto& finite = results.numeric_jacobians[static_cast<std::size_t>(block)];
+      for (Eigen::Index col = 0; col < user.cols(); ++col) {
+        const double floor = 1e-8 * finite.col(col).cwiseAbs().maxCoeff();
+        for (Eigen::Index row = 0; row < user.rows(); ++row) {
+          if (block < 2 && margins[block][static_cast<std::size_t>(row / 2)] < 0.0) {
+            ++left_out;
+            continue;
+          }
+          ++checked;
+          const double a = user(row, col), b = finite(row, col);
+          EXPECT_LE(std::abs(a - b), 1e-4 * std::max(std::abs(a), std::abs(b)) + floor)
+              << "seed " << seed << " block " << block << " row " << row << " col " << col << ": " << a << " vs " << b;
+        }
+      }
+    }
+    // The exclusion is the exception: at most a few switching instants per joint.
+    EXPECT_LT(left_out, checked / 20) << "seed " << seed;
+    std::printf("seed %llu: %d Jacobian entries checked, %d left out next to a switching instant\n",
+                static_cast<unsigned long long>(seed), checked, left_out);
   }
 }
 

@@ -16,7 +16,43 @@ namespace psdtrace {
 
 namespace {
 
-constexpr double robust_sigma = 1.482602218505602;  // MAD -> std of a normal distribution
+// ---------------------------------------------------------------------------------------------
+// Constants of the method, each with its reason.
+
+//! MAD -> standard deviation of a normal distribution (1 / Phi^-1(3/4)).
+constexpr double robust_sigma = 1.482602218505602;
+//! var(x[i+1] - 2 x[i] + x[i-1]) = (1 + 4 + 1) sigma^2 for white noise of variance sigma^2.
+constexpr double second_difference_variance_factor = 6.0;
+//! Floor of the estimated PSD noise [m]: noise-free (synthetic) data would give 0 and divide
+//! the residuals by it; 1 nm is far below any real PSD's noise.
+constexpr double psd_noise_floor = 1.0e-9;
+//! Variance of a uniform quantisation error in units of the quantum squared.
+constexpr double quantisation_variance = 1.0 / 12.0;
+//! The narrowest starting gap of the multi-start search, in encoder counts: a gap of a few
+//! counts is what the quantisation still lets the fit tell from none.
+constexpr double narrow_start_counts = 10.0;
+//! ... plus this [rad], so the start is inside the width's bound (> 0) with a zero quantum.
+constexpr double narrow_start_floor = 1.0e-6;
+//! The other starting gap widths [rad]: a tight gear (~1 degree) and a loose one (~6 degrees);
+//! with the narrow start they bracket the gaps seen on the paper's arm and the presets.
+constexpr std::array<double, 2> wide_start_widths{{0.02, 0.1}};
+//! Every start puts the unknown initial gap position in the middle of its gap.
+constexpr double start_gap_fraction = 0.5;
+//! Bins kept per start of the multi-start search, at most: the search only ranks the starts'
+//! basins, so its cost need not grow with the recording (start_decimation is raised beyond
+//! this many bins; below it the search sees every start_decimation-th bin as before).
+constexpr std::size_t max_start_bins = 2000;
+//! Ceres' function and parameter tolerances: run to the noise floor (max_iterations bounds
+//! the time).
+constexpr double solver_tolerance = 1.0e-10;
+//! The smoother's first state has this times the first sample's variance: uninformative.
+constexpr double smoother_prior_factor = 100.0;
+//! Floor of the residual's random-walk rate, as a fraction of the white noise per lag: keeps
+//! the rate > 0 (a zero rate would freeze the smoother) when the increments show no walk.
+constexpr double min_walk_fraction = 1.0e-6;
+
+// ---------------------------------------------------------------------------------------------
+// Helpers.
 
 //! Median of `values` (reordered); NaN when empty.
 double median(std::vector<double>& values) {
@@ -90,13 +126,14 @@ int count_reversals(const Eigen::Ref<const RowMatrixX2d>& encoder, int joint, do
 //! Scalar RTS smoother of a random walk (rate q [m^2/s]) observed with variance[i] at t[i].
 void rts_smooth(const double* t, const double* y, const double* variance, std::size_t n, double q, double gate,
                 double* out) {
-  std::vector<double> x_pred(n), p_pred(n), x_filt(n), p_filt(n);
-  double x = n == 0 ? 0.0 : y[0];
-  double p = n == 0 ? 0.0 : 100.0 * variance[0];
+  if (n == 0) return;
+  // Forward pass: the filtered state and variance (out holds the filtered state, then the
+  // smoothed one); the predicted variance of sample i is p_filt[i - 1] + q dt.
+  std::vector<double> p_filt(n);
+  double x = y[0];
+  double p = smoother_prior_factor * variance[0];
   for (std::size_t i = 0; i < n; ++i) {
     if (i > 0) p += q * std::max(t[i] - t[i - 1], 0.0);
-    x_pred[i] = x;
-    p_pred[i] = p;
     const double innovation = y[i] - x;
     const double s = p + variance[i];
     if (innovation * innovation <= gate * gate * s) {
@@ -104,21 +141,18 @@ void rts_smooth(const double* t, const double* y, const double* variance, std::s
       x += gain * innovation;
       p *= 1.0 - gain;
     }
-    x_filt[i] = x;
+    out[i] = x;
     p_filt[i] = p;
   }
-  if (n == 0) return;
-  out[n - 1] = x_filt[n - 1];
+  // Backward pass. x_pred[i + 1] = x_filt[i] (a random walk predicts no change).
+  double next_smoothed = out[n - 1];
   for (std::size_t i = n - 1; i-- > 0;) {
-    const double c = p_pred[i + 1] > 0.0 ? p_filt[i] / p_pred[i + 1] : 0.0;
-    out[i] = x_filt[i] + c * (out[i + 1] - x_pred[i + 1]);
+    const double p_pred = p_filt[i] + q * std::max(t[i + 1] - t[i], 0.0);
+    const double c = p_pred > 0.0 ? p_filt[i] / p_pred : 0.0;
+    const double filtered = out[i];
+    next_smoothed = filtered + c * (next_smoothed - filtered);
+    out[i] = next_smoothed;
   }
-}
-
-void rts_smooth(const std::vector<double>& t, const std::vector<double>& y, const std::vector<double>& variance,
-                double q, double gate, std::vector<double>& out) {
-  out.assign(y.size(), 0.0);
-  rts_smooth(t.data(), y.data(), variance.data(), y.size(), q, gate, out.data());
 }
 
 std::array<detail::PlayParameters, 2> to_play(const std::array<JointBacklashEstimate, 2>& backlash) {
@@ -166,6 +200,8 @@ Eigen::VectorXd backlash_path_cost(const Arm& arm, const Eigen::Vector2d& led_of
   check::positive("noise[0]", noise[0]);
   check::positive("noise[1]", noise[1]);
   check::positive("huber_threshold", huber_threshold);
+  check::non_negative("parameters[1] (pan width)", parameters[1]);
+  check::non_negative("parameters[4] (tilt width)", parameters[4]);
   std::vector<detail::FusionBin> bins(static_cast<std::size_t>(k));
   for (Eigen::Index b = 0; b < k; ++b) {
     if (bin_tick[b] < 0 || bin_tick[b] >= encoder_joints.rows() || (b > 0 && bin_tick[b] < bin_tick[b - 1])) {
@@ -221,7 +257,7 @@ void Fusion::model_led(const Eigen::Ref<const RowMatrixX2d>& encoder_joints,
   if (joints.rows() != n || led.rows() != n) throw InvalidArgument("joints and led must have as many rows as encoder_joints");
   if (n == 0) return;
   const auto p = to_play(backlash);
-  const Eigen::Vector2d led_offset(options_.led_offset_y, options_.led_offset_z);
+  const detail::LedModel model(arm_, Eigen::Vector2d(options_.led_offset_y, options_.led_offset_z));
   std::array<detail::PlayState, 2> state;
   for (int j = 0; j < 2; ++j) state[j].start(p[j], encoder_joints(0, j));
   for (Eigen::Index k = 0; k < n; ++k) {
@@ -229,22 +265,24 @@ void Fusion::model_led(const Eigen::Ref<const RowMatrixX2d>& encoder_joints,
       state[j].step(p[j], encoder_joints(k, j));
       joints(k, j) = state[j].output;
     }
-    Eigen::Vector2d position;
-    detail::led_and_jacobian(arm_, joints.row(k).transpose(), led_offset, position, nullptr);
-    led.row(k) = (position + frame_offset).transpose();
+    led.row(k) = (model.led(joints.row(k).transpose()) + frame_offset).transpose();
   }
 }
 
-FusionResult Fusion::run(const Eigen::Ref<const Eigen::VectorXd>& tick_time,
-                         const Eigen::Ref<const RowMatrixX2d>& encoder_joints, const Eigen::Vector2d& encoder_quantum,
-                         const Eigen::Ref<const Eigen::VectorXd>& psd_time,
-                         const Eigen::Ref<const RowMatrixX2d>& psd_led,
-                         const Eigen::Ref<const Eigen::VectorXd>& psd_weight) const {
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// The steps of Fusion::run, in order.
+
+//! Sizes, finiteness and order of run()'s inputs; throws InvalidArgument naming the input.
+void check_inputs(const Eigen::Ref<const Eigen::VectorXd>& tick_time, const Eigen::Ref<const RowMatrixX2d>& encoder_joints,
+                  const Eigen::Vector2d& encoder_quantum, const Eigen::Ref<const Eigen::VectorXd>& psd_time,
+                  const Eigen::Ref<const RowMatrixX2d>& psd_led, const Eigen::Ref<const Eigen::VectorXd>& psd_weight) {
   const Eigen::Index ticks = tick_time.size();
-  const Eigen::Index samples = psd_time.size();
   if (ticks < 2) throw InvalidArgument("tick_time must have at least 2 rows (got " + std::to_string(ticks) + ")");
   if (encoder_joints.rows() != ticks) throw InvalidArgument("encoder_joints must have as many rows as tick_time");
-  if (psd_led.rows() != samples || psd_weight.size() != samples) {
+  if (psd_led.rows() != psd_time.size() || psd_weight.size() != psd_time.size()) {
     throw InvalidArgument("psd_led and psd_weight must have as many rows as psd_time");
   }
   check_increasing("tick_time", tick_time);
@@ -252,303 +290,426 @@ FusionResult Fusion::run(const Eigen::Ref<const Eigen::VectorXd>& tick_time,
   if (!encoder_joints.allFinite()) throw InvalidArgument("encoder_joints must be finite");
   check::non_negative("encoder_quantum[0]", encoder_quantum[0]);
   check::non_negative("encoder_quantum[1]", encoder_quantum[1]);
+}
 
-  FusionResult result;
-  const Eigen::Vector2d led_offset(options_.led_offset_y, options_.led_offset_z);
+//! Tool-centre std of the encoders' quantisation [m], through the arm at the middle tick.
+double encoder_quantisation_noise(const Arm& arm, const Eigen::Ref<const RowMatrixX2d>& encoder_joints,
+                                  const Eigen::Vector2d& encoder_quantum) {
+  const Eigen::Matrix2d j = arm.jacobian(encoder_joints.row(encoder_joints.rows() / 2).transpose());
+  const Eigen::Vector2d var =
+      (j.array().square().matrix() * encoder_quantum.array().square().matrix()) * quantisation_variance;
+  return std::sqrt(var.sum());
+}
 
-  // Encoder path (the uncorrected fallback) and the quantisation noise it carries.
-  RowMatrixX2d encoder_centre(ticks, 2);
-  forward_batch(arm_, encoder_joints, encoder_centre);
-  {
-    const Eigen::Matrix2d j = arm_.jacobian(encoder_joints.row(ticks / 2).transpose());
-    const Eigen::Vector2d var = (j.array().square().matrix() * encoder_quantum.array().square().matrix()) / 12.0;
-    result.encoder_noise = std::sqrt(var.sum());
-  }
-  for (int j = 0; j < 2; ++j) result.backlash[j].reversals = count_reversals(encoder_joints, j, options_.reversal_threshold);
+//! The PSD samples with weight > 0 and a finite LED, and their mean weight.
+struct ValidSamples {
+  std::vector<Eigen::Index> index;
+  double fraction = 0.0;      // of all samples
+  double mean_weight = 1.0;
+};
 
-  // Valid PSD samples.
-  std::vector<Eigen::Index> valid;
-  valid.reserve(static_cast<std::size_t>(samples));
+ValidSamples select_valid_samples(const Eigen::Ref<const RowMatrixX2d>& psd_led,
+                                  const Eigen::Ref<const Eigen::VectorXd>& psd_weight) {
+  ValidSamples valid;
+  const Eigen::Index samples = psd_weight.size();
+  valid.index.reserve(static_cast<std::size_t>(samples));
   double weight_sum = 0.0;
   for (Eigen::Index i = 0; i < samples; ++i) {
     const double w = psd_weight[i];
     if (std::isfinite(w) && w > 0.0 && std::isfinite(psd_led(i, 0)) && std::isfinite(psd_led(i, 1))) {
-      valid.push_back(i);
+      valid.index.push_back(i);
       weight_sum += w;
     }
   }
-  result.valid_fraction = samples > 0 ? static_cast<double>(valid.size()) / static_cast<double>(samples) : 0.0;
-  const double mean_weight = valid.empty() ? 1.0 : weight_sum / static_cast<double>(valid.size());
+  valid.fraction = samples > 0 ? static_cast<double>(valid.index.size()) / static_cast<double>(samples) : 0.0;
+  if (!valid.index.empty()) valid.mean_weight = weight_sum / static_cast<double>(valid.index.size());
+  return valid;
+}
 
-  auto fall_back_to_encoder = [&](const std::string& why) {
-    result.source = FusionSource::encoder;
-    result.reason = why + "; using the encoder path";
-    result.tool_centre = encoder_centre;
-    result.corrected_tool_centre = encoder_centre;
-    result.joints = encoder_joints;
-    return result;
-  };
-  if (static_cast<int>(valid.size()) < options_.min_valid_samples || result.valid_fraction < options_.min_valid_fraction) {
-    std::ostringstream why;
-    why.precision(3);
-    why << "the PSD is valid in only " << 100.0 * result.valid_fraction << " % of " << samples << " samples ("
-        << valid.size() << " valid; need " << options_.min_valid_samples << " and "
-        << 100.0 * options_.min_valid_fraction << " %): cannot identify the backlash";
-    return fall_back_to_encoder(why.str());
+//! Why the PSD cannot support the identification ("" when it can).
+std::string insufficient_psd_reason(const ValidSamples& valid, Eigen::Index samples, const FusionOptions& options) {
+  if (static_cast<int>(valid.index.size()) >= options.min_valid_samples && valid.fraction >= options.min_valid_fraction) {
+    return "";
   }
+  std::ostringstream why;
+  why.precision(3);
+  why << "the PSD is valid in only " << 100.0 * valid.fraction << " % of " << samples << " samples ("
+      << valid.index.size() << " valid; need " << options.min_valid_samples << " and "
+      << 100.0 * options.min_valid_fraction << " %): cannot identify the backlash";
+  return why.str();
+}
 
-  // PSD noise per axis from second differences of consecutive valid samples (the path's own
-  // curvature is negligible at the PSD rate): var(x[i+1] - 2 x[i] + x[i-1]) = 6 sigma^2.
+//! Fills `result` with the uncorrected encoder path as the answer.
+void fall_back_to_encoder(const std::string& why, const Arm& arm, const Eigen::Ref<const RowMatrixX2d>& encoder_joints,
+                          FusionResult& result) {
+  result.source = FusionSource::encoder;
+  result.reason = why + "; using the encoder path";
+  result.tool_centre.resize(encoder_joints.rows(), 2);
+  forward_batch(arm, encoder_joints, result.tool_centre);
+  result.corrected_tool_centre = result.tool_centre;
+  result.joints = encoder_joints;
+}
+
+//! PSD noise per axis from second differences of consecutive valid samples (the path's own
+//! curvature is negligible at the PSD rate).
+Eigen::Vector2d estimate_psd_noise(const ValidSamples& valid, const Eigen::Ref<const RowMatrixX2d>& psd_led) {
+  Eigen::Vector2d noise;
+  const std::vector<Eigen::Index>& v = valid.index;
+  std::vector<double> second;
+  second.reserve(v.size());
   for (int axis = 0; axis < 2; ++axis) {
-    std::vector<double> second;
-    second.reserve(valid.size());
-    for (std::size_t i = 1; i + 1 < valid.size(); ++i) {
-      second.push_back(psd_led(valid[i + 1], axis) - 2.0 * psd_led(valid[i], axis) + psd_led(valid[i - 1], axis));
+    second.clear();
+    for (std::size_t i = 1; i + 1 < v.size(); ++i) {
+      second.push_back(psd_led(v[i + 1], axis) - 2.0 * psd_led(v[i], axis) + psd_led(v[i - 1], axis));
     }
-    result.psd_noise[axis] = robust_std(std::move(second)) / std::sqrt(6.0);
-    if (!(result.psd_noise[axis] > 0.0)) result.psd_noise[axis] = 1.0e-9;
+    noise[axis] = robust_std(second) / std::sqrt(second_difference_variance_factor);
+    if (!(noise[axis] > 0.0)) noise[axis] = psd_noise_floor;
   }
+  return noise;
+}
 
-  // Bins of the identification: weighted mean time, LED and weight of the valid samples.
-  struct RawBin {
-    double time;
-    Eigen::Vector2d led;
-    double scale;
-  };
-  std::vector<RawBin> raw_bins;
-  {
-    std::size_t i = 0;
-    while (i < valid.size()) {
-      const double start = psd_time[valid[i]];
-      double w_sum = 0.0, t_sum = 0.0;
-      Eigen::Vector2d led_sum(0.0, 0.0);
-      for (; i < valid.size() && psd_time[valid[i]] < start + options_.bin_duration; ++i) {
-        const Eigen::Index s = valid[i];
-        const double w = psd_weight[s];
-        w_sum += w;
-        t_sum += w * psd_time[s];
-        led_sum += w * psd_led.row(s).transpose();
-      }
-      raw_bins.push_back({t_sum / w_sum, led_sum / w_sum, std::sqrt(w_sum / mean_weight)});
-    }
-  }
-  auto bins_on = [&](const Eigen::Ref<const Eigen::VectorXd>& times) {
-    std::vector<detail::FusionBin> bins(raw_bins.size());
-    Eigen::Index hint = 0;
-    for (std::size_t i = 0; i < raw_bins.size(); ++i) {
-      locate(times, raw_bins[i].time, hint, bins[i].tick, bins[i].fraction);
-      bins[i].led = raw_bins[i].led;
-      bins[i].scale = raw_bins[i].scale;
-    }
-    return bins;
-  };
+//! A bin of the identification before it is placed between ticks: weighted mean time, LED
+//! and sqrt(bin weight / mean sample weight).
+struct RawBin {
+  double time;
+  Eigen::Vector2d led;
+  double scale;
+};
 
-  // One robust Ceres solve from the parameters given (updated in place); returns the summary.
-  auto solve = [&](const Eigen::Ref<const RowMatrixX2d>& encoder, const std::vector<detail::FusionBin>& bins,
-                   double* pan, double* tilt, double* offset) {
-    ceres::Problem::Options problem_options;
-    problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
-    ceres::Problem problem(problem_options);
-    problem.AddResidualBlock(
-        new detail::BacklashPathCost(arm_, led_offset, encoder, bins, result.psd_noise, options_.huber_threshold),
-        nullptr, pan, tilt, offset);
-    // The offset's prior, in the same units as the data residuals (noise stds).
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<detail::OffsetPrior, 2, 2>(
-                                 new detail::OffsetPrior(1.0 / options_.frame_offset_prior)),
-                             nullptr, offset);
-    for (double* joint : {pan, tilt}) {
-      problem.SetParameterLowerBound(joint, 1, 0.0);
-      problem.SetParameterLowerBound(joint, 2, 0.0);
-      problem.SetParameterUpperBound(joint, 2, 1.0);
-    }
-    if (!options_.fit_frame_offset) problem.SetParameterBlockConstant(offset);
-    ceres::Solver::Options solver_options;
-    solver_options.linear_solver_type = ceres::DENSE_QR;
-    solver_options.logging_type = ceres::SILENT;
-    solver_options.minimizer_progress_to_stdout = false;
-    solver_options.max_num_iterations = options_.max_iterations;
-    solver_options.function_tolerance = 1e-10;
-    solver_options.parameter_tolerance = 1e-10;
-    detail::quiet_ceres_logging();
-    ceres::Solver::Summary summary;
-    ceres::Solve(solver_options, &problem, &summary);
-    return summary;
-  };
-
-  // The cost is piecewise in the deadbands (an edge a joint rarely pushes on has a gradient
-  // only there), so a few starting gap widths per joint are tried on the ticks and bins decimated
-  // by start_decimation, and the best is refined on all ticks. Each start: centred gap, no offset.
-  double pan[3] = {0.0, 0.0, 0.5}, tilt[3] = {0.0, 0.0, 0.5}, offset[2] = {0.0, 0.0};
-  {
-    const Eigen::Index step = std::max<Eigen::Index>(1, options_.start_decimation);
-    const Eigen::Index kept = (ticks - 1) / step + 1;
-    Eigen::VectorXd coarse_time(kept);
-    RowMatrixX2d coarse_encoder(kept, 2);
-    for (Eigen::Index k = 0; k < kept; ++k) {
-      coarse_time[k] = tick_time[k * step];
-      coarse_encoder.row(k) = encoder_joints.row(k * step);
-    }
-    std::vector<detail::FusionBin> coarse_bins;  // every step-th bin, weighted for the ones left out
-    {
-      const std::vector<detail::FusionBin> all = bins_on(coarse_time);
-      for (std::size_t i = 0; i < all.size(); i += static_cast<std::size_t>(step)) {
-        coarse_bins.push_back(all[i]);
-        coarse_bins.back().scale *= std::sqrt(static_cast<double>(step));
-      }
-    }
-    double best = std::numeric_limits<double>::infinity();
-    const std::array<double, 3> widths{{10.0, 0.02, 0.1}};
-    // The calibration's deadbands (when given) are one more start: index widths.size().
-    const auto has_prior = [&](int j) {
-      return std::isfinite(options_.prior_deadband_plus[std::size_t(j)]) &&
-             std::isfinite(options_.prior_deadband_minus[std::size_t(j)]);
-    };
-    const auto start_of = [&](int j, std::size_t a, double* q) {
-      if (a == widths.size()) {
-        q[0] = 0.5 * (options_.prior_deadband_plus[std::size_t(j)] + options_.prior_deadband_minus[std::size_t(j)]);
-        q[1] = std::max(options_.prior_deadband_plus[std::size_t(j)] - options_.prior_deadband_minus[std::size_t(j)],
-                        10.0 * encoder_quantum[j] + 1.0e-6);
-      } else {
-        q[0] = 0.0;
-        q[1] = a == 0 ? 10.0 * encoder_quantum[j] + 1.0e-6 : widths[a];
-      }
-      q[2] = 0.5;
-    };
-    const std::size_t pan_starts = widths.size() + (has_prior(0) ? 1 : 0);
-    const std::size_t tilt_starts = widths.size() + (has_prior(1) ? 1 : 0);
-    for (std::size_t a = 0; a < pan_starts; ++a) {
-      for (std::size_t b = 0; b < tilt_starts; ++b) {
-        double p[3], t[3];
-        start_of(0, a, p);
-        start_of(1, b, t);
-        double o[2] = {0.0, 0.0};
-        const ceres::Solver::Summary summary = solve(coarse_encoder, coarse_bins, p, t, o);
-        if (summary.IsSolutionUsable() && summary.final_cost < best) {
-          best = summary.final_cost;
-          std::copy(p, p + 3, pan);
-          std::copy(t, t + 3, tilt);
-          std::copy(o, o + 2, offset);
-        }
-      }
-    }
-  }
-  {
-    const ceres::Solver::Summary summary = solve(encoder_joints, bins_on(tick_time), pan, tilt, offset);
-    result.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
-    result.converged = summary.termination_type == ceres::CONVERGENCE;
-    if (!summary.IsSolutionUsable()) {
-      return fall_back_to_encoder("the identification failed (" + summary.message + ")");
-    }
-  }
-  const std::array<const double*, 2> fitted{{pan, tilt}};
-  for (int j = 0; j < 2; ++j) {
-    result.backlash[j].deadband_plus = fitted[j][0] + 0.5 * fitted[j][1];
-    result.backlash[j].deadband_minus = fitted[j][0] - 0.5 * fitted[j][1];
-    result.backlash[j].initial_gap = result.backlash[j].deadband_minus + fitted[j][2] * fitted[j][1];
-  }
-  result.frame_offset = Eigen::Vector2d(offset[0], offset[1]);
-
-  // Corrected path, which edges were pushed on, and the model LED.
-  result.joints.resize(ticks, 2);
-  RowMatrixX2d model(ticks, 2);
-  model_led(encoder_joints, result.backlash, result.frame_offset, result.joints, model);
-  {
-    const auto p = to_play(result.backlash);
-    std::array<detail::PlayState, 2> state;
-    std::array<double, 2> travel_plus{}, travel_minus{};
-    for (int j = 0; j < 2; ++j) state[j].start(p[j], encoder_joints(0, j));
-    for (Eigen::Index k = 0; k < ticks; ++k) {
-      for (int j = 0; j < 2; ++j) {
-        state[j].step(p[j], encoder_joints(k, j));
-        const double moved = k > 0 ? std::abs(encoder_joints(k, j) - encoder_joints(k - 1, j)) : 0.0;
-        if (state[j].branch > 0) travel_plus[j] += moved;
-        if (state[j].branch < 0) travel_minus[j] += moved;
-      }
-    }
-    for (int j = 0; j < 2; ++j) {
-      result.backlash[j].plus_observed = travel_plus[j] > options_.reversal_threshold;
-      result.backlash[j].minus_observed = travel_minus[j] > options_.reversal_threshold;
-    }
-  }
-  result.corrected_tool_centre.resize(ticks, 2);
-  forward_batch(arm_, result.joints, result.corrected_tool_centre);
-  result.corrected_tool_centre.rowwise() += result.frame_offset.transpose();
-
-  // Residuals at the valid PSD samples: against the corrected model and the plain encoders.
-  RowMatrixX2d encoder_led(ticks, 2);
-  for (Eigen::Index k = 0; k < ticks; ++k) {
-    Eigen::Vector2d position;
-    detail::led_and_jacobian(arm_, encoder_joints.row(k).transpose(), led_offset, position, nullptr);
-    encoder_led.row(k) = position.transpose();
-  }
-  const std::size_t m = valid.size();
-  std::vector<double> t(m), variance(m);
-  std::array<std::vector<double>, 2> residual{{std::vector<double>(m), std::vector<double>(m)}};
-  double sum_corrected = 0.0, sum_encoder = 0.0, sum_w = 0.0;
-  {
-    Eigen::Index hint = 0;
-    for (std::size_t i = 0; i < m; ++i) {
-      const Eigen::Index s = valid[i];
-      Eigen::Index k = 0;
-      double a = 0.0;
-      locate(tick_time, psd_time[s], hint, k, a);
-      const Eigen::Index k1 = std::min<Eigen::Index>(k + 1, ticks - 1);
-      const Eigen::Vector2d at_model = (1.0 - a) * model.row(k).transpose() + a * model.row(k1).transpose();
-      const Eigen::Vector2d at_encoder = (1.0 - a) * encoder_led.row(k).transpose() + a * encoder_led.row(k1).transpose();
-      const Eigen::Vector2d measured = psd_led.row(s).transpose();
-      t[i] = psd_time[s];
-      residual[0][i] = measured.x() - at_model.x();
-      residual[1][i] = measured.y() - at_model.y();
+std::vector<RawBin> average_in_bins(const ValidSamples& valid, const Eigen::Ref<const Eigen::VectorXd>& psd_time,
+                                    const Eigen::Ref<const RowMatrixX2d>& psd_led,
+                                    const Eigen::Ref<const Eigen::VectorXd>& psd_weight, double bin_duration) {
+  std::vector<RawBin> bins;
+  const std::vector<Eigen::Index>& v = valid.index;
+  std::size_t i = 0;
+  while (i < v.size()) {
+    const double start = psd_time[v[i]];
+    double w_sum = 0.0, t_sum = 0.0;
+    Eigen::Vector2d led_sum(0.0, 0.0);
+    for (; i < v.size() && psd_time[v[i]] < start + bin_duration; ++i) {
+      const Eigen::Index s = v[i];
       const double w = psd_weight[s];
-      variance[i] = mean_weight / w;  // times the axis noise variance below
-      sum_corrected += w * (measured - at_model).squaredNorm();
-      sum_encoder += w * (measured - at_encoder).squaredNorm();
-      sum_w += w;
+      w_sum += w;
+      t_sum += w * psd_time[s];
+      led_sum += w * psd_led.row(s).transpose();
     }
+    bins.push_back({t_sum / w_sum, led_sum / w_sum, std::sqrt(w_sum / valid.mean_weight)});
+  }
+  return bins;
+}
+
+//! Every `step`-th bin placed between the ticks at `times`, its scale raised for the ones left
+//! out (sqrt(step): it stands for step bins).
+std::vector<detail::FusionBin> place_bins(const std::vector<RawBin>& raw, const Eigen::Ref<const Eigen::VectorXd>& times,
+                                          std::size_t step) {
+  std::vector<detail::FusionBin> bins;
+  bins.reserve(raw.size() / step + 1);
+  const double stands_for = std::sqrt(static_cast<double>(step));
+  Eigen::Index hint = 0;
+  for (std::size_t i = 0; i < raw.size(); i += step) {
+    detail::FusionBin bin;
+    locate(times, raw[i].time, hint, bin.tick, bin.fraction);
+    bin.led = raw[i].led;
+    bin.scale = raw[i].scale * stands_for;
+    bins.push_back(bin);
+  }
+  return bins;
+}
+
+//! The identification's parameters: pan and tilt (centre, width, gap_fraction), offset (dy, dz).
+struct BacklashParameters {
+  std::array<double, 3> pan{{0.0, 0.0, start_gap_fraction}};
+  std::array<double, 3> tilt{{0.0, 0.0, start_gap_fraction}};
+  std::array<double, 2> offset{{0.0, 0.0}};
+};
+
+//! One robust Ceres solve of the bins against the model on `encoder`, from `p` (updated).
+ceres::Solver::Summary solve_identification(const Arm& arm, const FusionOptions& options,
+                                            const Eigen::Ref<const RowMatrixX2d>& encoder,
+                                            const std::vector<detail::FusionBin>& bins, const Eigen::Vector2d& psd_noise,
+                                            BacklashParameters& p) {
+  ceres::Problem::Options problem_options;
+  problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  const Eigen::Vector2d led_offset(options.led_offset_y, options.led_offset_z);
+  problem.AddResidualBlock(new detail::BacklashPathCost(arm, led_offset, encoder, bins, psd_noise, options.huber_threshold),
+                           nullptr, p.pan.data(), p.tilt.data(), p.offset.data());
+  // The offset's prior, in the same units as the data residuals (noise stds).
+  problem.AddResidualBlock(
+      new ceres::AutoDiffCostFunction<detail::OffsetPrior, 2, 2>(new detail::OffsetPrior(1.0 / options.frame_offset_prior)),
+      nullptr, p.offset.data());
+  for (double* joint : {p.pan.data(), p.tilt.data()}) {
+    problem.SetParameterLowerBound(joint, 1, 0.0);  // width >= 0
+    problem.SetParameterLowerBound(joint, 2, 0.0);  // the initial gap inside the gap
+    problem.SetParameterUpperBound(joint, 2, 1.0);
+  }
+  if (!options.fit_frame_offset) problem.SetParameterBlockConstant(p.offset.data());
+  ceres::Solver::Options solver_options;
+  // 6 to 8 parameters, Jacobi-scaled by Ceres: the normal equations (one pass over the
+  // Jacobian) are as accurate here as a QR of the tall Jacobian and several times cheaper.
+  solver_options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+  solver_options.logging_type = ceres::SILENT;
+  solver_options.minimizer_progress_to_stdout = false;
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.function_tolerance = solver_tolerance;
+  solver_options.parameter_tolerance = solver_tolerance;
+  detail::quiet_ceres_logging();
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, &problem, &summary);
+  return summary;
+}
+
+//! The multi-start search. The cost is piecewise in the deadbands (an edge a joint rarely
+//! pushes on has a gradient only there), so a few starting gap widths per joint (narrow, the
+//! wide ones, and the calibration's prior when given) are each solved on decimated ticks and
+//! bins; the start with the lowest final cost is returned for the refinement on all of them.
+BacklashParameters search_starts(const Arm& arm, const FusionOptions& options,
+                                 const Eigen::Ref<const Eigen::VectorXd>& tick_time,
+                                 const Eigen::Ref<const RowMatrixX2d>& encoder_joints,
+                                 const Eigen::Vector2d& encoder_quantum, const std::vector<RawBin>& raw_bins,
+                                 const Eigen::Vector2d& psd_noise) {
+  const Eigen::Index ticks = tick_time.size();
+  const Eigen::Index step = std::max<Eigen::Index>(1, options.start_decimation);
+  const Eigen::Index kept = (ticks - 1) / step + 1;
+  Eigen::VectorXd coarse_time(kept);
+  RowMatrixX2d coarse_encoder(kept, 2);
+  for (Eigen::Index k = 0; k < kept; ++k) {
+    coarse_time[k] = tick_time[k * step];
+    coarse_encoder.row(k) = encoder_joints.row(k * step);
+  }
+  const std::size_t bin_step =
+      std::max<std::size_t>(static_cast<std::size_t>(step), (raw_bins.size() + max_start_bins - 1) / max_start_bins);
+  const std::vector<detail::FusionBin> coarse_bins = place_bins(raw_bins, coarse_time, bin_step);
+
+  std::vector<std::array<double, 3>> starts[2];
+  for (int j = 0; j < 2; ++j) {
+    const double narrow = narrow_start_counts * encoder_quantum[j] + narrow_start_floor;
+    starts[j].push_back({0.0, narrow, start_gap_fraction});
+    for (double width : wide_start_widths) starts[j].push_back({0.0, width, start_gap_fraction});
+    const double plus = options.prior_deadband_plus[std::size_t(j)], minus = options.prior_deadband_minus[std::size_t(j)];
+    if (std::isfinite(plus) && std::isfinite(minus)) {
+      starts[j].push_back({0.5 * (plus + minus), std::max(plus - minus, narrow), start_gap_fraction});
+    }
+  }
+  BacklashParameters best;
+  double best_cost = std::numeric_limits<double>::infinity();
+  for (const auto& pan : starts[0]) {
+    for (const auto& tilt : starts[1]) {
+      BacklashParameters p;
+      p.pan = pan;
+      p.tilt = tilt;
+      const ceres::Solver::Summary summary = solve_identification(arm, options, coarse_encoder, coarse_bins, psd_noise, p);
+      if (summary.IsSolutionUsable() && summary.final_cost < best_cost) {
+        best_cost = summary.final_cost;
+        best = p;
+      }
+    }
+  }
+  return best;
+}
+
+//! The identified parameters as deadbands, initial gaps and the offset.
+void store_backlash(const BacklashParameters& p, FusionResult& result) {
+  const std::array<const std::array<double, 3>*, 2> fitted{{&p.pan, &p.tilt}};
+  for (int j = 0; j < 2; ++j) {
+    const std::array<double, 3>& q = *fitted[j];
+    result.backlash[j].deadband_plus = q[0] + 0.5 * q[1];
+    result.backlash[j].deadband_minus = q[0] - 0.5 * q[1];
+    result.backlash[j].initial_gap = result.backlash[j].deadband_minus + q[2] * q[1];
+  }
+  result.frame_offset = Eigen::Vector2d(p.offset[0], p.offset[1]);
+}
+
+//! Which gap edges the joints pushed on (travel on an edge beyond reversal_threshold).
+void mark_observed_edges(const Eigen::Ref<const RowMatrixX2d>& encoder_joints, double reversal_threshold,
+                         FusionResult& result) {
+  const auto p = to_play(result.backlash);
+  std::array<detail::PlayState, 2> state;
+  std::array<double, 2> travel_plus{}, travel_minus{};
+  for (int j = 0; j < 2; ++j) state[j].start(p[j], encoder_joints(0, j));
+  for (Eigen::Index k = 0; k < encoder_joints.rows(); ++k) {
+    for (int j = 0; j < 2; ++j) {
+      state[j].step(p[j], encoder_joints(k, j));
+      const double moved = k > 0 ? std::abs(encoder_joints(k, j) - encoder_joints(k - 1, j)) : 0.0;
+      if (state[j].branch > 0) travel_plus[j] += moved;
+      if (state[j].branch < 0) travel_minus[j] += moved;
+    }
+  }
+  for (int j = 0; j < 2; ++j) {
+    result.backlash[j].plus_observed = travel_plus[j] > reversal_threshold;
+    result.backlash[j].minus_observed = travel_minus[j] > reversal_threshold;
+  }
+}
+
+//! The backlash-corrected joints, tool centre (+ offset) and model LED (+ offset) at the ticks
+//! (what Fusion::model_led and forward_batch give, in one pass).
+void corrected_path(const Arm& arm, const Eigen::Vector2d& led_offset, const Eigen::Ref<const RowMatrixX2d>& encoder_joints,
+                    FusionResult& result, RowMatrixX2d& model) {
+  const Eigen::Index ticks = encoder_joints.rows();
+  const auto p = to_play(result.backlash);
+  const detail::LedModel led_model(arm, led_offset);
+  result.joints.resize(ticks, 2);
+  result.corrected_tool_centre.resize(ticks, 2);
+  std::array<detail::PlayState, 2> state;
+  for (int j = 0; j < 2; ++j) state[j].start(p[j], encoder_joints(0, j));
+  for (Eigen::Index k = 0; k < ticks; ++k) {
+    for (int j = 0; j < 2; ++j) {
+      state[j].step(p[j], encoder_joints(k, j));
+      result.joints(k, j) = state[j].output;
+    }
+    Eigen::Vector2d centre, led;
+    led_model.tool_centre_and_led(result.joints.row(k).transpose(), centre, led);
+    result.corrected_tool_centre.row(k) = (centre + result.frame_offset).transpose();
+    model.row(k) = (led + result.frame_offset).transpose();
+  }
+}
+
+//! What remains of the PSD at its valid samples after the corrected model: per axis, with the
+//! samples' times and relative variances (mean weight / weight).
+struct PsdResiduals {
+  std::vector<double> time, relative_variance;
+  std::array<std::vector<double>, 2> value;
+};
+
+PsdResiduals psd_residuals(const Arm& arm, const Eigen::Vector2d& led_offset, const ValidSamples& valid,
+                           const Eigen::Ref<const Eigen::VectorXd>& tick_time,
+                           const Eigen::Ref<const RowMatrixX2d>& encoder_joints, const RowMatrixX2d& model,
+                           const Eigen::Ref<const Eigen::VectorXd>& psd_time, const Eigen::Ref<const RowMatrixX2d>& psd_led,
+                           const Eigen::Ref<const Eigen::VectorXd>& psd_weight, FusionResult& result) {
+  const Eigen::Index ticks = tick_time.size();
+  const std::size_t m = valid.index.size();
+  const detail::LedModel led_model(arm, led_offset);
+  PsdResiduals out;
+  out.time.resize(m);
+  out.relative_variance.resize(m);
+  out.value[0].resize(m);
+  out.value[1].resize(m);
+  double sum_corrected = 0.0, sum_encoder = 0.0, sum_w = 0.0;
+  Eigen::Index hint = 0;
+  // The plain encoders' LED at the two ticks around the sample, computed once per tick.
+  Eigen::Index cached = -1;
+  Eigen::Vector2d encoder_led_k(0.0, 0.0), encoder_led_k1(0.0, 0.0);
+  for (std::size_t i = 0; i < m; ++i) {
+    const Eigen::Index s = valid.index[i];
+    Eigen::Index k = 0;
+    double a = 0.0;
+    locate(tick_time, psd_time[s], hint, k, a);
+    const Eigen::Index k1 = std::min<Eigen::Index>(k + 1, ticks - 1);
+    if (k != cached) {
+      encoder_led_k = k == cached + 1 && cached >= 0 ? encoder_led_k1 : led_model.led(encoder_joints.row(k).transpose());
+      encoder_led_k1 = led_model.led(encoder_joints.row(k1).transpose());
+      cached = k;
+    }
+    const Eigen::Vector2d at_model = (1.0 - a) * model.row(k).transpose() + a * model.row(k1).transpose();
+    const Eigen::Vector2d at_encoder = (1.0 - a) * encoder_led_k + a * encoder_led_k1;
+    const Eigen::Vector2d measured = psd_led.row(s).transpose();
+    out.time[i] = psd_time[s];
+    out.value[0][i] = measured.x() - at_model.x();
+    out.value[1][i] = measured.y() - at_model.y();
+    const double w = psd_weight[s];
+    out.relative_variance[i] = valid.mean_weight / w;
+    sum_corrected += w * (measured - at_model).squaredNorm();
+    sum_encoder += w * (measured - at_encoder).squaredNorm();
+    sum_w += w;
   }
   result.residual_rms_corrected = std::sqrt(sum_corrected / sum_w);
   result.residual_rms_encoder = std::sqrt(sum_encoder / sum_w);
+  return out;
+}
 
-  // Blend: the residual's white noise is the PSD noise; its random-walk rate from the robust
-  // variance of increments over smoother_lag: var = q * lag + 2 sigma^2.
-  result.tool_centre = result.corrected_tool_centre;
-  if (options_.smooth_residual && m >= 3) {
-    const double span = t.back() - t.front();
-    const double dt = span > 0.0 ? span / static_cast<double>(m - 1) : 1.0;
-    const std::size_t lag = std::clamp<std::size_t>(static_cast<std::size_t>(std::llround(options_.smoother_lag / dt)),
-                                                    1, m - 1);
-    for (int axis = 0; axis < 2; ++axis) {
-      std::vector<double> increments;
-      increments.reserve(m - lag);
-      for (std::size_t i = lag; i < m; ++i) increments.push_back(residual[axis][i] - residual[axis][i - lag]);
-      const double sigma2 = result.psd_noise[axis] * result.psd_noise[axis];
-      const double v = std::pow(robust_std(std::move(increments)), 2);
-      const double elapsed = static_cast<double>(lag) * dt;
-      const double q = std::max((v - 2.0 * sigma2) / elapsed, 1.0e-6 * sigma2 / elapsed);
-      result.residual_walk[axis] = std::sqrt(q);
-      std::vector<double> var(m);
-      for (std::size_t i = 0; i < m; ++i) var[i] = sigma2 * variance[i];
-      std::vector<double> smoothed;
-      rts_smooth(t, residual[axis], var, q, options_.outlier_gate, smoothed);
-      // Smoothed residual at the ticks (held constant beyond the PSD samples).
-      std::size_t i = 0;
-      for (Eigen::Index k = 0; k < ticks; ++k) {
-        const double time = tick_time[k];
-        while (i + 1 < m && t[i + 1] <= time) ++i;
-        double value;
-        if (time <= t.front()) {
-          value = smoothed.front();
-        } else if (i + 1 >= m) {
-          value = smoothed.back();
-        } else {
-          const double width = t[i + 1] - t[i];
-          const double a = width > 0.0 ? (time - t[i]) / width : 0.0;
-          value = (1.0 - a) * smoothed[i] + a * smoothed[i + 1];
-        }
-        result.tool_centre(k, axis) += value;
+//! Blend: per axis, the residual is a random walk seen in the PSD's white noise; its rate from
+//! the robust variance of increments over smoother_lag (var = q lag + 2 sigma^2). The RTS
+//! smoothed residual, interpolated to the ticks (held beyond the PSD samples), is added to
+//! result.tool_centre.
+void blend_residual(const PsdResiduals& r, const Eigen::Ref<const Eigen::VectorXd>& tick_time,
+                    const FusionOptions& options, FusionResult& result) {
+  const std::size_t m = r.time.size();
+  const double span = r.time.back() - r.time.front();
+  const double dt = span > 0.0 ? span / static_cast<double>(m - 1) : 1.0;
+  const std::size_t lag =
+      std::clamp<std::size_t>(static_cast<std::size_t>(std::llround(options.smoother_lag / dt)), 1, m - 1);
+  std::vector<double> increments, variance(m), smoothed(m);
+  increments.reserve(m - lag);
+  for (int axis = 0; axis < 2; ++axis) {
+    const std::vector<double>& value = r.value[static_cast<std::size_t>(axis)];
+    increments.clear();
+    for (std::size_t i = lag; i < m; ++i) increments.push_back(value[i] - value[i - lag]);
+    const double sigma2 = result.psd_noise[axis] * result.psd_noise[axis];
+    const double v = std::pow(robust_std(increments), 2);
+    const double elapsed = static_cast<double>(lag) * dt;
+    const double q = std::max((v - 2.0 * sigma2) / elapsed, min_walk_fraction * sigma2 / elapsed);
+    result.residual_walk[axis] = std::sqrt(q);
+    for (std::size_t i = 0; i < m; ++i) variance[i] = sigma2 * r.relative_variance[i];
+    rts_smooth(r.time.data(), value.data(), variance.data(), m, q, options.outlier_gate, smoothed.data());
+    std::size_t i = 0;
+    for (Eigen::Index k = 0; k < tick_time.size(); ++k) {
+      const double time = tick_time[k];
+      while (i + 1 < m && r.time[i + 1] <= time) ++i;
+      double at_tick;
+      if (time <= r.time.front()) {
+        at_tick = smoothed.front();
+      } else if (i + 1 >= m) {
+        at_tick = smoothed.back();
+      } else {
+        const double width = r.time[i + 1] - r.time[i];
+        const double a = width > 0.0 ? (time - r.time[i]) / width : 0.0;
+        at_tick = (1.0 - a) * smoothed[i] + a * smoothed[i + 1];
       }
+      result.tool_centre(k, axis) += at_tick;
     }
   }
+}
+
+}  // namespace
+
+FusionResult Fusion::run(const Eigen::Ref<const Eigen::VectorXd>& tick_time,
+                         const Eigen::Ref<const RowMatrixX2d>& encoder_joints, const Eigen::Vector2d& encoder_quantum,
+                         const Eigen::Ref<const Eigen::VectorXd>& psd_time,
+                         const Eigen::Ref<const RowMatrixX2d>& psd_led,
+                         const Eigen::Ref<const Eigen::VectorXd>& psd_weight) const {
+  check_inputs(tick_time, encoder_joints, encoder_quantum, psd_time, psd_led, psd_weight);
+  const Eigen::Index ticks = tick_time.size();
+  FusionResult result;
+
+  // The encoder path: its quantisation noise and reversals.
+  result.encoder_noise = encoder_quantisation_noise(arm_, encoder_joints, encoder_quantum);
+  for (int j = 0; j < 2; ++j) result.backlash[j].reversals = count_reversals(encoder_joints, j, options_.reversal_threshold);
+
+  // The PSD: enough valid samples, their noise, the identification's bins.
+  const ValidSamples valid = select_valid_samples(psd_led, psd_weight);
+  result.valid_fraction = valid.fraction;
+  const std::string not_enough = insufficient_psd_reason(valid, psd_time.size(), options_);
+  if (!not_enough.empty()) {
+    fall_back_to_encoder(not_enough, arm_, encoder_joints, result);
+    return result;
+  }
+  result.psd_noise = estimate_psd_noise(valid, psd_led);
+  const std::vector<RawBin> raw_bins = average_in_bins(valid, psd_time, psd_led, psd_weight, options_.bin_duration);
+
+  // Identification: the multi-start search on decimated data, refined on all of it.
+  BacklashParameters parameters =
+      search_starts(arm_, options_, tick_time, encoder_joints, encoder_quantum, raw_bins, result.psd_noise);
+  const ceres::Solver::Summary summary = solve_identification(arm_, options_, encoder_joints,
+                                                              place_bins(raw_bins, tick_time, 1), result.psd_noise,
+                                                              parameters);
+  result.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
+  result.converged = summary.termination_type == ceres::CONVERGENCE;
+  if (!summary.IsSolutionUsable()) {
+    fall_back_to_encoder("the identification failed (" + summary.message + ")", arm_, encoder_joints, result);
+    return result;
+  }
+  store_backlash(parameters, result);
+  mark_observed_edges(encoder_joints, options_.reversal_threshold, result);
+
+  // The corrected path and its model LED.
+  RowMatrixX2d model(ticks, 2);
+  corrected_path(arm_, Eigen::Vector2d(options_.led_offset_y, options_.led_offset_z), encoder_joints, result, model);
+
+  // Blend what the model leaves of the PSD into the path.
+  const PsdResiduals residuals = psd_residuals(arm_, Eigen::Vector2d(options_.led_offset_y, options_.led_offset_z), valid,
+                                               tick_time, encoder_joints, model, psd_time, psd_led, psd_weight, result);
+  result.tool_centre = result.corrected_tool_centre;
+  if (options_.smooth_residual && valid.index.size() >= 3) blend_residual(residuals, tick_time, options_, result);
   return result;
 }
 

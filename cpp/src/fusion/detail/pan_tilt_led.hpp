@@ -15,6 +15,22 @@ namespace psdtrace::detail {
 
 // PanTiltPose: declared in psdtrace/online_estimator.hpp.
 
+//! The tool centre and the LED (no Jacobians): the same expressions as pan_tilt_pose's value
+//! part (the tool centre also PanTiltArm::forward's).
+inline Eigen::Vector2d pan_tilt_led(const PanTiltArmOptions& arm, const Eigen::Vector2d& joints,
+                                    const Eigen::Vector2d& offset, Eigen::Vector2d* tool_centre_out = nullptr) noexcept {
+  const double l = arm.link_length;
+  const double ct = std::cos(joints[0]), st = std::sin(joints[0]);
+  const double cp = std::cos(joints[1]), sp = std::sin(joints[1]);
+  const double a = sp * st, b = ct + cp;
+  const double r = std::sqrt(a * a + b * b);
+  const double ca = r > 0.0 ? b / r : 1.0, sa = r > 0.0 ? a / r : 0.0;  // cos, sin of the tool angle
+  const Eigen::Vector2d tool_centre(l * cp * st, arm.pivot_height + l * sp);
+  const Eigen::Vector2d rotated(ca * offset.x() - sa * offset.y(), sa * offset.x() + ca * offset.y());
+  if (tool_centre_out != nullptr) *tool_centre_out = tool_centre;
+  return tool_centre + rotated;
+}
+
 inline void pan_tilt_pose(const PanTiltArmOptions& arm, const Eigen::Vector2d& joints, const Eigen::Vector2d& offset,
                           PanTiltPose& out) noexcept {
   const double l = arm.link_length;
