@@ -42,6 +42,10 @@ constexpr double start_gap_fraction = 0.5;
 //! basins, so its cost need not grow with the recording (start_decimation is raised beyond
 //! this many bins; below it the search sees every start_decimation-th bin as before).
 constexpr std::size_t max_start_bins = 2000;
+//! Values a robust std (median absolute deviation) is taken from, at most: its relative
+//! standard error is ~1.1 / sqrt(n), 0.3 % here, far below what the noise and walk estimates
+//! need; a longer series is strided evenly (the two medians' selection is the cost).
+constexpr std::size_t max_robust_samples = 131072;
 //! Ceres' function and parameter tolerances: run to the noise floor (max_iterations bounds
 //! the time).
 constexpr double solver_tolerance = 1.0e-10;
@@ -62,9 +66,14 @@ double median(std::vector<double>& values) {
   return *middle;
 }
 
-//! Robust std: 1.4826 * median(|x - median x|).
-double robust_std(std::vector<double> values) {
-  if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
+//! Robust std: 1.4826 * median(|x - median x|), of at most max_robust_samples values (evenly
+//! strided beyond that).
+double robust_std(const std::vector<double>& all) {
+  if (all.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const std::size_t stride = (all.size() + max_robust_samples - 1) / max_robust_samples;
+  std::vector<double> values;
+  values.reserve(all.size() / stride + 1);
+  for (std::size_t i = 0; i < all.size(); i += stride) values.push_back(all[i]);
   const double centre = median(values);
   for (double& v : values) v = std::abs(v - centre);
   return robust_sigma * median(values);
