@@ -168,6 +168,51 @@ TEST(FusionGradient, BacklashPathCostJacobianMatchesCeresNumericDifferences) {
   }
 }
 
+// The cost evaluates the play operator per bin on the encoder's monotone runs
+// (detail::PlayCursor): bit for bit what stepping tick by tick (detail::PlayState) gives, with
+// the same derivative, on random paths with reversals, dithering and standstills.
+TEST(FusionGradient, PlayOnMonotoneRunsEqualsTickByTickStepping) {
+  for (std::uint64_t seed : {1u, 2u, 3u, 4u, 5u}) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> uniform(0.0, 1.0);
+    const int n = 5000;
+    const double quantum = 2.0 * kPi / (512.0 * 66.0);
+    RowMatrixX2d encoder(n, 2);
+    double motor[2] = {0.0, 0.0}, rate[2] = {0.0, 0.0};
+    for (int k = 0; k < n; ++k) {
+      for (int j = 0; j < 2; ++j) {
+        if (uniform(rng) < 0.01) rate[j] = uniform(rng) < 0.2 ? 0.0 : 4e-4 * (uniform(rng) - 0.5);  // new speed or a stop
+        motor[j] += rate[j] + (uniform(rng) < 0.05 ? quantum * (uniform(rng) - 0.5) : 0.0);       // and some dither
+        encoder(k, j) = std::floor(motor[j] / quantum) * quantum;
+      }
+    }
+    for (int j = 0; j < 2; ++j) {
+      const detail::PlayParameters p{0.01 * (uniform(rng) - 0.5), 0.002 + 0.05 * uniform(rng), uniform(rng)};
+      const detail::MonotoneRuns runs(encoder, j);
+      detail::PlayCursor cursor(runs, encoder, j, p);
+      detail::PlayState state;
+      state.start(p, encoder(0, j));
+      double previous_output = 0.0;
+      std::array<double, 3> previous_derivative{};
+      for (Eigen::Index k = 0; k < n; ++k) {
+        state.step(p, encoder(k, j));
+        double y = 0.0;
+        detail::PlayBranch branch = detail::PlayBranch::initial;
+        cursor.at(k, y, branch);
+        ASSERT_EQ(y, state.output) << "seed " << seed << " joint " << j << " tick " << k;
+        ASSERT_EQ(detail::play_derivative(p, branch), state.derivative) << "seed " << seed << " tick " << k;
+        if (k > 0) {  // a bin queries tick k - 1 after tick k: one step back is allowed
+          cursor.at(k - 1, y, branch);
+          ASSERT_EQ(y, previous_output) << "seed " << seed << " tick " << k - 1;
+          ASSERT_EQ(detail::play_derivative(p, branch), previous_derivative);
+        }
+        previous_output = state.output;
+        previous_derivative = state.derivative;
+      }
+    }
+  }
+}
+
 TEST(FusionGradient, PublicEvaluationEqualsTheCostFunction) {
   PanTiltArmOptions arm_options;
   arm_options.link_length = 0.35;
@@ -197,6 +242,11 @@ TEST(FusionGradient, PublicEvaluationEqualsTheCostFunction) {
   EXPECT_EQ((r - direct).cwiseAbs().maxCoeff(), 0.0);
   EXPECT_EQ(jacobian.rows(), 2 * k);
   EXPECT_EQ(jacobian.cols(), 8);
+  Eigen::Matrix<double, 8, 1> negative_width = parameters;
+  negative_width[4] = -1e-3;  // the cost is defined for ordered deadbands only
+  EXPECT_THROW(backlash_path_cost(arm, Eigen::Vector2d(0.0, 0.012), problem.encoder, tick, fraction, led, scale,
+                                  Eigen::Vector2d(1e-3, 1e-3), 2.0, negative_width, &jacobian),
+               InvalidArgument);
   Eigen::VectorXi bad = tick;
   bad[0] = -1;
   EXPECT_THROW(backlash_path_cost(arm, Eigen::Vector2d(0.0, 0.012), problem.encoder, bad, fraction, led, scale,
