@@ -211,7 +211,7 @@ TEST(OnlineEstimator, ClosedFormLedModelMatchesTheArm) {
   for (int trial = 0; trial < 200; ++trial) {
     const Eigen::Vector2d q(angle(rng), angle(rng));
     detail::PanTiltPose pose;
-    detail::pan_tilt_pose(arm.options(), q, offset, pose);
+    detail::pan_tilt_pose(arm, q, offset, pose);
     auto led_of = [&](const Eigen::Vector2d& joints) {
       const double a = arm.tool_angle(joints);
       return Eigen::Vector2d(arm.forward(joints) +

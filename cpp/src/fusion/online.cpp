@@ -233,7 +233,7 @@ OnlineUpdate OnlineEstimator::update(double sample_time, const Eigen::Vector2d& 
 
 const detail::PanTiltPose& OnlineEstimator::pose_at(const Eigen::Vector2d& joints) const noexcept {
   if (!pose_valid_ || joints != pose_joints_) {
-    detail::pan_tilt_pose(arm_.options(), joints, led_offset_, pose_);
+    detail::pan_tilt_pose(arm_, joints, led_offset_, pose_);
     pose_joints_ = joints;
     pose_valid_ = true;
   }
