@@ -107,6 +107,7 @@ void bind_fusion(py::module_& m) {
       .def_readwrite("deadband_walk", &OnlineEstimatorOptions::deadband_walk)
       .def_readwrite("gap_walk", &OnlineEstimatorOptions::gap_walk)
       .def_readwrite("gap_walk_per_width", &OnlineEstimatorOptions::gap_walk_per_width)
+      .def_readwrite("gap_float_per_motion", &OnlineEstimatorOptions::gap_float_per_motion)
       .def_readwrite("psd_noise", &OnlineEstimatorOptions::psd_noise)
       .def_readwrite("noise_window", &OnlineEstimatorOptions::noise_window)
       .def_readwrite("noise_intensity_exponent", &OnlineEstimatorOptions::noise_intensity_exponent)

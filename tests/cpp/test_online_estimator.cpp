@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include <Eigen/LU>
@@ -120,8 +121,11 @@ OnlineEstimatorOptions nominal(const Truth& truth, double scale = 1.0) {
 TEST(OnlineEstimator, UnknownInitialGapConvergesToTheTrueToolCentre) {
   const Truth truth;
   // The true gap starts at an edge, the estimator's prior at the gap's centre (24 mm of pan).
+  // 0.1 mm RMS before gap_float_per_motion; the variance a moving joint now gains inside its
+  // gap (robustness to a dynamic gap: AJointDraggedAlong... below) costs some of the 1 mm PSD
+  // noise's averaging on this purely kinematic truth: 0.17 mm measured.
   const Outcome run = drive(nominal(truth), truth, 20.0, 1.0e-3, 1);
-  EXPECT_LT(run.rms, 1.0e-4) << run.rms;
+  EXPECT_LT(run.rms, 2.0e-4) << run.rms;
   EXPECT_LT(run.max_error, 1.0e-3);
   // Encoder-only error here is of the order of l * gap = 24 mm: the estimate is 200x better.
   EXPECT_EQ(run.last.status, OnlineStatus::tracking);
@@ -283,6 +287,62 @@ TEST(OnlineEstimator, BadOptionsNameTheField) {
   o = OnlineEstimatorOptions();
   o.noise_intensity_exponent = 3.0;
   EXPECT_THROW(OnlineEstimator(arm_options(), o), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace psdtrace
+
+namespace psdtrace {
+namespace {
+
+// A joint dragged along on one edge of its gap (a dynamic gap: the contact torque holds it
+// there whichever way the motor turns), which the play operator would pin on the other edge
+// whenever the motor moves up: the gap variance a moving joint gains (gap_float_per_motion)
+// lets the PSD hold the estimate on the truth; without it the estimate follows the model.
+double dragged_joint_rms(double float_per_motion) {
+  const PanTiltArm arm(arm_options());
+  OnlineEstimatorOptions options;
+  options.deadband_plus = {{0.02, 0.01}};
+  options.deadband_minus = {{-0.02, -0.01}};
+  const double quantum = 2.0 * kPi / (512.0 * 66.0);
+  options.encoder_quantum = {{quantum, quantum}};
+  options.gap_float_per_motion = float_per_motion;
+  OnlineEstimator estimator(arm_options(), options);
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> normal(0.0, 2e-4);
+  double sum = 0.0;
+  long count = 0;
+  OnlineEstimate estimate;
+  for (long k = 0; k < 20000; ++k) {
+    const double t = 0.001 * static_cast<double>(k);
+    const Eigen::Vector2d motor(0.15 * std::sin(2.0 * kPi * 0.2 * t), 0.05 * std::sin(2.0 * kPi * 0.3 * t));
+    Eigen::Vector2d encoder;
+    for (int j = 0; j < 2; ++j) encoder[j] = std::floor(motor[j] / quantum) * quantum;
+    const Eigen::Vector2d joints = encoder - Eigen::Vector2d(-0.02, -0.01);  // on d_minus all the time
+    estimator.tick(t, encoder);
+    const double a = arm.tool_angle(joints);
+    const Eigen::Vector2d led = arm.forward(joints) + Eigen::Vector2d(-std::sin(a) * 0.012, std::cos(a) * 0.012);
+    estimator.update(t, led + Eigen::Vector2d(normal(rng), normal(rng)), 1.0, true);
+    estimator.estimate(estimate);
+    if (t > 2.0) {
+      sum += (estimate.tool_centre - arm.forward(joints)).squaredNorm();
+      ++count;
+    }
+  }
+  return std::sqrt(sum / static_cast<double>(count));
+}
+
+TEST(OnlineEstimator, AJointDraggedAlongOnOneEdgeIsTrackedWhenItsGapMayFloatWithTheMotion) {
+  const double rigid = dragged_joint_rms(0.0);
+  const double floating = dragged_joint_rms(OnlineEstimatorOptions{}.gap_float_per_motion);
+  std::printf("dragged joint: tool-centre RMS %.3f mm without float, %.3f mm with (default)\n", 1e3 * rigid,
+              1e3 * floating);
+  EXPECT_GT(OnlineEstimatorOptions{}.gap_float_per_motion, 0.0);
+  EXPECT_LT(floating, 0.5 * rigid);
+  EXPECT_LT(floating, 0.3e-3);
+  OnlineEstimatorOptions bad;
+  bad.gap_float_per_motion = -1.0;
+  EXPECT_THROW(OnlineEstimator(arm_options(), bad), InvalidArgument);
 }
 
 }  // namespace

@@ -64,6 +64,10 @@ struct OnlineEstimatorOptions {
   //! ... and at least this times the joint's nominal gap width: a joint floating in a wide gap
   //! (dynamic gap: contact and gravity push it across) moves further [1/sqrt(s)] (>= 0)
   double gap_walk_per_width = 0.014;
+  //! A joint inside its gap while its encoder moves by delta e gains (this x delta e)^2 of gap
+  //! variance: it may stand (kinematic play) or be dragged along by the contact torque and its
+  //! friction (dynamic gap) [1] (>= 0)
+  double gap_float_per_motion = 2.0;
   double psd_noise = 5.0e-3;                 //!< single-sample LED noise std per axis until learned (a bound, not a guess) [m] (> 0)
   double noise_window = 2000.0;              //!< valid samples in the noise's exponential window [1] (>= 1)
   double noise_intensity_exponent = 1.0;     //!< noise std ~ (mean intensity / intensity)^this [1] in [0, 2]

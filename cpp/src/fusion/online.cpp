@@ -41,6 +41,7 @@ void validate(const OnlineEstimatorOptions& o) {
   check::non_negative("deadband_walk", o.deadband_walk);
   check::non_negative("gap_walk", o.gap_walk);
   check::non_negative("gap_walk_per_width", o.gap_walk_per_width);
+  check::non_negative("gap_float_per_motion", o.gap_float_per_motion);
   check::positive("psd_noise", o.psd_noise);
   check::at_least("noise_window", static_cast<long long>(std::floor(o.noise_window)), 1);
   check::in_closed("noise_intensity_exponent", o.noise_intensity_exponent, 0.0, 2.0);
@@ -131,7 +132,11 @@ bool OnlineEstimator::tick(double time, const Eigen::Vector2d& encoder_joints) n
       x_[g] = moved;
       const double walk = std::max(options_.gap_walk, options_.gap_walk_per_width *
                                                           (options_.deadband_plus[j] - options_.deadband_minus[j]));
-      P_(g, g) += walk * walk * dt;
+      // Inside the gap the joint may stand (kinematic play) or be dragged along by the contact
+      // torque and friction (a dynamic gap): up to gap_float_per_motion x the motion's worth of
+      // uncertainty per tick, whatever the gap's width.
+      const double dragged = options_.gap_float_per_motion * delta[j];
+      P_(g, g) += walk * walk * dt + dragged * dragged;
     }
     P_(plus_index(j), plus_index(j)) += edge_noise;
     P_(minus_index(j), minus_index(j)) += edge_noise;
