@@ -172,7 +172,9 @@ def test_online_estimator_tracks_a_seeded_backlash_truth_and_ignores_bad_samples
         estimate = estimator.estimate()
         if t > 2.0:
             errors.append(np.linalg.norm(np.asarray(estimate.tool_centre) - np.asarray(arm.forward(joints))))
-    assert math.sqrt(np.mean(np.square(errors))) < 1e-4
+    # 1 mm PSD noise, a purely kinematic truth: 0.1 mm RMS before gap_float_per_motion, 0.16 mm
+    # with it (the variance a moving joint gains inside its gap, for dynamic gaps)
+    assert math.sqrt(np.mean(np.square(errors))) < 2e-4
     assert estimate.status == _core.OnlineStatus.tracking
 
 
