@@ -168,7 +168,7 @@ class PlayCursor {
   }
 
   const MonotoneRuns& runs_;
-  const Eigen::Ref<const RowMatrixX2d>& encoder_;
+  Eigen::Ref<const RowMatrixX2d> encoder_;  // a copy of the view: the argument may be a temporary Ref
   int joint_;
   double plus_, minus_;
   std::size_t run_ = 0;
