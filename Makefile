@@ -61,18 +61,9 @@ pytest: $(VENV)/.stamp-install
 	@$(PY) -m pytest -q
 
 # Everything CI runs: the C++ tests (and again under the sanitizers), the Python tests, ruff + mypy.
-# pytest keeps one core busy: the sanitized tree builds meanwhile at the lowest priority (its log
-# in build/asan-build.log), then its tests run.
-test: ctest $(VENV)/.stamp-install
-	@echo "[sanitizers] building the ASan + UBSan tree (nice 19) while pytest runs"
-	@mkdir -p $(BUILD); rm -f $(BUILD)/asan-build.status; \
-	( nice -n 19 $(MAKE) --no-print-directory sanitizer-tree > $(BUILD)/asan-build.log 2>&1; \
-	  echo $$? > $(BUILD)/asan-build.status ) & \
-	status=0; $(MAKE) --no-print-directory pytest || status=$$?; wait; \
-	if [ "$$(cat $(BUILD)/asan-build.status)" != 0 ]; then cat $(BUILD)/asan-build.log; exit 1; fi; \
-	exit $$status
-	@$(MAKE) --no-print-directory sanitizer-run
-	@$(MAKE) --no-print-directory lint
+# (Building the sanitized tree at nice 19 beside pytest, which keeps one core busy, was tried: a
+# timing test of the emulator failed once on the loaded machine, so the steps stay in sequence.)
+test: ctest check-sanitizers pytest lint
 
 # The quick loop while developing: the C++ tests and every Python test not marked slow.
 pytest-fast: $(VENV)/.stamp-install
