@@ -33,6 +33,42 @@ double highest_under(const Contour& contour, double y, double radius) {
   return std::isfinite(highest) ? highest : contour.closest(Eigen::Vector2d(y, 0.0)).closest_point[1];
 }
 
+// Room for `ticks` ticks in every per-tick column up front: the record is appended to every
+// tick, and growing ~30 vectors by doubling copied each of them log2(N) times. A long
+// max_duration reserves at most kReservedTicks (address space only; pages are touched as written).
+constexpr std::size_t kReservedTicks = std::size_t{1} << 18;  // 262 s at 1 kHz
+
+void reserve_records(std::size_t ticks, std::size_t joints, std::size_t slots_per_tick, bool online,
+                     ControllerRecord& record, ClosedLoopTruth& truth) {
+  const std::size_t n = std::min(ticks, kReservedTicks);
+  record.time.reserve(n);
+  record.encoder_counts.reserve(joints * n);
+  record.joint_positions.reserve(joints * n);
+  record.joint_rate_command.reserve(joints * n);
+  record.force_counts.reserve(2 * n);
+  for (auto* pair : {&record.encoder_joints, &record.encoder_tip, &record.estimate, &record.force,
+                     &record.command_velocity, &record.force_tared}) {
+    pair->reserve(2 * n);
+  }
+  record.state.reserve(n);
+  record.in_contact.reserve(n);
+  if (online) {
+    record.estimate_tool_centre.reserve(2 * n);
+    record.estimate_covariance.reserve(4 * n);
+    record.estimate_led.reserve(2 * n);
+    record.estimate_gap.reserve(2 * n);
+    record.estimate_status.reserve(n);
+  }
+  record.psd.reserve(slots_per_tick * n);
+  for (auto* pair : {&truth.tip, &truth.joints, &truth.force, &truth.contact_point, &truth.contact_normal, &truth.led}) {
+    pair->reserve(2 * n);
+  }
+  truth.in_contact.reserve(n);
+  truth.tool_angle.reserve(n);
+  truth.linear_x.reserve(n);
+  truth.plane_error.reserve(n);
+}
+
 }  // namespace
 
 void validate(const ClosedLoopOptions& o) {
@@ -93,6 +129,16 @@ std::size_t ClosedLoop::advance(std::size_t ticks) {
 }
 
 void ClosedLoop::tick() {
+  if (record_.size() == 0) {  // the first tick: use_estimator has been called or not by now
+    const PsdChainOptions chain = plant_.chain_options();
+    const double slots_per_tick = chain.sample_rate / chain.samples_per_slot / plant_.options().control_rate;
+    reserve_records(max_ticks_, 3, static_cast<std::size_t>(std::ceil(slots_per_tick)),
+                    controller_.estimator() != nullptr, record_, truth_record_);
+    if (options_.record_raw_psd && !plant_.options().fast_psd) {
+      truth_record_.psd_raw.reserve(4 * static_cast<std::size_t>(plant_.raw_frames_per_tick()) *
+                                    std::min(max_ticks_, kReservedTicks));
+    }
+  }
   plant_.step(command_, frame_, truth_);
   Measurement& m = measurement_;
   m.time = frame_.time;

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "psdtrace/error.hpp"
+#include "sim/detail/scratch.hpp"
 
 namespace psdtrace {
 
@@ -23,21 +24,32 @@ ContactModel::ContactModel(const Contour& contour, const ContactOptions& options
     : contour_(contour), options_(validated(options)) {}
 
 ContactResult ContactModel::evaluate(const Eigen::Vector2d& centre, const Eigen::Vector2d& velocity) const noexcept {
-  std::array<ContourQuery, ContactResult::max_contacts> touches;
-  const std::size_t count = contour_.touching(centre, options_.tool_radius, touches.data(), touches.size());
-  return from_touches(touches.data(), count, velocity);
+  detail::Scratch<ContourQuery, ContactResult::max_contacts> touches;
+  const std::size_t count = contour_.touching(centre, options_.tool_radius, touches.data(), touches.capacity());
+  ContactResult result;
+  from_touches(touches.data(), count, velocity, result);
+  return result;
 }
 
 ContactResult ContactModel::evaluate_cached(const Eigen::Vector2d& centre, const Eigen::Vector2d& velocity,
                                             TouchCache& cache) const noexcept {
-  std::array<ContourQuery, ContactResult::max_contacts> touches;
-  const std::size_t count = contour_.touching(centre, options_.tool_radius, touches.data(), touches.size(), cache);
-  return from_touches(touches.data(), count, velocity);
+  ContactResult result;
+  evaluate_cached(centre, velocity, cache, result);
+  return result;
 }
 
-ContactResult ContactModel::from_touches(const ContourQuery* touches, std::size_t count,
-                                         const Eigen::Vector2d& velocity) const noexcept {
-  ContactResult result;
+void ContactModel::evaluate_cached(const Eigen::Vector2d& centre, const Eigen::Vector2d& velocity, TouchCache& cache,
+                                   ContactResult& result) const noexcept {
+  detail::Scratch<ContourQuery, ContactResult::max_contacts> touches;
+  const std::size_t count =
+      contour_.touching(centre, options_.tool_radius, touches.data(), touches.capacity(), cache);
+  from_touches(touches.data(), count, velocity, result);
+}
+
+void ContactModel::from_touches(const ContourQuery* touches, std::size_t count, const Eigen::Vector2d& velocity,
+                                ContactResult& result) const noexcept {
+  result.force = Eigen::Vector2d::Zero();
+  result.contact_count = 0;
   const double eps2 = options_.friction_smoothing_velocity * options_.friction_smoothing_velocity;
   for (std::size_t k = 0; k < count; ++k) {
     const ContourQuery& touch = touches[k];
@@ -59,7 +71,7 @@ ContactResult ContactModel::from_touches(const ContourQuery* touches, std::size_
     ++result.contact_count;
   }
   result.in_contact = result.contact_count > 0;
-  return result;
+  if (!result.in_contact) result.contacts[0] = ContactPoint();
 }
 
 void ContactModel::evaluate_batch(const Eigen::Ref<const RowMatrixX2d>& centres,

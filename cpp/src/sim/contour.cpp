@@ -8,6 +8,7 @@
 
 #include "psdtrace/error.hpp"
 #include "common/detail/constants.hpp"
+#include "sim/detail/scratch.hpp"
 
 namespace psdtrace {
 namespace {
@@ -277,7 +278,7 @@ void Contour::touch_candidate(const Candidate& candidate, const Eigen::Vector2d&
   if (!local_minimum) return;
   const ContourQuery query = make_query(candidate, p);
   inside = inside || query.signed_distance < 0.0;
-  if (found < kTouchBuffer) minima[found++] = query;
+  if (found < kTouchBuffer) ::new (static_cast<void*>(minima + found++)) ContourQuery(query);
 }
 
 std::size_t Contour::touching(const Eigen::Vector2d& p, double radius, ContourQuery* out,
@@ -293,7 +294,7 @@ std::size_t Contour::touching(const Eigen::Vector2d& p, double radius, ContourQu
   const int qj0 = cell_of(p.y() - radius, grid_origin_.y(), cells_z_);
   const int qj1 = cell_of(p.y() + radius, grid_origin_.y(), cells_z_);
   const double radius2 = radius * radius;
-  std::array<ContourQuery, kTouchBuffer> minima;
+  detail::Scratch<ContourQuery, kTouchBuffer> minima;
   std::size_t found = 0;
   bool inside = false;
   for (int j = qj0; j <= qj1; ++j) {
@@ -353,7 +354,7 @@ std::size_t Contour::touching(const Eigen::Vector2d& p, double radius, ContourQu
     cache.valid = true;
   }
   const double radius2 = radius * radius;
-  std::array<ContourQuery, kTouchBuffer> minima;
+  detail::Scratch<ContourQuery, kTouchBuffer> minima;
   std::size_t found = 0;
   bool inside = false;
   for (std::size_t k = 0; k < cache.count; ++k) {
@@ -376,7 +377,7 @@ std::size_t Contour::touching_result(const Eigen::Vector2d& p, double radius, Co
   // A centre inside the material: the disc is through the surface, and only the closest
   // point (the way out) is a meaningful contact.
   if (inside) {
-    out[0] = closest(p);
+    ::new (static_cast<void*>(out)) ContourQuery(closest(p));
     return 1;
   }
   // Merge minima of one contact patch: consecutive along the contour, joined by vertices
@@ -409,7 +410,9 @@ std::size_t Contour::touching_result(const Eigen::Vector2d& p, double radius, Co
                      (a.signed_distance == b.signed_distance && a.arc_length < b.arc_length);
             });
   const std::size_t count = std::min(kept, capacity);
-  std::copy(minima, minima + count, out);
+  // Constructed in place: `out` may be unconstructed scratch (ContactModel's); a live element is
+  // simply replaced (ContourQuery is trivially destructible).
+  for (std::size_t k = 0; k < count; ++k) ::new (static_cast<void*>(out + k)) ContourQuery(minima[k]);
   return count;
 }
 

@@ -16,6 +16,26 @@ constexpr double kTwoPi = 6.283185307179586476925;
 
 using detail::splitmix64;
 
+// cos and sin of q + d from c = cos q, s = sin q (the new angle q_new = q + d): the pair turned by
+// d, with sin d and cos d - 1 from their Taylor series for a small step (|d| <= 2^-7: the first
+// terms left out are below 3e-22), libm for a larger one; no work when d = 0 (a joint resting in
+// its gap). A physics substep moves a joint by well under 1e-3 rad, and the plant starts every
+// tick from libm's exact values, so the pair stays within a few ulp of cos/sin(q_new).
+inline void turn(double& c, double& s, double q_new, double d) noexcept {
+  if (d == 0.0) return;
+  if (!(std::abs(d) <= 0.0078125)) {
+    c = std::cos(q_new);
+    s = std::sin(q_new);
+    return;
+  }
+  const double d2 = d * d;
+  const double sin_d = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
+  const double cos_d_minus_1 = -0.5 * d2 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
+  const double turned_c = c + (c * cos_d_minus_1 - s * sin_d);
+  s = s + (s * cos_d_minus_1 + c * sin_d);
+  c = turned_c;
+}
+
 // n = a / b when it is a whole number >= 1, else throws naming `field`.
 int whole_ratio(const char* field, double a, double b, const char* what) {
   const double ratio = a / b;
@@ -180,9 +200,11 @@ void Plant::reset(const Eigen::Vector2d& joints, const Eigen::Vector2d& gap_posi
   time_ = 0.0;
   tick_ = 0;
   raw_sample_ = 0;
+  next_slot_ = 0;
+  next_slot_end_ = chain_.samples_per_slot;
   previous_centre_ = arm_.forward(joints);
   touch_cache_ = TouchCache();
-  last_contact_ = contact_.evaluate_cached(previous_centre_, Eigen::Vector2d::Zero(), touch_cache_);
+  contact_.evaluate_cached(previous_centre_, Eigen::Vector2d::Zero(), touch_cache_, last_contact_);
 }
 
 void Plant::reset_at(const Eigen::Vector2d& tool_centre, const Eigen::Vector2d& gap_position) {
@@ -201,7 +223,7 @@ LedPose Plant::led_pose(const Eigen::Vector2d& joints) const noexcept {
 
 LedPose Plant::led_pose(const Eigen::Vector2d& centre, const PanTiltArm::Trig& trig) const noexcept {
   LedPose led;
-  led.position = led_position(centre, ToolRotation::of(PanTiltArm::tool_angle_from(trig)),
+  led.position = led_position(centre, PanTiltArm::tool_rotation_from(trig),
                               Eigen::Vector2d(options_.led_offset_y, options_.led_offset_z));
   led.axis = PanTiltArm::tool_axis_from(trig);
   return led;
@@ -250,12 +272,13 @@ void Plant::step(const Eigen::Vector3d& joint_rate_command, PlantFrame& frame, P
   frame.psd_led.clear();
   frame.psd_time.clear();
 
-  // Each substep evaluates sin/cos of the joints once (PanTiltArm::Trig) for the kinematics,
-  // the sensor axes and the LED; the LED pose only where it is used (every substep for raw
-  // frames, at the substeps where a slot ends in fast mode); the force sensor's filter runs
-  // every substep and its ADC is sampled at the last one (the only sample a frame carries).
+  // Per substep: the joints' sin/cos carried from the last substep by a rotation (turn(), exact
+  // libm values at the start of each tick), the kinematics, the sensor axes and the LED from them;
+  // the LED pose only where it is used (every substep for raw frames, at the substeps where a
+  // slot ends in fast mode); the contact written in place; the force sensor's filter every
+  // substep and its ADC sampled at the last one (the only sample a frame carries).
   const bool dynamic = options_.pan.dynamic_gap || options_.tilt.dynamic_gap;
-  const std::int64_t slot_length = chain_.samples_per_slot;
+  const double rate = options_.physics_rate;
   Eigen::Vector2d joints(pan_.joint_angle(), tilt_.joint_angle());
   PanTiltArm::Trig trig = PanTiltArm::trig(joints);
   for (int substep = 0; substep < substeps_; ++substep) {
@@ -265,23 +288,25 @@ void Plant::step(const Eigen::Vector3d& joint_rate_command, PlantFrame& frame, P
     linear_x_.step(linear_rate, dt);
     pan_.step(joint_rate_command[1], dt, torque[0]);
     tilt_.step(joint_rate_command[2], dt, torque[1]);
-    joints = Eigen::Vector2d(pan_.joint_angle(), tilt_.joint_angle());
-    trig = PanTiltArm::trig(joints);
+    const Eigen::Vector2d moved(pan_.joint_angle(), tilt_.joint_angle());
+    turn(trig.ct, trig.st, moved[0], moved[0] - joints[0]);
+    turn(trig.cp, trig.sp, moved[1], moved[1] - joints[1]);
+    joints = moved;
     const Eigen::Vector2d centre = arm_.forward_from(trig);
-    const Eigen::Vector2d velocity = (centre - previous_centre_) / dt;
+    const Eigen::Vector2d velocity = (centre - previous_centre_) * rate;
     previous_centre_ = centre;
-    last_contact_ = contact_.evaluate_cached(centre, velocity, touch_cache_);
-    const Eigen::Matrix2d axes = PanTiltArm::sensor_axes_from(trig);
-    force_sensor_.filter_with_axes(last_contact_.force, axes.col(0), axes.col(1), dt);
+    contact_.evaluate_cached(centre, velocity, touch_cache_, last_contact_);
+    // The sensor axes' columns (PanTiltArm::sensor_axes_from): (ct, 0) and (-sp st, cp).
+    force_sensor_.filter_with_axes(last_contact_.force, Eigen::Vector2d(trig.ct, 0.0),
+                                   Eigen::Vector2d(-trig.sp * trig.st, trig.cp), dt);
 
     const std::int64_t first = raw_sample_;
     raw_sample_ += raw_per_substep_;
     if (options_.fast_psd) {
-      std::int64_t slot = first / slot_length;
-      if ((slot + 1) * slot_length <= raw_sample_) {
+      if (next_slot_end_ <= raw_sample_) {
         const LedPose led = led_pose(centre, trig);
-        for (; (slot + 1) * slot_length <= raw_sample_; ++slot) {
-          if ((slot + 1) * slot_length > first) fast_psd_slot(slot, led, frame);
+        for (; next_slot_end_ <= raw_sample_; next_slot_end_ += chain_.samples_per_slot) {
+          fast_psd_slot(next_slot_++, led, frame);
         }
       }
     } else {

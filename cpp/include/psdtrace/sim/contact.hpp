@@ -71,6 +71,11 @@ class ContactModel {
   //! cheaper for a tool that moves little between calls.
   ContactResult evaluate_cached(const Eigen::Vector2d& centre, const Eigen::Vector2d& velocity,
                                 TouchCache& cache) const noexcept;
+  //! The same written into `result` (the plant's per-substep form: no ContactResult is built and
+  //! copied). Contacts past contact_count are left as they were, except that contacts[0] is reset
+  //! to its defaults when there is no contact (deepest() is then the default point).
+  void evaluate_cached(const Eigen::Vector2d& centre, const Eigen::Vector2d& velocity, TouchCache& cache,
+                       ContactResult& result) const noexcept;
 
   //! Batch form: (N, 2) centres and velocities -> (N, 2) forces and (N) deepest penetration
   //! (0 out of contact).
@@ -79,8 +84,8 @@ class ContactModel {
                       Eigen::Ref<Eigen::VectorXd> penetrations) const;
 
  private:
-  ContactResult from_touches(const ContourQuery* touches, std::size_t count,
-                             const Eigen::Vector2d& velocity) const noexcept;
+  void from_touches(const ContourQuery* touches, std::size_t count, const Eigen::Vector2d& velocity,
+                    ContactResult& result) const noexcept;
   Contour contour_;
   ContactOptions options_;
 };

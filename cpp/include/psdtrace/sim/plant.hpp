@@ -176,6 +176,8 @@ class Plant {
   double time_ = 0.0;
   std::int64_t tick_ = 0;
   std::int64_t raw_sample_ = 0;
+  std::int64_t next_slot_ = 0;      // fast mode: the next LED slot to end ...
+  std::int64_t next_slot_end_ = 0;  // ... and the raw sample index where it ends
   Eigen::Vector2d previous_centre_{0.0, 0.0};
   ContactResult last_contact_;
   TouchCache touch_cache_;  // the contact query's candidates near the tool (Contour::touching)
