@@ -11,6 +11,13 @@ target_link_libraries(psdtrace_core PUBLIC Eigen3::Eigen PRIVATE Ceres::ceres)
 target_compile_options(psdtrace_core PRIVATE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
 target_compile_definitions(psdtrace_core PRIVATE PSDTRACE_VERSION_STRING="${PROJECT_VERSION}")
+# The simulator's per-substep code (src/sim): hidden symbols, so calls between its functions are
+# direct (no PLT through the Python extension) and may be inlined. Only this area: elsewhere a
+# changed inlining would change bit-exact results other tests pin down.
+file(GLOB PSDTRACE_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/*.cpp)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(${PSDTRACE_SIM_SOURCES} PROPERTIES COMPILE_OPTIONS "-fvisibility=hidden")
+endif()
 # Off by default, so that a wheel or library built on one machine runs on another; `make` turns
 # it on for the machine it builds on. PUBLIC: everything that includes Eigen and links the core
 # (tests, the extension, a CMake consumer) must use the same ISA, or Eigen's aligned allocation

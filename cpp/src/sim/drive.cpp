@@ -52,6 +52,7 @@ void validate(const DriveOptions& options) {
 
 Drive::Drive(const DriveOptions& options)
     : options_((validate(options), options)), backlash_(gap_options(options)) {
+  inverse_gear_ratio_ = 1.0 / options_.gear_ratio;
   joint_angle_ = options_.initial_joint_angle;
   motor_angle_ = options_.gear_ratio * (options_.initial_joint_angle + options_.initial_gap_position);
   motor_speed_ = options_.initial_motor_speed;
@@ -80,11 +81,15 @@ void Drive::step(double joint_rate_command, double dt, double external_torque) n
   motor_angle_ += 0.5 * (motor_speed_ + speed) * dt;
   motor_speed_ = speed;
 
-  const double u = motor_angle_ / n;
+  const double u = motor_angle_ * inverse_gear_ratio_;
   const double previous_joint = joint_angle_;
   if (!options_.dynamic_gap) {
     joint_angle_ = backlash_.step(u);
-    joint_rate_ = (joint_angle_ - previous_joint) / dt;
+    if (dt != rate_dt_) {  // one division per new dt
+      rate_dt_ = dt;
+      inverse_dt_ = 1.0 / dt;
+    }
+    joint_rate_ = (joint_angle_ - previous_joint) * inverse_dt_;
     return;
   }
   // Dynamic gap: free motion (semi-implicit Euler, implicit damping), then the gap edges as

@@ -28,9 +28,11 @@ inline void turn(double& c, double& s, double q_new, double d) noexcept {
     s = std::sin(q_new);
     return;
   }
+  constexpr double s3 = -1.0 / 6.0, s5 = 1.0 / 120.0, s7 = -1.0 / 5040.0;
+  constexpr double c2 = -0.5, c4 = 1.0 / 24.0, c6 = -1.0 / 720.0;
   const double d2 = d * d;
-  const double sin_d = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
-  const double cos_d_minus_1 = -0.5 * d2 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
+  const double sin_d = d + d * d2 * (s3 + d2 * (s5 + d2 * s7));
+  const double cos_d_minus_1 = d2 * (c2 + d2 * (c4 + d2 * c6));
   const double turned_c = c + (c * cos_d_minus_1 - s * sin_d);
   s = s + (s * cos_d_minus_1 + c * sin_d);
   c = turned_c;

@@ -78,6 +78,8 @@ class Drive {
   double motor_speed_ = 0.0;
   double joint_angle_ = 0.0;
   double joint_rate_ = 0.0;
+  double inverse_gear_ratio_ = 1.0;             // 1 / N
+  double rate_dt_ = -1.0, inverse_dt_ = 1.0;    // 1 / dt of the last step (kinematic gap)
 };
 
 }  // namespace psdtrace
