@@ -12,11 +12,12 @@ target_compile_options(psdtrace_core PRIVATE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic>)
 target_compile_definitions(psdtrace_core PRIVATE PSDTRACE_VERSION_STRING="${PROJECT_VERSION}")
 # The simulator's per-substep code (src/sim): hidden symbols, so calls between its functions are
-# direct (no PLT through the Python extension) and may be inlined. Only this area: elsewhere a
-# changed inlining would change bit-exact results other tests pin down.
+# direct (no PLT through the Python extension) and may be inlined; no errno from libm (nothing
+# reads it), so its loops over sqrt/nearbyint vectorise. Only this area: elsewhere a changed
+# inlining would change bit-exact results other tests pin down.
 file(GLOB PSDTRACE_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/*.cpp)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  set_source_files_properties(${PSDTRACE_SIM_SOURCES} PROPERTIES COMPILE_OPTIONS "-fvisibility=hidden")
+  set_source_files_properties(${PSDTRACE_SIM_SOURCES} PROPERTIES COMPILE_OPTIONS "-fvisibility=hidden;-fno-math-errno")
 endif()
 # Off by default, so that a wheel or library built on one machine runs on another; `make` turns
 # it on for the machine it builds on. PUBLIC: everything that includes Eigen and links the core

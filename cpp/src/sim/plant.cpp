@@ -249,7 +249,7 @@ void Plant::fast_psd_slot(std::int64_t slot, const LedPose& led, PlantFrame& fra
   std::array<double, 4> mean{}, sigma{};
   const bool lit = (led_enable_mask_ >> static_cast<unsigned>(slot % chain_.led_count)) & 1u;
   if (lit) {
-    noise_model_.amplitude_statistics(camera_.spot(led).currents, mean, sigma);
+    noise_model_.amplitude_statistics(camera_.spot_currents(led).currents, mean, sigma);
   } else {
     noise_model_.amplitude_statistics({{0.0, 0.0, 0.0, 0.0}}, mean, sigma);
   }

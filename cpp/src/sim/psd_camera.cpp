@@ -29,6 +29,22 @@ inline double normal_from_hash(std::uint64_t h) noexcept {
   return (static_cast<double>(s) - 1020.0) * kInvSigma;
 }
 
+// cos^n of the LED's emission pattern: by repeated squaring for a whole order n <= 64 (a few
+// multiplications instead of pow; within a few ulp of pow), pow otherwise.
+inline double lambertian_pattern(double cosine, double order) noexcept {
+  if (order == std::floor(order) && order <= 64.0) {
+    unsigned n = static_cast<unsigned>(order);
+    double result = 1.0, base = cosine;
+    while (n != 0) {
+      if (n & 1u) result *= base;
+      n >>= 1;
+      if (n != 0) base *= base;
+    }
+    return result;
+  }
+  return std::pow(cosine, order);
+}
+
 // Nonlinearity coefficients (alpha, beta) of each PSD type; see the header comment.
 void type_nonlinearity(PsdFormula formula, double& alpha, double& beta) {
   switch (formula) {
@@ -257,6 +273,20 @@ bool PsdCamera::electrode_currents(double u, double v, double photocurrent,
 }
 
 PsdSpot PsdCamera::spot(const LedPose& led) const noexcept {
+  PsdSpot s = spot_currents(led);
+  // What the type's formula reads from these currents (the apparent position).
+  std::array<double, 4> unit{};
+  if (electrode_currents(s.u, s.v, 1.0, unit)) {
+    double u = 0.0, v = 0.0;
+    if (position_from_currents(unit, options_.active_length_u, options_.active_length_v, options_.formula, u, v)) {
+      s.u_apparent = u;
+      s.v_apparent = v;
+    }
+  }
+  return s;
+}
+
+PsdSpot PsdCamera::spot_currents(const LedPose& led) const noexcept {
   PsdSpot s;
   const Eigen::Vector2d ideal = project(led.position);
   s.u_ideal = ideal.x();
@@ -275,22 +305,13 @@ PsdSpot PsdCamera::spot(const LedPose& led) const noexcept {
   if (s.cos_led > 0.0) {
     const double aperture_area = 0.25 * kPi * options_.aperture_diameter * options_.aperture_diameter;
     const double cos_lens = options_.camera_distance / distance;
-    const double pattern = options_.lambertian_order > 0.0 ? std::pow(s.cos_led, options_.lambertian_order) : 1.0;
+    const double pattern = options_.lambertian_order > 0.0 ? lambertian_pattern(s.cos_led, options_.lambertian_order) : 1.0;
     s.power = options_.optical_transmission * options_.led_radiant_intensity * pattern * aperture_area * cos_lens /
               (distance * distance);
   }
   s.photocurrent = options_.responsivity * s.power;
   s.on_sensor = electrode_currents(s.u, s.v, s.photocurrent, s.currents);
   if (!s.on_sensor) s.photocurrent = 0.0;
-  // What the type's formula reads from these currents (the apparent position).
-  std::array<double, 4> unit{};
-  if (electrode_currents(s.u, s.v, 1.0, unit)) {
-    double u = 0.0, v = 0.0;
-    if (position_from_currents(unit, options_.active_length_u, options_.active_length_v, options_.formula, u, v)) {
-      s.u_apparent = u;
-      s.v_apparent = v;
-    }
-  }
   return s;
 }
 
@@ -301,7 +322,7 @@ bool PsdCamera::generate(const LedPose* leds, std::size_t led_count, std::int64_
   std::array<std::array<double, 4>, kMaxLeds> lit{};
   for (std::size_t k = 0; k < led_count; ++k) {
     if (!leds[k].position.allFinite() || !leds[k].axis.allFinite()) return false;
-    lit[k] = spot(leds[k]).currents;
+    lit[k] = spot_currents(leds[k]).currents;
   }
   const double fs = options_.sample_rate;
   const double shot_variance_per_ampere = options_.shot_noise ? kElementaryCharge * fs : 0.0;
@@ -339,31 +360,44 @@ bool PsdCamera::generate(const LedPose* leds, std::size_t led_count, std::int64_
   std::int64_t position = first_sample % per_slot;
   std::size_t slot = static_cast<std::size_t>((first_sample / per_slot) % static_cast<std::int64_t>(slots));
   const std::uint8_t* pattern = lit_pattern_.data();
-  for (std::size_t i = 0; i < samples; ++i) {
-    const std::int64_t n = first_sample + static_cast<std::int64_t>(i);
-    if (flicker && n % kAnchor == 0) anchor(n);
-    // The chain's own definition of the modulation (psd.hpp), tabulated per slot position.
-    const bool on = led_count > 0 && pattern[position] != 0;
-    double ambient = ambient_mean;
-    if (flicker) {
-      const double shape = rectified ? 0.5 * kPi * std::abs(flicker_sin) - 1.0 : flicker_sin;
-      ambient = ambient_mean * (1.0 + depth * shape);
-      rotate();
+  // In chunks: a scalar pass for what runs sample by sample (flicker rotation, slot position),
+  // writing each sample's four channel means, then one pass over the chunk's channel values
+  // (noise hash, ADC) that the compiler can vectorise.
+  constexpr std::size_t kChunk = 64;
+  double means[4 * kChunk];
+  for (std::size_t begin = 0; begin < samples; begin += kChunk) {
+    const std::size_t count = std::min(kChunk, samples - begin);
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::int64_t n = first_sample + static_cast<std::int64_t>(begin + i);
+      if (flicker && n % kAnchor == 0) anchor(n);
+      // The chain's own definition of the modulation (psd.hpp), tabulated per slot position.
+      const bool on = led_count > 0 && pattern[position] != 0;
+      double ambient = ambient_mean;
+      if (flicker) {
+        const double shape = rectified ? 0.5 * kPi * std::abs(flicker_sin) - 1.0 : flicker_sin;
+        ambient = ambient_mean * (1.0 + depth * shape);
+        rotate();
+      }
+      const double* lit_currents = lit[slot].data();
+      for (std::size_t c = 0; c < 4; ++c) {
+        means[4 * i + c] = background[c] + ambient * ambient_split_[c] + (on ? lit_currents[c] : 0.0);
+      }
+      if (++position == per_slot) {
+        position = 0;
+        if (++slot == slots) slot = 0;
+      }
     }
-    std::int16_t* frame = out_frames + 4 * i;
-    const std::uint64_t counter = key + 4ULL * static_cast<std::uint64_t>(n);
-    const double* lit_currents = lit[slot].data();
-    for (std::size_t c = 0; c < 4; ++c) {
-      const double mean = background[c] + ambient * ambient_split_[c] + (on ? lit_currents[c] : 0.0);
+    // Channel value j of the chunk is sample begin + j / 4, channel j % 4: its noise counter is
+    // key + 4 (first_sample + begin) + j.
+    const std::uint64_t counter = key + 4ULL * static_cast<std::uint64_t>(first_sample + static_cast<std::int64_t>(begin));
+    std::int16_t* frames = out_frames + 4 * begin;
+    for (std::size_t j = 0; j < 4 * count; ++j) {
+      const double mean = means[j];
       const double sigma = std::sqrt(shot_variance_per_ampere * std::max(mean, 0.0) + amplifier_variance);
-      const double current = mean + sigma * normal_from_hash(splitmix64(counter + c));
+      const double current = mean + sigma * normal_from_hash(splitmix64(counter + j));
       double code = std::nearbyint(current * counts_per_ampere_);
       code = std::min(std::max(code, code_min_), code_max_);
-      frame[c] = static_cast<std::int16_t>(code);
-    }
-    if (++position == per_slot) {
-      position = 0;
-      if (++slot == slots) slot = 0;
+      frames[j] = static_cast<std::int16_t>(code);
     }
   }
   return true;
@@ -375,6 +409,16 @@ bool PsdCamera::generate_dark(std::int64_t first_sample, std::size_t samples, st
 
 namespace {
 
+// |mean| / sigma beyond which the folded normal's mean is |mean| to the last bit (see there).
+constexpr double kFoldedNormalFar = 9.0;
+
+// erf(mean / sqrt(2 variance + 1e-300)): +-1 without erf far from 0 (as in folded_normal).
+inline double sign_erf(double mean, double variance) noexcept {
+  const double scaled = std::sqrt(2.0 * variance + 1e-300);
+  if (std::abs(mean) > kFoldedNormalFar * std::sqrt(0.5) * scaled) return mean > 0.0 ? 1.0 : -1.0;
+  return std::erf(mean / scaled);
+}
+
 // Mean and variance of |X| for X ~ N(mean, sigma^2) (the folded normal).
 void folded_normal(double mean, double sigma, double& folded_mean, double& folded_variance) {
   if (!(sigma > 0.0)) {
@@ -383,7 +427,13 @@ void folded_normal(double mean, double sigma, double& folded_mean, double& folde
     return;
   }
   const double ratio = mean / sigma;
-  folded_mean = sigma * std::sqrt(2.0 / kPi) * std::exp(-0.5 * ratio * ratio) + mean * std::erf(ratio / std::sqrt(2.0));
+  if (std::abs(ratio) > kFoldedNormalFar) {
+    // exp(-ratio^2 / 2) sigma is below a 1e-18th of |mean| and erf(ratio / sqrt 2) is +-1 in
+    // double: the formula below gives |mean| exactly; skip its exp and erf.
+    folded_mean = std::abs(mean);
+  } else {
+    folded_mean = sigma * std::sqrt(2.0 / kPi) * std::exp(-0.5 * ratio * ratio) + mean * std::erf(ratio / std::sqrt(2.0));
+  }
   folded_variance = std::max(mean * mean + sigma * sigma - folded_mean * folded_mean, 0.0);
 }
 
@@ -444,8 +494,8 @@ void PsdNoiseModel::amplitude_statistics(const std::array<double, 4>& lit_curren
       double fi = 0, vi = 0, fq = 0, vq = 0;
       folded_normal(i_mean, std::sqrt(i_var), fi, vi);
       folded_normal(q_mean, std::sqrt(q_var), fq, vq);
-      const double si = std::erf(i_mean / std::sqrt(2.0 * i_var + 1e-300));
-      const double sq = std::erf(q_mean / std::sqrt(2.0 * q_var + 1e-300));
+      const double si = sign_erf(i_mean, i_var);
+      const double sq = sign_erf(q_mean, q_var);
       amplitude = 2.0 * (fi + fq);
       variance = std::max(4.0 * (vi + vq + 2.0 * si * sq * iq_cov), 0.0);
     } else {

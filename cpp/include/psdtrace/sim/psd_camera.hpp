@@ -190,6 +190,9 @@ class PsdCamera {
 
   //! The noise-free spot of one LED.
   PsdSpot spot(const LedPose& led) const noexcept;
+  //! The same without the apparent position (u_apparent, v_apparent stay 0): what the raw frames
+  //! and the fast PSD mode need, per physics substep.
+  PsdSpot spot_currents(const LedPose& led) const noexcept;
 
   //! Predicted 1-sigma noise of a chain output (options from chain_options(), possibly with
   //! another reference or window) for a steady LED `led` in slot 0. It runs the chain's linear
