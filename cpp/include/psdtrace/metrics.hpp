@@ -28,58 +28,10 @@
 
 #include <Eigen/Core>
 
+#include "psdtrace/polyline_index.hpp"
 #include "psdtrace/types.hpp"
 
 namespace psdtrace {
-
-//! The point of a polyline closest to a query point.
-struct ClosestPoint {
-  double distance = std::numeric_limits<double>::infinity();  //!< [m]
-  double y = 0.0;                                              //!< closest point, y [m]
-  double z = 0.0;                                              //!< closest point, z [m]
-  Eigen::Index segment = -1;  //!< segment index i (points i -> i+1)
-  double t = 0.0;             //!< position on that segment, 0 at point i, 1 at point i+1
-};
-
-//! A polyline with a uniform-grid index of its segments: closest-point and normal-line
-//! queries in about constant time per query (10^5 queries against 10^4 segments in
-//! milliseconds). The points are copied; queries are const and thread-safe.
-class PolylineIndex {
- public:
-  //! Throws InvalidArgument naming `field` unless `polyline` has >= 2 finite points.
-  explicit PolylineIndex(const Eigen::Ref<const RowMatrixX2d>& polyline, const char* field = "polyline");
-
-  //! Closest point of the polyline to (y, z) (distance NaN, segment -1 for a non-finite query).
-  ClosestPoint closest(double y, double z) const noexcept;
-
-  //! The crossing of the half-line (y, z) + lambda (dir_y, dir_z), 0 <= lambda <= max_distance,
-  //! with the polyline that has the smallest lambda; returns lambda [m], or +inf when there is
-  //! none (also for non-finite arguments). (dir_y, dir_z) must be a unit vector. Segments
-  //! parallel to the line are ignored.
-  double first_crossing(double y, double z, double dir_y, double dir_z,
-                        double max_distance) const noexcept;
-
-  //! Arc length along the polyline [m] of a closest point returned by closest().
-  double arc_length_at(const ClosestPoint& point) const noexcept;
-
-  const RowMatrixX2d& points() const noexcept { return points_; }
-  //! Cumulative arc length at each point [m].
-  const Eigen::VectorXd& cumulative_length() const noexcept { return cumulative_; }
-  double length() const noexcept { return cumulative_[cumulative_.size() - 1]; }
-  Eigen::Index segment_count() const noexcept { return points_.rows() - 1; }
-  double cell_size() const noexcept { return cell_; }
-
- private:
-  void test_segment(std::int32_t segment, double y, double z, ClosestPoint& best,
-                    double& best_squared) const noexcept;
-
-  RowMatrixX2d points_;
-  Eigen::VectorXd cumulative_;
-  double origin_y_ = 0.0, origin_z_ = 0.0, cell_ = 1.0;
-  long long cells_y_ = 1, cells_z_ = 1;
-  std::vector<std::int32_t> cell_start_;  // CSR: segments of cell c in [start[c], start[c+1])
-  std::vector<std::int32_t> cell_segments_;
-};
 
 //! Point-to-curve distances of `points` to the indexed polyline, and the closest points.
 //! `distance` and `closest` must have points.rows() rows. Throws InvalidArgument on a size

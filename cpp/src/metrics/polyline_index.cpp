@@ -1,11 +1,14 @@
-// Uniform grid over the segments of a polyline: each segment is registered in every cell it
-// passes through (a supercover, not its bounding box), cells stored in CSR form.
+// Uniform grid over the segments of a polyline (psdtrace/polyline_index.hpp): each segment is
+// registered in every cell it passes through (a supercover, not its bounding box), cells stored
+// in CSR form with the segment's geometry inline. The metrics and the simulated world's Contour
+// both query it.
+#include "psdtrace/polyline_index.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include "metrics/detail/polyline_check.hpp"
-#include "psdtrace/metrics.hpp"
 
 namespace psdtrace {
 
@@ -48,8 +51,10 @@ PolylineIndex::PolylineIndex(const Eigen::Ref<const RowMatrixX2d>& polyline, con
   cells_z_ = floor_to_cell(extent_z, cell_) + 1;
 
   const double margin = 1.0e-9 * cell_;
-  // Calls visit(cell) for every cell the segment passes through (with a small margin).
+  // Calls visit(cell, span) for every cell the segment passes through (with a small margin),
+  // row by row upwards; span = the segment's columns in this row and in the row below.
   auto for_each_cell = [&](Eigen::Index segment, auto&& visit) {
+    CellSpan span{0, -1, 0, -1};
     const double ay = points_(segment, 0), az = points_(segment, 1);
     const double by = points_(segment + 1, 0), bz = points_(segment + 1, 1);
     const double dz = bz - az;
@@ -71,51 +76,54 @@ PolylineIndex::PolylineIndex(const Eigen::Ref<const RowMatrixX2d>& polyline, con
       const long long col_first = std::max(0LL, floor_to_cell(y_low - margin - origin_y_, cell_));
       const long long col_last =
           std::min(cells_y_ - 1, floor_to_cell(y_high + margin - origin_y_, cell_));
-      for (long long col = col_first; col <= col_last; ++col) visit(row * cells_y_ + col);
+      span.previous_first = span.first;
+      span.previous_last = span.last;
+      span.first = static_cast<std::int32_t>(col_first);
+      span.last = static_cast<std::int32_t>(col_last);
+      for (long long col = col_first; col <= col_last; ++col) visit(row * cells_y_ + col, span);
     }
   };
 
   const std::size_t cell_count = static_cast<std::size_t>(cells_y_ * cells_z_);
   cell_start_.assign(cell_count + 1, 0);
   for (Eigen::Index segment = 0; segment < segments; ++segment) {
-    for_each_cell(segment, [&](long long cell) { ++cell_start_[static_cast<std::size_t>(cell) + 1]; });
+    for_each_cell(segment, [&](long long cell, const CellSpan&) { ++cell_start_[static_cast<std::size_t>(cell) + 1]; });
   }
   for (std::size_t c = 0; c < cell_count; ++c) cell_start_[c + 1] += cell_start_[c];
-  cell_segments_.resize(static_cast<std::size_t>(cell_start_[cell_count]));
+  cell_entries_.resize(static_cast<std::size_t>(cell_start_[cell_count]));
+  cell_spans_.resize(cell_entries_.size());
   std::vector<std::int32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
   for (Eigen::Index segment = 0; segment < segments; ++segment) {
-    for_each_cell(segment, [&](long long cell) {
-      cell_segments_[static_cast<std::size_t>(fill[static_cast<std::size_t>(cell)]++)] =
-          static_cast<std::int32_t>(segment);
+    const double ay = points_(segment, 0), az = points_(segment, 1);
+    const double ey = points_(segment + 1, 0) - ay, ez = points_(segment + 1, 1) - az;
+    const Entry entry{ay, az, ey, ez, ey * ey + ez * ez, static_cast<std::int32_t>(segment)};
+    for_each_cell(segment, [&](long long cell, const CellSpan& span) {
+      const std::size_t k = static_cast<std::size_t>(fill[static_cast<std::size_t>(cell)]++);
+      cell_entries_[k] = entry;
+      cell_spans_[k] = span;
     });
   }
 }
 
-void PolylineIndex::test_segment(std::int32_t segment, double y, double z, ClosestPoint& best,
-                                 double& best_squared) const noexcept {
-  const double ay = points_(segment, 0), az = points_(segment, 1);
-  const double ey = points_(segment + 1, 0) - ay, ez = points_(segment + 1, 1) - az;
-  const double length_squared = ey * ey + ez * ez;
+void PolylineIndex::test_entry(const Entry& entry, double y, double z, ClosestPoint& best,
+                               double& best_squared) noexcept {
+  const double ay = entry.ay, az = entry.az, ey = entry.ey, ez = entry.ez;
   double t = 0.0;
-  if (length_squared > 0.0) t = std::clamp(((y - ay) * ey + (z - az) * ez) / length_squared, 0.0, 1.0);
+  if (entry.length_squared > 0.0) t = std::clamp(((y - ay) * ey + (z - az) * ez) / entry.length_squared, 0.0, 1.0);
   const double cy = ay + t * ey, cz = az + t * ez;
   const double squared = (y - cy) * (y - cy) + (z - cz) * (z - cz);
-  if (squared < best_squared || (squared == best_squared && segment < best.segment)) {
+  if (squared < best_squared || (squared == best_squared && entry.segment < best.segment)) {
     best_squared = squared;
     best.y = cy;
     best.z = cz;
-    best.segment = segment;
+    best.segment = entry.segment;
     best.t = t;
   }
 }
 
-ClosestPoint PolylineIndex::closest(double y, double z) const noexcept {
-  ClosestPoint best;
-  if (!(std::isfinite(y) && std::isfinite(z))) {
-    best.distance = std::numeric_limits<double>::quiet_NaN();
-    return best;
-  }
-  double best_squared = kInfinity;
+bool PolylineIndex::search(double y, double z, double max_squared, ClosestPoint& best,
+                           double& best_squared) const noexcept {
+  best_squared = max_squared;
   const long long cx = floor_to_cell(y - origin_y_, cell_);
   const long long cz = floor_to_cell(z - origin_z_, cell_);
   const long long outside_y = cx < 0 ? -cx : (cx >= cells_y_ ? cx - cells_y_ + 1 : 0);
@@ -123,10 +131,16 @@ ClosestPoint PolylineIndex::closest(double y, double z) const noexcept {
   auto visit = [&](long long col, long long row) {
     const std::size_t cell = static_cast<std::size_t>(row * cells_y_ + col);
     for (std::int32_t k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
-      test_segment(cell_segments_[static_cast<std::size_t>(k)], y, z, best, best_squared);
+      test_entry(cell_entries_[static_cast<std::size_t>(k)], y, z, best, best_squared);
     }
   };
   for (long long ring = std::max(outside_y, outside_z);; ++ring) {
+    // Every cell of this ring is at least (ring - 1) cells from the query: nothing closer than
+    // max_squared can lie in it or beyond.
+    if (ring > 0 && !(best.segment >= 0)) {
+      const double gap = static_cast<double>(ring - 1) * cell_;
+      if (gap * gap > max_squared) break;
+    }
     const long long row_low = cz - ring, row_high = cz + ring;
     const long long col_low = std::max(0LL, cx - ring), col_high = std::min(cells_y_ - 1, cx + ring);
     for (long long row : {row_low, row_high}) {  // top and bottom rows of the ring
@@ -148,8 +162,42 @@ ClosestPoint PolylineIndex::closest(double y, double z) const noexcept {
     }
     if (cx - ring <= 0 && cx + ring >= cells_y_ - 1 && cz - ring <= 0 && cz + ring >= cells_z_ - 1) break;
   }
+  return best.segment >= 0;
+}
+
+ClosestPoint PolylineIndex::closest(double y, double z) const noexcept {
+  ClosestPoint best;
+  if (!(std::isfinite(y) && std::isfinite(z))) {
+    best.distance = std::numeric_limits<double>::quiet_NaN();
+    return best;
+  }
+  double best_squared = kInfinity;
+  search(y, z, kInfinity, best, best_squared);
   best.distance = std::sqrt(best_squared);
   return best;
+}
+
+bool PolylineIndex::closest_within(double y, double z, double max_distance, ClosestPoint& out) const noexcept {
+  if (!(std::isfinite(y) && std::isfinite(z) && max_distance >= 0.0)) return false;
+  ClosestPoint best;
+  double best_squared = kInfinity;
+  // Slightly above max_distance^2 so a point exactly at max_distance counts.
+  if (!search(y, z, max_distance * max_distance * (1.0 + 1e-12) + 1e-300, best, best_squared)) return false;
+  best.distance = std::sqrt(best_squared);
+  out = best;
+  return true;
+}
+
+std::size_t PolylineIndex::segments_near(double y, double z, double reach, std::int32_t* out,
+                                         std::size_t capacity) const noexcept {
+  std::size_t count = 0;
+  for_each_segment_near(y, z, reach, [&](std::int32_t segment) {
+    if (count < capacity) out[count] = segment;
+    ++count;
+  });
+  if (count > capacity) return capacity + 1;
+  std::sort(out, out + count);
+  return count;
 }
 
 double PolylineIndex::first_crossing(double y, double z, double dir_y, double dir_z,
@@ -195,9 +243,8 @@ double PolylineIndex::first_crossing(double y, double z, double dir_y, double di
   for (;;) {
     const std::size_t cell = static_cast<std::size_t>(row * cells_y_ + col);
     for (std::int32_t k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
-      const std::int32_t segment = cell_segments_[static_cast<std::size_t>(k)];
-      const double ay = points_(segment, 0), az = points_(segment, 1);
-      const double ey = points_(segment + 1, 0) - ay, ez = points_(segment + 1, 1) - az;
+      const Entry& entry = cell_entries_[static_cast<std::size_t>(k)];
+      const double ay = entry.ay, az = entry.az, ey = entry.ey, ez = entry.ez;
       const double denominator = dir_y * ez - dir_z * ey;  // d x e
       if (std::abs(denominator) <= 1e-14 * std::hypot(ey, ez)) continue;  // parallel
       const double wy = ay - y, wz = az - z;

@@ -33,10 +33,16 @@ void sort_few(T* first, std::size_t count, Less less) {
 
 }  // namespace
 
-Contour::Contour(const Eigen::Ref<const RowMatrixX2d>& points) {
-  const Eigen::Index n = points.rows();
-  if (n < 2) check::fail("points", "at least 2 rows", static_cast<double>(n));
+namespace {
+const Eigen::Ref<const RowMatrixX2d>& checked_points(const Eigen::Ref<const RowMatrixX2d>& points) {
+  if (points.rows() < 2) check::fail("points", "at least 2 rows", static_cast<double>(points.rows()));
   if (!points.allFinite()) throw InvalidArgument("points must be finite");
+  return points;
+}
+}  // namespace
+
+Contour::Contour(const Eigen::Ref<const RowMatrixX2d>& points) : index_(checked_points(points), "points") {
+  const Eigen::Index n = points.rows();
   points_.resize(static_cast<std::size_t>(n));
   for (Eigen::Index i = 0; i < n; ++i) points_[static_cast<std::size_t>(i)] = points.row(i).transpose();
   const double first_y = points(0, 0), last_y = points(n - 1, 0);
@@ -78,55 +84,6 @@ Contour::Contour(const Eigen::Ref<const RowMatrixX2d>& points) {
   vertex_sharp_.assign(segments + 1, 0);
   const double cos_sharp = std::cos(kSharpCornerAngle);
   for (std::size_t j = 1; j < segments; ++j) vertex_sharp_[j] = directions_[j - 1].dot(directions_[j]) < cos_sharp;
-  build_grid();
-}
-
-void Contour::build_grid() {
-  Eigen::Vector2d lo = points_[0], hi = points_[0];
-  for (const Eigen::Vector2d& point : points_) {
-    lo = lo.cwiseMin(point);
-    hi = hi.cwiseMax(point);
-  }
-  const double width = hi.x() - lo.x(), height = hi.y() - lo.y();
-  const double extent = std::max(width, height);
-  const double target = static_cast<double>(std::max<std::size_t>(segment_count(), 16));
-  cell_size_ = std::max(std::sqrt(width * height / target), extent / target);
-  if (!(cell_size_ > 0.0)) cell_size_ = 1.0;
-  grid_origin_ = lo - Eigen::Vector2d::Constant(1e-9 * (1.0 + extent));
-  cells_y_ = std::max(1, static_cast<int>(std::ceil((width + 2e-9 * (1.0 + extent)) / cell_size_)));
-  cells_z_ = std::max(1, static_cast<int>(std::ceil((height + 2e-9 * (1.0 + extent)) / cell_size_)));
-  auto cell_of = [&](double value, double origin, int cells) {
-    const int index = static_cast<int>(std::floor((value - origin) / cell_size_));
-    return std::min(std::max(index, 0), cells - 1);
-  };
-  const std::size_t segments = segment_count();
-  std::vector<std::int32_t> segment_cells(4 * segments);
-  std::vector<std::int32_t> counts(static_cast<std::size_t>(cells_y_) * cells_z_ + 1, 0);
-  for (std::size_t s = 0; s < segments; ++s) {
-    const Eigen::Vector2d& a = points_[s];
-    const Eigen::Vector2d& b = points_[s + 1];
-    const int i0 = cell_of(std::min(a.x(), b.x()), grid_origin_.x(), cells_y_);
-    const int i1 = cell_of(std::max(a.x(), b.x()), grid_origin_.x(), cells_y_);
-    const int j0 = cell_of(std::min(a.y(), b.y()), grid_origin_.y(), cells_z_);
-    const int j1 = cell_of(std::max(a.y(), b.y()), grid_origin_.y(), cells_z_);
-    segment_cells[4 * s + 0] = i0;
-    segment_cells[4 * s + 1] = i1;
-    segment_cells[4 * s + 2] = j0;
-    segment_cells[4 * s + 3] = j1;
-    for (int j = j0; j <= j1; ++j)
-      for (int i = i0; i <= i1; ++i) ++counts[static_cast<std::size_t>(j) * cells_y_ + i + 1];
-  }
-  for (std::size_t c = 1; c < counts.size(); ++c) counts[c] += counts[c - 1];
-  cell_start_ = counts;
-  cell_entries_.resize(static_cast<std::size_t>(cell_start_.back()));
-  std::vector<std::int32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
-  for (std::size_t s = 0; s < segments; ++s) {
-    const GridEntry entry{points_[s].x(), points_[s].y(), directions_[s].x(), directions_[s].y(), lengths_[s],
-                          static_cast<std::int32_t>(s), segment_cells[4 * s + 0], segment_cells[4 * s + 2]};
-    for (int j = segment_cells[4 * s + 2]; j <= segment_cells[4 * s + 3]; ++j)
-      for (int i = segment_cells[4 * s + 0]; i <= segment_cells[4 * s + 1]; ++i)
-        cell_entries_[static_cast<std::size_t>(fill[static_cast<std::size_t>(j) * cells_y_ + i]++)] = entry;
-  }
 }
 
 Contour Contour::sinusoid(const SinusoidContourOptions& options) {
@@ -175,51 +132,6 @@ Contour::Candidate Contour::nearest_on_segment(std::int64_t segment, const Eigen
   return {segment, along, (p - foot).squaredNorm()};
 }
 
-bool Contour::search(const Eigen::Vector2d& p, double max_distance2, Candidate& best) const noexcept {
-  const double fy = (p.x() - grid_origin_.x()) / cell_size_;
-  const double fz = (p.y() - grid_origin_.y()) / cell_size_;
-  const int ci = static_cast<int>(std::min(std::max(std::floor(fy), 0.0), double(cells_y_ - 1)));
-  const int cj = static_cast<int>(std::min(std::max(std::floor(fz), 0.0), double(cells_z_ - 1)));
-  // Distance from p to the grid's box: a lower bound for every cell.
-  const double gy = std::max({0.0, grid_origin_.x() - p.x(), p.x() - (grid_origin_.x() + cells_y_ * cell_size_)});
-  const double gz = std::max({0.0, grid_origin_.y() - p.y(), p.y() - (grid_origin_.y() + cells_z_ * cell_size_)});
-  const double box_distance = std::sqrt(gy * gy + gz * gz);
-  best.segment = -1;
-  best.distance2 = max_distance2;
-  const int max_ring = std::max({ci, cells_y_ - 1 - ci, cj, cells_z_ - 1 - cj});
-  for (int ring = 0; ring <= max_ring; ++ring) {
-    // Any cell at Chebyshev ring distance r from p's (clamped) cell is >= (r - 1) cells away.
-    const double bound = std::max(box_distance, (ring - 1) * cell_size_);
-    if (ring > 0 && bound * bound >= best.distance2) break;
-    const int i0 = ci - ring, i1 = ci + ring, j0 = cj - ring, j1 = cj + ring;
-    for (int j = std::max(j0, 0); j <= std::min(j1, cells_z_ - 1); ++j) {
-      const bool edge_row = (j == j0 || j == j1);
-      for (int i = std::max(i0, 0); i <= std::min(i1, cells_y_ - 1); ++i) {
-        if (!edge_row && i != i0 && i != i1) {
-          i = std::max(i, i1 - 1);  // jump to the right edge of the ring
-          continue;
-        }
-        const std::size_t cell = static_cast<std::size_t>(j) * cells_y_ + i;
-        for (std::int32_t k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
-          const Candidate candidate = nearest_on_entry(cell_entries_[static_cast<std::size_t>(k)], p);
-          if (candidate.distance2 < best.distance2 ||
-              (candidate.distance2 == best.distance2 && best.segment >= 0 && candidate.segment < best.segment)) {
-            best = candidate;
-          }
-        }
-      }
-    }
-  }
-  return best.segment >= 0;
-}
-
-Contour::Candidate Contour::nearest_on_entry(const GridEntry& entry, const Eigen::Vector2d& p) const noexcept {
-  const double wy = p.x() - entry.start_y, wz = p.y() - entry.start_z;
-  const double along = std::min(std::max(wy * entry.direction_y + wz * entry.direction_z, 0.0), entry.length);
-  const double dy = wy - along * entry.direction_y, dz = wz - along * entry.direction_z;
-  return {entry.segment, along, dy * dy + dz * dz};
-}
-
 ContourQuery Contour::make_query(const Candidate& best, const Eigen::Vector2d& p) const noexcept {
   ContourQuery query;
   const std::size_t s = static_cast<std::size_t>(best.segment);
@@ -247,17 +159,16 @@ ContourQuery Contour::make_query(const Candidate& best, const Eigen::Vector2d& p
 }
 
 ContourQuery Contour::closest(const Eigen::Vector2d& p) const noexcept {
-  Candidate best{};
-  search(p, std::numeric_limits<double>::infinity(), best);
-  return make_query(best, p);
+  // The index finds the segment; the contour's own arithmetic (nearest_on_segment, as in
+  // touching) gives the point on it.
+  const ClosestPoint nearest = index_.closest(p.x(), p.y());
+  return make_query(nearest_on_segment(std::max<std::int64_t>(nearest.segment, 0), p), p);
 }
 
 bool Contour::closest_within(const Eigen::Vector2d& p, double max_distance, ContourQuery& out) const noexcept {
-  if (!(max_distance >= 0.0)) return false;
-  Candidate best{};
-  // Slightly above max_distance^2 so a point exactly at max_distance counts.
-  if (!search(p, max_distance * max_distance * (1.0 + 1e-12) + 1e-300, best)) return false;
-  out = make_query(best, p);
+  ClosestPoint nearest;
+  if (!index_.closest_within(p.x(), p.y(), max_distance, nearest)) return false;
+  out = make_query(nearest_on_segment(nearest.segment, p), p);
   return true;
 }
 
@@ -284,32 +195,15 @@ void Contour::touch_candidate(const Candidate& candidate, const Eigen::Vector2d&
 std::size_t Contour::touching(const Eigen::Vector2d& p, double radius, ContourQuery* out,
                               std::size_t capacity) const noexcept {
   if (!(radius > 0.0) || !p.allFinite()) return 0;
-  auto cell_of = [&](double value, double origin, int cells) {
-    const double f = std::floor((value - origin) / cell_size_);
-    return static_cast<int>(std::min(std::max(f, 0.0), double(cells - 1)));
-  };
-  // Cells of the disc's bounding box (clamped: segments outside the grid do not exist).
-  const int qi0 = cell_of(p.x() - radius, grid_origin_.x(), cells_y_);
-  const int qi1 = cell_of(p.x() + radius, grid_origin_.x(), cells_y_);
-  const int qj0 = cell_of(p.y() - radius, grid_origin_.y(), cells_z_);
-  const int qj1 = cell_of(p.y() + radius, grid_origin_.y(), cells_z_);
   const double radius2 = radius * radius;
   detail::Scratch<ContourQuery, kTouchBuffer> minima;
   std::size_t found = 0;
   bool inside = false;
-  for (int j = qj0; j <= qj1; ++j) {
-    for (int i = qi0; i <= qi1; ++i) {
-      const std::size_t cell = static_cast<std::size_t>(j) * cells_y_ + i;
-      for (std::int32_t k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
-        const GridEntry& entry = cell_entries_[static_cast<std::size_t>(k)];
-        // Visit each segment once: in the first cell of (its box) x (the query box).
-        if (i != std::max(qi0, entry.first_i) || j != std::max(qj0, entry.first_j)) continue;
-        const Candidate candidate = nearest_on_entry(entry, p);
-        if (!(candidate.distance2 < radius2)) continue;
-        touch_candidate(candidate, p, minima.data(), found, inside);
-      }
-    }
-  }
+  auto examine = [&](std::int64_t segment) {
+    const Candidate candidate = nearest_on_segment(segment, p);
+    if (candidate.distance2 < radius2) touch_candidate(candidate, p, minima.data(), found, inside);
+  };
+  index_.for_each_segment_near(p.x(), p.y(), radius, examine);
   return touching_result(p, radius, minima.data(), found, inside, out, capacity);
 }
 
@@ -326,29 +220,14 @@ std::size_t Contour::touching(const Eigen::Vector2d& p, double radius, ContourQu
     cache.count = 0;
     const double reach = (radius + cache.margin) * (1.0 + 1e-9);
     bool overflow = false;
-    auto cell_of = [&](double value, double origin, int cells) {
-      const double f = std::floor((value - origin) / cell_size_);
-      return static_cast<int>(std::min(std::max(f, 0.0), double(cells - 1)));
-    };
-    const int qi0 = cell_of(p.x() - reach, grid_origin_.x(), cells_y_);
-    const int qi1 = cell_of(p.x() + reach, grid_origin_.x(), cells_y_);
-    const int qj0 = cell_of(p.y() - reach, grid_origin_.y(), cells_z_);
-    const int qj1 = cell_of(p.y() + reach, grid_origin_.y(), cells_z_);
-    for (int j = qj0; j <= qj1 && !overflow; ++j) {
-      for (int i = qi0; i <= qi1 && !overflow; ++i) {
-        const std::size_t cell = static_cast<std::size_t>(j) * cells_y_ + i;
-        for (std::int32_t k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
-          const GridEntry& entry = cell_entries_[static_cast<std::size_t>(k)];
-          if (i != std::max(qi0, entry.first_i) || j != std::max(qj0, entry.first_j)) continue;
-          if (!(nearest_on_entry(entry, p).distance2 < reach * reach)) continue;
-          if (cache.count == TouchCache::capacity) {
-            overflow = true;
-            break;
-          }
-          cache.segments[cache.count++] = entry.segment;
-        }
+    index_.for_each_segment_near(p.x(), p.y(), reach, [&](std::int32_t segment) {
+      if (overflow || !(nearest_on_segment(segment, p).distance2 < reach * reach)) return;
+      if (cache.count == TouchCache::capacity) {
+        overflow = true;
+        return;
       }
-    }
+      cache.segments[cache.count++] = segment;
+    });
     if (overflow) return touching(p, radius, out, capacity);
     sort_few(cache.segments.data(), cache.count, [](std::int32_t a, std::int32_t b) { return a < b; });
     cache.valid = true;
@@ -358,11 +237,7 @@ std::size_t Contour::touching(const Eigen::Vector2d& p, double radius, ContourQu
   std::size_t found = 0;
   bool inside = false;
   for (std::size_t k = 0; k < cache.count; ++k) {
-    const std::size_t s = static_cast<std::size_t>(cache.segments[k]);
-    // The grid entry's numbers (nearest_on_entry's arithmetic, bit for bit).
-    const GridEntry entry{points_[s].x(), points_[s].y(), directions_[s].x(), directions_[s].y(), lengths_[s],
-                          cache.segments[k], 0, 0};
-    const Candidate candidate = nearest_on_entry(entry, p);
+    const Candidate candidate = nearest_on_segment(cache.segments[k], p);  // touching()'s arithmetic
     if (!(candidate.distance2 < radius2)) continue;
     touch_candidate(candidate, p, minima.data(), found, inside);
   }

@@ -10,8 +10,9 @@
 //! y = +0.1 m to y = -0.1 m), have mean height z = 0 over their span and stay inside
 //! y in [-0.12, 0.12] m, z in [-0.05, 0.05] m.
 //!
-//! Queries are noexcept and never allocate; a uniform grid over the segments (built once in
-//! the constructor) makes them cost O(segments near the point), not O(all segments).
+//! Queries are noexcept and never allocate; the uniform grid of PolylineIndex
+//! (psdtrace/polyline_index.hpp, the metrics' index too; built once in the constructor) makes
+//! them cost O(segments near the point), not O(all segments).
 
 #include <array>
 #include <cstddef>
@@ -20,6 +21,7 @@
 
 #include <Eigen/Core>
 
+#include "psdtrace/polyline_index.hpp"
 #include "psdtrace/types.hpp"
 
 namespace psdtrace {
@@ -149,8 +151,6 @@ class Contour {
   };
   Candidate nearest_on_segment(std::int64_t segment, const Eigen::Vector2d& p) const noexcept;
   ContourQuery make_query(const Candidate& best, const Eigen::Vector2d& p) const noexcept;
-  bool search(const Eigen::Vector2d& p, double max_distance2, Candidate& best) const noexcept;
-  void build_grid();
 
   // std::vector, not an Eigen dynamic matrix: the core is compiled with -march=native and
   // its callers may not be, and Eigen's aligned heap differs between the two.
@@ -163,17 +163,7 @@ class Contour {
   std::vector<double> cumulative_;           // arc length at each vertex
   double sigma_ = 1.0;
 
-  // Uniform grid: cell (i, j) lists the segments whose bounding box overlaps it (CSR).
-  Eigen::Vector2d grid_origin_{0.0, 0.0};
-  double cell_size_ = 1.0;
-  int cells_y_ = 1, cells_z_ = 1;
-  // A segment as listed in a cell: its geometry inline (no indirection in the hot loops) and
-  // the lowest cell of its box (to visit it once in a box query).
-  struct GridEntry {
-    double start_y, start_z, direction_y, direction_z, length;
-    std::int32_t segment, first_i, first_j;
-  };
-  Candidate nearest_on_entry(const GridEntry& entry, const Eigen::Vector2d& p) const noexcept;
+  PolylineIndex index_;  // the grid over the segments
   // touching()'s examination of one segment (candidate within radius): a local minimum is
   // appended to minima (at most kTouchBuffer), `inside` set when p is in the material.
   static constexpr std::size_t kTouchBuffer = 8;  // separate minima of one disc: a few at most
@@ -181,8 +171,6 @@ class Contour {
                        std::size_t& found, bool& inside) const noexcept;
   std::size_t touching_result(const Eigen::Vector2d& p, double radius, ContourQuery* minima, std::size_t found,
                               bool inside, ContourQuery* out, std::size_t capacity) const noexcept;
-  std::vector<std::int32_t> cell_start_;
-  std::vector<GridEntry> cell_entries_;
 };
 
 }  // namespace psdtrace
