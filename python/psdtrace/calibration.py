@@ -28,6 +28,8 @@ VERSION = 2
 #: Joints whose edge offsets and gap widths a version-2 file carries (the driven joints that move
 #: the LED in the camera's plane; the paper's linear x axis does not).
 ARM_JOINTS = ("pan", "tilt")
+#: cal.json's joint names per arm: the two kinematic joints (pan_tilt, planar_2r)
+ARM_JOINT_NAMES = (ARM_JOINTS, ("shoulder", "elbow"))
 TERMS: list[str] = list(_core.cubic_term_names())
 LOSSES = list(_core.FitLoss.__members__)
 _OUTPUTS = ("y", "z")
@@ -169,8 +171,9 @@ def from_dict(document: Mapping[str, Any], where: str = "calibration") -> Calibr
             block = document.get(key)
             if block is None:
                 continue
-            if not isinstance(block, Mapping) or set(block) - set(ARM_JOINTS):
-                raise ValueError(f"{where}.{key} must be null or an object with keys among {list(ARM_JOINTS)}")
+            if not isinstance(block, Mapping) or not any(set(block) <= set(names) for names in ARM_JOINT_NAMES):
+                raise ValueError(f"{where}.{key} must be null or an object with keys among "
+                                 + " or ".join(str(list(names)) for names in ARM_JOINT_NAMES))
             extra[key] = {name: _number(block, name, f"{where}.{key}") for name in block}
         directions = document.get("approach_direction")
         if directions is not None:
@@ -263,10 +266,12 @@ def fit_arm(
     gap_centre=(0.0, 0.0),
     initial_gap_width=(0.0, 0.0),
     offset_prior_sigma: float | None = None,
+    prune_significance: float | None = None,
     robot_hash: str | None = None,
     loss: str | None = None,
     loss_scale: float | None = None,
     prune: bool | None = None,
+    joint_names: tuple[str, str] = ARM_JOINTS,
     **options,
 ) -> CalibrationMap:
     """The arm-carried calibration fit (C++ ``fit_arm_calibration``): the cubic map jointly with
@@ -277,12 +282,17 @@ def fit_arm(
     points approached from the other direction. ``arm`` a ``_core.Arm`` (the robot's nominal
     kinematics), ``led_offset`` (y, z) in the tool frame [m]. ``approach_direction`` +1 / -1 per
     joint, ``gap_centre`` where the encoder's zero lies in each gap [rad] (0: the middle),
-    ``initial_gap_width`` the start [rad]. Other keywords are ``FitOptions`` fields. Returns a
+    ``initial_gap_width`` the start [rad]. ``prune_significance``: a term contributing more than
+    this many times the held-out RMS error is kept (``ArmFitOptions``). ``joint_names``: the keys of the two joints in the
+    result (``ARM_JOINT_NAMES``: pan, tilt or shoulder, elbow). Other keywords are ``FitOptions`` fields. Returns a
     map whose ``joint_offsets``, ``gaps``, ``approach_direction`` and ``report["arm"]`` hold what
     was identified.
     """
     values = {name: value for name, value in (("loss", loss), ("loss_scale", loss_scale), ("prune", prune)) if value is not None}
     values.update(options)
+    names = tuple(joint_names)
+    if names not in ARM_JOINT_NAMES:
+        raise ValueError(f"joint_names must be one of {list(ARM_JOINT_NAMES)} (got {joint_names!r})")
     fit_options = build(_core.FitOptions, values, where="fit")
     arm_options = _core.ArmFitOptions()
     arm_options.fit = fit_options
@@ -296,6 +306,8 @@ def fit_arm(
     arm_options.initial_gap_width = list(_pair("initial_gap_width", initial_gap_width))
     if offset_prior_sigma is not None:
         arm_options.offset_prior_sigma = float(offset_prior_sigma)
+    if prune_significance is not None:
+        arm_options.prune_significance = float(prune_significance)
     uv = as_rows("uv", uv, 2)
     joints = as_rows("joints", joints, 2)
     holdout_uv = as_rows("holdout uv", holdout_uv, 2) if len(holdout_uv) else np.empty((0, 2))
@@ -311,14 +323,15 @@ def fit_arm(
     result = report_dict(report.map, fit_options)
     held = len(holdout_uv) > 0
     result["arm"] = {
-        "edge_offset": dict(zip(ARM_JOINTS, map(float, report.edge_offset))),
-        "holdout_edge_offset": dict(zip(ARM_JOINTS, map(float, report.holdout_edge_offset))),
-        "gap_width": dict(zip(ARM_JOINTS, map(float, report.gap_width))),
+        "edge_offset": dict(zip(names, map(float, report.edge_offset))),
+        "holdout_edge_offset": dict(zip(names, map(float, report.holdout_edge_offset))),
+        "gap_width": dict(zip(names, map(float, report.gap_width))),
         "gap_iterations": int(report.gap_iterations),
         "gaps_converged": bool(report.gaps_converged),
-        "approach_direction": dict(zip(ARM_JOINTS, directions)),
-        "gap_centre": dict(zip(ARM_JOINTS, map(float, arm_options.gap_centre))),
+        "approach_direction": dict(zip(names, directions)),
+        "gap_centre": dict(zip(names, map(float, arm_options.gap_centre))),
         "offset_prior_sigma": float(arm_options.offset_prior_sigma),
+        "prune_significance": _finite_or_none(arm_options.prune_significance),  # None: off (inf)
         "led_offset": list(led),
         "holdout_residuals": np.asarray(report.holdout_residuals).tolist(),  # (M, 2) [m], map - reference
     }
@@ -369,10 +382,14 @@ def _pruned_dict(term: _core.PrunedTerm) -> dict:
         "output": _OUTPUTS[term.output],
         "term": TERMS[term.term],
         "magnitude": term.magnitude,
-        "holdout_error_before": term.holdout_error_before,
-        "holdout_error_after": term.holdout_error_after,
-        "holdout_rms_after": term.holdout_rms_after,
+        "holdout_error_before": _finite_or_none(term.holdout_error_before),
+        "holdout_error_after": _finite_or_none(term.holdout_error_after),  # None: kept as significant, not tried
+        "holdout_rms_after": _finite_or_none(term.holdout_rms_after),
     }
+
+
+def _finite_or_none(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None
 
 
 def format_report(calibration: CalibrationMap) -> str:
@@ -417,7 +434,12 @@ def format_report(calibration: CalibrationMap) -> str:
             lines.append(f"    point {point['index']}: u,v = {mm(point['u'])}, {mm(point['v'])}; "
                          f"y,z = {mm(point['y'])}, {mm(point['z'])}; residual {mm(point['residual'])}")
     rejected = report.get("prune_rejected")
-    if rejected:
+    if rejected and rejected.get("holdout_error_after") is None:
+        lines.append(
+            f"  kept {rejected['output']}: {rejected['term']} (magnitude {mm(rejected['magnitude'])}) and every larger "
+            f"term: more than {report['arm']['prune_significance']:g} x the held-out RMS error (significant)"
+        )
+    elif rejected:
         lines.append(
             f"  kept {rejected['output']}: {rejected['term']} (magnitude {mm(rejected['magnitude'])}): without it the "
             f"held-out error would be {mm(rejected['holdout_error_after'])} > limit {mm(report['prune_limit'])}"
@@ -492,7 +514,7 @@ def _json_safe(value):
 
 
 __all__: Sequence[str] = [
-    "ARM_JOINTS", "CalibrationMap", "FORMAT", "LOSSES", "TERMS", "VERSION", "fit", "fit_arm", "format_report",
+    "ARM_JOINTS", "ARM_JOINT_NAMES", "CalibrationMap", "FORMAT", "LOSSES", "TERMS", "VERSION", "fit", "fit_arm", "format_report",
     "from_dict", "load",
     "read_points_csv", "report_dict",
 ]

@@ -248,7 +248,7 @@ class TickController:
     travel or a safety stop) or the ``ceil(max_duration * control_rate)``-th tick. Every tick is
     appended to ``record`` (a ``ControllerRecord``, the optional sink beside the tick)."""
 
-    def __init__(self, cfg, info: p.Info, chain_options=None, calibration=None):
+    def __init__(self, cfg, info: p.Info, chain_options=None, calibration=None, force_offset=None):
         from psdtrace.simulate import attach_estimator
 
         robot = host_description(cfg)
@@ -256,6 +256,8 @@ class TickController:
         self.core = _core.Controller(robot.controller_options())
         if chain_options is not None:  # e.g. the preflight's measured dark offsets and min_intensity
             self.core.set_chain_options(chain_options)
+        if force_offset is not None:  # the preflight's force tare, off contact [counts]
+            self.core.set_force_offset(force_offset)
         self.record = _core.ControllerRecord()
         #: "estimate" (the online estimator with the calibration; the default) or "encoder"
         self.position_reference = attach_estimator(self.core, robot.simulation if robot.simulation is not None
@@ -383,7 +385,7 @@ class RecordingBuilder:
         check_info(info, self.cfg, self.port)
         self.info = info
         self.controller = TickController(self.cfg, info, chain_options=_preflight_chain(self.cfg, self.preflight),
-                                         calibration=self.calibration)
+                                         calibration=self.calibration, force_offset=_preflight_tare(self.preflight))
 
     def _order_problem(self, frame: p.Frame) -> str:
         """Why ``frame`` cannot follow the frames before it ("" if it can)."""
@@ -527,6 +529,14 @@ def _preflight_chain(cfg, preflight: Optional[dict]):
     from psdtrace.hardware.preflight import PreflightResult
 
     return PreflightResult.from_meta(preflight).chain_options(host_description(cfg).options.psd)
+
+
+def _preflight_tare(preflight: Optional[dict]):
+    """The force sensor's zero reading a preflight measured off contact [counts] (None: the
+    description's ``offset_counts``)."""
+    if preflight is None:
+        return None
+    return [float(x) for x in preflight["force_tare_counts"]]
 
 
 def sent_commands(path: str) -> Dict[int, np.ndarray]:
@@ -730,18 +740,10 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
     rebuilt from them; a failed hello leaves no new file and the previous run's files intact."""
     from psdtrace import recording as recording_module
     from psdtrace.hardware.link import SerialLink
-    from psdtrace.hardware.session import SessionOptions, run_session
+    from psdtrace.hardware.session import run_session
 
     cfg = host_description(cfg)
-    sensor = cfg.options.force_sensor
-    lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)  # [N per count]
-    hello_timeout = cfg.serial.hello_timeout if hello_timeout is None else hello_timeout
-    telemetry_timeout = cfg.serial.telemetry_timeout if telemetry_timeout is None else telemetry_timeout
-    limit_newtons = 0.9 * sensor.full_scale if force_limit is None else float(force_limit)
-    if not (math.isfinite(limit_newtons) and limit_newtons > 0):
-        raise ValueError(f"--force-limit must be > 0 N and finite (got {limit_newtons:g})")
-    options = SessionOptions(hello_timeout=hello_timeout, telemetry_timeout=telemetry_timeout,
-                             force_limit_adc=int(limit_newtons / lsb))
+    options = session_options(cfg, hello_timeout, telemetry_timeout, force_limit)
     inputs = [path for path in inputs if path is not None]
     RunFiles.check(output, log, overwrite, inputs)  # before the port: a bad output moves nothing
 
@@ -763,7 +765,7 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
     def on_info(info: p.Info) -> None:
         check_info(info, cfg, port)
         holder["controller"] = TickController(cfg, info, chain_options=_preflight_chain(cfg, measured),
-                                               calibration=calibration)
+                                               calibration=calibration, force_offset=_preflight_tare(measured))
         files.started({**meta, "device_info": info_dict(info)})
         if live is not None:
             live.follow(holder["controller"].record.tail)
@@ -803,13 +805,33 @@ def run_experiment(cfg, port: str, output: str, log: Optional[str] = None, force
     return RunOutcome(recording, result, status)
 
 
+def session_options(robot, hello_timeout: Optional[float] = None, telemetry_timeout: Optional[float] = None,
+                    force_limit: Optional[float] = None):
+    """The session's options for a robot description: its ``[serial]`` timeouts (unless given)
+    and the host-side force stop at ``force_limit`` [N] (default 90 % of the sensor's full scale)
+    in ADC counts."""
+    from psdtrace.hardware.session import SessionOptions
+
+    robot = host_description(robot)
+    sensor = robot.options.force_sensor
+    lsb = sensor.full_scale / 2 ** (sensor.adc_bits - 1)  # [N per count]
+    hello_timeout = robot.serial.hello_timeout if hello_timeout is None else hello_timeout
+    telemetry_timeout = robot.serial.telemetry_timeout if telemetry_timeout is None else telemetry_timeout
+    limit_newtons = 0.9 * sensor.full_scale if force_limit is None else float(force_limit)
+    if not (math.isfinite(limit_newtons) and limit_newtons > 0):
+        raise ValueError(f"--force-limit must be > 0 N and finite (got {limit_newtons:g})")
+    return SessionOptions(hello_timeout=hello_timeout, telemetry_timeout=telemetry_timeout,
+                          force_limit_adc=int(limit_newtons / lsb))
+
+
 def _run_preflight(link, cfg, port, session_options) -> dict:
     """PSD dark offsets with the LEDs off and the force tare (hardware.preflight), as its own
     session before the run's; the result as the log's metadata records it."""
     from psdtrace.hardware.preflight import PreflightOptions, run_preflight
 
-    chain = host_description(cfg).options.psd
-    result = run_preflight(link, chain, PreflightOptions(), session_options,
+    robot = host_description(cfg)
+    result = run_preflight(link, robot.options.psd, PreflightOptions(min_intensity=robot.fixed_min_intensity),
+                           session_options,
                            check_info=lambda info: check_info(info, cfg, port))
     return result.to_meta()
 
@@ -817,9 +839,11 @@ def _run_preflight(link, cfg, port, session_options) -> dict:
 @contextlib.contextmanager
 def steady_host_loop():
     """The host loop's timing guard: Python's garbage collector frozen and disabled (no
-    collection pause mid-run; what exists is moved out of its generations), and the process's
-    memory locked in RAM where permitted (``mlockall``: no page fault on a swapped-out page).
-    Both are restored afterwards. Yields whether the memory lock was granted."""
+    collection pause mid-run; what exists is moved out of its generations), the process's
+    memory locked in RAM where permitted (``mlockall``: no page fault on a swapped-out page),
+    and the interpreter's thread switch interval cut to ``SWITCH_INTERVAL`` (a thread woken by
+    its frame — the link's reader, the loop — waits at most that long for the GIL instead of
+    Python's 5 ms). All are restored afterwards. Yields whether the memory lock was granted."""
     import gc
 
     from psdtrace.hardware.realtime import lock_memory
@@ -828,10 +852,17 @@ def steady_host_loop():
     gc.freeze()
     was_enabled = gc.isenabled()
     gc.disable()
+    switch_interval = sys.getswitchinterval()
+    sys.setswitchinterval(SWITCH_INTERVAL)
     try:
         with lock_memory() as locked:
             yield locked
     finally:
+        sys.setswitchinterval(switch_interval)
         if was_enabled:
             gc.enable()
         gc.unfreeze()
+
+
+#: the GIL switch interval during a real-time loop [s]: a tenth of the 1 ms control period
+SWITCH_INTERVAL = 1e-4
