@@ -187,9 +187,12 @@ void Contour::touch_candidate(const Candidate& candidate, const Eigen::Vector2d&
     local_minimum = (s == last);  // the far end; inner vertices belong to segment s + 1
   }
   if (!local_minimum) return;
-  const ContourQuery query = make_query(candidate, p);
-  inside = inside || query.signed_distance < 0.0;
-  if (found < kTouchBuffer) ::new (static_cast<void*>(minima + found++)) ContourQuery(query);
+  if (found < kTouchBuffer) {  // built in its slot
+    const ContourQuery& query = *::new (static_cast<void*>(minima + found++)) ContourQuery(make_query(candidate, p));
+    inside = inside || query.signed_distance < 0.0;
+  } else {
+    inside = inside || make_query(candidate, p).signed_distance < 0.0;
+  }
 }
 
 std::size_t Contour::touching(const Eigen::Vector2d& p, double radius, ContourQuery* out,
@@ -253,6 +256,10 @@ std::size_t Contour::touching_result(const Eigen::Vector2d& p, double radius, Co
   // point (the way out) is a meaningful contact.
   if (inside) {
     ::new (static_cast<void*>(out)) ContourQuery(closest(p));
+    return 1;
+  }
+  if (found == 1) {  // one contact (the common case): nothing to merge or order
+    ::new (static_cast<void*>(out)) ContourQuery(minima[0]);
     return 1;
   }
   // Merge minima of one contact patch: consecutive along the contour, joined by vertices
