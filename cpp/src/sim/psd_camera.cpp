@@ -319,7 +319,7 @@ bool PsdCamera::generate(const LedPose* leds, std::size_t led_count, std::int64_
                          std::int16_t* out_frames) const noexcept {
   const std::size_t slots = static_cast<std::size_t>(options_.led_count);
   if (first_sample < 0 || (led_count != slots && led_count != 0) || (led_count > 0 && leds == nullptr)) return false;
-  std::array<std::array<double, 4>, kMaxLeds> lit{};
+  std::array<std::array<double, 4>, kMaxLeds> lit;  // only the first led_count are set and read (no 2 KB clear per call)
   for (std::size_t k = 0; k < led_count; ++k) {
     if (!leds[k].position.allFinite() || !leds[k].axis.allFinite()) return false;
     lit[k] = spot_currents(leds[k]).currents;
