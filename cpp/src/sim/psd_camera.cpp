@@ -412,11 +412,26 @@ namespace {
 // |mean| / sigma beyond which the folded normal's mean is |mean| to the last bit (see there).
 constexpr double kFoldedNormalFar = 9.0;
 
+// erf(x), by its first term for |x| < 2^-28 (the next is x^2 / 3 < 2^-57 relative: the value to
+// rounding, as libm computes it there), libm otherwise. The quadrature channel's mean is ~0, so
+// its folded normal (below) lands here on every slot.
+inline double erf_of(double x) noexcept {
+  constexpr double kTwoOverSqrtPiMinus1 = 1.28379167095512586316e-01;
+  if (std::abs(x) < 0x1p-28) return x + kTwoOverSqrtPiMinus1 * x;
+  return std::erf(x);
+}
+
+// exp(-r^2 / 2): exactly 1 for |r| < 2^-27 (r^2 / 2 < 2^-55 rounds away), libm otherwise.
+inline double exp_minus_half_square(double r) noexcept {
+  if (std::abs(r) < 0x1p-27) return 1.0;
+  return std::exp(-0.5 * r * r);
+}
+
 // erf(mean / sqrt(2 variance + 1e-300)): +-1 without erf far from 0 (as in folded_normal).
 inline double sign_erf(double mean, double variance) noexcept {
   const double scaled = std::sqrt(2.0 * variance + 1e-300);
   if (std::abs(mean) > kFoldedNormalFar * std::sqrt(0.5) * scaled) return mean > 0.0 ? 1.0 : -1.0;
-  return std::erf(mean / scaled);
+  return erf_of(mean / scaled);
 }
 
 // Mean and variance of |X| for X ~ N(mean, sigma^2) (the folded normal).
@@ -432,7 +447,7 @@ void folded_normal(double mean, double sigma, double& folded_mean, double& folde
     // double: the formula below gives |mean| exactly; skip its exp and erf.
     folded_mean = std::abs(mean);
   } else {
-    folded_mean = sigma * std::sqrt(2.0 / kPi) * std::exp(-0.5 * ratio * ratio) + mean * std::erf(ratio / std::sqrt(2.0));
+    folded_mean = sigma * std::sqrt(2.0 / kPi) * exp_minus_half_square(ratio) + mean * erf_of(ratio / std::sqrt(2.0));
   }
   folded_variance = std::max(mean * mean + sigma * sigma - folded_mean * folded_mean, 0.0);
 }
