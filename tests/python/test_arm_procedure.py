@@ -284,6 +284,10 @@ def test_calibrate_on_a_device_from_a_robot_description(tmp_path, capsys):
     text = robot.to_toml(comments=False)
     limits = "[limits]\ny_min = -0.13\ny_max = 0.13\nz_min = -0.06\nz_max = 0.06\n"
     text = text.replace(text[text.index("[limits]"):text.index("[", text.index("[limits]") + 1)], limits)
+    # the emulator serves in lockstep from a thread of this process: on a loaded machine a frame can
+    # take longer than the 0.25 s default (the test is of the procedure, not of the link's timing)
+    text = text.replace("telemetry_timeout = 0.25", "telemetry_timeout = 2.0")
+    assert "telemetry_timeout = 2.0" in text
     path = tmp_path / "robot.toml"
     path.write_text(text)
     described = robot_description.load_robot(path)
