@@ -250,7 +250,10 @@ def _parts_rows(output: str) -> list:
 
 @pytest.mark.slow
 def test_resume_after_kill_skips_finished_runs(tmp_path):
-    body = EIGHT.replace("seeds = [1, 2]", "seeds = [1, 2, 3]")  # 12 runs
+    # 32 runs: enough that the sweep is still going when its first part files appear (a run of
+    # the fast simulator takes a fraction of a second and parts are written about once a second)
+    runs = 32
+    body = EIGHT.replace("seeds = [1, 2]", "seeds = 8")
     path = write_sweep(tmp_path, body)
     output = str(tmp_path / "r.parquet")
     command = [sys.executable, "-m", "psdtrace", "sweep", path, "--output", output, "--workers", "1"]
@@ -258,28 +261,28 @@ def test_resume_after_kill_skips_finished_runs(tmp_path):
     try:
         deadline = time.monotonic() + 240
         while len(_parts_rows(output)) < 3 and time.monotonic() < deadline and process.poll() is None:
-            time.sleep(0.2)
+            time.sleep(0.05)
     finally:
         if process.poll() is None:
             os.killpg(process.pid, signal.SIGKILL)  # the sweep, its scheduler and its worker
         process.wait()
     before = {row["run_id"]: row for row in _parts_rows(output)}
     assert len(before) >= 3, "the sweep wrote no part before it was killed"
-    if len(before) == 12:
+    if len(before) == runs:
         pytest.skip("the sweep finished before it could be killed")
     assert not os.path.exists(output)
     again = subprocess.run(command, capture_output=True, text=True, timeout=600)
     assert again.returncode == 0, again.stderr
     assert f"{len(before)} already in" in again.stdout
     rows = pq.read_table(output).to_pylist()
-    assert len(rows) == 12 and len({row["run_id"] for row in rows}) == 12
+    assert len(rows) == runs and len({row["run_id"] for row in rows}) == runs
     for row in rows:
         if row["run_id"] in before:  # not run again: the very same row (its wall time too)
             assert row["wall_seconds"] == before[row["run_id"]]["wall_seconds"]
     assert all(row["error"] == "" for row in rows)
     # a third start has nothing to do
     third = subprocess.run(command, capture_output=True, text=True, timeout=300)
-    assert third.returncode == 0 and "12 already in" in third.stdout
+    assert third.returncode == 0 and f"{runs} already in" in third.stdout
     assert _comparable(pq.read_table(output).to_pylist()) == _comparable(rows)
 
 
