@@ -145,8 +145,9 @@ def test_a_real_time_run_follows_the_in_process_path_within_a_tolerance(tmp_path
     """On the clock, a command that misses its period is applied one period late (or, after two
     periods, the watchdog holds the motors for a period), so the run only approximates the
     in-process one: here the encoder-tip paths and the recovered encoder contours stay within
-    0.5 mm (Hausdorff distance) of each other; measured 0-0.25 mm for the paths (0 to a few
-    encoder counts) on a 2-core machine at load 2-10, 0 when no watchdog stop occurs."""
+    0.5 mm (Hausdorff distance) of each other, plus the distance the device's watchdog stops
+    account for; measured 0-0.25 mm for the paths (0 to a few encoder counts) on a 2-core
+    machine at load 2-10, 0 when no watchdog stop occurs."""
     from psdtrace.metrics import hausdorff_distance
 
     config = write_config(tmp_path, max_duration=0.8)
@@ -157,12 +158,18 @@ def test_a_real_time_run_follows_the_in_process_path_within_a_tolerance(tmp_path
     assert run.attrs["session_reason"] == "FINISHED" and run.attrs["stop_confirmed"]
     path_run, path_sim = run["telemetry"]["encoder_tip"], sim["telemetry"]["encoder_tip"]
     assert len(path_run) == len(path_sim)  # the same end rule: max_duration of device time
+    # each device watchdog stop (the host late by two periods: a loaded machine) holds the motors
+    # for about three periods at the commanded speed before the run goes on: that much more apart
+    stops = int(run.attrs["device_watchdog_stops"])
+    speed = float(np.max(np.hypot(*np.asarray(run["follower"]["command_velocity"]).T)))
+    tolerance = 5e-4 + stops * 3 * speed * float(np.median(np.diff(run["telemetry"]["time"])))
     distance = hausdorff_distance(path_run, path_sim)
-    assert distance < 5e-4, distance
+    print(f"paths {1e3 * distance:.3f} mm apart, {stops} watchdog stop(s), tolerance {1e3 * tolerance:.3f} mm")
+    assert distance < tolerance, (distance, stops)
     from psdtrace.recovery import recover  # and so do the recovered encoder contours
 
     contour_run, contour_sim = recover(run, "encoder").contour, recover(sim, "encoder").contour
-    assert len(contour_run) > 10 and hausdorff_distance(contour_run, contour_sim) < 5e-4
+    assert len(contour_run) > 10 and hausdorff_distance(contour_run, contour_sim) < tolerance
     assert np.ptp(path_run[:, 1]) > 1e-3  # the tool really came down to the contour
 
 
