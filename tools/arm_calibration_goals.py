@@ -20,7 +20,7 @@ def device(preset: str, seed: int) -> dict:
     return {"run": {"psd_mode": "fast", "seed": seed},
             "robot": {"preset": preset, "pan": {"deadband_plus": 0.05, "deadband_minus": -0.05},
                       "tilt": {"deadband_plus": 0.012, "deadband_minus": -0.012}},
-            "psd": {"camera_distance": 0.55, "optical_axis_y": 0.012, "optical_axis_z": -0.006, "distortion_k1": -0.08}}
+            "camera": {"camera_distance": 0.55, "optical_axis_y": 0.012, "optical_axis_z": -0.006, "distortion_k1": -0.08}}
 
 
 def main(argv) -> int:
