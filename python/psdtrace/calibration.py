@@ -331,7 +331,7 @@ def fit_arm(
         "approach_direction": dict(zip(names, directions)),
         "gap_centre": dict(zip(names, map(float, arm_options.gap_centre))),
         "offset_prior_sigma": float(arm_options.offset_prior_sigma),
-        "prune_significance": _finite_or_none(arm_options.prune_significance),  # None: off (inf)
+        "prune_significance": _json_safe(float(arm_options.prune_significance)),  # None: off (inf)
         "led_offset": list(led),
         "holdout_residuals": np.asarray(report.holdout_residuals).tolist(),  # (M, 2) [m], map - reference
     }
@@ -382,14 +382,10 @@ def _pruned_dict(term: _core.PrunedTerm) -> dict:
         "output": _OUTPUTS[term.output],
         "term": TERMS[term.term],
         "magnitude": term.magnitude,
-        "holdout_error_before": _finite_or_none(term.holdout_error_before),
-        "holdout_error_after": _finite_or_none(term.holdout_error_after),  # None: kept as significant, not tried
-        "holdout_rms_after": _finite_or_none(term.holdout_rms_after),
+        "holdout_error_before": _json_safe(float(term.holdout_error_before)),
+        "holdout_error_after": _json_safe(float(term.holdout_error_after)),  # None: kept as significant, not tried
+        "holdout_rms_after": _json_safe(float(term.holdout_rms_after)),
     }
-
-
-def _finite_or_none(value: float) -> float | None:
-    return float(value) if math.isfinite(value) else None
 
 
 def format_report(calibration: CalibrationMap) -> str:
