@@ -50,7 +50,7 @@ def main() -> int:
                 contour = {"file": contour_shapes.write(f"{folder}/{shape}.csv", contour_shapes.SHAPES[shape]())}
             cfg = config.from_dict({"run": {"seed": seed}, "robot": robot, "contour": contour})
             run = simulate.simulate(cfg, calibration=calibration, robot=robot_file)
-            tip = np.asarray(run["truth"]["tip"])
+            tip = np.asarray(run["truth"]["tool_centre"])
             estimate = np.asarray(run["estimate"]["tool_centre"])
             traced = np.asarray(run["truth"]["contact_point"])[np.asarray(run["truth"]["in_contact"]).astype(bool)]
             row = {"shape": shape, "seed": seed, "preset": preset, "depart": depart, "end": run.attrs["end_reason"],

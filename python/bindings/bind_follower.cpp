@@ -1,6 +1,7 @@
 // Bindings of the follower area: thin adapters, no computation.
 #include <pybind11/pybind11.h>
 
+#include "deprecation.hpp"
 #include "psdtrace/follower.hpp"
 
 namespace py = pybind11;
@@ -71,18 +72,22 @@ void bind_follower(py::module_& m) {
       .def_readwrite("zeroing_duration", &FollowerOptions::zeroing_duration)
       .def_readwrite("force_limit", &FollowerOptions::force_limit);
 
-  py::class_<FollowerInput>(m, "FollowerInput")
+  py::class_<FollowerInput> input(m, "FollowerInput");
+  input
       .def(py::init<>())
-      .def(py::init([](double time, double force_y, double force_z, double tip_y, double tip_z) {
-             return FollowerInput{time, force_y, force_z, tip_y, tip_z};
+      .def(py::init([](double time, double force_y, double force_z, double tool_centre_y, double tool_centre_z) {
+             return FollowerInput{time, force_y, force_z, tool_centre_y, tool_centre_z};
            }),
-           py::arg("time"), py::arg("force_y"), py::arg("force_z"), py::arg("tip_y"),
-           py::arg("tip_z"))
+           py::arg("time"), py::arg("force_y"), py::arg("force_z"), py::arg("tool_centre_y"),
+           py::arg("tool_centre_z"))
       .def_readwrite("time", &FollowerInput::time)
       .def_readwrite("force_y", &FollowerInput::force_y)
       .def_readwrite("force_z", &FollowerInput::force_z)
-      .def_readwrite("tip_y", &FollowerInput::tip_y)
-      .def_readwrite("tip_z", &FollowerInput::tip_z);
+      .def_readwrite("tool_centre_y", &FollowerInput::tool_centre_y)
+      .def_readwrite("tool_centre_z", &FollowerInput::tool_centre_z);
+  // the old names of tool_centre_y / tool_centre_z, one release:
+  deprecated_field(input, "tip_y", "FollowerInput.tip_y is now tool_centre_y", &FollowerInput::tool_centre_y);
+  deprecated_field(input, "tip_z", "FollowerInput.tip_z is now tool_centre_z", &FollowerInput::tool_centre_z);
 
   py::class_<FollowerCommand>(m, "FollowerCommand")
       .def(py::init<>())
@@ -109,14 +114,14 @@ void bind_follower(py::module_& m) {
           py::arg("input"))
       .def(
           "step",
-          [](ForceFollower& self, double time, double force_y, double force_z, double tip_y,
-             double tip_z) {
+          [](ForceFollower& self, double time, double force_y, double force_z, double tool_centre_y,
+             double tool_centre_z) {
             FollowerCommand out;
-            self.step(FollowerInput{time, force_y, force_z, tip_y, tip_z}, out);
+            self.step(FollowerInput{time, force_y, force_z, tool_centre_y, tool_centre_z}, out);
             return out;
           },
-          py::arg("time"), py::arg("force_y"), py::arg("force_z"), py::arg("tip_y"),
-          py::arg("tip_z"))
+          py::arg("time"), py::arg("force_y"), py::arg("force_z"), py::arg("tool_centre_y"),
+          py::arg("tool_centre_z"))
       .def("reset", &ForceFollower::reset)
       .def_property_readonly("options", &ForceFollower::options)
       .def_property_readonly("state", &ForceFollower::state)

@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "deprecation.hpp"
 #include "psdtrace/kinematics.hpp"
 
 namespace py = pybind11;
@@ -150,31 +151,42 @@ void bind_kinematics(py::module_& m) {
 
   m.def(
       "joint_rates_from_velocity",
-      [](const Arm& arm, const DoubleArray& joints, const DoubleArray& tip_velocity,
+      [](const Arm& arm, const DoubleArray& joints, const DoubleArray& tool_centre_velocity,
          double min_conditioning) {
-        if (is_batch(joints, "joints") || is_batch(tip_velocity, "tip_velocity")) {
-          throw py::value_error("joint_rates_from_velocity takes (2,) joints and a (2,) tip_velocity");
+        if (is_batch(joints, "joints") || is_batch(tool_centre_velocity, "tool_centre_velocity")) {
+          throw py::value_error("joint_rates_from_velocity takes (2,) joints and a (2,) tool_centre_velocity");
         }
         Eigen::Vector2d rates = Eigen::Vector2d::Zero();
-        if (!joint_rates_from_velocity(arm, single(joints), single(tip_velocity), rates,
+        if (!joint_rates_from_velocity(arm, single(joints), single(tool_centre_velocity), rates,
                                        min_conditioning)) {
           throw py::value_error("the Jacobian is singular at these joints (conditioning below min_conditioning)");
         }
         return rates;
       },
-      py::arg("arm"), py::arg("joints"), py::arg("tip_velocity"), py::arg("min_conditioning") = 1e-6,
-      "Joint rates [rad/s] solving J(joints) q' = tip_velocity [m/s].");
+      py::arg("arm"), py::arg("joints"), py::arg("tool_centre_velocity"), py::arg("min_conditioning") = 1e-6,
+      "Joint rates [rad/s] solving J(joints) q' = tool_centre_velocity [m/s].");
 
   m.def(
-      "joint_torques_from_tip_force",
+      "joint_torques_from_tool_centre_force",
       [](const Arm& arm, const DoubleArray& joints, const DoubleArray& force) {
         if (is_batch(joints, "joints") || is_batch(force, "force")) {
-          throw py::value_error("joint_torques_from_tip_force takes (2,) joints and a (2,) force");
+          throw py::value_error("joint_torques_from_tool_centre_force takes (2,) joints and a (2,) force");
         }
-        return joint_torques_from_tip_force(arm, single(joints), single(force));
+        return joint_torques_from_tool_centre_force(arm, single(joints), single(force));
       },
       py::arg("arm"), py::arg("joints"), py::arg("force"),
       "Joint torques [N m] balancing a force (Fy, Fz) [N] at the tool centre: J^T F.");
+  m.def(
+      "joint_torques_from_tip_force",
+      [](const Arm& arm, const DoubleArray& joints, const DoubleArray& force) {
+        deprecated_once("joint_torques_from_tip_force is now joint_torques_from_tool_centre_force");
+        if (is_batch(joints, "joints") || is_batch(force, "force")) {
+          throw py::value_error("joint_torques_from_tip_force takes (2,) joints and a (2,) force");
+        }
+        return joint_torques_from_tool_centre_force(arm, single(joints), single(force));
+      },
+      py::arg("arm"), py::arg("joints"), py::arg("force"),
+      "Deprecated: the old name of joint_torques_from_tool_centre_force (one release).");
 
   m.def(
       "tool_point_position",

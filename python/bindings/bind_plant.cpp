@@ -8,6 +8,7 @@
 #include <optional>
 #include <type_traits>
 
+#include "deprecation.hpp"
 #include "numpy_convert.hpp"
 #include "record_convert.hpp"
 #include "psdtrace/sim/closed_loop.hpp"
@@ -22,7 +23,7 @@ py::dict record_dict(const ControllerRecord& r, const ClosedLoopTruth& t, std::s
                      std::size_t first_psd = 0, bool raw = true) {
   py::dict groups = controller_record_dict(r, first, first_psd);
   py::dict truth;
-  truth["tip"] = copy_rows(t.tip, 2, first);
+  truth["tool_centre"] = copy_rows(t.tool_centre, 2, first);
   truth["joints"] = copy_rows(t.joints, 2, first);
   truth["force"] = copy_rows(t.force, 2, first);
   truth["contact_point"] = copy_rows(t.contact_point, 2, first);
@@ -35,6 +36,13 @@ py::dict record_dict(const ControllerRecord& r, const ClosedLoopTruth& t, std::s
   groups["truth"] = truth;
   if (raw && !t.psd_raw.empty()) groups["psd_raw"] = py::dict(py::arg("frames") = copy_rows(t.psd_raw, 4));
   return groups;
+}
+
+//! The controller's tool centre (from the encoders) at the last tick; the start before the first.
+Eigen::Vector2d measured_tool_centre(const ClosedLoop& loop) {
+  const std::vector<double>& centre = loop.record().encoder_tool_centre;
+  if (centre.size() < 2) return Eigen::Vector2d(loop.start_position());
+  return Eigen::Vector2d(centre[centre.size() - 2], centre[centre.size() - 1]);
 }
 
 }  // namespace
@@ -165,13 +173,12 @@ void bind_plant(py::module_& m) {
       .def_property_readonly("max_ticks", &ClosedLoop::max_ticks)
       .def_property_readonly("end_reason", &ClosedLoop::end_reason)
       .def_property_readonly("start_position", &ClosedLoop::start_position)
-      .def_property_readonly(
-          "measured_tip",
-          [](const ClosedLoop& loop) {  // the controller's tool centre (encoders) at the last tick
-            const std::vector<double>& tip = loop.record().encoder_tip;
-            if (tip.size() < 2) return Eigen::Vector2d(loop.start_position());
-            return Eigen::Vector2d(tip[tip.size() - 2], tip[tip.size() - 1]);
-          })
+      .def_property_readonly("measured_tool_centre", &measured_tool_centre)
+      .def_property_readonly("measured_tip",
+                             [](const ClosedLoop& loop) {
+                               deprecated_once("ClosedLoop.measured_tip is now measured_tool_centre");
+                               return measured_tool_centre(loop);
+                             })
       .def_property_readonly("chain_options", [](const ClosedLoop& loop) { return loop.plant().chain_options(); })
       .def("record", [](const ClosedLoop& loop) { return record_dict(loop.record(), loop.truth()); },
            "Per-tick record as {group: {name: array}} (copies).")

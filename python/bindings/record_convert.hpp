@@ -57,7 +57,7 @@ inline pybind11::dict controller_record_dict(const ControllerRecord& r, std::siz
   telemetry["force_counts"] = copy_rows(r.force_counts, 2, first);
   telemetry["joint_positions"] = copy_rows(r.joint_positions, joints, first);
   telemetry["encoder_joints"] = copy_rows(r.encoder_joints, 2, first);
-  telemetry["encoder_tip"] = copy_rows(r.encoder_tip, 2, first);
+  telemetry["encoder_tool_centre"] = copy_rows(r.encoder_tool_centre, 2, first);
   telemetry["estimate"] = copy_rows(r.estimate, 2, first);
   telemetry["force"] = copy_rows(r.force, 2, first);
   follower["state"] = copy_rows(r.state, 0, first);

@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'ArmFitOptions', 'ArmFitReport', 'ArmType', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'ControlStop', 'Controller', 'ControllerOptions', 'ControllerRecord', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'EncoderSide', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'FollowerStop', 'ForceAxes', 'ForceCalibration', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'JointOptions', 'MaterialSide', 'OnlineEstimate', 'OnlineEstimator', 'OnlineEstimatorOptions', 'OnlineStatus', 'OnlineTrack', 'OnlineUpdate', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'PositionReference', 'ProbeReach', 'ProbeReachOptions', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'RunOptions', 'SerialOptions', 'SetAsidePoint', 'SinusoidContourOptions', 'SoftLimits', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'UnreachableStretch', 'align_to_ticks', 'arc_length', 'backlash_path_cost', 'contact_path', 'contour_metrics', 'covered_span', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'cut_to_span', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_quantum', 'encoder_tool_centres', 'find_corners', 'first_arm_joint', 'fit_arm_calibration', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'force_lsb', 'frechet_distance', 'hausdorff_distance', 'joint_count', 'joint_names', 'joint_positions', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'led_position', 'max_joints', 'measure_dark_offsets', 'modulation_cycles', 'nominal_controller_options', 'online_estimator_options', 'probe_reachable', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'run_online_estimator', 'slot_led', 'slot_time', 'smooth_random_walk', 'square_wave', 'tool_centre_from_led', 'tool_point_position', 'validate_controller_options', 'validate_online_estimator_options', 'validate_recovery_options', 'wire_joint_rates']
+__all__: list[str] = ['AmbientFlickerShape', 'Arm', 'ArmFitOptions', 'ArmFitReport', 'ArmType', 'Backlash', 'BacklashCompensator', 'BacklashOptions', 'ClosedLoop', 'ClosedLoopOptions', 'ContactModel', 'ContactOptions', 'ContactPoint', 'ContactResult', 'Contour', 'ContourMetrics', 'ContourMetricsOptions', 'ContourQuery', 'ControlStop', 'Controller', 'ControllerOptions', 'ControllerRecord', 'CubicMap', 'CubicMapFitter', 'CubicNormalization', 'DeviationInterval', 'DeviceSim', 'DeviceSimOptions', 'DeviceSimReport', 'Drive', 'DriveOptions', 'EncoderSide', 'FitLoss', 'FitOptions', 'FitReport', 'FollowerCommand', 'FollowerInput', 'FollowerOptions', 'FollowerState', 'FollowerStop', 'ForceAxes', 'ForceCalibration', 'ForceFollower', 'ForceSensor', 'ForceSensorOptions', 'Fusion', 'FusionOptions', 'FusionResult', 'FusionSource', 'JointBacklashEstimate', 'JointOptions', 'MaterialSide', 'OnlineEstimate', 'OnlineEstimator', 'OnlineEstimatorOptions', 'OnlineStatus', 'OnlineTrack', 'OnlineUpdate', 'PSD_LOW_INTENSITY', 'PSD_NO_POSITION', 'PSD_SATURATED', 'PanTiltArm', 'PanTiltArmOptions', 'Planar2RArm', 'Planar2RArmOptions', 'Plant', 'PlantOptions', 'PolylineIndex', 'PositionReference', 'ProbeReach', 'ProbeReachOptions', 'PrunedTerm', 'PsdCamera', 'PsdCameraOptions', 'PsdChain', 'PsdChainOptions', 'PsdFormula', 'PsdNoiseEstimate', 'PsdNoiseModel', 'PsdReference', 'PsdSpot', 'PsdWindow', 'RecoveryOptions', 'RunOptions', 'SerialOptions', 'SetAsidePoint', 'SinusoidContourOptions', 'SoftLimits', 'Step90ContourOptions', 'StopReason', 'TargetDeviation', 'TargetDeviationOptions', 'TranslationFit', 'TruthComparison', 'UnreachableStretch', 'align_to_ticks', 'arc_length', 'backlash_path_cost', 'contact_path', 'contour_metrics', 'covered_span', 'cubic_term_count', 'cubic_term_names', 'cubic_term_powers', 'cut_to_span', 'deviation_along_target', 'deviation_intervals', 'discrete_frechet_distance', 'encoder_counts_to_joint_angle', 'encoder_quantum', 'encoder_tool_centres', 'find_corners', 'first_arm_joint', 'fit_arm_calibration', 'fit_translation', 'follower_is_following', 'follower_is_terminal', 'force_lsb', 'frechet_distance', 'hausdorff_distance', 'joint_count', 'joint_names', 'joint_positions', 'joint_rates_from_velocity', 'joint_torques_from_tip_force', 'joint_torques_from_tool_centre_force', 'led_position', 'max_joints', 'measure_dark_offsets', 'modulation_cycles', 'nominal_controller_options', 'online_estimator_options', 'probe_reachable', 'psd_tool_centres', 'recover_encoder_path', 'recover_psd_path', 'resample_by_count', 'resample_by_spacing', 'run_online_estimator', 'slot_led', 'slot_time', 'smooth_random_walk', 'square_wave', 'tool_centre_from_led', 'tool_point_position', 'validate_controller_options', 'validate_online_estimator_options', 'validate_recovery_options', 'wire_joint_rates']
 class PsdFormula:
     """
     Members:
@@ -942,7 +942,7 @@ class FollowerInput:
     def __init__(self) -> None:
         ...
     @typing.overload
-    def __init__(self, time: typing.SupportsFloat | typing.SupportsIndex, force_y: typing.SupportsFloat | typing.SupportsIndex, force_z: typing.SupportsFloat | typing.SupportsIndex, tip_y: typing.SupportsFloat | typing.SupportsIndex, tip_z: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def __init__(self, time: typing.SupportsFloat | typing.SupportsIndex, force_y: typing.SupportsFloat | typing.SupportsIndex, force_z: typing.SupportsFloat | typing.SupportsIndex, tool_centre_y: typing.SupportsFloat | typing.SupportsIndex, tool_centre_z: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def force_y(self) -> float:
@@ -966,13 +966,25 @@ class FollowerInput:
     def tip_y(self) -> float:
         ...
     @tip_y.setter
-    def tip_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def tip_y(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def tip_z(self) -> float:
         ...
     @tip_z.setter
-    def tip_z(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+    def tip_z(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tool_centre_y(self) -> float:
+        ...
+    @tool_centre_y.setter
+    def tool_centre_y(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tool_centre_z(self) -> float:
+        ...
+    @tool_centre_z.setter
+    def tool_centre_z(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
 class FollowerCommand:
     def __init__(self) -> None:
@@ -1016,7 +1028,7 @@ class ForceFollower:
     def step(self, input: FollowerInput) -> FollowerCommand:
         ...
     @typing.overload
-    def step(self, time: typing.SupportsFloat | typing.SupportsIndex, force_y: typing.SupportsFloat | typing.SupportsIndex, force_z: typing.SupportsFloat | typing.SupportsIndex, tip_y: typing.SupportsFloat | typing.SupportsIndex, tip_z: typing.SupportsFloat | typing.SupportsIndex) -> FollowerCommand:
+    def step(self, time: typing.SupportsFloat | typing.SupportsIndex, force_y: typing.SupportsFloat | typing.SupportsIndex, force_z: typing.SupportsFloat | typing.SupportsIndex, tool_centre_y: typing.SupportsFloat | typing.SupportsIndex, tool_centre_z: typing.SupportsFloat | typing.SupportsIndex) -> FollowerCommand:
         ...
     @property
     def last_time(self) -> float:
@@ -3655,6 +3667,9 @@ class ClosedLoop:
     def measured_tip(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
         ...
     @property
+    def measured_tool_centre(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+        ...
+    @property
     def safety_stop(self) -> bool:
         ...
     @property
@@ -3963,11 +3978,15 @@ def joint_positions(options: ControllerOptions, encoder_counts: typing.Annotated
     """
     Joint positions in wire order [rad or m] from the encoder counts (the Controller's own conversion).
     """
-def joint_rates_from_velocity(arm: Arm, joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], tip_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], min_conditioning: typing.SupportsFloat | typing.SupportsIndex = 1e-06) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+def joint_rates_from_velocity(arm: Arm, joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], tool_centre_velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], min_conditioning: typing.SupportsFloat | typing.SupportsIndex = 1e-06) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
     """
-    Joint rates [rad/s] solving J(joints) q' = tip_velocity [m/s].
+    Joint rates [rad/s] solving J(joints) q' = tool_centre_velocity [m/s].
     """
 def joint_torques_from_tip_force(arm: Arm, joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], force: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
+    """
+    Deprecated: the old name of joint_torques_from_tool_centre_force (one release).
+    """
+def joint_torques_from_tool_centre_force(arm: Arm, joints: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], force: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[2, 1]"]:
     """
     Joint torques [N m] balancing a force (Fy, Fz) [N] at the tool centre: J^T F.
     """

@@ -5,7 +5,7 @@
 constructor). ``ForceFollower(options)`` is driven one control tick at a time::
 
     follower = ForceFollower(make_options({"travel_direction": -1, "end_y": -0.1}))
-    command = follower.step(time, force_y, force_z, tip_y, tip_z)
+    command = follower.step(time, force_y, force_z, tool_centre_y, tool_centre_z)
     command.velocity_y, command.velocity_z, command.state
 """
 
@@ -43,7 +43,7 @@ class ForceFollower(_core.ForceFollower):
     """A validated follower; ``options`` is a FollowerOptions or a mapping of its fields, and
     keyword ``overrides`` are applied on top (on a copy: the caller's struct is left as it was).
 
-    ``step(time, force_y, force_z, tip_y, tip_z)`` or ``step(FollowerInput)`` -> FollowerCommand.
+    ``step(time, force_y, force_z, tool_centre_y, tool_centre_z)`` or ``step(FollowerInput)`` -> FollowerCommand.
     """
 
     def __init__(self, options: FollowerOptions | Mapping[str, Any] | None = None, **overrides):

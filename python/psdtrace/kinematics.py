@@ -16,7 +16,8 @@ Arm = _core.Arm
 PanTiltArmOptions = _core.PanTiltArmOptions
 Planar2RArmOptions = _core.Planar2RArmOptions
 joint_rates_from_velocity = _core.joint_rates_from_velocity
-joint_torques_from_tip_force = _core.joint_torques_from_tip_force
+joint_torques_from_tool_centre_force = _core.joint_torques_from_tool_centre_force
+joint_torques_from_tip_force = _core.joint_torques_from_tip_force  # deprecated: the old name, one release
 encoder_counts_to_joint_angle = _core.encoder_counts_to_joint_angle
 
 

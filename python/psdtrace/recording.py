@@ -9,29 +9,78 @@ layout is documented in the README.
 from __future__ import annotations
 
 import os
+import sys
 from typing import Any, Dict, Mapping
 
 import numpy as np
 
 FORMAT = "psdtrace-recording"
-FORMAT_VERSION = 1
+#: 2: the tool centre is named ``tool_centre`` everywhere (``telemetry/encoder_tool_centre``,
+#: ``truth/tool_centre``; format 1 said ``encoder_tip`` and ``tip``). :func:`load` reads 1 and 2.
+FORMAT_VERSION = 2
+#: datasets renamed since an older format: version -> {group: {old name: new name}}; a recording
+#: of that version is read under the new names, and the old names still answer (deprecated)
+RENAMED = {1: {"telemetry": {"encoder_tip": "encoder_tool_centre"}, "truth": {"tip": "tool_centre"}}}
+_OLD_NAMES = {group: {old: new for renames in RENAMED.values() for old, new in renames.get(group, {}).items()}
+              for group in {group for renames in RENAMED.values() for group in renames}}
+
+
+class Group(dict):
+    """One group's datasets by name (a dict). A dataset's name from an older format (``tip``)
+    still answers, with a one-line deprecation message, for one release."""
+
+    def __init__(self, name: str, arrays: Mapping[str, np.ndarray] | None = None):
+        super().__init__(arrays or {})
+        self.name = name
+
+    def _new_name(self, key):
+        new = _OLD_NAMES.get(self.name, {}).get(key) if isinstance(key, str) else None
+        if new is None or not super().__contains__(new):
+            return None
+        _deprecated_once(f"recording dataset {self.name}/{key} is now {self.name}/{new}")
+        return new
+
+    def __missing__(self, key):
+        new = self._new_name(key)
+        if new is None:
+            raise KeyError(key)
+        return self[new]
+
+    def get(self, key, default=None):
+        if key in self:
+            return super().get(key)
+        new = self._new_name(key)
+        return self[new] if new is not None else default
+
+
+_SAID: set = set()
+
+
+def _deprecated_once(message: str) -> None:
+    if message not in _SAID:
+        _SAID.add(message)
+        print(f"psdtrace: deprecated: {message}", file=sys.stderr)
 
 
 class Recording:
-    """Groups of arrays and root attributes of a run; ``recording["truth"]["tip"]``."""
+    """Groups of arrays and root attributes of a run; ``recording["truth"]["tool_centre"]``."""
 
     def __init__(self, groups: Dict[str, Dict[str, np.ndarray]] | None = None,
                  attrs: Dict[str, Any] | None = None, texts: Dict[str, str] | None = None):
-        self.groups: Dict[str, Dict[str, np.ndarray]] = groups or {}
+        self.groups: Dict[str, Dict[str, np.ndarray]] = {
+            name: arrays if isinstance(arrays, Group) else Group(name, arrays) for name, arrays in (groups or {}).items()}
         self.attrs: Dict[str, Any] = attrs or {}
         self.texts: Dict[str, str] = texts or {}
         self.source = "the recording"  #: the file it was loaded from (for messages)
 
     def __getitem__(self, group: str) -> Dict[str, np.ndarray]:
         try:
-            return self.groups[group]
+            arrays = self.groups[group]
         except KeyError:
             raise KeyError(f"the recording has no group {group!r} (groups: {', '.join(self.groups)})") from None
+        if not isinstance(arrays, Group):  # a group set after construction
+            arrays = self.groups[group] = Group(group, arrays)
+        return arrays
 
     def __contains__(self, group: str) -> bool:
         return group in self.groups
@@ -55,7 +104,8 @@ def save(path: str | os.PathLike, recording: Recording, inputs=()) -> None:
         handle.attrs["format_version"] = FORMAT_VERSION
         handle.attrs["psdtrace_version"] = __version__
         for key, value in recording.attrs.items():
-            handle.attrs[key] = value
+            if key not in ("format", "format_version", "psdtrace_version"):  # this file's, written above
+                handle.attrs[key] = value
         for name, text in recording.texts.items():
             handle.create_dataset(name, data=text, dtype=h5py.string_dtype("utf-8"))
         for group_name, arrays in recording.groups.items():
@@ -70,7 +120,8 @@ def save(path: str | os.PathLike, recording: Recording, inputs=()) -> None:
 
 
 def load(path: str | os.PathLike) -> Recording:
-    """Read a recording written by :func:`save`."""
+    """Read a recording written by :func:`save` (this format or an older one: its datasets are
+    read under their current names, see :data:`RENAMED`)."""
     import h5py
 
     path = os.fspath(path)
@@ -90,11 +141,21 @@ def load(path: str | os.PathLike) -> Recording:
         recording.source = path
         for name, item in handle.items():
             if isinstance(item, h5py.Group):
-                recording.groups[name] = {key: item[key][()] for key in item}
+                renames = _renames_since(version).get(name, {})
+                recording.groups[name] = Group(name, {renames.get(key, key): item[key][()] for key in item})
             else:
                 value = item[()]
                 recording.texts[name] = value.decode("utf-8") if isinstance(value, bytes) else str(value)
     return recording
+
+
+def _renames_since(version: int) -> Dict[str, Dict[str, str]]:
+    """{group: {old: new}} for a recording of ``version`` (every rename after it, in order)."""
+    out: Dict[str, Dict[str, str]] = {}
+    for since in sorted(v for v in RENAMED if v >= version):
+        for group, names in RENAMED[since].items():
+            out.setdefault(group, {}).update(names)
+    return out
 
 
 def _plain(value):

@@ -149,7 +149,7 @@ def simulate(config, progress: Optional[Callable[[float, str], None]] = None,
             psd_seen += len(tail["psd"]["time"])
             live.offer(tail)
         if progress is not None:
-            tool_y = float(loop.measured_tip[0])  # travel as the controller measures it
+            tool_y = float(loop.measured_tool_centre[0])  # travel as the controller measures it
             progress(travel_fraction(tool_y, start_y, end_y),
                      f"y = {1e3 * tool_y:7.1f} mm, t = {loop.time:6.2f} s of at most {cfg.loop.max_duration:g} s")
     if progress is not None and loop.end_reason == "end of travel":

@@ -18,7 +18,7 @@ topic                           schema                     content, one message 
                                                            velocity (y, z) [m/s], joint rates
 ``/psdtrace/psd``               JSON ``psdtrace.PsdSample`` PSD sample: u, v [m], intensity, valid,
                                                            status bits, LED slot
-``/psdtrace/estimate/encoder``  ``foxglove.PoseInFrame``   tick: the tip from the encoders [m]
+``/psdtrace/estimate/encoder``  ``foxglove.PoseInFrame``   tick: the tool centre from the encoders [m]
 ``/psdtrace/estimate/psd``      ``foxglove.PoseInFrame``   PSD sample (with a calibration): the LED
                                                            through the calibration map [m]
 ``/psdtrace/estimate/online``   ``foxglove.PoseInFrame``   tick (with the online estimator): its tool
@@ -27,7 +27,9 @@ topic                           schema                     content, one message 
                                                            LED [m], covariance (yy, yz, zz) [m^2],
                                                            1-sigma (y, z) [m], gap positions
                                                            (pan, tilt) [rad], status
-``/psdtrace/truth/tip``         ``foxglove.PoseInFrame``   tick (simulated): the true tip [m]
+``/psdtrace/truth/tool_centre`` ``foxglove.PoseInFrame``   tick (simulated): the true tool centre [m]
+``/psdtrace/truth/tip``         ``foxglove.PoseInFrame``   deprecated, the same messages under the old
+                                                           name (written for this release only)
 ``/psdtrace/scene``             ``foxglove.SceneUpdate``   at the first tick: the true contour
                                                            (entity ``contour/true``, lifetime 0 =
                                                            static); at the last tick: each recovered
@@ -62,7 +64,8 @@ TOPICS = {
     "psd": "/psdtrace/psd",
     "encoder": "/psdtrace/estimate/encoder",
     "led": "/psdtrace/estimate/psd",
-    "truth_tip": "/psdtrace/truth/tip",
+    "truth_tool_centre": "/psdtrace/truth/tool_centre",
+    "truth_tip": "/psdtrace/truth/tip",  # deprecated: the old name of truth_tool_centre, one release
     "online": "/psdtrace/estimate/online",
     "online_state": "/psdtrace/estimate/online_state",
     "scene": "/psdtrace/scene",
@@ -133,7 +136,8 @@ class Channels:
         self.truth_joints = JointStatesChannel(TOPICS["truth_joints"], context=context)
         self.encoder = PoseInFrameChannel(TOPICS["encoder"], context=context)
         self.led = PoseInFrameChannel(TOPICS["led"], context=context)
-        self.truth_tip = PoseInFrameChannel(TOPICS["truth_tip"], context=context)
+        self.truth_tool_centre = PoseInFrameChannel(TOPICS["truth_tool_centre"], context=context)
+        self.truth_tip = PoseInFrameChannel(TOPICS["truth_tip"], context=context)  # deprecated topic
         self.online = PoseInFrameChannel(TOPICS["online"], context=context)
         self.online_state = json_channel("online_state")
         self.scene = SceneUpdateChannel(TOPICS["scene"], context=context)
@@ -168,10 +172,10 @@ class Channels:
         times = np.asarray(telemetry["time"], dtype=float)
         rows = range(0, len(times), max(1, int(every)))
         force, tared = np.asarray(telemetry["force"]), np.asarray(follower["force_tared"])
-        joints, tip = np.asarray(telemetry["encoder_joints"]), np.asarray(telemetry["encoder_tip"])
+        joints, tip = np.asarray(telemetry["encoder_joints"]), np.asarray(telemetry["encoder_tool_centre"])
         state, contact = np.asarray(follower["state"]), np.asarray(follower["in_contact"]).astype(bool)
         velocity, rates = np.asarray(follower["command_velocity"]), np.asarray(follower["joint_rate_command"])
-        has_truth = truth is not None and len(truth.get("tip", ())) == len(times)
+        has_truth = truth is not None and len(truth.get("tool_centre", ())) == len(times)
         truth = truth if truth is not None else {}
         estimate = groups.get("estimate") or {}
         has_estimate = len(estimate.get("tool_centre", ())) == len(times) and len(times) > 0
@@ -206,7 +210,9 @@ class Channels:
                     "status": int(status[i])}).encode(), log_time=ns)
             if has_truth:
                 self.truth_joints.log(self._joints(t, truth["joints"][i]), log_time=ns)
-                self.truth_tip.log(self._pose(t, truth["tip"][i, 0], truth["tip"][i, 1]), log_time=ns)
+                pose = self._pose(t, truth["tool_centre"][i, 0], truth["tool_centre"][i, 1])
+                self.truth_tool_centre.log(pose, log_time=ns)
+                self.truth_tip.log(pose, log_time=ns)
         return len(rows)
 
     def log_psd(self, psd: Dict[str, np.ndarray], led: Optional[np.ndarray] = None, every: int = 1) -> int:

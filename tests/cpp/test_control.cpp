@@ -150,7 +150,7 @@ TEST(Control, EncoderCountsBecomeJointPositionsWithSignZeroAndSide) {
     }
     const PanTiltArm arm(o.pan_tilt);
     const Eigen::Vector2d tip = arm.forward(Eigen::Vector2d(c.joint_positions[1], c.joint_positions[2]));
-    EXPECT_EQ(c.encoder_tip, tip);
+    EXPECT_EQ(c.encoder_tool_centre, tip);
     EXPECT_EQ(c.estimate, tip);  // no position source: the encoder estimate
   }
 }

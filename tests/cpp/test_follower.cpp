@@ -495,7 +495,7 @@ TEST(Follower, EndOfTravelIsDoneInBothDirections) {
     for (int i = 0; i < 60; ++i, t += 1e-3) follower.step({t, 0.0, 0.0, 0.0, 0.01}, out);
     follower.step({t, 0.0, 1.5, 0.0, 0.0}, out);
     ASSERT_EQ(out.state, S::follow);
-    // Before end_y: following; at end_y (s*(tip_y-end_y) >= 0): done, zero velocity.
+    // Before end_y: following; at end_y (s*(tool_centre_y-end_y) >= 0): done, zero velocity.
     EXPECT_EQ(follower.step({t += 1e-3, 0.0, 1.5, o.end_y - direction * 1e-6, 0.0}, out), S::follow);
     EXPECT_EQ(follower.step({t += 1e-3, 0.0, 1.5, o.end_y, 0.0}, out), S::done);
     EXPECT_EQ(out.velocity_y, 0.0);
@@ -581,7 +581,7 @@ TEST(Follower, InvariantsOverSeededRandomRuns) {
     ForceFollower follower(o);
     FollowerCommand out;
     S previous = follower.state();
-    double tip_y = -o.end_y, time = 0.0, lost_for = 0.0;
+    double tool_centre_y = -o.end_y, time = 0.0, lost_for = 0.0;
     std::uniform_real_distribution<double> fb(-3.0, 4.0), fz(-0.5, 4.0);
     std::normal_distribution<double> noise(0.0, 0.05);
     std::uniform_int_distribution<int> hold(1, 200);
@@ -590,7 +590,7 @@ TEST(Follower, InvariantsOverSeededRandomRuns) {
       const bool nan = unit(rng) < 0.002;
       for (int i = hold(rng); i > 0; --i) {
         const double s = o.travel_direction;
-        FollowerInput in{time, -s * (force_back + noise(rng)), force_z + noise(rng), tip_y, 0.0};
+        FollowerInput in{time, -s * (force_back + noise(rng)), force_z + noise(rng), tool_centre_y, 0.0};
         if (nan && i == 1) in.force_z = NAN;
         const S state = follower.step(in, out);
         ASSERT_TRUE(allowed(previous, state)) << to_string(previous) << " -> " << to_string(state);
@@ -605,7 +605,7 @@ TEST(Follower, InvariantsOverSeededRandomRuns) {
         }
         lost_for = out.in_contact || !is_following(state) ? 0.0 : lost_for + o.control_period;
         previous = state;
-        tip_y += out.velocity_y * o.control_period;
+        tool_centre_y += out.velocity_y * o.control_period;
         time += o.control_period;
       }
     }

@@ -137,7 +137,7 @@ LoopResult run_loop(std::vector<Point> contour, int direction, double stiffness,
                     double sensor_lag = 0.0, double drive_lag = 0.0,
                     const FollowerOptions& base = FollowerOptions{}, double noise_sigma = 0.02) {
   std::FILE* trace = trace_path.empty() ? nullptr : std::fopen(trace_path.c_str(), "w");
-  if (trace) std::fprintf(trace, "time,tip_y,tip_z,force_y,force_z,force_back,rate,state,velocity_y,velocity_z\n");
+  if (trace) std::fprintf(trace, "time,tool_centre_y,tool_centre_z,force_y,force_z,force_back,rate,state,velocity_y,velocity_z\n");
   FollowerOptions options = base;
   options.travel_direction = direction;
   options.end_y = direction * 0.1;

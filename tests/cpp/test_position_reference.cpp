@@ -35,7 +35,7 @@ class ShiftedSource final : public PositionSource {
   ShiftedSource(const Eigen::Vector2d& shift, bool use) : shift_(shift), use_(use) {}
   bool estimate(const Measurement&, const Command& command, const PsdSamples&, Eigen::Vector2d& tool_centre) noexcept
       override {
-    tool_centre = command.encoder_tip + shift_;
+    tool_centre = command.encoder_tool_centre + shift_;
     return use_;
   }
 

@@ -44,8 +44,8 @@ RunSummary run(const std::string& preset, const Contour& contour, bool fast) {
     touching += t.in_contact[k];
     const double force = std::hypot(t.force[2 * k], t.force[2 * k + 1]);
     force_error2 += (force - follower.force_setpoint) * (force - follower.force_setpoint);
-    s.mean_shift_y += r.encoder_tip[2 * k] - t.tip[2 * k];
-    s.mean_shift_z += r.encoder_tip[2 * k + 1] - t.tip[2 * k + 1];
+    s.mean_shift_y += r.encoder_tool_centre[2 * k] - t.tool_centre[2 * k];
+    s.mean_shift_z += r.encoder_tool_centre[2 * k + 1] - t.tool_centre[2 * k + 1];
   }
   if (following > 0) {
     s.contact_fraction = static_cast<double>(touching) / following;

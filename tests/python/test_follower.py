@@ -27,8 +27,8 @@ class Driver:
 
     def tick(self, force_back, force_z):
         s = self.options.travel_direction
-        tip_y = self.options.end_y - s * 0.15
-        self.command = self.follower.step(self.time, -s * force_back, force_z, tip_y, 0.0)
+        tool_centre_y = self.options.end_y - s * 0.15
+        self.command = self.follower.step(self.time, -s * force_back, force_z, tool_centre_y, 0.0)
         self.time += self.options.control_period
         return self.command.state
 
@@ -309,7 +309,7 @@ def closed_loop(name, direction, stiffness, seed=5):
         "contact_fraction": float(np.mean(in_contact)),
         "force_rms_error": float(np.sqrt(np.mean(np.square(errors)))),
         "entered": entered,
-        "tip_z": float(tip[1]),
+        "tool_centre_z": float(tip[1]),
     }
 
 
@@ -323,7 +323,7 @@ def test_closed_loop_on_a_toy_plant(name, direction, stiffness):
           f"{r['contact_fraction']:.4f}, force RMS error {r['force_rms_error']:.3f} N, entered {r['entered']}")
     assert r["final"] == "done"
     assert r["contact_fraction"] >= 0.99
-    assert r["tip_z"] == pytest.approx(0.003, abs=1.2e-3)  # back on the final flat
+    assert r["tool_centre_z"] == pytest.approx(0.003, abs=1.2e-3)  # back on the final flat
     assert r["force_rms_error"] < (0.05 if name == "flat" else 0.2)
     following = [s for s in r["entered"] if s not in ("approach", "follow", "done")]
     if name == "step90":
@@ -343,3 +343,27 @@ def test_the_follower_stop_enum_keeps_its_old_name():
     assert fl.StopReason is fl.FollowerStop is _core.FollowerStop and _core.StopReason is _core.FollowerStop
     assert [member for member in fl.FollowerStop.__members__] == [
         "none", "end_of_travel", "force_limit", "contact_lost", "approach_timeout", "invalid_input"]
+
+
+def test_the_old_names_of_the_tool_centre_still_work_with_one_deprecation_line(capfd):
+    """`tip` was the tool centre's old name: kept one release, one line on stderr the first time."""
+    import psdtrace.kinematics as kin
+    from psdtrace import _core, config
+
+    command = fl.FollowerInput(0.1, 0.2, 0.3, 0.4, 0.5)
+    assert (command.tool_centre_y, command.tool_centre_z) == (0.4, 0.5)
+    assert (command.tip_y, command.tip_z) == (0.4, 0.5)
+    command.tip_y = -0.25
+    assert command.tool_centre_y == -0.25
+    arm = _core.PanTiltArm(_core.PanTiltArmOptions())
+    q, force = np.array([0.1, -0.4]), np.array([1.5, -2.0])
+    np.testing.assert_array_equal(kin.joint_torques_from_tip_force(arm, q, force),
+                                  kin.joint_torques_from_tool_centre_force(arm, q, force))
+    cfg = config.from_dict({"run": {"seed": 3, "max_duration": 0.05, "psd_mode": "fast", "calibrate": False}})
+    loop = _core.ClosedLoop(cfg.plant, cfg.contour(), cfg.follower, cfg.loop)
+    loop.advance(20)
+    np.testing.assert_array_equal(loop.measured_tip, loop.measured_tool_centre)
+    np.testing.assert_array_equal(loop.measured_tool_centre, loop.record()["telemetry"]["encoder_tool_centre"][-1])
+    lines = capfd.readouterr().err.strip().splitlines()
+    assert all(line.startswith("psdtrace: deprecated: ") for line in lines)
+    assert len(lines) == 4  # tip_y (said once for read and write), tip_z, the torque function, measured_tip

@@ -60,9 +60,9 @@ def test_fused_path_beats_both_sources_on_seeded_paper_runs(paper_run):
     telemetry, truth, psd = recording["telemetry"], recording["truth"], recording["psd"]
     states = [int(_core.FollowerState.__members__[name]) for name in FOLLOWING]
     following = np.isin(recording["follower"]["state"], states)
-    tip = truth["tip"][following]
+    tip = truth["tool_centre"][following]
     fused_rms, fused_max = _errors(outcome.tool_centre[following], tip)
-    encoder_rms, encoder_max = _errors(telemetry["encoder_tip"][following], tip)
+    encoder_rms, encoder_max = _errors(telemetry["encoder_tool_centre"][following], tip)
     # PSD path: the calibrated LED positions less the LED offset turned by the tool angle, at
     # the PSD's own times against the truth interpolated there.
     calibration = fusion._calibration(recording)
@@ -74,7 +74,7 @@ def test_fused_path_beats_both_sources_on_seeded_paper_runs(paper_run):
     turned = np.column_stack([np.cos(angle) * offset[0] - np.sin(angle) * offset[1],
                               np.sin(angle) * offset[0] + np.cos(angle) * offset[1]])
     psd_tip = led - turned
-    truth_at_psd = np.column_stack([np.interp(psd["time"][valid], telemetry["time"], truth["tip"][:, i])
+    truth_at_psd = np.column_stack([np.interp(psd["time"][valid], telemetry["time"], truth["tool_centre"][:, i])
                                     for i in range(2)])
     psd_rms, psd_max = _errors(psd_tip, truth_at_psd)
     print(f"{shape}: fused rms {fused_rms * 1e3:.3f} max {fused_max * 1e3:.3f} mm; encoder rms "
@@ -104,7 +104,7 @@ def test_psd_invalid_most_of_the_time_falls_back_to_the_encoder(paper_run):
     outcome = fusion.fuse(degraded, config=cfg)
     assert outcome.source == "encoder"
     assert "PSD is valid in only" in outcome.reason and "using the encoder path" in outcome.reason
-    np.testing.assert_allclose(outcome.tool_centre, recording["telemetry"]["encoder_tip"], atol=1e-12)
+    np.testing.assert_allclose(outcome.tool_centre, recording["telemetry"]["encoder_tool_centre"], atol=1e-12)
 
 
 def test_bad_options_name_the_field(paper_run):
@@ -133,7 +133,7 @@ def test_recover_method_fused_writes_a_contour_closer_to_the_truth(paper_run, tm
     shape, recording, cfg, _ = paper_run
     fused = recovery.recover(recording, "fused")
     encoder = recovery.recover(recording, "encoder")
-    truth = recording["truth"]["tip"][fused.used]
+    truth = recording["truth"]["tool_centre"][fused.used]
     assert fused.used.sum() > 1000
     fused_error = np.linalg.norm(fused.tool_centre[fused.used] - truth, axis=1)
     encoder_error = np.linalg.norm(encoder.tool_centre[fused.used] - truth, axis=1)

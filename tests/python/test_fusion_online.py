@@ -84,7 +84,7 @@ def test_closed_loop_ends_on_the_estimate_and_the_contours_meet_the_goals(shape,
         run = _run(shape, seed, paper_calibration, tmp_path_factory)
         assert run.attrs["end_reason"] == "end of travel", (shape, seed, run.attrs["end_reason"])
         assert run.attrs["position_reference"] == "estimate"
-        tip = np.asarray(run["truth"]["tip"])
+        tip = np.asarray(run["truth"]["tool_centre"])
         # the real tool centre ends within 2 mm of end_y
         assert abs(tip[-1, 0] - run.attrs["end_y"]) < 2e-3, (shape, seed, tip[-1, 0])
         # the online estimate's RMS error to the real tool centre <= 0.5 mm
@@ -112,9 +112,9 @@ def test_closed_loop_on_the_encoders_stops_short_where_the_estimate_does_not(pap
     encoder = _run("ramps", 1, paper_calibration, tmp_path_factory, reference="encoder")
     estimate = _run("ramps", 1, paper_calibration, tmp_path_factory)
     assert encoder.attrs["position_reference"] == "encoder"
-    short = abs(np.asarray(encoder["truth"]["tip"])[-1, 0] - encoder.attrs["end_y"])
+    short = abs(np.asarray(encoder["truth"]["tool_centre"])[-1, 0] - encoder.attrs["end_y"])
     assert short > 10e-3  # the pan gap: ~20 mm short on the paper preset
-    assert abs(np.asarray(estimate["truth"]["tip"])[-1, 0] - estimate.attrs["end_y"]) < 2e-3
+    assert abs(np.asarray(estimate["truth"]["tool_centre"])[-1, 0] - estimate.attrs["end_y"]) < 2e-3
 
 
 @pytest.mark.slow

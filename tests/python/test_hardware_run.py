@@ -76,7 +76,7 @@ def test_a_lockstep_run_records_what_the_in_process_simulation_records(tmp_path,
     assert run.attrs["end_reason"] == sim.attrs["end_reason"] == "max_duration reached"
     assert run.attrs["stop_confirmed"] and run.attrs["session_reason"] == "FINISHED"
     # encoders, force, the tip estimate, the follower: tick for tick, bit for bit
-    for name in ("encoder_counts", "force_counts", "encoder_joints", "encoder_tip", "force"):
+    for name in ("encoder_counts", "force_counts", "encoder_joints", "encoder_tool_centre", "force"):
         assert np.array_equal(run["telemetry"][name], sim["telemetry"][name]), name
     assert np.allclose(run["telemetry"]["time"], sim["telemetry"]["time"], rtol=0, atol=1e-9)  # device clock in µs
     for name in sim["follower"]:
@@ -156,7 +156,7 @@ def test_a_real_time_run_follows_the_in_process_path_within_a_tolerance(tmp_path
         assert main(["run", config, "--port", device.path, "--output", output, "--no-preflight"]) == 3  # max_duration: not the end of travel
     run, sim = recording_module.load(output), simulate(config)
     assert run.attrs["session_reason"] == "FINISHED" and run.attrs["stop_confirmed"]
-    path_run, path_sim = run["telemetry"]["encoder_tip"], sim["telemetry"]["encoder_tip"]
+    path_run, path_sim = run["telemetry"]["encoder_tool_centre"], sim["telemetry"]["encoder_tool_centre"]
     assert len(path_run) == len(path_sim)  # the same end rule: max_duration of device time
     # each device watchdog stop (the host late by two periods: a loaded machine) holds the motors
     # for about three periods at the commanded speed before the run goes on: that much more apart

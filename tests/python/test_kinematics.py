@@ -97,12 +97,12 @@ def test_joint_rates_from_velocity_and_singularity():
 
 
 @pytest.mark.parametrize("name", sorted(ARMS))
-def test_joint_torques_from_tip_force_do_the_same_virtual_work(name):
+def test_joint_torques_from_tool_centre_force_do_the_same_virtual_work(name):
     arm = ARMS[name]()
     rng = np.random.default_rng(14)
     for q in rng.uniform(-1.0, 1.0, size=(50, 2)):
         force = rng.normal(size=2)
-        torques = psdtrace.kinematics.joint_torques_from_tip_force(arm, q, force)
+        torques = psdtrace.kinematics.joint_torques_from_tool_centre_force(arm, q, force)
         dq = rng.normal(size=2) * 1e-7
         work_at_tip = force @ (arm.forward(q + dq) - arm.forward(q - dq)) / 2
         assert torques @ dq == pytest.approx(work_at_tip, rel=1e-6, abs=1e-18)

@@ -125,7 +125,7 @@ def test_psd_tool_centres_match_the_true_tool_centre(ideal_run, ideal_map):
     """LED through the map, aligned to ticks, back through the offset: the true tool centre."""
     fitted, held_residual = ideal_map
     path = recovery.recover(ideal_run, "psd", calibration=fitted)
-    true_tip = np.asarray(ideal_run["truth"]["tip"])
+    true_tip = np.asarray(ideal_run["truth"]["tool_centre"])
     ok = np.all(np.isfinite(path.tool_centre), axis=1)
     assert ok.mean() > 0.95
     error = np.hypot(*(path.tool_centre[ok] - true_tip[ok]).T)

@@ -546,7 +546,7 @@ def test_a_damaged_info_frame_is_recovered_from_the_sidecar(a_run, tmp_path, cap
     assert status == 0, err
     assert "Info frame is damaged" in err
     original, again = recording.load(a_run / "run.h5"), recording.load(tmp_path / "run.h5")
-    for name in ("encoder_counts", "force_counts", "encoder_tip"):
+    for name in ("encoder_counts", "force_counts", "encoder_tool_centre"):
         np.testing.assert_array_equal(again["telemetry"][name], original["telemetry"][name])
     assert again.attrs["info_from_sidecar"]
 

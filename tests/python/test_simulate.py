@@ -64,7 +64,7 @@ def test_simulated_experiments_reach_the_end_of_travel(shape, paper_fast_run):
     following = np.isin(follower["state"], [int(_core.FollowerState.__members__[n])
                                             for n in ("follow", "uphill", "downhill", "wall_rising", "edge_falling")])
     assert truth["in_contact"][following].mean() > 0.97
-    shift = (result["telemetry"]["encoder_tip"] - truth["tip"])[following].mean(axis=0)
+    shift = (result["telemetry"]["encoder_tool_centre"] - truth["tool_centre"])[following].mean(axis=0)
     assert -0.035 < shift[0] < -0.015  # paper preset: the encoder path runs ~25 mm ahead in -y
     if shape == "step90":
         states = follower["state"]
@@ -134,7 +134,7 @@ def test_simulate_cli_writes_a_readable_recording(tmp_path):
         assert handle["follower/joint_rate_command"].shape[1] == 3
         assert handle["psd/u"].shape == handle["psd/time"].shape
         assert "builtin" in handle["config"][()].decode()
-        assert handle["truth/tip"].shape == handle["telemetry/encoder_tip"].shape
+        assert handle["truth/tool_centre"].shape == handle["telemetry/encoder_tool_centre"].shape
 
 
 def test_simulate_cli_bad_config_is_one_line_exit_2(tmp_path):

@@ -27,7 +27,7 @@ pytestmark = pytest.mark.slow  # closed loops (simulate, the emulated device) be
 EXAMPLES = os.path.join(os.path.dirname(__file__), "..", "..", "examples")
 SUBPROTOCOLS = ["foxglove.sdk.v1", "foxglove.websocket.v1"]  # the SDK speaks the first; older servers the second
 TICK_TOPICS = ("/psdtrace/forces", "/psdtrace/joints", "/psdtrace/follower", "/psdtrace/estimate/encoder",
-               "/psdtrace/truth/joints", "/psdtrace/truth/tip")
+               "/psdtrace/truth/joints", "/psdtrace/truth/tool_centre", "/psdtrace/truth/tip")
 
 
 def short_config(max_duration=2.0, start_clearance=0.001, **run):
@@ -71,6 +71,7 @@ def test_mcap_channels_schemas_counts_and_times(run_file, tmp_path):
         "/psdtrace/psd": "psdtrace.PsdSample", "/psdtrace/joints": "foxglove.JointStates",
         "/psdtrace/truth/joints": "foxglove.JointStates", "/psdtrace/estimate/encoder": "foxglove.PoseInFrame",
         "/psdtrace/estimate/psd": "foxglove.PoseInFrame", "/psdtrace/truth/tip": "foxglove.PoseInFrame",
+        "/psdtrace/truth/tool_centre": "foxglove.PoseInFrame",
         "/psdtrace/estimate/online": "foxglove.PoseInFrame",
         "/psdtrace/estimate/online_state": "psdtrace.OnlineEstimate", "/psdtrace/scene": "foxglove.SceneUpdate"}
     per_topic = {summary.channels[i].topic: n for i, n in summary.statistics.channel_message_counts.items()}
@@ -214,7 +215,7 @@ def test_simulate_live_serves_every_channel_and_the_run_is_unchanged():
         with_live = simulate(cfg, live=live)
         wanted = set(viewer.TOPICS.values()) - {"/psdtrace/scene"}
         assert _wait(lambda: wanted <= set(client.counts)), client.counts
-        live.lines(float(with_live["telemetry"]["time"][-1]), {"path/encoder": with_live["truth"]["tip"]})
+        live.lines(float(with_live["telemetry"]["time"][-1]), {"path/encoder": with_live["truth"]["tool_centre"]})
         assert _wait(lambda: client.counts.get("/psdtrace/scene", 0) >= 2), client.counts
     finally:
         client.close()

@@ -198,7 +198,7 @@ struct Command {
   std::array<double, max_joints> joint_rates{};      //!< to command, wire order [rad/s or m/s]
   std::array<double, max_joints> joint_positions{};  //!< from the encoders, wire order [rad or m]
   Eigen::Vector2d arm_joints{0.0, 0.0};              //!< the arm's two kinematic joints (pan, tilt / shoulder, elbow) [rad]
-  Eigen::Vector2d encoder_tip{0.0, 0.0};             //!< forward kinematics of arm_joints [m]
+  Eigen::Vector2d encoder_tool_centre{0.0, 0.0};     //!< forward kinematics of arm_joints [m]
   Eigen::Vector2d estimate{0.0, 0.0};                //!< the best position estimate (limits and follower use it) [m]
   Eigen::Vector2d force{0.0, 0.0};                   //!< measured force in robot axes, before tare [N]
   Eigen::Vector2d velocity{0.0, 0.0};                //!< Cartesian command after the speed bound [m/s]
@@ -217,7 +217,7 @@ class PositionSource {
  public:
   virtual ~PositionSource();
   //! The tool-centre estimate [m] for this tick. `command` holds steps 1-4 of the tick
-  //! (joint positions, encoder_tip, force; the PSD outputs are in `psd`). Return false to
+  //! (joint positions, encoder_tool_centre, force; the PSD outputs are in `psd`). Return false to
   //! fall back to the encoder estimate.
   virtual bool estimate(const Measurement& measurement, const Command& command, const PsdSamples& psd,
                         Eigen::Vector2d& tool_centre) noexcept = 0;
@@ -340,7 +340,7 @@ struct ControllerRecord {
   std::vector<std::int32_t> force_counts;   //!< (N, 2) sensor ADC
   std::vector<double> joint_positions;      //!< (N, J) joint positions from the encoders [rad or m]
   std::vector<double> encoder_joints;       //!< (N, 2) the arm's kinematic joints from the encoders [rad]
-  std::vector<double> encoder_tip;          //!< (N, 2) forward kinematics of encoder_joints [m]
+  std::vector<double> encoder_tool_centre;  //!< (N, 2) forward kinematics of encoder_joints [m]
   std::vector<double> estimate;             //!< (N, 2) the controller's best position estimate [m]
   std::vector<double> force;                //!< (N, 2) measured force in robot axes (before tare) [N]
   std::vector<std::uint8_t> state;          //!< FollowerState after the tick

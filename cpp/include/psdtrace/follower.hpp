@@ -35,7 +35,7 @@ enum class FollowerState : std::uint8_t {
   downhill,                  //!< F_back below -downhill_threshold: eq. 6
   wall_rising,               //!< ~90 deg rising wall: press along the travel, move up
   edge_falling,              //!< ~90 deg falling edge (Fz ~ 0): press back, move down
-  done,                      //!< end of travel reached (tip_y past end_y)
+  done,                      //!< end of travel reached (tool_centre_y past end_y)
   stopped_force_limit,       //!< |F| above force_limit
   stopped_contact_lost,      //!< out of contact longer than contact_lost_timeout
   stopped_approach_timeout,  //!< no contact within approach_timeout
@@ -53,7 +53,7 @@ bool is_following(FollowerState state) noexcept;
 struct FollowerOptions {
   double control_period = 1.0e-3;        //!< nominal control tick [s] (rate filter fallback, tare length)
   int travel_direction = -1;             //!< s: +1 travel toward +y, -1 toward -y (the paper's runs)
-  double end_y = -0.10;                  //!< end of travel [m]: done once s*(tip_y - end_y) >= 0
+  double end_y = -0.10;                  //!< end of travel [m]: done once s*(tool_centre_y - end_y) >= 0
   double force_setpoint = 1.5;           //!< [Th1Fz] desired normal contact force [N]
   double travel_speed = 0.0075;          //!< [|Speed_y|] tangential travel speed [m/s]
   double gain_normal = 0.01;             //!< [K1z] normal velocity per N of force error [m/(s*N)]
@@ -87,11 +87,11 @@ struct FollowerOptions {
 
 //! One control tick's measurements.
 struct FollowerInput {
-  double time = 0.0;     //!< [s], non-decreasing from tick to tick
-  double force_y = 0.0;  //!< measured force on the tool along y, robot axes [N]
-  double force_z = 0.0;  //!< measured force on the tool along z, robot axes [N]
-  double tip_y = 0.0;    //!< encoder-based tip estimate [m]
-  double tip_z = 0.0;    //!< encoder-based tip estimate [m]
+  double time = 0.0;           //!< [s], non-decreasing from tick to tick
+  double force_y = 0.0;        //!< measured force on the tool along y, robot axes [N]
+  double force_z = 0.0;        //!< measured force on the tool along z, robot axes [N]
+  double tool_centre_y = 0.0;  //!< the tool centre as the controller estimates it [m]
+  double tool_centre_z = 0.0;  //!< the tool centre as the controller estimates it [m]
 };
 
 //! One control tick's output: the Cartesian velocity command and what it was computed from.

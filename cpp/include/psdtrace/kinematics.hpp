@@ -190,17 +190,23 @@ class Planar2RArm final : public Arm {
 };
 
 // ---------------------------------------------------------------------------------------------
-//! Solves J(joints) * joint_rates = tip_velocity. False (joint_rates untouched) when J is
+//! Solves J(joints) * joint_rates = tool_centre_velocity. False (joint_rates untouched) when J is
 //! near singular: smallest / largest singular value below min_conditioning, or not finite.
 bool joint_rates_from_velocity(const Arm& arm, const Eigen::Vector2d& joints,
-                               const Eigen::Vector2d& tip_velocity, Eigen::Vector2d& joint_rates,
+                               const Eigen::Vector2d& tool_centre_velocity, Eigen::Vector2d& joint_rates,
                                double min_conditioning = 1e-6) noexcept;
 
 //! Joint torques [N m] balancing a force (Fy, Fz) [N] at the tool centre: J(joints)^T F
 //! (virtual work; the linear axis takes the x component).
-inline Eigen::Vector2d joint_torques_from_tip_force(const Arm& arm, const Eigen::Vector2d& joints,
-                                                    const Eigen::Vector2d& force) noexcept {
+inline Eigen::Vector2d joint_torques_from_tool_centre_force(const Arm& arm, const Eigen::Vector2d& joints,
+                                                            const Eigen::Vector2d& force) noexcept {
   return arm.jacobian(joints).transpose() * force;
+}
+
+//! The old name of joint_torques_from_tool_centre_force (one release).
+[[deprecated("use joint_torques_from_tool_centre_force")]] inline Eigen::Vector2d joint_torques_from_tip_force(
+    const Arm& arm, const Eigen::Vector2d& joints, const Eigen::Vector2d& force) noexcept {
+  return joint_torques_from_tool_centre_force(arm, joints, force);
 }
 
 //! Incremental encoder counts (quadrature-decoded edges) -> joint position:

@@ -146,7 +146,7 @@ void Controller::step(const Measurement& m, Command& out) noexcept {
   }
   const std::size_t first = first_arm_joint(o.arm);
   out.arm_joints = Eigen::Vector2d(out.joint_positions[first], out.joint_positions[first + 1]);
-  out.encoder_tip = arm_->forward(out.arm_joints);
+  out.encoder_tool_centre = arm_->forward(out.arm_joints);
 
   // 3. Force counts -> newtons (sensor frame) -> robot axes.
   const ForceCalibration& f = o.force_sensor;
@@ -175,7 +175,7 @@ void Controller::step(const Measurement& m, Command& out) noexcept {
   out.psd_samples = tick_psd_.size();
 
   // 5. The best position estimate.
-  out.estimate = out.encoder_tip;
+  out.estimate = out.encoder_tool_centre;
   if (position_source_ != nullptr) {
     Eigen::Vector2d estimate;
     if (position_source_->estimate(m, out, tick_psd_, estimate) && estimate.allFinite()) out.estimate = estimate;
@@ -188,8 +188,8 @@ void Controller::step(const Measurement& m, Command& out) noexcept {
   input.time = m.time;
   input.force_y = out.force[0];
   input.force_z = out.force[1];
-  input.tip_y = out.estimate[0];
-  input.tip_z = out.estimate[1];
+  input.tool_centre_y = out.estimate[0];
+  input.tool_centre_z = out.estimate[1];
   out.state = follower_.step(input, out.follower);
   out.velocity = Eigen::Vector2d(out.follower.velocity_y, out.follower.velocity_z);
   const double speed = out.velocity.norm();
@@ -302,7 +302,7 @@ void ControllerRecord::append(const Measurement& m, const Command& c, const PsdS
   }
   push_pair(force_counts, m.force_counts);
   push_pair(encoder_joints, c.arm_joints);
-  push_pair(encoder_tip, c.encoder_tip);
+  push_pair(encoder_tool_centre, c.encoder_tool_centre);
   push_pair(estimate, c.estimate);
   push_pair(force, c.force);
   state.push_back(static_cast<std::uint8_t>(c.state));

@@ -163,14 +163,14 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
     return state_;
   }
   if (!(std::isfinite(time) && std::isfinite(input.force_y) && std::isfinite(input.force_z) &&
-        std::isfinite(input.tip_y) && std::isfinite(input.tip_z))) {
+        std::isfinite(input.tool_centre_y) && std::isfinite(input.tool_centre_z))) {
     if (std::isfinite(time)) last_time_ = time;
     stop(FollowerState::stopped_invalid_input, FollowerStop::invalid_input,
          std::isfinite(time) ? time : last_time_);
     std::snprintf(stop_message_, sizeof stop_message_,
-                  "non-finite input at tick %lld (time %g, force %g %g, tip %g %g)",
+                  "non-finite input at tick %lld (time %g, force %g %g, tool centre %g %g)",
                   static_cast<long long>(ticks_), input.time, input.force_y, input.force_z,
-                  input.tip_y, input.tip_z);
+                  input.tool_centre_y, input.tool_centre_z);
     out.state = state_;
     return state_;
   }
@@ -249,10 +249,10 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
     std::snprintf(stop_message_, sizeof stop_message_,
                   "force magnitude %.4g N over force_limit %.4g N at time %.6g s (Fy %.4g, Fz %.4g)",
                   magnitude, o.force_limit, time, force_y, force_z);
-  } else if (direction_ * (input.tip_y - o.end_y) >= 0.0) {
+  } else if (direction_ * (input.tool_centre_y - o.end_y) >= 0.0) {
     stop(FollowerState::done, FollowerStop::end_of_travel, time);
     std::snprintf(stop_message_, sizeof stop_message_,
-                  "end of travel: tip_y %.6g m reached end_y %.6g m at time %.6g s", input.tip_y,
+                  "end of travel: tool_centre_y %.6g m reached end_y %.6g m at time %.6g s", input.tool_centre_y,
                   o.end_y, time);
   } else if (state_ == FollowerState::approach && !tare_completed) {
     if (in_contact_ && o.gain_normal * (force_z - o.force_setpoint) >= -o.approach_speed) {

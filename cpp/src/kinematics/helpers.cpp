@@ -29,10 +29,10 @@ Eigen::Vector2d tool_centre_from_led(const Arm& arm, const Eigen::Vector2d& join
 }
 
 bool joint_rates_from_velocity(const Arm& arm, const Eigen::Vector2d& joints,
-                               const Eigen::Vector2d& tip_velocity, Eigen::Vector2d& joint_rates,
+                               const Eigen::Vector2d& tool_centre_velocity, Eigen::Vector2d& joint_rates,
                                double min_conditioning) noexcept {
   const Eigen::Matrix2d j = arm.jacobian(joints);
-  if (!j.allFinite() || !tip_velocity.allFinite()) return false;
+  if (!j.allFinite() || !tool_centre_velocity.allFinite()) return false;
   // Singular values of a 2x2 matrix in closed form: s1*s2 = |det|, s1^2 + s2^2 = |J|_F^2.
   const double det = j(0, 0) * j(1, 1) - j(0, 1) * j(1, 0);
   const double frobenius2 = j.squaredNorm();
@@ -43,7 +43,7 @@ bool joint_rates_from_velocity(const Arm& arm, const Eigen::Vector2d& joints,
   if (!(s_min >= min_conditioning * s_max)) return false;
   Eigen::Matrix2d inverse;
   inverse << j(1, 1), -j(0, 1), -j(1, 0), j(0, 0);
-  joint_rates = inverse * tip_velocity / det;
+  joint_rates = inverse * tool_centre_velocity / det;
   return true;
 }
 

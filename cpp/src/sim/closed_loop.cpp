@@ -46,7 +46,7 @@ void reserve_records(std::size_t ticks, std::size_t joints, std::size_t slots_pe
   record.joint_positions.reserve(joints * n);
   record.joint_rate_command.reserve(joints * n);
   record.force_counts.reserve(2 * n);
-  for (auto* pair : {&record.encoder_joints, &record.encoder_tip, &record.estimate, &record.force,
+  for (auto* pair : {&record.encoder_joints, &record.encoder_tool_centre, &record.estimate, &record.force,
                      &record.command_velocity, &record.force_tared}) {
     pair->reserve(2 * n);
   }
@@ -60,7 +60,7 @@ void reserve_records(std::size_t ticks, std::size_t joints, std::size_t slots_pe
     record.estimate_status.reserve(n);
   }
   record.psd.reserve(slots_per_tick * n);
-  for (auto* pair : {&truth.tip, &truth.joints, &truth.force, &truth.contact_point, &truth.contact_normal, &truth.led}) {
+  for (auto* pair : {&truth.tool_centre, &truth.joints, &truth.force, &truth.contact_point, &truth.contact_normal, &truth.led}) {
     pair->reserve(2 * n);
   }
   truth.in_contact.reserve(n);
@@ -157,7 +157,7 @@ void ClosedLoop::tick() {
   if (options_.record_raw_psd) {
     truth_record_.psd_raw.insert(truth_record_.psd_raw.end(), frame_.psd_raw.begin(), frame_.psd_raw.end());
   }
-  push_pair(truth_record_.tip, truth_.tool_centre);
+  push_pair(truth_record_.tool_centre, truth_.tool_centre);
   push_pair(truth_record_.joints, truth_.joints);
   push_pair(truth_record_.force, truth_.contact_force);
   push_pair(truth_record_.contact_point, truth_.contact_point);

@@ -247,7 +247,7 @@ class _LiveSubscriber:
         times = np.asarray(self.sends[first:], dtype=float)
         n = len(times)
         zeros = np.zeros((n, 2))
-        return {"telemetry": {"time": times, "force": zeros, "encoder_joints": zeros, "encoder_tip": zeros},
+        return {"telemetry": {"time": times, "force": zeros, "encoder_joints": zeros, "encoder_tool_centre": zeros},
                 "follower": {"force_tared": zeros, "state": np.zeros(n, np.uint8), "in_contact": np.zeros(n, bool),
                              "command_velocity": zeros, "joint_rate_command": zeros},
                 "psd": {"time": times, "u": times * 0, "v": times * 0, "intensity": times * 0,

@@ -2,7 +2,7 @@
 recorded so that a crash loses nothing already received.
 
 The control pipeline is the C++ ``Controller`` (the controller half of the in-process closed
-loop: encoders -> joints -> tip, force counts -> force in robot axes, the PSD chain, the force
+loop: encoders -> joints -> tool centre, force counts -> force in robot axes, the PSD chain, the force
 follower, joint rates through the Jacobian); this module only moves frames between it and the
 link, and files between disk and memory.
 
@@ -497,7 +497,7 @@ class RecordingBuilder:
         robot = controller.robot
         simulation = robot.simulation
         times = groups["telemetry"]["time"]
-        tips = groups["telemetry"]["encoder_tip"]
+        tips = groups["telemetry"]["encoder_tool_centre"]
         attrs = {
             "source": "device",
             "device_id": info.device_id,

@@ -33,7 +33,7 @@ void validate(const ClosedLoopOptions& options);
 
 //! Per-tick truth beside the controller's record (pairs are row-major (N, 2)).
 struct ClosedLoopTruth {
-  std::vector<double> tip;             //!< (N, 2) [m]
+  std::vector<double> tool_centre;     //!< (N, 2) [m]
   std::vector<double> joints;          //!< (N, 2) [rad]
   std::vector<double> force;           //!< (N, 2) [N]
   std::vector<double> contact_point;   //!< (N, 2) [m]
