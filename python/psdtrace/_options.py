@@ -2,6 +2,14 @@
 
 The bound ``XxxOptions`` struct is the single source of truth for names and defaults: this
 module only reads its fields, never keeps a second list.
+
+Every Python wrapper of an options struct goes through one of two entry points, so that names,
+types, enum-by-name values and error messages are the same everywhere:
+
+- :func:`build` — a mapping (a TOML table, or a function's ``**fields``) set on top of a base
+  (the defaults, a preset, or values derived from a robot description or a recording);
+- :func:`from_keywords` — a class wrapper's ``__init__(options=None, **fields)``: a copy of
+  ``options`` with ``fields`` on top.
 """
 
 from __future__ import annotations

@@ -509,6 +509,21 @@ def _json_safe(value):
     return value
 
 
+def led_positions(psd: Mapping[str, Any], calibration) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A recording's PSD samples (its ``psd`` group) through a calibration map (anything with
+    ``evaluate(uv)``): ``(time (M,), led (M, 2) [m], valid (M,) bool)``. Only valid samples are
+    mapped; the LED of an invalid sample, or of one whose u or v is not finite, is NaN and its
+    ``valid`` False. The one place the PSD becomes LED positions (recovery, fusion, the online
+    estimator's replay, plots and the viewer read it from here)."""
+    time = np.ascontiguousarray(psd["time"], dtype=np.float64)
+    uv = np.column_stack([np.asarray(psd["u"], dtype=np.float64), np.asarray(psd["v"], dtype=np.float64)])
+    valid = np.asarray(psd["valid"]).astype(bool) & np.isfinite(uv).all(axis=1)
+    led = np.full((len(time), 2), np.nan)
+    if valid.any():
+        led[valid] = calibration.evaluate(np.ascontiguousarray(uv[valid]))
+    return time, np.ascontiguousarray(led), valid
+
+
 __all__: Sequence[str] = [
     "ARM_JOINTS", "ARM_JOINT_NAMES", "CalibrationMap", "FORMAT", "LOSSES", "TERMS", "VERSION", "fit", "fit_arm", "format_report",
     "from_dict", "load",

@@ -21,7 +21,7 @@ import numpy as np
 
 from psdtrace import _core
 from psdtrace import calibration as calibration_module
-from psdtrace._options import field_names
+from psdtrace._options import from_keywords
 from psdtrace.psd import PsdChain
 
 WORKSPACE_Y = (-0.12, 0.12)
@@ -39,10 +39,7 @@ def _grid(columns: int, rows: int, y_range, z_range, offset: float = 0.0) -> np.
 
 def _board_readings(camera_options, positions: np.ndarray, cycles: int) -> tuple[np.ndarray, np.ndarray]:
     """Mean (u, v) and their standard error for LEDs at `positions`, one per slot."""
-    board = _core.PsdCameraOptions()
-    for name in field_names(_core.PsdCameraOptions):
-        setattr(board, name, getattr(camera_options, name))
-    board.led_count = len(positions)
+    board = from_keywords(_core.PsdCameraOptions, camera_options, {"led_count": len(positions)})
     camera = _core.PsdCamera(board)
     chain = PsdChain(camera.chain_options())
     axes = np.tile([1.0, 0.0, 0.0], (len(positions), 1))  # the board faces the camera

@@ -18,6 +18,7 @@ from typing import Any, Dict, Mapping, Optional
 import numpy as np
 
 from psdtrace import _core
+from psdtrace import calibration as calibration_module
 from psdtrace._options import build
 
 JOINTS = ("pan", "tilt")
@@ -103,11 +104,7 @@ def fuse(recording, options: Mapping[str, Any] | None = None, config=None,
     tick_time = np.ascontiguousarray(telemetry["time"], dtype=float)
     encoder_joints = np.ascontiguousarray(telemetry["encoder_joints"], dtype=float)
     quantum = np.array(robot_description.encoder_quantum(robot)[-2:])  # the arm's two joints (pan, tilt)
-    psd_time = np.ascontiguousarray(psd["time"], dtype=float)
-    valid = np.asarray(psd["valid"], dtype=bool)
-    uv = np.column_stack([np.nan_to_num(np.asarray(psd["u"], dtype=float)),
-                          np.nan_to_num(np.asarray(psd["v"], dtype=float))])
-    led = np.ascontiguousarray(calibration.evaluate(uv))
+    psd_time, led, valid = calibration_module.led_positions(psd, calibration)  # NaN (skipped) where invalid
     weight = np.where(valid, np.nan_to_num(np.asarray(psd["intensity"], dtype=float)), 0.0)
     weight = np.ascontiguousarray(np.clip(weight, 0.0, None))
 
@@ -177,12 +174,7 @@ def online_track(recording, config=None, calibration=None, options: Mapping[str,
     telemetry, psd = recording["telemetry"], recording["psd"]
     tick_time = np.ascontiguousarray(telemetry["time"], dtype=float)
     encoder_joints = np.ascontiguousarray(telemetry["encoder_joints"], dtype=float)
-    psd_time = np.ascontiguousarray(psd["time"], dtype=float)
-    valid = np.asarray(psd["valid"]).astype(bool)
-    uv = np.column_stack([np.nan_to_num(np.asarray(psd["u"], dtype=float)),
-                          np.nan_to_num(np.asarray(psd["v"], dtype=float))])
-    led = np.ascontiguousarray(calibration.evaluate(uv))
-    led[~valid] = np.nan
+    psd_time, led, valid = calibration_module.led_positions(psd, calibration)
     intensity = np.ascontiguousarray(np.nan_to_num(np.asarray(psd["intensity"], dtype=float)))
     slot = np.ascontiguousarray(np.asarray(psd["led"], dtype=np.int32)) if "led" in psd else np.zeros(0, np.int32)
     return _core.run_online_estimator(cfg.plant.arm, online_options_for(cfg.plant, options), tick_time, encoder_joints,

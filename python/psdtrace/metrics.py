@@ -28,33 +28,21 @@ def _vector(name: str, values) -> np.ndarray:
     return np.ascontiguousarray(array, dtype=np.float64)
 
 
-#: material sides a contour can have (the free space is the other side)
-MATERIAL_SIDES = ("below", "above", "right", "left")
-
-
-def _material_side(value) -> _core.MaterialSide:
-    if isinstance(value, _core.MaterialSide):
-        return value
-    if value not in MATERIAL_SIDES:
-        raise ValueError(f"material_side must be one of {', '.join(MATERIAL_SIDES)} (got {value!r})")
-    return getattr(_core.MaterialSide, value)
+#: material sides a contour can have (the free space is the other side): the C++ enum's names
+MATERIAL_SIDES = tuple(_core.MaterialSide.__members__)
 
 
 def metrics_options(**options) -> _core.ContourMetricsOptions:
     """A ``ContourMetricsOptions`` with the given fields set over the C++ defaults.
 
     Units as the C++ struct (``corner_angle`` in radians here); :func:`contour_metrics` takes
-    ``corner_angle`` in degrees like the CLI."""
-    if "material_side" in options:
-        options["material_side"] = _material_side(options["material_side"])
+    ``corner_angle`` in degrees like the CLI; ``material_side`` by name, ``"below"``)."""
     return build(_core.ContourMetricsOptions, options, where="metrics")
 
 
 def target_options(**options) -> _core.TargetDeviationOptions:
     """A ``TargetDeviationOptions`` with the given fields set over the C++ defaults
-    (``material_side`` as ``"below"``, ``"above"``, ``"right"`` or ``"left"``)."""
-    if "material_side" in options:
-        options["material_side"] = _material_side(options["material_side"])
+    (``material_side`` by name: ``"below"``, ``"above"``, ``"right"`` or ``"left"``)."""
     return build(_core.TargetDeviationOptions, options, where="compare")
 
 
@@ -131,10 +119,10 @@ def probe_reachable(contour, probe_radius: float, material_side: str = "below", 
     ``probe_reachable``: the free space opened by the disc; concave corners sharper than the
     radius become fillets). Returns ``curve`` (M, 2) [m] and ``unreachable``: a list of
     :func:`stretch_dict` (stretches shallower than ``min_depth`` [m], default 1 µm, not listed)."""
-    options = _core.ProbeReachOptions()
-    options.material_side = _material_side(material_side)
+    values: dict = {"material_side": material_side}
     if min_depth is not None:
-        options.min_depth = float(min_depth)
+        values["min_depth"] = min_depth
+    options = build(_core.ProbeReachOptions, values, where="probe_reachable")
     reach = _core.probe_reachable(as_rows("contour", contour, 2), float(probe_radius), options)
     return {"curve": np.asarray(reach.curve), "unreachable": [stretch_dict(s) for s in reach.unreachable],
             "probe_radius": float(reach.probe_radius)}

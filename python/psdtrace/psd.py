@@ -87,14 +87,9 @@ class PsdOutput:
 
 def chain_options(options: PsdChainOptions | None = None, **fields) -> PsdChainOptions:
     """PsdChainOptions from keywords (enum fields by name: ``reference="sine"``)."""
-    from psdtrace._options import build
+    from psdtrace._options import from_keywords
 
-    base = None
-    if options is not None:
-        base = build(PsdChainOptions, {})
-        for name in fields_of_chain():
-            setattr(base, name, getattr(options, name))
-    return build(PsdChainOptions, fields, where="psd", base=base)
+    return from_keywords(PsdChainOptions, options, fields, "psd")
 
 
 def fields_of_chain() -> list[str]:

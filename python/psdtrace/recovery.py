@@ -178,15 +178,10 @@ def calibration_of(recording, path: str | os.PathLike | None = None):
 
 def led_positions(recording, calibration) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """PSD samples through the calibration map: ``(time, led (M, 2) [m], valid)``; invalid
-    samples are NaN."""
-    psd = recording["psd"]
-    time = np.ascontiguousarray(psd["time"], dtype=np.float64)
-    valid = np.asarray(psd["valid"]).astype(bool)
-    uv = np.column_stack([psd["u"], psd["v"]]).astype(np.float64)
-    led = np.full((len(time), 2), np.nan)
-    if valid.any():
-        led[valid] = calibration.evaluate(np.ascontiguousarray(uv[valid]))
-    return time, np.ascontiguousarray(led), valid
+    samples are NaN (:func:`psdtrace.calibration.led_positions`)."""
+    from psdtrace import calibration as calibration_module
+
+    return calibration_module.led_positions(recording["psd"], calibration)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -454,10 +454,9 @@ class LiveView:
                 sliced = {key: np.asarray(value)[keep] for key, value in psd.items()}
                 led = None
                 if self.calibration is not None and sliced["valid"].any():
-                    led = np.full((len(keep), 2), np.nan)
-                    uv = np.column_stack([sliced["u"], sliced["v"]]).astype(np.float64)
-                    valid = sliced["valid"].astype(bool)
-                    led[valid] = self.calibration.evaluate(np.ascontiguousarray(uv[valid]))
+                    from psdtrace.calibration import led_positions
+
+                    _, led, _ = led_positions(sliced, self.calibration)
                 self.channels.log_psd(sliced, led)
                 self.published["psd_samples"] += len(keep)
 

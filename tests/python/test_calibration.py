@@ -376,3 +376,25 @@ def test_benchmark_smoke():
     assert {"ceres_ms", "scipy_ms", "ratio"} <= set(result)
     assert result["ceres_ms"] > 0 and result["scipy_ms"] > 0
     assert result["max_difference_m"] < 1e-9 and result["max_difference_default_m"] < 1e-9
+
+
+def test_led_positions_map_only_the_valid_samples_and_leave_the_others_nan():
+    """The one place a recording's PSD samples become LED positions (recovery, fusion, the online
+    replay and the viewer use it): valid rows = the map, the rest (invalid, or u/v not finite) NaN."""
+    uv, yz = make_points(300, 0.0, seed=11)
+    fitted = calibration.fit(uv, yz, prune=False)
+    rng = np.random.default_rng(12)
+    samples = 400
+    u, v = rng.uniform(-0.004, 0.004, samples), rng.uniform(-0.004, 0.004, samples)
+    valid = rng.random(samples) > 0.3
+    u[rng.choice(samples, 10, replace=False)] = np.nan  # some NaN readings, some flagged valid
+    psd = {"time": np.arange(samples) * 1e-3, "u": u, "v": v, "valid": valid.astype(np.uint8)}
+    time, led, kept = calibration.led_positions(psd, fitted)
+    expected_valid = valid & np.isfinite(u)
+    np.testing.assert_array_equal(kept, expected_valid)
+    np.testing.assert_array_equal(time, psd["time"])
+    assert np.isnan(led[~expected_valid]).all()
+    reference = true_map(np.column_stack([u, v])[expected_valid])
+    np.testing.assert_allclose(led[expected_valid], reference, atol=1e-9)  # noise-free cubic: exact
+    none_valid = dict(psd, valid=np.zeros(samples, np.uint8))
+    assert np.isnan(calibration.led_positions(none_valid, fitted)[1]).all()

@@ -104,12 +104,9 @@ class PreflightResult:
 
 
 def _copy_chain(base):
-    from psdtrace._options import field_names
+    from psdtrace._options import from_keywords
 
-    chain = _core.PsdChainOptions()
-    for name in field_names(_core.PsdChainOptions):
-        setattr(chain, name, getattr(base, name))
-    return chain
+    return from_keywords(_core.PsdChainOptions, base)
 
 
 class PreflightController:
