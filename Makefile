@@ -38,21 +38,21 @@ $(VENV)/.stamp-deps: pyproject.toml | system-deps
 	  subprocess.check_call([sys.executable, "-m", "pip", "install", "-q", "--disable-pip-version-check", *deps])'
 	@touch $@
 
-# The package, installed (not editable) from a kept build directory: incremental rebuilds.
+# The package, installed (not editable) from a kept build directory: incremental rebuilds. ctest
+# builds its tests in the same Release tree ($(BUILD)/cpp), so the core is compiled once for the
+# extension and the C++ tests (`make demo` builds no test).
 $(VENV)/.stamp-install: $(VENV)/.stamp-deps $(CPP_SOURCES) $(PY_SOURCES) pyproject.toml
 	@echo "[build] psdtrace (C++ core + extension)"
 	@$(PIP) install -q --disable-pip-version-check --no-build-isolation --no-deps \
-	  -Cbuild-dir=$(BUILD)/py -Ccmake.define.PSDTRACE_NATIVE=$(NATIVE) .
+	  -Cbuild-dir=$(BUILD)/cpp -Ccmake.define.PSDTRACE_NATIVE=$(NATIVE) .
 	@touch $@
 
 setup: $(VENV)/.stamp-deps
 install: $(VENV)/.stamp-install
 
-ctest: $(VENV)/.stamp-deps
+ctest: $(VENV)/.stamp-install
 	@echo "[ctest] C++ tests"
-	@$(VENV)/bin/cmake -S . -B $(BUILD)/cpp -G Ninja -DCMAKE_BUILD_TYPE=Release \
-	  -DCMAKE_MAKE_PROGRAM=$(abspath $(VENV)/bin/ninja) -DPSDTRACE_BUILD_TESTS=ON -DPSDTRACE_NATIVE=$(NATIVE) \
-	  -DPSDTRACE_TEST_PYTHON=$(abspath $(PY)) >/dev/null
+	@$(VENV)/bin/cmake -S . -B $(BUILD)/cpp -DPSDTRACE_BUILD_TESTS=ON -DPSDTRACE_TEST_PYTHON=$(abspath $(PY)) >/dev/null
 	@$(VENV)/bin/cmake --build $(BUILD)/cpp -j $(JOBS)
 	@cd $(BUILD)/cpp && ../../$(VENV)/bin/ctest --output-on-failure -j $(JOBS)
 

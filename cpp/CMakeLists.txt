@@ -35,21 +35,28 @@ if(PSDTRACE_NATIVE AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
 endif()
 
 # The C++ core for CMake users: `find_package(psdtrace)` then `target_link_libraries(app
-# psdtrace::core)`. Not part of the Python wheel (scikit-build-core installs only the extension).
-if(NOT SKBUILD)
+# psdtrace::core)`, component `psdtrace_sdk`. Not part of the Python wheel: in a
+# scikit-build-core tree the rules exist only once the tests are configured there too (`make
+# ctest` builds them in the extension's Release tree; its CMakeConsumer test installs this
+# component), and they are excluded from the wheel's install.
+if(NOT SKBUILD OR PSDTRACE_BUILD_TESTS)
+  set(_psdtrace_sdk COMPONENT psdtrace_sdk)
+  if(SKBUILD)
+    list(APPEND _psdtrace_sdk EXCLUDE_FROM_ALL)
+  endif()
   include(GNUInstallDirs)
   include(CMakePackageConfigHelpers)
   install(TARGETS psdtrace_core EXPORT psdtraceTargets
-    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} ${_psdtrace_sdk}
     INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-  install(DIRECTORY include/psdtrace DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(DIRECTORY include/psdtrace DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} ${_psdtrace_sdk})
   install(EXPORT psdtraceTargets NAMESPACE psdtrace:: FILE psdtraceTargets.cmake
-    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/psdtrace)
+    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/psdtrace ${_psdtrace_sdk})
   configure_package_config_file(${CMAKE_CURRENT_SOURCE_DIR}/psdtraceConfig.cmake.in
     ${CMAKE_CURRENT_BINARY_DIR}/psdtraceConfig.cmake
     INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/psdtrace)
   write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/psdtraceConfigVersion.cmake
     VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
   install(FILES ${CMAKE_CURRENT_BINARY_DIR}/psdtraceConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/psdtraceConfigVersion.cmake
-    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/psdtrace)
+    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/psdtrace ${_psdtrace_sdk})
 endif()

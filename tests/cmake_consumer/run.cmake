@@ -4,7 +4,7 @@ set(prefix "${BUILD_DIR}/consumer-prefix")
 set(consumer_build "${BUILD_DIR}/consumer-build")
 file(REMOVE_RECURSE "${prefix}" "${consumer_build}")
 foreach(step
-    "${CMAKE_COMMAND};--install;${BUILD_DIR};--prefix;${prefix}"
+    "${CMAKE_COMMAND};--install;${BUILD_DIR};--prefix;${prefix};--component;psdtrace_sdk"
     "${CMAKE_COMMAND};-S;${SOURCE_DIR};-B;${consumer_build};-G;${GENERATOR};-DCMAKE_MAKE_PROGRAM=${MAKE_PROGRAM};-DCMAKE_PREFIX_PATH=${prefix};-DCMAKE_BUILD_TYPE=Release;-DCMAKE_CXX_FLAGS=${CXX_FLAGS}"
     "${CMAKE_COMMAND};--build;${consumer_build}"
     "${consumer_build}/consumer")
