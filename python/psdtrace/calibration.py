@@ -19,7 +19,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from psdtrace import _core
+from psdtrace import _core, safe_write
 from psdtrace._options import build, field_names
 from psdtrace._validate import as_rows
 
@@ -115,17 +115,15 @@ class CalibrationMap:
             "normalization": self.normalization,
             **{out: {"coefficients": coefficients[out], "mask": masks[out]} for out in _OUTPUTS},
             "procedure": self.procedure,
-            "joint_offsets": _json_safe(self.joint_offsets),
+            "joint_offsets": safe_write.json_safe(self.joint_offsets),
             "approach_direction": self.approach_direction,
-            "gaps": _json_safe(self.gaps),
+            "gaps": safe_write.json_safe(self.gaps),
             "robot_hash": self.robot_hash,
-            "report": _json_safe(self.report),
+            "report": safe_write.json_safe(self.report),
         }
 
     def save(self, path: str | os.PathLike, inputs=()) -> None:
         """Write the map and its report as JSON (see ``to_dict``), through the safe writer."""
-        from psdtrace import safe_write
-
         safe_write.write_json(path, self.to_dict(), inputs=inputs, what="calibration map")
 
     def __repr__(self) -> str:
@@ -331,7 +329,7 @@ def fit_arm(
         "approach_direction": dict(zip(names, directions)),
         "gap_centre": dict(zip(names, map(float, arm_options.gap_centre))),
         "offset_prior_sigma": float(arm_options.offset_prior_sigma),
-        "prune_significance": _json_safe(float(arm_options.prune_significance)),  # None: off (inf)
+        "prune_significance": safe_write.json_safe(float(arm_options.prune_significance)),  # None: off (inf)
         "led_offset": list(led),
         "holdout_residuals": np.asarray(report.holdout_residuals).tolist(),  # (M, 2) [m], map - reference
     }
@@ -382,9 +380,9 @@ def _pruned_dict(term: _core.PrunedTerm) -> dict:
         "output": _OUTPUTS[term.output],
         "term": TERMS[term.term],
         "magnitude": term.magnitude,
-        "holdout_error_before": _json_safe(float(term.holdout_error_before)),
-        "holdout_error_after": _json_safe(float(term.holdout_error_after)),  # None: kept as significant, not tried
-        "holdout_rms_after": _json_safe(float(term.holdout_rms_after)),
+        "holdout_error_before": safe_write.json_safe(float(term.holdout_error_before)),
+        "holdout_error_after": safe_write.json_safe(float(term.holdout_error_after)),  # None: kept as significant, not tried
+        "holdout_rms_after": safe_write.json_safe(float(term.holdout_rms_after)),
     }
 
 
@@ -495,17 +493,6 @@ def _plain(value):
         return value.name
     if isinstance(value, (list, tuple)):
         return list(value)
-    return value
-
-
-def _json_safe(value):
-    """NaN/inf -> None (JSON has neither), recursively."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, Mapping):
-        return {key: _json_safe(item) for key, item in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(item) for item in value]
     return value
 
 

@@ -30,6 +30,8 @@ from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
+from psdtrace import safe_write
+
 #: (experiment key, config file, figure file stem, title)
 EXPERIMENTS: List[Tuple[str, str, str, str]] = [
     ("sinusoid", "paper_sinusoid.toml", "fig5_sinusoid", "Fig. 5 — sinusoidal contour, paper preset"),
@@ -113,7 +115,7 @@ def run_experiments(output: str, seed: Optional[int] = None, fast: bool = False,
             values.update(shift_y=-fit["translation"][0], shift_z=-fit["translation"][1],
                           rms_after_shift=fit["rms_after"],
                           corner_overshoot_after_shift=moved["corner_overshoot"])
-            summary[key][method] = {name: _json_number(values[name]) for name in KEYS + SHIFT_KEYS}
+            summary[key][method] = {name: safe_write.json_number(values[name]) for name in KEYS + SHIFT_KEYS}
         plotting.contour_figure(run, contours, os.path.join(output, f"{stem}.png"), title)
         zoom = plotting.corner_zoom(run, contours.get("fused"))  # where the fused path strays most
         figures = [f"{stem}.png"]
@@ -126,8 +128,6 @@ def run_experiments(output: str, seed: Optional[int] = None, fast: bool = False,
         log(f"  {run.attrs.get('end_reason', '')}; {run.attrs.get('simulated_seconds', 0):.1f} s simulated; "
             f"truth as a {1e3 * probe_radius:g} mm probe touches it; "
             f"wrote {', '.join(figures)}, {stem}_timeline.png, {stem}_calibration.png")
-
-    from psdtrace import safe_write
 
     safe_write.write_json(os.path.join(output, "summary.json"), summary, allow_nan=True)
     table = summary_table(summary)
@@ -164,6 +164,3 @@ def summary_table(summary: Dict[str, dict]) -> str:
     return "\n".join(lines)
 
 
-def _json_number(value):
-    value = float(value)
-    return value if math.isfinite(value) else None

@@ -27,10 +27,11 @@ from __future__ import annotations
 import contextlib
 import errno
 import json
+import math
 import os
 import stat
 import tempfile
-from typing import IO, Any, Iterable, Iterator, Sequence
+from typing import IO, Any, Iterable, Iterator, Mapping, Sequence
 
 from psdtrace.errors import PsdtraceError
 
@@ -211,6 +212,23 @@ def write_text(path, text: str, *, inputs: Iterable[Any] = (), what: str = "outp
     """Write UTF-8 ``text`` to ``path`` atomically (see :func:`atomic_output`)."""
     with atomic_output(path, inputs=inputs, binary=False, what=what) as handle:
         handle.write(text)
+
+
+def json_number(value) -> float | None:
+    """A number for JSON: a float, or None (null) where it is not finite (JSON has no NaN)."""
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def json_safe(value: Any) -> Any:
+    """``value`` with every non-finite float replaced by None, recursively (mappings, lists)."""
+    if isinstance(value, float):
+        return json_number(value)
+    if isinstance(value, Mapping):
+        return {key: json_safe(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(item) for item in value]
+    return value
 
 
 def write_json(path, document: Any, *, inputs: Iterable[Any] = (), what: str = "output", indent: int = 2,

@@ -55,6 +55,8 @@ from typing import Dict, Optional
 
 import numpy as np
 
+from psdtrace.safe_write import json_number
+
 FRAME = "robot"
 TOPICS = {
     "forces": "/psdtrace/forces",
@@ -105,12 +107,6 @@ def _ns(seconds: float) -> int:
 def _stamp(seconds: float) -> dict:
     total = _ns(seconds)
     return {"sec": total // 1_000_000_000, "nsec": total % 1_000_000_000}
-
-
-def _finite(value) -> Optional[float]:
-    """A float for JSON, None (null) where it is not finite (JSON has no NaN)."""
-    value = float(value)
-    return value if math.isfinite(value) else None
 
 
 def _state_names() -> Dict[int, str]:
@@ -203,10 +199,10 @@ class Channels:
                 c = covariance[i]
                 self.online_state.log(json.dumps({
                     "timestamp": _stamp(t), "tool_centre": {"y": float(centre[i, 0]), "z": float(centre[i, 1])},
-                    "led": {"y": _finite(led[i, 0]), "z": _finite(led[i, 1])},
-                    "covariance": {"yy": _finite(c[0]), "yz": _finite(c[1]), "zz": _finite(c[3])},
-                    "sigma": {"y": _finite(math.sqrt(max(float(c[0]), 0.0))), "z": _finite(math.sqrt(max(float(c[3]), 0.0)))},
-                    "gap": {"pan": _finite(gap[i, 0]), "tilt": _finite(gap[i, 1])},
+                    "led": {"y": json_number(led[i, 0]), "z": json_number(led[i, 1])},
+                    "covariance": {"yy": json_number(c[0]), "yz": json_number(c[1]), "zz": json_number(c[3])},
+                    "sigma": {"y": json_number(math.sqrt(max(float(c[0]), 0.0))), "z": json_number(math.sqrt(max(float(c[3]), 0.0)))},
+                    "gap": {"pan": json_number(gap[i, 0]), "tilt": json_number(gap[i, 1])},
                     "status": int(status[i])}).encode(), log_time=ns)
             if has_truth:
                 self.truth_joints.log(self._joints(t, truth["joints"][i]), log_time=ns)
