@@ -167,6 +167,45 @@ class DeviceSide:
         self.stop()
 
 
+class EmulatedDevice:
+    """``plant`` served by the DeviceEmulator on a pty, in a thread: ``device.path`` is the port
+    (``with`` stops and closes it). ``options``: EmulatorOptions fields (``lockstep=True``, ...)."""
+
+    def __init__(self, plant, **options):
+        from psdtrace.hardware.emulator import DeviceEmulator, EmulatorOptions, FdTransport, PtyEndpoint
+
+        self.plant = plant
+        self.endpoint = PtyEndpoint()
+        self.path = self.endpoint.path
+        self.emulator = DeviceEmulator(plant, FdTransport(self.endpoint.master_fd), EmulatorOptions(**options))
+        self.thread = threading.Thread(target=self._serve, daemon=True)
+        self.thread.start()
+
+    @classmethod
+    def of_config(cls, config, workpiece: bool = True, **options) -> EmulatedDevice:
+        """The C++ simulated plant of a simulation config (``workpiece=False``: no contour)."""
+        from psdtrace.hardware.sim_plant import SimulatedPlant
+
+        return cls(SimulatedPlant(config, workpiece=workpiece), **options)
+
+    def _serve(self):
+        try:
+            self.emulator.serve()
+        except OSError:  # the port vanished under it
+            pass
+
+    def close(self):
+        self.emulator.stop()
+        self.thread.join(5.0)
+        self.endpoint.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
 def wait_until(condition, timeout: float = 10.0) -> bool:
     import time
 

@@ -18,6 +18,8 @@ from psdtrace.hardware.emulator import DeviceEmulator, EmulatorOptions, FdTransp
 from psdtrace.hardware.preflight import PreflightController, PreflightOptions
 from psdtrace.hardware.sim_plant import SimulatedPlant
 
+from hardware_helpers import EmulatedDevice
+
 QUICK = dict(grid=(5, 4), settle=0.1, average=0.2)
 
 
@@ -165,31 +167,13 @@ def test_calibrate_simulate_procedure_arm(tmp_path, capsys):
     assert json.loads(output.read_text())["procedure"] == "board"
 
 
-class _Emulated:
-    def __init__(self, cfg, **options):
-        self.plant = SimulatedPlant(cfg, workpiece=False)
-        self.endpoint = PtyEndpoint()
-        self.path = self.endpoint.path
-        self.emulator = DeviceEmulator(self.plant, FdTransport(self.endpoint.master_fd), EmulatorOptions(**options))
-        self.thread = threading.Thread(target=self.emulator.serve, daemon=True)
-        self.thread.start()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.emulator.stop()
-        self.thread.join(5.0)
-        self.endpoint.close()
-
-
 @pytest.mark.slow
 def test_calibrate_on_a_device_over_the_emulator(tmp_path, capsys):
     sections = {"run": {"psd_mode": "fast", "seed": 3},
                 "robot": {"pan": {"deadband_plus": 0.04, "deadband_minus": -0.04}}}
     path = write_toml(tmp_path / "robot.toml", sections)
     output = tmp_path / "cal.json"
-    with _Emulated(config.load(path), lockstep=True) as device:
+    with EmulatedDevice.of_config(config.load(path), workpiece=False, lockstep=True) as device:
         status = main(["calibrate", "--port", device.path, path, "--output", str(output),
                        "--grid", "4,4", "--settle", "0.1", "--average", "0.2", "--approach-distance", "0.1"])
         assert status == 0, capsys.readouterr().err
@@ -293,7 +277,7 @@ def test_calibrate_on_a_device_from_a_robot_description(tmp_path, capsys):
     described = robot_description.load_robot(path)
     assert described.kind == "robot" and described.fixed_min_intensity is None  # measured at the preflight
     output = tmp_path / "cal.json"
-    with _Emulated(device_cfg, lockstep=True) as device:
+    with EmulatedDevice.of_config(device_cfg, workpiece=False, lockstep=True) as device:
         status = main(["calibrate", "--port", device.path, str(path), "--output", str(output),
                        "--settle", "0.2"])  # the default grid (7,5) and window
         assert status == 0, capsys.readouterr().err

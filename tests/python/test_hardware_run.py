@@ -18,12 +18,11 @@ from psdtrace import config as config_module
 from psdtrace import recording as recording_module
 from psdtrace.cli import main
 from psdtrace.hardware import protocol as p
-from psdtrace.hardware.emulator import DeviceEmulator, EmulatorOptions, FdTransport, PtyEndpoint
 from psdtrace.hardware.experiment import EXIT_FAULT, EXIT_INTERRUPTED, DeviceMismatchError, check_info, log_paths
 from psdtrace.hardware.sim_plant import SimulatedPlant
 from psdtrace.simulate import simulate
 
-from hardware_helpers import DeviceSide, Pty, wait_until
+from hardware_helpers import DeviceSide, EmulatedDevice, Pty, wait_until
 
 
 def write_config(tmp_path, name="run.toml", psd_mode="fast", max_duration=0.6, seed=5, extra=""):
@@ -35,29 +34,6 @@ def write_config(tmp_path, name="run.toml", psd_mode="fast", max_duration=0.6, s
     return str(path)
 
 
-class Emulated:
-    """``SimulatedPlant(config)`` served by a DeviceEmulator on a pty, in a thread."""
-
-    def __init__(self, config, **options):
-        self.plant = SimulatedPlant(config)
-        self.endpoint = PtyEndpoint()
-        self.path = self.endpoint.path
-        self.emulator = DeviceEmulator(self.plant, FdTransport(self.endpoint.master_fd), EmulatorOptions(**options))
-        self.thread = threading.Thread(target=self.emulator.serve, daemon=True)
-        self.thread.start()
-
-    def close(self):
-        self.emulator.stop()
-        self.thread.join(5.0)
-        self.endpoint.close()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-
 # ---------------------------------------------------------------------------------------------
 # the recording against the in-process simulation
 
@@ -66,7 +42,7 @@ class Emulated:
 def test_a_lockstep_run_records_what_the_in_process_simulation_records(tmp_path, psd_mode):
     config = write_config(tmp_path, psd_mode=psd_mode, max_duration=0.8)
     output = str(tmp_path / "run.h5")
-    with Emulated(config, lockstep=True) as device:  # no preflight: its LED-off ticks would shift the plant's clock
+    with EmulatedDevice.of_config(config, lockstep=True) as device:  # no preflight: its LED-off ticks would shift the plant's clock
         assert main(["run", config, "--port", device.path, "--output", output, "--no-preflight"]) == 3  # max_duration: not the end of travel
         assert not device.emulator.motors_enabled and not device.emulator.session
     run = recording_module.load(output)
@@ -190,7 +166,7 @@ def _start_run(config, port, output, *extra):
 def test_ctrl_c_mid_run_stops_the_motors_and_writes_a_readable_recording(tmp_path):
     config = write_config(tmp_path, max_duration=60.0)
     output = str(tmp_path / "run.h5")
-    with Emulated(config) as device:
+    with EmulatedDevice.of_config(config) as device:
         process = _start_run(config, device.path, output)
         try:
             assert wait_until(lambda: device.emulator.commands_received > 200 + PREFLIGHT_COMMANDS or process.poll() is not None, 60.0)
@@ -216,7 +192,7 @@ def test_a_killed_runs_log_converts_despite_a_truncated_last_frame(tmp_path):
     config = write_config(tmp_path, max_duration=60.0)
     output = str(tmp_path / "run.h5")
     paths = log_paths(output)
-    with Emulated(config) as device:
+    with EmulatedDevice.of_config(config) as device:
         process = _start_run(config, device.path, output)
         try:
             assert wait_until(lambda: device.emulator.commands_received > 100 + PREFLIGHT_COMMANDS or process.poll() is not None, 60.0)
@@ -248,7 +224,7 @@ def test_a_killed_runs_log_converts_despite_a_truncated_last_frame(tmp_path):
 def test_a_force_beyond_the_host_limit_stops_the_run_as_a_fault(tmp_path, capsys):
     config = write_config(tmp_path, max_duration=5.0)
     output = str(tmp_path / "run.h5")
-    with Emulated(config, lockstep=True) as device:
+    with EmulatedDevice.of_config(config, lockstep=True) as device:
         # the tool touches the step within the first 0.2 s; 0.5 N is far below the sensor range
         assert main(["run", config, "--port", device.path, "--output", output, "--force-limit", "0.5"]) == EXIT_FAULT
         assert not device.emulator.motors_enabled and not device.emulator.session
@@ -264,7 +240,7 @@ def test_a_force_beyond_the_host_limit_stops_the_run_as_a_fault(tmp_path, capsys
 def test_a_lost_link_stops_the_run_as_a_fault_and_keeps_the_recording(tmp_path):
     config = write_config(tmp_path, max_duration=60.0)
     output = str(tmp_path / "run.h5")
-    device = Emulated(config)
+    device = EmulatedDevice.of_config(config)
     try:
         def pull_the_plug():
             wait_until(lambda: device.emulator.commands_received > 100 + PREFLIGHT_COMMANDS, 60.0)
@@ -318,7 +294,7 @@ def test_a_device_speaking_another_protocol_version_is_one_line(tmp_path, capsys
 def test_a_device_that_does_not_match_the_config_is_one_line_and_never_moves(tmp_path, capsys):
     device_config = write_config(tmp_path, "device.toml", extra="control_rate = 500.0")
     host_config = write_config(tmp_path, "host.toml")
-    with Emulated(device_config, lockstep=True) as device:
+    with EmulatedDevice.of_config(device_config, lockstep=True) as device:
         assert main(["run", host_config, "--port", device.path, "--output", str(tmp_path / "run.h5")]) == 2
         assert device.emulator.commands_received == 0 and not device.emulator.motors_enabled
         assert wait_until(lambda: not device.emulator.session, 5.0)  # the host said Stop
@@ -349,7 +325,7 @@ def test_an_existing_raw_log_is_not_overwritten(tmp_path, capsys):
     config = write_config(tmp_path)
     output = str(tmp_path / "run.h5")
     (tmp_path / "run.psdlog").write_bytes(b"precious")
-    with Emulated(config, lockstep=True) as device:
+    with EmulatedDevice.of_config(config, lockstep=True) as device:
         assert main(["run", config, "--port", device.path, "--output", output]) == 2
     assert (tmp_path / "run.psdlog").read_bytes() == b"precious"
     assert "run.psdlog already exists" in capsys.readouterr().err
@@ -411,7 +387,7 @@ def test_the_calibration_map_given_to_run_is_kept_in_the_recording_and_by_conver
     map_path.write_text(json.dumps(fitted.to_dict()))
     config = write_config(tmp_path, max_duration=0.05)
     output = str(tmp_path / "run.h5")
-    with Emulated(config, lockstep=True) as device:
+    with EmulatedDevice.of_config(config, lockstep=True) as device:
         assert main(["run", config, "--port", device.path, "--output", output, "--calibration", str(map_path)]) == EXIT_FAULT
     stored = json.loads(recording_module.load(output).texts["calibration"])
     assert stored == json.loads(json.dumps(fitted.to_dict()))

@@ -19,6 +19,8 @@ import pytest
 from psdtrace import safe_write
 from psdtrace.cli import main
 
+from hardware_helpers import EmulatedDevice
+
 # ---------------------------------------------------------------------------------------------
 # helpers
 
@@ -252,39 +254,6 @@ def _device_config(tmp_path, name="run.toml", max_duration=0.4, extra=""):
     return small_config(tmp_path, name, max_duration=max_duration, extra=extra)
 
 
-class Device:
-    """A plant served by the DeviceEmulator on a pty, in a thread."""
-
-    def __init__(self, plant, **options):
-        import threading
-
-        from psdtrace.hardware.emulator import DeviceEmulator, EmulatorOptions, FdTransport, PtyEndpoint
-
-        self.plant = plant
-        self.endpoint = PtyEndpoint()
-        self.path = self.endpoint.path
-        self.emulator = DeviceEmulator(plant, FdTransport(self.endpoint.master_fd), EmulatorOptions(**options))
-        self.thread = threading.Thread(target=self._serve, daemon=True)
-        self.thread.start()
-
-    def _serve(self):
-        try:
-            self.emulator.serve()
-        except OSError:  # the port vanished under it
-            pass
-
-    def close(self):
-        self.emulator.stop()
-        self.thread.join(5.0)
-        self.endpoint.close()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-
 def _plant(config):
     from psdtrace.hardware.sim_plant import SimulatedPlant
 
@@ -328,7 +297,7 @@ def test_a_malformed_crc_valid_frame_mid_run_stops_keeps_the_logs_and_writes_the
 
     config = _device_config(tmp_path)
     output = tmp_path / "run.h5"
-    with Device(ThreeForces(config), lockstep=True) as device:
+    with EmulatedDevice(ThreeForces(config), lockstep=True) as device:
         status, out, err = run_cli(["run", config, "--port", device.path, "--output", output, "--no-preflight"], capsys)
         assert not device.emulator.motors_enabled and not device.emulator.session  # Stop was sent
     assert status == EXIT_FAULT
@@ -362,7 +331,7 @@ def test_an_exception_in_the_controller_sends_stop_keeps_the_logs_and_exits_3(tm
     monkeypatch.setattr(experiment.TickController, "step", failing_step)
     config = _device_config(tmp_path)
     output = tmp_path / "run.h5"
-    with Device(_plant(config), lockstep=True) as device:
+    with EmulatedDevice(_plant(config), lockstep=True) as device:
         status, out, err = run_cli(["run", config, "--port", device.path, "--output", output, "--no-preflight"], capsys)
         assert not device.emulator.motors_enabled and not device.emulator.session
     assert status == EXIT_FAULT
@@ -418,7 +387,7 @@ def test_the_port_vanishing_mid_run_is_a_lost_link_with_the_recording_written(tm
 
     config = _device_config(tmp_path, max_duration=60.0)
     output = tmp_path / "run.h5"
-    device = Device(_plant(config))
+    device = EmulatedDevice(_plant(config))
     try:
         def unplug():
             _wait(lambda: device.emulator.commands_received > 100)
@@ -444,7 +413,7 @@ def test_sigint_and_sigterm_write_the_recording_and_exit_130_and_143(tmp_path, s
 
     config = _device_config(tmp_path, max_duration=60.0)
     output = tmp_path / "run.h5"
-    with Device(_plant(config)) as device:
+    with EmulatedDevice(_plant(config)) as device:
         process = subprocess.Popen([sys.executable, "-m", "psdtrace", "run", config, "--port", device.path,
                                     "--output", str(output), "--no-preflight"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:
@@ -489,7 +458,7 @@ def test_overwrite_keeps_the_previous_run_when_the_new_device_fails_hello(tmp_pa
                 "run.psdlog.json": b"{}"}
     for name, data in previous.items():
         (tmp_path / name).write_bytes(data)
-    with Device(_plant(device_config), lockstep=True) as device:
+    with EmulatedDevice(_plant(device_config), lockstep=True) as device:
         status, out, err = run_cli(["run", config, "--port", device.path, "--output", tmp_path / "run.h5",
                                     "--overwrite"], capsys)
     assert status == 2 and "does not match" in one_line(err)
@@ -505,7 +474,7 @@ def test_overwrite_replaces_the_previous_run_once_the_new_one_has_started(tmp_pa
     config = _device_config(tmp_path)
     for name in ("run.h5", "run.psdlog", "run.sent.psdlog"):
         (tmp_path / name).write_bytes(b"old")
-    with Device(_plant(config), lockstep=True) as device:
+    with EmulatedDevice(_plant(config), lockstep=True) as device:
         status, out, err = run_cli(["run", config, "--port", device.path, "--output", tmp_path / "run.h5",
                                     "--overwrite"], capsys)
     assert status == 3, err  # max_duration: not the end of travel
@@ -519,7 +488,7 @@ def a_run(tmp_path_factory):
     """One short lockstep run: its directory (run.toml, run.h5, run.psdlog, ...)."""
     folder = tmp_path_factory.mktemp("a_run")
     config = _device_config(folder, max_duration=1.2)  # contact after ~0.4 s
-    with Device(_plant(config), lockstep=True) as device:
+    with EmulatedDevice(_plant(config), lockstep=True) as device:
         assert main(["run", config, "--port", device.path, "--output", str(folder / "run.h5")]) == 3  # max_duration
     return folder
 
