@@ -10,6 +10,8 @@ from typing import List, Set, Tuple
 import numpy as np
 
 from psdtrace.hardware import protocol as p
+from psdtrace.hardware.emulator import DeviceEmulator, EmulatorOptions, FdTransport, Plant, PtyEndpoint
+from psdtrace.hardware.link import SerialLink
 
 
 def sample_messages(rng: np.random.Generator) -> List[p._Message]:
@@ -172,8 +174,6 @@ class EmulatedDevice:
     (``with`` stops and closes it). ``options``: EmulatorOptions fields (``lockstep=True``, ...)."""
 
     def __init__(self, plant, **options):
-        from psdtrace.hardware.emulator import DeviceEmulator, EmulatorOptions, FdTransport, PtyEndpoint
-
         self.plant = plant
         self.endpoint = PtyEndpoint()
         self.path = self.endpoint.path
@@ -220,8 +220,6 @@ def wait_until(condition, timeout: float = 10.0) -> bool:
 # ---------------------------------------------------------------------------------------------
 # a fake plant (for the emulator's tests only; the product's plant is the C++ sim area)
 
-from psdtrace.hardware.emulator import DeviceEmulator, EmulatorOptions, FdTransport, Plant, PtyEndpoint  # noqa: E402
-from psdtrace.hardware.link import SerialLink  # noqa: E402
 
 CONTROL_RATE = 200.0  # Hz: slow enough for a loaded test machine, the logic is the same
 
@@ -251,30 +249,19 @@ class RecordingPlant(Plant):
         self.leds.append(mask)
 
 
-class Running:
+class Running(EmulatedDevice):
     """An emulator serving ``plant`` on a pty in a thread, and a SerialLink to it."""
 
     def __init__(self, plant, link_options=None, **options):
-        link_options = link_options or {}
-        self.endpoint = PtyEndpoint()
-        self.emulator = DeviceEmulator(plant, FdTransport(self.endpoint.master_fd), EmulatorOptions(**options))
-        self.thread = threading.Thread(target=self.emulator.serve, daemon=True)
-        self.thread.start()
-        self.link = SerialLink(self.endpoint.path, **link_options)
+        super().__init__(plant, **options)
+        self.link = SerialLink(self.path, **(link_options or {}))
 
     def stop(self):
         self.link.close()
-        self.emulator.stop()
-        self.thread.join(5.0)
-        self.endpoint.close()
-
-    def __enter__(self):
-        return self
+        self.close()
 
     def __exit__(self, *exc):
         self.stop()
-
-
 
 
 class FaultyRelay:
