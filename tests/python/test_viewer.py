@@ -248,7 +248,8 @@ def test_the_live_view_is_read_only():
 
 
 def test_run_live_publishes_from_the_controller_while_the_device_runs(tmp_path):
-    from test_hardware_run import Emulated, write_config
+    from hardware_helpers import EmulatedDevice
+    from test_hardware_run import write_config
 
     from psdtrace.hardware.experiment import run_experiment
 
@@ -257,7 +258,7 @@ def test_run_live_publishes_from_the_controller_while_the_device_runs(tmp_path):
     live = viewer.LiveView(port=0, rate=100.0, contour=cfg.contour_points)
     client = Client(live.url)
     try:
-        with Emulated(cfg, lockstep=True) as device:
+        with EmulatedDevice.of_config(cfg, lockstep=True) as device:
             recording, result, status = run_experiment(cfg, device.path, str(tmp_path / "run.h5"), live=live)
         assert status == 3  # max_duration
         wanted = {"/psdtrace/forces", "/psdtrace/joints", "/psdtrace/follower", "/psdtrace/estimate/encoder",
@@ -277,12 +278,13 @@ def test_live_cli_options_are_checked(tmp_path):
 
 
 def test_run_and_simulate_cli_with_live_complete_and_write_the_recording(tmp_path, capsys):
-    from test_hardware_run import Emulated, write_config
+    from hardware_helpers import EmulatedDevice
+    from test_hardware_run import write_config
 
     from psdtrace.cli import main
 
     path = write_config(tmp_path, max_duration=0.5)
-    with Emulated(config_module.load(path), lockstep=True) as device:
+    with EmulatedDevice.of_config(config_module.load(path), lockstep=True) as device:
         assert main(["run", path, "--port", device.path, "--output", str(tmp_path / "run.h5"), "--live", "0"]) == 3  # max_duration
     assert "live view on ws://127.0.0.1:" in capsys.readouterr().err
     assert len(recording_module.load(tmp_path / "run.h5")["telemetry"]["time"]) == 500
