@@ -168,7 +168,7 @@ class Channels:
         times = np.asarray(telemetry["time"], dtype=float)
         rows = range(0, len(times), max(1, int(every)))
         force, tared = np.asarray(telemetry["force"]), np.asarray(follower["force_tared"])
-        joints, tip = np.asarray(telemetry["encoder_joints"]), np.asarray(telemetry["encoder_tool_centre"])
+        joints, encoder_centre = np.asarray(telemetry["encoder_joints"]), np.asarray(telemetry["encoder_tool_centre"])
         state, contact = np.asarray(follower["state"]), np.asarray(follower["in_contact"]).astype(bool)
         velocity, rates = np.asarray(follower["command_velocity"]), np.asarray(follower["joint_rate_command"])
         has_truth = truth is not None and len(truth.get("tool_centre", ())) == len(times)
@@ -193,7 +193,7 @@ class Channels:
                 "in_contact": bool(contact[i]), "command_velocity": {"y": float(velocity[i, 0]), "z": float(velocity[i, 1])},
                 "joint_rate_command": {"pan": float(rates[i, 0]), "tilt": float(rates[i, 1])}}).encode(), log_time=ns)
             self.joints.log(self._joints(t, joints[i], rates[i]), log_time=ns)
-            self.encoder.log(self._pose(t, tip[i, 0], tip[i, 1]), log_time=ns)
+            self.encoder.log(self._pose(t, encoder_centre[i, 0], encoder_centre[i, 1]), log_time=ns)
             if has_estimate and np.all(np.isfinite(centre[i])):
                 self.online.log(self._pose(t, centre[i, 0], centre[i, 1]), log_time=ns)
                 c = covariance[i]
