@@ -19,6 +19,12 @@ else()
 endif()
 option(PSDTRACE_BUILD_PYTHON "Build the psdtrace._core extension" ${_psdtrace_python_default})
 option(PSDTRACE_BUILD_TESTS "Build the GoogleTest suite" ${_psdtrace_tests_default})
+if(SKBUILD)
+  # A tree first configured by plain CMake (PSDTRACE_BUILD_PYTHON cached OFF) and then built by
+  # scikit-build-core (`make` builds the extension and the C++ tests in one tree) must still
+  # build the extension: a cached OFF would give a wheel without it.
+  set(PSDTRACE_BUILD_PYTHON ON CACHE BOOL "Build the psdtrace._core extension" FORCE)
+endif()
 
 # The C++ tests again under AddressSanitizer + UndefinedBehaviorSanitizer (`make check-sanitizers`,
 # part of `make test`): the core and tests/cpp only. The device library's tests build their own
