@@ -68,6 +68,7 @@ void bind_follower(py::module_& m) {
       .def_readwrite("contact_hysteresis", &FollowerOptions::contact_hysteresis)
       .def_readwrite("contact_lost_timeout", &FollowerOptions::contact_lost_timeout)
       .def_readwrite("edge_descent_timeout", &FollowerOptions::edge_descent_timeout)
+      .def_readwrite("edge_descent_depth", &FollowerOptions::edge_descent_depth)
       .def_readwrite("zeroing_duration", &FollowerOptions::zeroing_duration)
       .def_readwrite("force_limit", &FollowerOptions::force_limit);
 

@@ -383,7 +383,8 @@ TEST(Follower, ImpactsAreDecidedOnTheReadingsDespiteTheStateFilter) {
   d.run(100, 0.0, 1.5);
   EXPECT_EQ(d.tick(o.wall_force_threshold, 1.5), S::wall_rising);  // the wall, at once
   EXPECT_LT(d.out.force_back_smoothed, o.uphill_threshold);
-  d.run(400, 0.0, 0.0);  // off the wall top: smoothed F_back decays, then follow, then the edge
+  d.run(400, 0.0, 1.5);  // over the wall top onto the floor above: follow
+  d.run(400, 0.0, 0.0);  // off that floor's edge: smoothed Fz decays, then the edge
   ASSERT_EQ(d.follower.state(), S::edge_falling);
   EXPECT_EQ(d.tick(-0.5, 1.0), S::follow);  // landing on the floor below, at once
   EXPECT_LT(d.out.force_z_smoothed, o.edge_force_threshold);
@@ -484,6 +485,81 @@ TEST(Follower, TheFreeDescentPastAnEdgeHasItsOwnTimeout) {
   while (d.tick(0.0, 0.0) != S::stopped_contact_lost) ++ticks;  // Fz ~ 0: edge_falling, descending
   EXPECT_NEAR(ticks * o.control_period, o.edge_descent_timeout, 2.5e-3);
   EXPECT_NE(std::string(d.follower.stop_message()).find("edge_descent_timeout"), std::string::npos);
+}
+
+TEST(Follower, ForceLostOverAWallTopIsACrestNotAFallingEdge) {
+  // Climbing a wall the face carries the tool: when every force vanishes (the tool cleared the
+  // top corner, or a free joint let it spring off the face) the floor above is ahead and below.
+  // The default law descends along the travel to it; edge_falling would press back, away.
+  for (int direction : {-1, +1}) {
+    FollowerOptions o = quick_options(direction);
+    o.min_state_time = 0.0;
+    o.wall_rate_threshold = 0.0;
+    Driver d(o);
+    d.to_follow();
+    d.run(20, 0.0, o.force_setpoint);
+    ASSERT_EQ(d.tick(o.wall_force_threshold, 0.3), S::wall_rising);
+    d.run(200, 1.6, -0.2);  // pressing on the face, sliding up (friction pulls down)
+    ASSERT_EQ(d.follower.state(), S::wall_rising);
+    for (int i = 0; i < 300; ++i) {  // 0.3 s off the top: no force at all
+      ASSERT_EQ(d.tick(0.0, 0.0), S::follow) << i;
+      EXPECT_DOUBLE_EQ(d.out.velocity_y, direction * o.travel_speed);  // along the travel
+      EXPECT_LT(d.out.velocity_z, 0.0);                                 // and down
+    }
+    // Landed on the floor above: from there an edge is an edge again.
+    d.run(20, 0.0, o.edge_force_threshold + o.edge_hysteresis + 0.05);
+    ASSERT_EQ(d.follower.state(), S::follow);
+    EXPECT_EQ(d.tick(-0.2, 0.1), S::edge_falling);
+    EXPECT_GT(d.out.velocity_y * -direction, 0.0);  // presses back toward the face behind
+  }
+}
+
+TEST(Follower, TheFreeDescentPastAnEdgeIsBoundedByItsDepth) {
+  // A free descent out of contact past an edge: crossing a large backlash gap after the reversal
+  // toward the face takes seconds without descending; the descent's depth, not its time, ends it.
+  FollowerOptions o = quick_options();
+  o.edge_descent_depth = 0.02;
+  o.edge_descent_timeout = 100.0;
+  ForceFollower follower(o);
+  FollowerCommand out;
+  double t = 0.0, z = 0.01;
+  const double s = o.travel_direction, y = o.end_y - s * 0.15;
+  for (int i = 0; i < 60; ++i, t += 1e-3) follower.step({t, 0.0, 0.0, y, z}, out);
+  follower.step({t += 1e-3, 0.0, o.force_setpoint, y, z}, out);
+  ASSERT_EQ(out.state, S::follow);
+  for (int i = 0; i < 5000; ++i) {  // 5 s standing still out of contact (a gap crossed): no stop
+    follower.step({t += 1e-3, 0.0, 0.0, y, z}, out);
+    if (i >= 20) ASSERT_EQ(out.state, S::edge_falling) << i;  // after the dwell in follow
+  }
+  // Then descending at 10 mm/s: stops once 20 mm below where contact was lost, not before.
+  const double lost_z = z;
+  while (true) {
+    z -= 1e-5;
+    follower.step({t += 1e-3, 0.0, 0.0, y, z}, out);
+    if (out.state != S::edge_falling) break;
+    ASSERT_LE(lost_z - z, o.edge_descent_depth + 1e-12);
+  }
+  EXPECT_EQ(out.state, S::stopped_contact_lost);
+  EXPECT_NEAR(lost_z - z, o.edge_descent_depth, 2e-5);
+  EXPECT_NE(std::string(follower.stop_message()).find("edge_descent_depth"), std::string::npos);
+  EXPECT_EQ(out.velocity_z, 0.0);
+  // Contact found again on the way down restarts the depth from the next loss.
+  ForceFollower again(o);
+  t = 0.0;
+  z = 0.01;
+  for (int i = 0; i < 60; ++i, t += 1e-3) again.step({t, 0.0, 0.0, y, z}, out);
+  again.step({t += 1e-3, 0.0, o.force_setpoint, y, z}, out);
+  for (int i = 0; i < 1500; ++i) {  // 15 mm, touch the face, 15 mm more: 30 mm in all
+    z -= 1e-5;
+    again.step({t += 1e-3, 0.0, 0.0, y, z}, out);
+  }
+  again.step({t += 1e-3, -s * -0.5, 0.5, y, z}, out);  // the face behind (F_back < 0), Fz low
+  ASSERT_EQ(out.state, S::edge_falling);
+  for (int i = 0; i < 1500; ++i) {
+    z -= 1e-5;
+    again.step({t += 1e-3, 0.0, 0.0, y, z}, out);
+  }
+  EXPECT_EQ(out.state, S::edge_falling);
 }
 
 TEST(Follower, EndOfTravelIsDoneInBothDirections) {
@@ -672,6 +748,9 @@ TEST(Follower, BadOptionsNameTheField) {
       {"contact_threshold", [](FollowerOptions& o) { o.contact_threshold = 2.0; }},
       {"contact_hysteresis", [](FollowerOptions& o) { o.contact_hysteresis = 0.2; }},
       {"contact_lost_timeout", [](FollowerOptions& o) { o.contact_lost_timeout = 0.0; }},
+      {"edge_descent_timeout", [](FollowerOptions& o) { o.edge_descent_timeout = 0.0; }},
+      {"edge_descent_depth", [](FollowerOptions& o) { o.edge_descent_depth = 0.0; }},
+      {"edge_descent_depth", [](FollowerOptions& o) { o.edge_descent_depth = std::nan(""); }},
       {"zeroing_duration", [](FollowerOptions& o) { o.zeroing_duration = -1.0; }},
       {"force_limit", [](FollowerOptions& o) { o.force_limit = 1.0; }},
       {"force_limit", [](FollowerOptions& o) { o.force_limit = 1.9; }},  // < wall threshold

@@ -22,6 +22,11 @@
 //! |ydot| <= max_velocity_y, |zdot| <= max_velocity_z. The laws use the tared readings; the
 //! transitions use them low-passed by state_filter_time_constant, with hysteresis and a
 //! minimum dwell, except the impacts (wall entry, edge exit), decided on the readings.
+//! A falling edge needs a floor that carried the tool (Fz at an edge's landing level since the
+//! last wall): a loss of force off the top of a rising wall is a crest, where the default law
+//! descends along the travel onto the top. Out of contact past an edge the free descent ends
+//! (stopped_contact_lost) edge_descent_depth below where contact was lost, or after
+//! edge_descent_timeout; any other loss after contact_lost_timeout.
 
 #include <cstdint>
 
@@ -34,7 +39,7 @@ enum class FollowerState : std::uint8_t {
   uphill,                    //!< F_back above uphill_threshold: eq. 5
   downhill,                  //!< F_back below -downhill_threshold: eq. 6
   wall_rising,               //!< ~90 deg rising wall: press along the travel, move up
-  edge_falling,              //!< ~90 deg falling edge (Fz ~ 0): press back, move down
+  edge_falling,              //!< ~90 deg falling edge (Fz ~ 0 after a floor carried the tool): press back, move down
   done,                      //!< end of travel reached (tip_y past end_y)
   stopped_force_limit,       //!< |F| above force_limit
   stopped_contact_lost,      //!< out of contact longer than contact_lost_timeout
@@ -80,7 +85,8 @@ struct FollowerOptions {
   double contact_threshold = 0.2;        //!< in contact when |F| >= this [N]
   double contact_hysteresis = 0.1;       //!< out of contact when |F| < contact_threshold - this [N]
   double contact_lost_timeout = 0.5;     //!< out of contact this long while following -> stop [s]
-  double edge_descent_timeout = 3.0;     //!< the same in edge_falling: the free descent past an edge [s]
+  double edge_descent_timeout = 20.0;    //!< the same in edge_falling: the free descent past an edge [s] (a backstop: edge_descent_depth ends it first at travel speed)
+  double edge_descent_depth = 0.1;       //!< out of contact in edge_falling and this far below where contact was lost -> stop [m]
   double zeroing_duration = 0.1;         //!< tare: force readings averaged at rest [s]; 0 = no tare
   double force_limit = 10.0;             //!< |F| above this -> stop [N]
 };
@@ -170,8 +176,10 @@ class ForceFollower {
   double tare_y_ = 0.0, tare_z_ = 0.0;
   // Contact and rate.
   bool in_contact_ = false;
+  bool supported_ = false;  // a floor carried the tool since the last wall (edge_falling possible)
   bool lost_pending_ = false;
   double lost_since_ = 0.0;
+  double lost_z_ = 0.0;  // tip_z when contact was lost
   bool rate_primed_ = false;
   double previous_force_back_ = 0.0;
   double previous_time_ = 0.0;

@@ -38,8 +38,10 @@ void ForceFollower::reset() noexcept {
   tare_sum_y_ = tare_sum_z_ = 0.0;
   tare_y_ = tare_z_ = 0.0;
   in_contact_ = false;
+  supported_ = false;
   lost_pending_ = false;
   lost_since_ = 0.0;
+  lost_z_ = 0.0;
   rate_primed_ = false;
   smooth_primed_ = false;
   smooth_y_ = smooth_z_ = smooth_time_ = 0.0;
@@ -76,7 +78,10 @@ FollowerState ForceFollower::classify(double force_back, double force_z, double 
                      force_back_reading >= o.uphill_threshold);
   // A falling edge: the support below is gone (Fz ~ 0) and nothing pushes back. Rounding the
   // top corner of a rising wall also gives Fz ~ 0, but with the corner pushing back (F_back > 0).
-  const bool edge = force_z <= o.edge_force_threshold && force_back < o.edge_force_threshold;
+  // Only a tool that stood on a floor can run off its edge: off the top of a rising wall (the
+  // face carried it, no floor since) a loss of force is the crest, and the default law's descent
+  // along the travel finds the top surface ahead (pressing back would leave it behind).
+  const bool edge = supported_ && force_z <= o.edge_force_threshold && force_back < o.edge_force_threshold;
   switch (state_) {
     case FollowerState::follow:
       if (wall) return FollowerState::wall_rising;
@@ -257,6 +262,7 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
   } else if (state_ == FollowerState::approach && !tare_completed) {
     if (in_contact_ && o.gain_normal * (force_z - o.force_setpoint) >= -o.approach_speed) {
       enter(FollowerState::follow, time);
+      supported_ = true;  // landed from above: the surface carries the tool
     } else if (time - state_entry_time_ >= o.approach_timeout) {
       stop(FollowerState::stopped_approach_timeout, FollowerStop::approach_timeout, time);
       std::snprintf(stop_message_, sizeof stop_message_,
@@ -269,16 +275,29 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
       if (!lost_pending_) {
         lost_pending_ = true;
         lost_since_ = time;
-      } else if (time - lost_since_ >
-                 (state_ == FollowerState::edge_falling ? o.edge_descent_timeout : o.contact_lost_timeout)) {
-        // Past a falling edge the tool descends free until it meets the face or the floor.
+        lost_z_ = input.tip_z;
+      } else {
+        // Past a falling edge the tool descends free until it meets the face or the floor: that
+        // descent is bounded by its depth (a gap crossed after the reversal toward the face
+        // takes time, not depth) and, as a backstop, by its own timeout.
         const bool edge = state_ == FollowerState::edge_falling;
         const double lost_for = time - lost_since_;
-        stop(FollowerState::stopped_contact_lost, FollowerStop::contact_lost, time);
-        std::snprintf(stop_message_, sizeof stop_message_, "contact lost for %.4g s (> %s %.4g s) at time %.6g s",
-                      lost_for, edge ? "edge_descent_timeout" : "contact_lost_timeout",
-                      edge ? o.edge_descent_timeout : o.contact_lost_timeout, time);
-        stopped = true;
+        const double drop = lost_z_ - input.tip_z;
+        const bool too_long = lost_for > (edge ? o.edge_descent_timeout : o.contact_lost_timeout);
+        const bool too_deep = edge && drop > o.edge_descent_depth;
+        if (too_long || too_deep) {
+          stop(FollowerState::stopped_contact_lost, FollowerStop::contact_lost, time);
+          if (too_deep) {
+            std::snprintf(stop_message_, sizeof stop_message_,
+                          "contact lost: descended %.4g m past an edge (> edge_descent_depth %.4g m) at time %.6g s",
+                          drop, o.edge_descent_depth, time);
+          } else {
+            std::snprintf(stop_message_, sizeof stop_message_, "contact lost for %.4g s (> %s %.4g s) at time %.6g s",
+                          lost_for, edge ? "edge_descent_timeout" : "contact_lost_timeout",
+                          edge ? o.edge_descent_timeout : o.contact_lost_timeout, time);
+          }
+          stopped = true;
+        }
       }
     } else {
       lost_pending_ = false;
@@ -288,11 +307,16 @@ FollowerState ForceFollower::step(const FollowerInput& input, FollowerCommand& o
           classify(smooth_back, smooth_z_, force_back_rate_, force_back, force_z);
       if (next != state_) {
         const bool keep_lost = lost_pending_;
-        const double lost_since = lost_since_;
         enter(next, time);
-        lost_pending_ = keep_lost;  // the contact-lost clock runs across following states
-        lost_since_ = lost_since;
+        lost_pending_ = keep_lost;  // the contact-lost clock (and depth) run across following states
       }
+    }
+    // Support from below (what a falling edge needs): set once Fz (smoothed) reaches an edge's
+    // landing level, cleared while a wall carries the tool.
+    if (state_ == FollowerState::wall_rising) {
+      supported_ = false;
+    } else if (smooth_z_ > o.edge_force_threshold + o.edge_hysteresis) {
+      supported_ = true;
     }
   }
 

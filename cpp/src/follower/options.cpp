@@ -136,6 +136,7 @@ void validate(const FollowerOptions& o) {
                "contact_threshold");
   check::positive("contact_lost_timeout", o.contact_lost_timeout);
   check::positive("edge_descent_timeout", o.edge_descent_timeout);
+  check::positive("edge_descent_depth", o.edge_descent_depth);
   check::non_negative("zeroing_duration", o.zeroing_duration);
   greater_than("force_limit", o.force_limit, o.force_setpoint, "force_setpoint");
   greater_than("force_limit", o.force_limit, o.wall_force_threshold, "wall_force_threshold");
