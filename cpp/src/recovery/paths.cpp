@@ -13,6 +13,9 @@ namespace psdtrace {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Rolling: the contact point moves less than this fraction of the centre's motion (a surface
+// whose radius of curvature is below the tool's: rho / (rho + r) < 1/2).
+constexpr double kRollingRatio = 0.5;
 
 void check_rows(const char* field, Eigen::Index rows, Eigen::Index expected) {
   if (rows != expected) {
@@ -176,20 +179,52 @@ RecoveredPath contact_path(const RecoveryTicks& ticks, const Eigen::Ref<const Ro
     const double f = width > 0.0 ? std::clamp((s - station[hint]) / width, 0.0, 1.0) : 0.0;
     return Eigen::Vector2d((1.0 - f) * a + f * b);
   };
-  std::size_t behind = 0, ahead = 0;
+  // The path's tangent at each contact tick (zero where the chord is shorter than tangent_span:
+  // standing, as in a double contact, or a path end) and the contact point it implies.
+  std::vector<Eigen::Vector2d> tangents, rolled;
+  if (!station.empty()) {
+    tangents.assign(static_cast<std::size_t>(k), Eigen::Vector2d::Zero());
+    rolled.assign(static_cast<std::size_t>(k), Eigen::Vector2d::Zero());
+    std::size_t behind = 0, ahead = 0;
+    for (Eigen::Index j = 0; j < k; ++j) {
+      const double s = station[static_cast<std::size_t>(j)];
+      const Eigen::Vector2d chord = centre_at(s + options.tangent_span, ahead) - centre_at(s - options.tangent_span, behind);
+      const double length = chord.norm();
+      if (!(length >= options.tangent_span)) continue;
+      const Eigen::Vector2d tangent = chord / length;
+      tangents[static_cast<std::size_t>(j)] = tangent;
+      const Eigen::Vector2d force = ticks.force.row(picked[static_cast<std::size_t>(j)]).transpose();
+      Eigen::Vector2d normal(-tangent.y(), tangent.x());
+      if (normal.dot(force) < 0.0) normal = -normal;
+      rolled[static_cast<std::size_t>(j)] =
+          tool_centre.row(picked[static_cast<std::size_t>(j)]).transpose() - options.tool_radius * normal;
+    }
+  }
+  // Rolling over a convex corner (or a curve sharper than the tool): the contact point moves
+  // less than half as far as the centre; there friction's lean moves the measured-force point off
+  // the surface by ~ radius x lean, so the path normal is used whatever the lean.
+  std::size_t first = 0, last = 0;
+  auto rolling = [&](Eigen::Index j) {
+    if (tangents.empty()) return false;
+    const double s = station[static_cast<std::size_t>(j)];
+    while (first < static_cast<std::size_t>(j) && station[first] < s - options.tangent_span) ++first;
+    if (last < static_cast<std::size_t>(j)) last = static_cast<std::size_t>(j);
+    while (last + 1 < static_cast<std::size_t>(k) && station[last + 1] <= s + options.tangent_span) ++last;
+    if (tangents[first].isZero() || tangents[last].isZero()) return false;
+    const double centre_move = (tool_centre.row(picked[last]) - tool_centre.row(picked[first])).norm();
+    if (!(centre_move >= options.tangent_span)) return false;
+    return (rolled[last] - rolled[first]).norm() < kRollingRatio * centre_move;
+  };
   for (Eigen::Index j = 0; j < k; ++j) {
     const Eigen::Index i = picked[static_cast<std::size_t>(j)];
     Eigen::Vector2d force = ticks.force.row(i).transpose();
     const Eigen::Vector2d centre = tool_centre.row(i).transpose();
-    if (!station.empty()) {
-      const double s = station[static_cast<std::size_t>(j)];
-      const Eigen::Vector2d chord = centre_at(s + options.tangent_span, ahead) - centre_at(s - options.tangent_span, behind);
-      const double length = chord.norm();
-      if (length >= options.tangent_span) {
-        const Eigen::Vector2d tangent = chord / length;
-        const Eigen::Vector2d normal = force - force.dot(tangent) * tangent;
-        const double lean = std::abs(force.dot(tangent)) / force.norm();  // sin of the angle to the normal
-        if (lean > std::sin(options.tangent_min_angle) && normal.norm() > 0.5 * force.norm()) force = normal;
+    if (!tangents.empty() && !tangents[static_cast<std::size_t>(j)].isZero()) {
+      const Eigen::Vector2d& tangent = tangents[static_cast<std::size_t>(j)];
+      const Eigen::Vector2d normal = force - force.dot(tangent) * tangent;
+      const double lean = std::abs(force.dot(tangent)) / force.norm();  // sin of the angle to the normal
+      if ((lean > std::sin(options.tangent_min_angle) || rolling(j)) && normal.norm() > 0.5 * force.norm()) {
+        force = normal;
       }
     }
     path.contact_time[j] = ticks.time[i];
