@@ -149,6 +149,61 @@ TEST(RecoveryPaths, ContactPointsLieOnTheSurfaceAlongTheForce) {
   EXPECT_THROW(psdtrace::contact_path(ticks, centres, options), psdtrace::InvalidArgument);
 }
 
+TEST(RecoveryPaths, OverAConvexCornerThePathNormalReplacesTheFrictionLeanedForce) {
+  // The tool slides along a floor (z = 0, y from +20 mm down to 0), rolls over the corner at the
+  // origin (centres on a circle of radius r around it) and slides down the face y = 0. Friction
+  // leans the force by atan(0.12) = 6.8 deg against the motion, below tangent_min_angle: on the
+  // flats the measured direction stays (its point slides along the surface, no error), over the
+  // corner the path normal is used: the contact points stay on the corner.
+  const double r = 0.005, mu = 0.12, step = 2e-5;
+  std::vector<Eigen::Vector2d> centre, normal;
+  for (double y = 0.02; y > 0.0; y -= step) centre.emplace_back(y, r), normal.emplace_back(0.0, 1.0);
+  for (double a = 0.5 * M_PI; a < M_PI; a += step / r) {
+    centre.emplace_back(r * std::cos(a), r * std::sin(a));
+    normal.emplace_back(std::cos(a), std::sin(a));
+  }
+  for (double z = 0.0; z > -0.02; z -= step) centre.emplace_back(-r, z), normal.emplace_back(-1.0, 0.0);
+  const Eigen::Index n = static_cast<Eigen::Index>(centre.size());
+  psdtrace::RecoveryTicks ticks;
+  ticks.time.resize(n);
+  ticks.encoder_joints = RowMatrixX2d::Zero(n, 2);
+  ticks.force.resize(n, 2);
+  ticks.following.assign(static_cast<std::size_t>(n), 1);
+  RowMatrixX2d centres(n, 2);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Vector2d nrm = normal[static_cast<std::size_t>(i)];
+    const Eigen::Vector2d motion(-nrm.y(), nrm.x());  // -y on the floor, round the corner, -z down the face
+    ticks.time[i] = 1e-3 * static_cast<double>(i);
+    centres.row(i) = centre[static_cast<std::size_t>(i)].transpose();
+    ticks.force.row(i) = (1.5 * (nrm - mu * motion)).transpose();
+  }
+  psdtrace::RecoveryOptions options;
+  options.tool_radius = r;
+  options.resample_spacing = 0.0005;
+  // The surface: the floor z = 0 (y > 0) and the face y = 0 (z < 0).
+  auto off_surface = [](const Eigen::Vector2d& p) {
+    if (p.y() >= 0.0 && p.x() >= 0.0) return std::abs(p.y());
+    if (p.x() <= 0.0 && p.y() <= 0.0) return std::abs(p.x());
+    return p.norm();  // beyond the corner: its distance to the corner
+  };
+  options.tangent_span = 0.0;  // the measured direction everywhere: off the corner by ~ r mu
+  const auto measured = psdtrace::contact_path(ticks, centres, options);
+  double worst_measured = 0.0;
+  for (Eigen::Index j = 0; j < measured.contact_points.rows(); ++j) {
+    worst_measured = std::max(worst_measured, off_surface(measured.contact_points.row(j).transpose()));
+  }
+  options.tangent_span = 0.001;
+  const auto path = psdtrace::contact_path(ticks, centres, options);
+  double worst = 0.0;
+  for (Eigen::Index j = 0; j < path.contact_points.rows(); ++j) {
+    worst = std::max(worst, off_surface(path.contact_points.row(j).transpose()));
+  }
+  EXPECT_GT(worst_measured, 0.5 * r * mu);
+  EXPECT_LT(worst, 0.1 * r * mu) << worst;  // (the chords where the roll starts and ends lean a little)
+  // On the flats away from the corner the measured direction is kept (no projection there).
+  EXPECT_NEAR(path.contact_points(0, 0), centres(0, 0) - mu * r / std::hypot(1.0, mu), 1e-12);
+}
+
 TEST(RecoveryPaths, NoContactGivesAnEmptyContour) {
   psdtrace::RecoveryTicks ticks;
   ticks.time = Eigen::VectorXd::LinSpaced(10, 0.0, 0.009);

@@ -215,6 +215,24 @@ RecoveredPath contact_path(const RecoveryTicks& ticks, const Eigen::Ref<const Ro
     if (!(centre_move >= options.tangent_span)) return false;
     return (rolled[last] - rolled[first]).norm() < kRollingRatio * centre_move;
   };
+  // ... and within tangent_span of such a tick (the chord there straddles the flat and the roll;
+  // the path normal is exact on both).
+  std::vector<int> rolls_before;  // prefix counts of rolling ticks
+  if (!tangents.empty()) {
+    rolls_before.assign(static_cast<std::size_t>(k) + 1, 0);
+    for (Eigen::Index j = 0; j < k; ++j) {
+      rolls_before[static_cast<std::size_t>(j) + 1] = rolls_before[static_cast<std::size_t>(j)] + (rolling(j) ? 1 : 0);
+    }
+  }
+  std::size_t near_first = 0, near_last = 0;
+  auto near_rolling = [&](Eigen::Index j) {
+    if (rolls_before.empty()) return false;
+    const double s = station[static_cast<std::size_t>(j)];
+    while (near_first < static_cast<std::size_t>(j) && station[near_first] < s - options.tangent_span) ++near_first;
+    if (near_last < static_cast<std::size_t>(j)) near_last = static_cast<std::size_t>(j);
+    while (near_last + 1 < static_cast<std::size_t>(k) && station[near_last + 1] <= s + options.tangent_span) ++near_last;
+    return rolls_before[near_last + 1] - rolls_before[near_first] > 0;
+  };
   for (Eigen::Index j = 0; j < k; ++j) {
     const Eigen::Index i = picked[static_cast<std::size_t>(j)];
     Eigen::Vector2d force = ticks.force.row(i).transpose();
@@ -223,7 +241,7 @@ RecoveredPath contact_path(const RecoveryTicks& ticks, const Eigen::Ref<const Ro
       const Eigen::Vector2d& tangent = tangents[static_cast<std::size_t>(j)];
       const Eigen::Vector2d normal = force - force.dot(tangent) * tangent;
       const double lean = std::abs(force.dot(tangent)) / force.norm();  // sin of the angle to the normal
-      if ((lean > std::sin(options.tangent_min_angle) || rolling(j)) && normal.norm() > 0.5 * force.norm()) {
+      if ((lean > std::sin(options.tangent_min_angle) || near_rolling(j)) && normal.norm() > 0.5 * force.norm()) {
         force = normal;
       }
     }
