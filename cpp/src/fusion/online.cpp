@@ -228,8 +228,15 @@ OnlineUpdate OnlineEstimator::update(double sample_time, const Eigen::Vector2d& 
   rejected_in_row_ = 0;
   const Eigen::Matrix<double, 6, 2> K = PHt * S_inv;
   x_.noalias() += K * innovation;
-  P_.noalias() -= K * PHt.transpose();
-  P_ = 0.5 * (P_ + P_.transpose()).eval();
+  // P -= K PHt^T = PHt S^-1 PHt^T: symmetric by construction, so the upper triangle is computed
+  // and mirrored (exactly symmetric, no separate symmetrisation pass).
+  for (int c = 0; c < 6; ++c) {
+    for (int r = 0; r <= c; ++r) {
+      const double v = P_(r, c) - (K(r, 0) * PHt(c, 0) + K(r, 1) * PHt(c, 1));
+      P_(r, c) = v;
+      P_(c, r) = v;
+    }
+  }
   clamp_parameters();
   ++accepted_;
   last_accepted_ = time_;
