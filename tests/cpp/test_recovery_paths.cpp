@@ -204,6 +204,45 @@ TEST(RecoveryPaths, OverAConvexCornerThePathNormalReplacesTheFrictionLeanedForce
   EXPECT_NEAR(path.contact_points(0, 0), centres(0, 0) - mu * r / std::hypot(1.0, mu), 1e-12);
 }
 
+TEST(RecoveryPaths, AtAConcaveCornerTheMeasuredForceIsKept) {
+  // In along the floor (-y), out up the wall y = 0: the centre path has a kink at (r, r), no
+  // normal there. The chords that cut the corner lean 45 deg from both faces' normals; the
+  // measured force (the floor's, then the wall's, as when a free joint lifts the tool off the
+  // floor) must be kept, not projected onto such a chord's normal (which would put the points
+  // on the corner's bisector).
+  const double r = 0.005, step = 2e-5;
+  std::vector<Eigen::Vector2d> centre, force;
+  for (double y = 0.02; y > r + 0.5 * step; y -= step) centre.emplace_back(y, r), force.emplace_back(0.2, 1.5);
+  const std::size_t corner = centre.size();
+  for (double z = r; z < 0.02; z += step) centre.emplace_back(r, z), force.emplace_back(1.5, -0.2);
+  const Eigen::Index n = static_cast<Eigen::Index>(centre.size());
+  psdtrace::RecoveryTicks ticks;
+  ticks.time.resize(n);
+  ticks.encoder_joints = RowMatrixX2d::Zero(n, 2);
+  ticks.force.resize(n, 2);
+  ticks.following.assign(static_cast<std::size_t>(n), 1);
+  RowMatrixX2d centres(n, 2);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    ticks.time[i] = 1e-3 * static_cast<double>(i);
+    centres.row(i) = centre[static_cast<std::size_t>(i)].transpose();
+    ticks.force.row(i) = force[static_cast<std::size_t>(i)].transpose();
+  }
+  psdtrace::RecoveryOptions options;
+  options.tool_radius = r;
+  options.tangent_span = 0.001;
+  const auto path = psdtrace::contact_path(ticks, centres, options);
+  ASSERT_EQ(path.contact_points.rows(), n);
+  const Eigen::Index near = static_cast<Eigen::Index>(0.9 * options.tangent_span / step);  // chords cutting the corner
+  for (Eigen::Index i = static_cast<Eigen::Index>(corner) - near; i < static_cast<Eigen::Index>(corner) + near; ++i) {
+    const Eigen::Vector2d f = ticks.force.row(i).transpose();
+    const Eigen::Vector2d expected = centres.row(i).transpose() - r * f / f.norm();
+    const Eigen::Index from_corner = std::abs(i - static_cast<Eigen::Index>(corner));
+    if (2 * from_corner < near) EXPECT_NEAR((path.contact_points.row(i).transpose() - expected).norm(), 0.0, 1e-12) << i;
+    const Eigen::Vector2d p = path.contact_points.row(i).transpose();
+    EXPECT_LT(std::min(std::abs(p.x()), std::abs(p.y())), 0.02 * r) << i;  // on the floor or the wall
+  }
+}
+
 TEST(RecoveryPaths, NoContactGivesAnEmptyContour) {
   psdtrace::RecoveryTicks ticks;
   ticks.time = Eigen::VectorXd::LinSpaced(10, 0.0, 0.009);

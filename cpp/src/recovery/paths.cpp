@@ -16,6 +16,9 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Rolling: the contact point moves less than this fraction of the centre's motion (a surface
 // whose radius of curvature is below the tool's: rho / (rho + r) < 1/2).
 constexpr double kRollingRatio = 0.5;
+// A centre path turning between the chord's halves by more than this times span / r (the turn
+// of an arc of the tool's radius) is a kink: a concave corner, no path normal there.
+constexpr double kKinkFactor = 2.0;
 
 void check_rows(const char* field, Eigen::Index rows, Eigen::Index expected) {
   if (rows != expected) {
@@ -188,9 +191,21 @@ RecoveredPath contact_path(const RecoveryTicks& ticks, const Eigen::Ref<const Ro
     std::size_t behind = 0, ahead = 0;
     for (Eigen::Index j = 0; j < k; ++j) {
       const double s = station[static_cast<std::size_t>(j)];
-      const Eigen::Vector2d chord = centre_at(s + options.tangent_span, ahead) - centre_at(s - options.tangent_span, behind);
+      const Eigen::Vector2d before = centre_at(s - options.tangent_span, behind);
+      const Eigen::Vector2d after = centre_at(s + options.tangent_span, ahead);
+      const Eigen::Vector2d chord = after - before;
       const double length = chord.norm();
       if (!(length >= options.tangent_span)) continue;
+      // A kink of the centre path (a concave corner: in, stand, out along the other face) has no
+      // normal: there the path turns more between the chord's halves than an arc of the tool's
+      // radius can (span / r; twice that allowed), and the measured force is kept.
+      const Eigen::Vector2d here = tool_centre.row(picked[static_cast<std::size_t>(j)]).transpose();
+      const Eigen::Vector2d first_half = here - before, second_half = after - here;
+      const double halves = first_half.norm() * second_half.norm();
+      if (options.tool_radius > 0.0 && halves > 0.0) {
+        const double turn = std::acos(std::clamp(first_half.dot(second_half) / halves, -1.0, 1.0));
+        if (turn > kKinkFactor * options.tangent_span / options.tool_radius) continue;
+      }
       const Eigen::Vector2d tangent = chord / length;
       tangents[static_cast<std::size_t>(j)] = tangent;
       const Eigen::Vector2d force = ticks.force.row(picked[static_cast<std::size_t>(j)]).transpose();
