@@ -27,6 +27,8 @@ void bind_fusion(py::module_& m) {
       .def_readwrite("reversal_threshold", &FusionOptions::reversal_threshold)
       .def_readwrite("smoother_lag", &FusionOptions::smoother_lag)
       .def_readwrite("outlier_gate", &FusionOptions::outlier_gate)
+      .def_readwrite("walk_adapt_margin", &FusionOptions::walk_adapt_margin)
+      .def_readwrite("walk_adapt_max", &FusionOptions::walk_adapt_max)
       .def_readwrite("prior_deadband_plus", &FusionOptions::prior_deadband_plus)
       .def_readwrite("prior_deadband_minus", &FusionOptions::prior_deadband_minus);
 

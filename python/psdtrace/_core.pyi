@@ -2572,6 +2572,18 @@ class FusionOptions:
     @start_decimation.setter
     def start_decimation(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
+    @property
+    def walk_adapt_margin(self) -> float:
+        ...
+    @walk_adapt_margin.setter
+    def walk_adapt_margin(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def walk_adapt_max(self) -> float:
+        ...
+    @walk_adapt_max.setter
+    def walk_adapt_max(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class FusionSource:
     """
     Members:

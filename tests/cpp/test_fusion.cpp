@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -113,6 +114,67 @@ TEST(Fusion, IdentifiesKnownBacklashAndBeatsBothSources) {
   EXPECT_LT(fused, 0.2 * noise);
 }
 
+// A shift of the PSD path the play model cannot explain (a joint thrown across a dynamic gap
+// and back): `amplitude` [m] along y and z, ramped in over `ramp` [s] at t_on and out at t_off.
+double thrown(double t, double t_on, double t_off, double ramp, double amplitude) {
+  const double in = std::clamp((t - t_on) / ramp, 0.0, 1.0), out = std::clamp((t - t_off) / ramp, 0.0, 1.0);
+  return amplitude * (in - out);
+}
+
+// The variance-adaptive residual walk follows a fast shift the global walk rate lags (the
+// error around the two ramps drops) and costs next to nothing where the model holds.
+TEST(Fusion, TheResidualWalkRateRisesLocallyWhereTheResidualMovesFast) {
+  const PanTiltArm arm(paper_arm());
+  BacklashOptions pan, tilt;
+  pan.deadband_plus = 0.05;
+  pan.deadband_minus = -0.06;
+  tilt.deadband_plus = 0.010;
+  tilt.deadband_minus = -0.008;
+  const double noise = 2.5e-3, amplitude = 3.0e-3, ramp = 0.1, t_on = 8.0, t_off = 12.0;
+  const Synthetic plain = make(arm, {pan, tilt}, Eigen::Vector2d::Zero(), noise, 20.0, 11);
+  Synthetic s = plain;
+  RowMatrixX2d truth = s.tool_centre;  // the PSD's frame: the shift is the truth there
+  for (Eigen::Index k = 0; k < s.time.size(); ++k) {
+    const double d = thrown(s.time[k], t_on, t_off, ramp, amplitude);
+    s.led.row(k).array() += d;
+    truth.row(k).array() += d;
+  }
+  FusionOptions fixed;
+  fixed.walk_adapt_max = 1.0;  // the global rate only
+  const FusionResult adaptive_run = Fusion(arm, FusionOptions{}).run(s.time, s.encoder, s.quantum, s.time, s.led, s.weight);
+  const FusionResult fixed_run = Fusion(arm, fixed).run(s.time, s.encoder, s.quantum, s.time, s.led, s.weight);
+  ASSERT_EQ(adaptive_run.source, FusionSource::fused) << adaptive_run.reason;
+  ASSERT_EQ(fixed_run.source, FusionSource::fused) << fixed_run.reason;
+  // The error near the ramps (0.5 s either side) and elsewhere.
+  double near_adaptive = 0.0, near_fixed = 0.0, far_adaptive = 0.0, far_fixed = 0.0;
+  int near = 0, far = 0;
+  for (Eigen::Index k = 0; k < s.time.size(); ++k) {
+    const double t = s.time[k];
+    const bool at_ramp = std::abs(t - t_on - 0.5 * ramp) < 0.5 || std::abs(t - t_off - 0.5 * ramp) < 0.5;
+    const double ea = (adaptive_run.tool_centre.row(k) - truth.row(k)).squaredNorm();
+    const double ef = (fixed_run.tool_centre.row(k) - truth.row(k)).squaredNorm();
+    (at_ramp ? near_adaptive : far_adaptive) += ea;
+    (at_ramp ? near_fixed : far_fixed) += ef;
+    (at_ramp ? near : far) += 1;
+  }
+  near_adaptive = std::sqrt(near_adaptive / near);
+  near_fixed = std::sqrt(near_fixed / near);
+  far_adaptive = std::sqrt(far_adaptive / far);
+  far_fixed = std::sqrt(far_fixed / far);
+  std::printf("near the ramps: adaptive %.3f mm, fixed %.3f mm; elsewhere %.3f / %.3f mm\n", 1e3 * near_adaptive,
+              1e3 * near_fixed, 1e3 * far_adaptive, 1e3 * far_fixed);
+  EXPECT_LT(near_adaptive, 0.7 * near_fixed);
+  EXPECT_LT(far_adaptive, 1.1 * far_fixed);
+  // Without a shift the adaptation stays (almost) off: the path is the fixed rate's.
+  const FusionResult plain_adaptive =
+      Fusion(arm, FusionOptions{}).run(plain.time, plain.encoder, plain.quantum, plain.time, plain.led, plain.weight);
+  const FusionResult plain_fixed = Fusion(arm, fixed).run(plain.time, plain.encoder, plain.quantum, plain.time, plain.led, plain.weight);
+  const double rms_adaptive = rms(plain_adaptive.tool_centre, plain.tool_centre);
+  const double rms_fixed = rms(plain_fixed.tool_centre, plain.tool_centre);
+  std::printf("no shift: adaptive %.4f mm, fixed %.4f mm\n", 1e3 * rms_adaptive, 1e3 * rms_fixed);
+  EXPECT_LT(rms_adaptive, 1.05 * rms_fixed);
+}
+
 TEST(Fusion, PsdInvalidMostOfTheTimeFallsBackToTheEncoder) {
   const PanTiltArm arm(paper_arm());
   BacklashOptions pan, tilt;
@@ -139,6 +201,21 @@ TEST(Fusion, BadOptionsAndInputsNameTheField) {
     FAIL();
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("bin_duration"), std::string::npos);
+  }
+  for (const double bad : {0.5, std::nan("")}) {
+    FusionOptions adapt;
+    adapt.walk_adapt_max = bad;
+    EXPECT_THROW(Fusion(arm, adapt), InvalidArgument) << bad;
+  }
+  {
+    FusionOptions adapt;
+    adapt.walk_adapt_margin = -1.0;
+    try {
+      Fusion f(arm, adapt);
+      FAIL();
+    } catch (const InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find("walk_adapt_margin"), std::string::npos);
+    }
   }
   Fusion fusion(arm, FusionOptions{});
   Eigen::VectorXd t(3);

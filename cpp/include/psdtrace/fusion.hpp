@@ -61,6 +61,13 @@ struct FusionOptions {
   double reversal_threshold = 1.0e-3; //!< encoder travel that counts a direction change [rad] (> 0)
   double smoother_lag = 2.0;          //!< long lag for the residual's random-walk rate [s] (> 0)
   double outlier_gate = 5.0;          //!< smoother skips samples this many stds off [1] (> 0)
+  //! Variance-adaptive residual walk: where the residual changes faster than the global walk
+  //! rate q lets the smoother follow (a joint thrown across a dynamic gap), the rate is raised
+  //! locally to q x clamp(3 (E - 1 - walk_adapt_margin), 1, walk_adapt_max), E the squared
+  //! difference of the residual's means over the smoother's time constant after and before the
+  //! sample in units of its noise variance (1 where the walk holds), averaged over +-that time.
+  double walk_adapt_margin = 5.0;     //!< E's excess over 1 that raises no rate [1] (>= 0)
+  double walk_adapt_max = 100.0;      //!< bound of the local rate factor; 1 turns the adaptation off [1] (>= 1)
   //! Deadband priors per joint [rad], e.g. the arm-carried calibration's identified edges
   //! (cal.json version 2): when both are finite (plus >= minus) that gap is one more start of
   //! the multi-start search, alongside the fixed grid. NaN: none.

@@ -134,7 +134,7 @@ int count_reversals(const Eigen::Ref<const RowMatrixX2d>& encoder, int joint, do
 
 //! Scalar RTS smoother of a random walk (rate q [m^2/s]) observed with variance[i] at t[i].
 void rts_smooth(const double* t, const double* y, const double* variance, std::size_t n, double q, double gate,
-                double* out) {
+                double* out, const double* q_factor = nullptr) {
   if (n == 0) return;
   // Forward pass: the filtered state and variance (out holds the filtered state, then the
   // smoothed one); the predicted variance of sample i is p_filt[i - 1] + q dt.
@@ -142,7 +142,7 @@ void rts_smooth(const double* t, const double* y, const double* variance, std::s
   double x = y[0];
   double p = smoother_prior_factor * variance[0];
   for (std::size_t i = 0; i < n; ++i) {
-    if (i > 0) p += q * std::max(t[i] - t[i - 1], 0.0);
+    if (i > 0) p += q * (q_factor ? q_factor[i] : 1.0) * std::max(t[i] - t[i - 1], 0.0);
     const double innovation = y[i] - x;
     const double s = p + variance[i];
     if (innovation * innovation <= gate * gate * s) {
@@ -156,7 +156,7 @@ void rts_smooth(const double* t, const double* y, const double* variance, std::s
   // Backward pass. x_pred[i + 1] = x_filt[i] (a random walk predicts no change).
   double next_smoothed = out[n - 1];
   for (std::size_t i = n - 1; i-- > 0;) {
-    const double p_pred = p_filt[i] + q * std::max(t[i + 1] - t[i], 0.0);
+    const double p_pred = p_filt[i] + q * (q_factor ? q_factor[i + 1] : 1.0) * std::max(t[i + 1] - t[i], 0.0);
     const double c = p_pred > 0.0 ? p_filt[i] / p_pred : 0.0;
     const double filtered = out[i];
     next_smoothed = filtered + c * (next_smoothed - filtered);
@@ -255,6 +255,8 @@ void validate(const FusionOptions& o) {
   check::at_least("start_decimation", o.start_decimation, 1);
   check::positive("smoother_lag", o.smoother_lag);
   check::positive("outlier_gate", o.outlier_gate);
+  check::non_negative("walk_adapt_margin", o.walk_adapt_margin);
+  if (!(std::isfinite(o.walk_adapt_max) && o.walk_adapt_max >= 1.0)) check::fail("walk_adapt_max", ">= 1 and finite", o.walk_adapt_max);
 }
 
 Fusion::Fusion(const Arm& arm, const FusionOptions& options) : arm_(arm), options_(options) { validate(options_); }
@@ -626,6 +628,51 @@ PsdResiduals psd_residuals(const Arm& arm, const Eigen::Vector2d& led_offset, co
   return out;
 }
 
+//! Local inflation of the residual's walk rate (the variance-adaptive step): where the model
+//! leaves a fast change in the residual (a joint thrown across a dynamic gap), the smoother
+//! with the global rate q lags it by about its time constant tau = sigma / sqrt(q dt) samples.
+//! Over windows of h = tau samples the difference of the means after and before sample i has
+//! the noise variance v_D (from the samples' variances) and, for a walk of rate q_i, the extra
+//! (2/3) q_i h dt: so q_i / q ~ 3 (E_i - 1), E_i = D_i^2 / v_D (h = tau makes v_D = 2 q tau dt).
+//! E_i into evidence (size m); near the ends the windows are shortened.
+void walk_evidence(const std::vector<double>& value, const std::vector<double>& variance, std::size_t h,
+                   std::vector<double>& prefix_y, std::vector<double>& prefix_v, std::vector<double>& evidence) {
+  const std::size_t m = value.size();
+  prefix_y.assign(m + 1, 0.0);
+  prefix_v.assign(m + 1, 0.0);
+  for (std::size_t i = 0; i < m; ++i) {
+    prefix_y[i + 1] = prefix_y[i] + value[i];
+    prefix_v[i + 1] = prefix_v[i] + variance[i];
+  }
+  for (std::size_t i = 0; i < m; ++i) {
+    const std::size_t before = std::min(i, h), after = std::min(m - i, h);
+    double e = 1.0;
+    if (before > 0 && after > 0) {
+      const double nb = static_cast<double>(before), na = static_cast<double>(after);
+      const double d = (prefix_y[i + after] - prefix_y[i]) / na - (prefix_y[i] - prefix_y[i - before]) / nb;
+      const double v = (prefix_v[i + after] - prefix_v[i]) / (na * na) + (prefix_v[i] - prefix_v[i - before]) / (nb * nb);
+      e = d * d / v;
+    }
+    evidence[i] = e;
+  }
+}
+
+//! The walk rate's local factor from the evidence: E averaged over +-h (the noise of one E, a
+//! chi-square of one degree, is averaged down over the ~2h/h independent windows), less 1 (the
+//! noise) and `margin` (E's spread where the model holds), times 3: clamped to [1, max_factor].
+void walk_factor(const std::vector<double>& evidence, std::size_t h, double margin, double max_factor,
+                 std::vector<double>& prefix, std::vector<double>& factor) {
+  const std::size_t m = evidence.size();
+  prefix.assign(m + 1, 0.0);
+  for (std::size_t i = 0; i < m; ++i) prefix[i + 1] = prefix[i] + evidence[i];
+  factor.resize(m);
+  for (std::size_t i = 0; i < m; ++i) {
+    const std::size_t lo = i > h ? i - h : 0, hi = std::min(m, i + h + 1);
+    const double mean = (prefix[hi] - prefix[lo]) / static_cast<double>(hi - lo);
+    factor[i] = std::clamp(3.0 * (mean - 1.0 - margin), 1.0, max_factor);
+  }
+}
+
 //! Blend: per axis, the residual is a random walk seen in the PSD's white noise; its rate from
 //! the robust variance of increments over smoother_lag (var = q lag + 2 sigma^2). The RTS
 //! smoothed residual, interpolated to the ticks (held beyond the PSD samples), is added to
@@ -637,8 +684,9 @@ void blend_residual(const PsdResiduals& r, const Eigen::Ref<const Eigen::VectorX
   const double dt = span > 0.0 ? span / static_cast<double>(m - 1) : 1.0;
   const std::size_t lag =
       std::clamp<std::size_t>(static_cast<std::size_t>(std::llround(options.smoother_lag / dt)), 1, m - 1);
-  std::vector<double> increments, variance(m), smoothed(m);
+  std::vector<double> increments, variance(m), smoothed(m), prefix_y, prefix_v, evidence, factor;
   increments.reserve(m - lag);
+  const bool adapt = options.walk_adapt_max > 1.0;
   for (int axis = 0; axis < 2; ++axis) {
     const std::vector<double>& value = r.value[static_cast<std::size_t>(axis)];
     increments.clear();
@@ -649,7 +697,17 @@ void blend_residual(const PsdResiduals& r, const Eigen::Ref<const Eigen::VectorX
     const double q = std::max((v - 2.0 * sigma2) / elapsed, min_walk_fraction * sigma2 / elapsed);
     result.residual_walk[axis] = std::sqrt(q);
     for (std::size_t i = 0; i < m; ++i) variance[i] = sigma2 * r.relative_variance[i];
-    rts_smooth(r.time.data(), value.data(), variance.data(), m, q, options.outlier_gate, smoothed.data());
+    const double* q_factor = nullptr;
+    if (adapt) {
+      // Windows of the smoother's own time constant tau = sigma / sqrt(q dt) samples.
+      const double tau = std::sqrt(sigma2 / (q * dt));
+      const std::size_t h = std::clamp<std::size_t>(static_cast<std::size_t>(std::llround(tau)), 1, m);
+      evidence.resize(m);
+      walk_evidence(value, variance, h, prefix_y, prefix_v, evidence);
+      walk_factor(evidence, h, options.walk_adapt_margin, options.walk_adapt_max, prefix_y, factor);
+      q_factor = factor.data();
+    }
+    rts_smooth(r.time.data(), value.data(), variance.data(), m, q, options.outlier_gate, smoothed.data(), q_factor);
     std::size_t i = 0;
     for (Eigen::Index k = 0; k < tick_time.size(); ++k) {
       const double time = tick_time[k];
