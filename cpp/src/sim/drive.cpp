@@ -53,6 +53,7 @@ void validate(const DriveOptions& options) {
 Drive::Drive(const DriveOptions& options)
     : options_((validate(options), options)), backlash_(gap_options(options)) {
   inverse_gear_ratio_ = 1.0 / options_.gear_ratio;
+  plain_ = !options_.dynamic_gap && !(options_.velocity_time_constant > 0.0);
   joint_angle_ = options_.initial_joint_angle;
   motor_angle_ = options_.gear_ratio * (options_.initial_joint_angle + options_.initial_gap_position);
   motor_speed_ = options_.initial_motor_speed;
@@ -63,7 +64,7 @@ Drive::Drive(const DriveOptions& options)
   joint_rate_ = pushed ? u_rate : 0.0;
 }
 
-void Drive::step(double joint_rate_command, double dt, double external_torque) noexcept {
+void Drive::step_general(double joint_rate_command, double dt, double external_torque) noexcept {
   if (!(dt > 0.0) || !std::isfinite(dt)) return;
   if (!std::isfinite(joint_rate_command)) joint_rate_command = 0.0;
   if (!std::isfinite(external_torque)) external_torque = 0.0;

@@ -62,8 +62,8 @@ void ForceSensor::measure_with_axes(const Eigen::Vector2d& force_robot, const Ei
   sample(counts);
 }
 
-void ForceSensor::filter_with_axes(const Eigen::Vector2d& force_robot, const Eigen::Vector2d& axis_u,
-                                   const Eigen::Vector2d& axis_v, double dt) noexcept {
+void ForceSensor::filter_general(const Eigen::Vector2d& force_robot, const Eigen::Vector2d& axis_u,
+                                 const Eigen::Vector2d& axis_v, double dt) noexcept {
   const Eigen::Vector2d force_sensor(axis_u.dot(force_robot), axis_v.dot(force_robot));
   if (options_.bandwidth > 0.0) {
     if (dt > 0.0) {

@@ -10,6 +10,8 @@
 //! by deadband_minus. The encoder is zero at motor_angle = 0 (joint angle 0 with the gap at 0):
 //! encoder_counts = floor(motor_angle * C / 2 pi), encoder_joint_angle = 2 pi counts / (C N).
 
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
@@ -54,7 +56,23 @@ class Drive {
   //! acceleration limit and stays within the speed limit; the motor angle integrates it
   //! exactly (trapezoid). external_torque [N m, joint side, + pushes the
   //! joint toward larger angles] acts only with dynamic_gap.
-  void step(double joint_rate_command, double dt, double external_torque = 0.0) noexcept;
+  void step(double joint_rate_command, double dt, double external_torque = 0.0) noexcept {
+    // The plant's case, inline (its physics substep): kinematic gap, no velocity time constant,
+    // the same dt as the last step and a finite command. The same arithmetic as step_general.
+    if (plain_ && dt == rate_dt_ && std::isfinite(joint_rate_command)) {
+      const double wanted = std::clamp(options_.gear_ratio * joint_rate_command, -options_.max_motor_speed,
+                                       options_.max_motor_speed);
+      const double max_change = options_.max_motor_acceleration * dt;
+      const double speed = motor_speed_ + std::clamp(wanted - motor_speed_, -max_change, max_change);
+      motor_angle_ += 0.5 * (motor_speed_ + speed) * dt;
+      motor_speed_ = speed;
+      const double previous_joint = joint_angle_;
+      joint_angle_ = backlash_.step(motor_angle_ * inverse_gear_ratio_);
+      joint_rate_ = (joint_angle_ - previous_joint) * inverse_dt_;
+      return;
+    }
+    step_general(joint_rate_command, dt, external_torque);
+  }
 
   //! n steps; external_torques may be null (zero torque). Outputs are written after each
   //! step; any output pointer may be null. Throws InvalidArgument unless dt > 0 and finite.
@@ -80,6 +98,8 @@ class Drive {
   double joint_rate_ = 0.0;
   double inverse_gear_ratio_ = 1.0;             // 1 / N
   double rate_dt_ = -1.0, inverse_dt_ = 1.0;    // 1 / dt of the last step (kinematic gap)
+  bool plain_ = false;  // kinematic gap and velocity_time_constant = 0: step()'s inline case
+  void step_general(double joint_rate_command, double dt, double external_torque) noexcept;
 };
 
 }  // namespace psdtrace

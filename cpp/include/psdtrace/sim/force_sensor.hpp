@@ -53,7 +53,14 @@ class ForceSensor {
 
   //! measure_with_axes in two halves: advance the filter by dt with the force (no sample) ...
   void filter_with_axes(const Eigen::Vector2d& force_robot, const Eigen::Vector2d& axis_u,
-                        const Eigen::Vector2d& axis_v, double dt) noexcept;
+                        const Eigen::Vector2d& axis_v, double dt) noexcept {
+    if (dt == alpha_dt_) {  // the last step's dt (set only with a filter and dt > 0): inline
+      const Eigen::Vector2d force_sensor(axis_u.dot(force_robot), axis_v.dot(force_robot));
+      filtered_ += alpha_ * (force_sensor - filtered_);
+      return;
+    }
+    filter_general(force_robot, axis_u, axis_v, dt);
+  }
   //! ... and sample the filter's output now (bias, noise, ADC). A caller that reads the ADC
   //! only every k-th step filters every step and samples once: the same statistics, 1/k of the
   //! noise draws.
@@ -85,6 +92,8 @@ class ForceSensor {
   std::int64_t code_min_ = 0, code_max_ = 0;
   Eigen::Vector2d filtered_{0.0, 0.0};
   double alpha_dt_ = -1.0, alpha_ = 1.0;  // the filter gain of the last dt (one expm1 per new dt)
+  void filter_general(const Eigen::Vector2d& force_robot, const Eigen::Vector2d& axis_u,
+                      const Eigen::Vector2d& axis_v, double dt) noexcept;
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
 };
