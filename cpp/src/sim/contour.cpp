@@ -213,36 +213,64 @@ std::size_t Contour::touching(const Eigen::Vector2d& p, double radius, ContourQu
 std::size_t Contour::touching(const Eigen::Vector2d& p, double radius, ContourQuery* out, std::size_t capacity,
                               TouchCache& cache) const noexcept {
   if (!(radius > 0.0) || !p.allFinite()) return 0;
-  if (!cache.valid || cache.radius != radius || !((p - cache.centre).squaredNorm() <= cache.margin * cache.margin)) {
-    // Gather every segment within radius + margin of p (a little more, for rounding).
+  double moved2 = (p - cache.centre).squaredNorm();
+  if (!cache.valid || cache.radius != radius || !(moved2 <= cache.margin * cache.margin)) {
+    // Gather every segment within radius + margin of p (a little more, for rounding), with its
+    // distance from p less radius, nearest first.
     ++cache.gathered;
     cache.valid = false;
     cache.radius = radius;
     cache.margin = radius / 20.0;
     cache.centre = p;
     cache.count = 0;
+    moved2 = 0.0;
     const double reach = (radius + cache.margin) * (1.0 + 1e-9);
     bool overflow = false;
     index_.for_each_segment_near(p.x(), p.y(), reach, [&](std::int32_t segment) {
-      if (overflow || !(nearest_on_segment(segment, p).distance2 < reach * reach)) return;
+      if (overflow) return;
+      const double distance2 = nearest_on_segment(segment, p).distance2;
+      if (!(distance2 < reach * reach)) return;
       if (cache.count == TouchCache::capacity) {
         overflow = true;
         return;
       }
-      cache.segments[cache.count++] = segment;
+      cache.segments[cache.count] = segment;
+      cache.clearance[cache.count++] = std::sqrt(distance2) - radius * (1.0 + 1e-9);
     });
     if (overflow) return touching(p, radius, out, capacity);
-    sort_few(cache.segments.data(), cache.count, [](std::int32_t a, std::int32_t b) { return a < b; });
+    // Nearest first (ties by segment): insertion sort of both arrays together.
+    for (std::size_t i = 1; i < cache.count; ++i) {
+      const double c = cache.clearance[i];
+      const std::int32_t segment = cache.segments[i];
+      std::size_t j = i;
+      for (; j > 0 && (c < cache.clearance[j - 1] || (c == cache.clearance[j - 1] && segment < cache.segments[j - 1]));
+           --j) {
+        cache.clearance[j] = cache.clearance[j - 1];
+        cache.segments[j] = cache.segments[j - 1];
+      }
+      cache.clearance[j] = c;
+      cache.segments[j] = segment;
+    }
     cache.valid = true;
   }
+  // A segment at distance D from the centre is at least D - |p - centre| from p: with
+  // clearance = D - radius (less a picometre-scale allowance for the rounding of the distances,
+  // made at the gathering) > |p - centre| it is beyond radius of p, and so is every later one.
+  // Compared squared (no square root per query), |p - centre|^2 rounded up.
+  const double limit2 = moved2 * (1.0 + 1e-9);
   const double radius2 = radius * radius;
   detail::Scratch<ContourQuery, kTouchBuffer> minima;
   std::size_t found = 0;
   bool inside = false;
   for (std::size_t k = 0; k < cache.count; ++k) {
+    const double clearance = cache.clearance[k];
+    if (clearance > 0.0 && clearance * clearance > limit2) break;
     const Candidate candidate = nearest_on_segment(cache.segments[k], p);  // touching()'s arithmetic
     if (!(candidate.distance2 < radius2)) continue;
     touch_candidate(candidate, p, minima.data(), found, inside);
+    // More minima than the buffer holds: which are kept depends on the order they are met in,
+    // so take the plain query's (a contour folded many times under the disc; rare).
+    if (found == kTouchBuffer) return touching(p, radius, out, capacity);
   }
   return touching_result(p, radius, minima.data(), found, inside, out, capacity);
 }

@@ -76,7 +76,12 @@ struct TouchCache {
   double margin = 0.0;                         //!< how far the disc may move before a new gathering [m]
   std::size_t count = 0;                       //!< candidates in `segments`
   bool valid = false;                          //!< false: gather at the next query
-  std::array<std::int32_t, capacity> segments{};  //!< every segment within radius + margin of centre, ascending
+  //! Every segment within radius + margin of centre, nearest first (by `clearance`).
+  std::array<std::int32_t, capacity> segments{};
+  //! Each one's distance from `centre` minus radius (minus 1e-9 radius for rounding) [m],
+  //! ascending: a query at p examines only those with clearance <= |p - centre| (the others
+  //! lie farther than radius from p).
+  std::array<double, capacity> clearance{};
   std::uint64_t gathered = 0;                  //!< number of gatherings (for tests and profiles)
 };
 
@@ -120,6 +125,9 @@ class Contour {
   //! under a micrometre per physics substep): the segments within radius + margin of the
   //! cache's centre (margin = radius / 20) are gathered once, and while p stays within margin
   //! of that centre only they are examined; any segment within radius of p is among them.
+  //! Of those, only the ones whose distance from the centre is at most radius + |p - centre|
+  //! can be within radius of p (triangle inequality): they are kept nearest first and the
+  //! examination stops at the first that cannot.
   //! Falls back to the plain query when more than TouchCache::capacity segments are near.
   std::size_t touching(const Eigen::Vector2d& p, double radius, ContourQuery* out, std::size_t capacity,
                        TouchCache& cache) const noexcept;
