@@ -132,6 +132,16 @@ class PanTiltArm final : public Arm {
     const double l = options_.link_length;
     return {l * t.cp * t.st, options_.pivot_height + l * t.sp};
   }
+  Eigen::Matrix2d jacobian_from(const Trig& t) const noexcept {
+    const double l = options_.link_length;
+    Eigen::Matrix2d j;
+    j << l * t.cp * t.ct, -l * t.sp * t.st,  //
+        0.0, l * t.cp;
+    return j;
+  }
+  double linear_axis_from(const Trig& t) const noexcept {
+    return options_.plane_x - options_.link_length * t.cp * t.ct;
+  }
   static Eigen::Matrix2d sensor_axes_from(const Trig& t) noexcept {
     Eigen::Matrix2d axes;
     axes << t.ct, -t.sp * t.st,  //
@@ -195,6 +205,9 @@ class Planar2RArm final : public Arm {
 bool joint_rates_from_velocity(const Arm& arm, const Eigen::Vector2d& joints,
                                const Eigen::Vector2d& tool_centre_velocity, Eigen::Vector2d& joint_rates,
                                double min_conditioning = 1e-6) noexcept;
+//! The same with the Jacobian J already evaluated (e.g. PanTiltArm::jacobian_from).
+bool joint_rates_from_jacobian(const Eigen::Matrix2d& jacobian, const Eigen::Vector2d& tool_centre_velocity,
+                               Eigen::Vector2d& joint_rates, double min_conditioning = 1e-6) noexcept;
 
 //! Joint torques [N m] balancing a force (Fy, Fz) [N] at the tool centre: J(joints)^T F
 //! (virtual work; the linear axis takes the x component).

@@ -125,6 +125,38 @@ void Controller::halt(ControlStop why, Command& out) noexcept {
   out.stop = stop_;
 }
 
+namespace {
+// wire_joint_rates with the pan/tilt arm's cos/sin of the arm joints given (trig; null for other arms).
+void wire_rates(const ControllerOptions& o, const Arm& arm, const PanTiltArm::Trig* trig,
+                const Eigen::Vector2d& arm_rates, const std::array<double, max_joints>& joint_positions,
+                std::array<double, max_joints>& out) noexcept {
+  const std::size_t joints = joint_count(o.arm);
+  std::array<double, max_joints> rates{};
+  if (o.arm == ArmType::pan_tilt) {
+    const double l = o.pan_tilt.link_length;
+    const PanTiltArm::Trig& t = *trig;
+    const double feed_forward = l * t.cp * t.st * arm_rates[0] + l * t.sp * t.ct * arm_rates[1];
+    const double wanted = static_cast<const PanTiltArm&>(arm).linear_axis_from(t);
+    rates[0] = feed_forward + o.linear_axis_gain * (wanted - joint_positions[0]);
+    rates[1] = arm_rates[0];
+    rates[2] = arm_rates[1];
+  } else {
+    rates[0] = arm_rates[0];
+    rates[1] = arm_rates[1];
+  }
+  double scale = 1.0;
+  for (std::size_t k = 0; k < joints; ++k) {
+    const double magnitude = std::abs(rates[k]);
+    if (magnitude > o.joints[k].max_rate) scale = std::min(scale, o.joints[k].max_rate / magnitude);
+  }
+  out.fill(0.0);
+  for (std::size_t k = 0; k < joints; ++k) {
+    const double rate = scale < 1.0 ? rates[k] * scale : rates[k];
+    out[k] = o.joints[k].sign == 1 ? rate : -rate;  // in the device's direction
+  }
+}
+}  // namespace
+
 void Controller::step(const Measurement& m, Command& out) noexcept {
   const ControllerOptions& o = options_;
   out.joint_count = joints_;
@@ -146,11 +178,17 @@ void Controller::step(const Measurement& m, Command& out) noexcept {
   }
   const std::size_t first = first_arm_joint(o.arm);
   out.arm_joints = Eigen::Vector2d(out.joint_positions[first], out.joint_positions[first + 1]);
-  out.encoder_tool_centre = arm_->forward(out.arm_joints);
+  // The pan/tilt arm's kinematics below (tool centre, Jacobian, linear axis) from one evaluation
+  // of the joints' cos/sin; the same values as the Arm calls.
+  const PanTiltArm* pan_tilt = o.arm == ArmType::pan_tilt ? static_cast<const PanTiltArm*>(arm_.get()) : nullptr;
+  const PanTiltArm::Trig trig = pan_tilt != nullptr ? PanTiltArm::trig(out.arm_joints) : PanTiltArm::Trig();
+  out.encoder_tool_centre = pan_tilt != nullptr ? pan_tilt->forward_from(trig) : arm_->forward(out.arm_joints);
 
   // 3. Force counts -> newtons (sensor frame) -> robot axes.
   const ForceCalibration& f = o.force_sensor;
   const Eigen::Vector2d sensed = force_counts_to_newton(m.force_counts, f.counts_to_newton, f.offset_counts);
+  // (arm_->sensor_axes, not sensor_axes_from(trig) inlined here: that lets the compiler fold the
+  // matrix's zero into the inverse and round the force differently.)
   out.force = f.axes == ForceAxes::tool ? sensor_force_to_robot(arm_->sensor_axes(out.arm_joints), sensed) : sensed;
 
   // 4. The PSD chain on this tick's samples, or the demodulated slots (within the reserved room).
@@ -246,41 +284,24 @@ void Controller::step(const Measurement& m, Command& out) noexcept {
 
   // 7. Joint rates: the arm's through the Jacobian, the linear x axis to keep the plane.
   Eigen::Vector2d arm_rates = Eigen::Vector2d::Zero();
-  if (!joint_rates_from_velocity(*arm_, out.arm_joints, out.velocity, arm_rates)) {
-    arm_rates.setZero();  // singular: hold still
-  }
-  wire_joint_rates(o, *arm_, out.arm_joints, arm_rates, out.joint_positions, out.joint_rates);
+  const bool solved = pan_tilt != nullptr
+                          ? joint_rates_from_jacobian(pan_tilt->jacobian_from(trig), out.velocity, arm_rates)
+                          : joint_rates_from_velocity(*arm_, out.arm_joints, out.velocity, arm_rates);
+  if (!solved) arm_rates.setZero();  // singular: hold still
+  wire_rates(o, *arm_, pan_tilt != nullptr ? &trig : nullptr, arm_rates, out.joint_positions, out.joint_rates);
 }
 
 void wire_joint_rates(const ControllerOptions& o, const Arm& arm, const Eigen::Vector2d& arm_joints,
                       const Eigen::Vector2d& arm_rates, const std::array<double, max_joints>& joint_positions,
                       std::array<double, max_joints>& out) noexcept {
-  const std::size_t joints = joint_count(o.arm);
-  std::array<double, max_joints> rates{};
   if (o.arm == ArmType::pan_tilt) {
-    const double l = o.pan_tilt.link_length;
-    const double pan = arm_joints[0], tilt = arm_joints[1];
-    const double feed_forward = l * std::cos(tilt) * std::sin(pan) * arm_rates[0] +
-                                l * std::sin(tilt) * std::cos(pan) * arm_rates[1];
-    const double wanted = static_cast<const PanTiltArm&>(arm).linear_axis(arm_joints);
-    rates[0] = feed_forward + o.linear_axis_gain * (wanted - joint_positions[0]);
-    rates[1] = arm_rates[0];
-    rates[2] = arm_rates[1];
+    const PanTiltArm::Trig trig = PanTiltArm::trig(arm_joints);
+    wire_rates(o, arm, &trig, arm_rates, joint_positions, out);
   } else {
-    rates[0] = arm_rates[0];
-    rates[1] = arm_rates[1];
-  }
-  double scale = 1.0;
-  for (std::size_t k = 0; k < joints; ++k) {
-    const double magnitude = std::abs(rates[k]);
-    if (magnitude > o.joints[k].max_rate) scale = std::min(scale, o.joints[k].max_rate / magnitude);
-  }
-  out.fill(0.0);
-  for (std::size_t k = 0; k < joints; ++k) {
-    const double rate = scale < 1.0 ? rates[k] * scale : rates[k];
-    out[k] = o.joints[k].sign == 1 ? rate : -rate;  // in the device's direction
+    wire_rates(o, arm, nullptr, arm_rates, joint_positions, out);
   }
 }
+
 
 // --- the record -------------------------------------------------------------------------------
 

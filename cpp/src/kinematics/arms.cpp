@@ -55,13 +55,7 @@ Eigen::Vector2d PanTiltArm::forward(const Eigen::Vector2d& joints) const noexcep
 }
 
 Eigen::Matrix2d PanTiltArm::jacobian(const Eigen::Vector2d& joints) const noexcept {
-  const double l = options_.link_length;
-  const double ct = std::cos(joints[0]), st = std::sin(joints[0]);
-  const double cp = std::cos(joints[1]), sp = std::sin(joints[1]);
-  Eigen::Matrix2d j;
-  j << l * cp * ct, -l * sp * st,  //
-      0.0, l * cp;
-  return j;
+  return jacobian_from(trig(joints));
 }
 
 bool PanTiltArm::inverse(const Eigen::Vector2d& tool_centre, Eigen::Vector2d& joints) const noexcept {
@@ -99,7 +93,7 @@ bool PanTiltArm::within_limits(const Eigen::Vector2d& joints) const noexcept {
 }
 
 double PanTiltArm::linear_axis(const Eigen::Vector2d& joints) const noexcept {
-  return options_.plane_x - options_.link_length * std::cos(joints[1]) * std::cos(joints[0]);
+  return linear_axis_from(trig(joints));
 }
 
 // --- Planar2RArm ------------------------------------------------------------------------------

@@ -31,7 +31,11 @@ Eigen::Vector2d tool_centre_from_led(const Arm& arm, const Eigen::Vector2d& join
 bool joint_rates_from_velocity(const Arm& arm, const Eigen::Vector2d& joints,
                                const Eigen::Vector2d& tool_centre_velocity, Eigen::Vector2d& joint_rates,
                                double min_conditioning) noexcept {
-  const Eigen::Matrix2d j = arm.jacobian(joints);
+  return joint_rates_from_jacobian(arm.jacobian(joints), tool_centre_velocity, joint_rates, min_conditioning);
+}
+
+bool joint_rates_from_jacobian(const Eigen::Matrix2d& j, const Eigen::Vector2d& tool_centre_velocity,
+                               Eigen::Vector2d& joint_rates, double min_conditioning) noexcept {
   if (!j.allFinite() || !tool_centre_velocity.allFinite()) return false;
   // Singular values of a 2x2 matrix in closed form: s1*s2 = |det|, s1^2 + s2^2 = |J|_F^2.
   const double det = j(0, 0) * j(1, 1) - j(0, 1) * j(1, 0);
