@@ -205,6 +205,7 @@ void Plant::reset(const Eigen::Vector2d& joints, const Eigen::Vector2d& gap_posi
   next_slot_ = 0;
   next_slot_end_ = chain_.samples_per_slot;
   previous_centre_ = arm_.forward(joints);
+  trig_joints_ = Eigen::Vector2d(NAN, NAN);
   touch_cache_ = TouchCache();
   contact_.evaluate_cached(previous_centre_, Eigen::Vector2d::Zero(), touch_cache_, last_contact_);
 }
@@ -282,7 +283,7 @@ void Plant::step(const Eigen::Vector3d& joint_rate_command, PlantFrame& frame, P
   const bool dynamic = options_.pan.dynamic_gap || options_.tilt.dynamic_gap;
   const double rate = options_.physics_rate;
   Eigen::Vector2d joints(pan_.joint_angle(), tilt_.joint_angle());
-  PanTiltArm::Trig trig = PanTiltArm::trig(joints);
+  PanTiltArm::Trig trig = joints == trig_joints_ ? joint_trig_ : PanTiltArm::trig(joints);
   for (int substep = 0; substep < substeps_; ++substep) {
     // Contact torques of the last substep push the joints (dynamic gap option): tau = J^T F.
     const Eigen::Vector2d torque =
@@ -337,8 +338,10 @@ void Plant::step(const Eigen::Vector3d& joint_rate_command, PlantFrame& frame, P
   truth.tool_angle = PanTiltArm::tool_angle_from(trig);
   truth.led_position = led_pose(previous_centre_, trig).position;
   truth.linear_x = linear_x_.joint_angle() * options_.linear_x_lead / kTwoPi;
-  truth.plane_error = truth.linear_x + options_.arm.link_length * std::cos(joints[1]) * std::cos(joints[0]) -
-                      options_.arm.plane_x;
+  // libm's cos/sin of the final joints: the plane error's, and the next tick's start.
+  joint_trig_ = PanTiltArm::trig(joints);
+  trig_joints_ = joints;
+  truth.plane_error = truth.linear_x + options_.arm.link_length * joint_trig_.cp * joint_trig_.ct - options_.arm.plane_x;
 }
 
 PlantReplay Plant::replay(const Eigen::Ref<const RowMatrixXd>& joint_rate_commands) {

@@ -19,6 +19,7 @@
 //! then turn them into positions.
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <random>
 #include <string>
@@ -179,6 +180,10 @@ class Plant {
   std::int64_t next_slot_ = 0;      // fast mode: the next LED slot to end ...
   std::int64_t next_slot_end_ = 0;  // ... and the raw sample index where it ends
   Eigen::Vector2d previous_centre_{0.0, 0.0};
+  // libm's cos/sin of the joints at the end of the last tick (the next tick's start; NaN joints:
+  // none yet).
+  Eigen::Vector2d trig_joints_{NAN, NAN};
+  PanTiltArm::Trig joint_trig_;
   ContactResult last_contact_;
   TouchCache touch_cache_;  // the contact query's candidates near the tool (Contour::touching)
   std::array<std::int32_t, 2> last_force_counts_{};
