@@ -265,8 +265,12 @@ void Controller::step(const Measurement& m, Command& out) noexcept {
           break;
         }
       }
-      const double force = std::hypot(out.follower.force_y, out.follower.force_z);
-      if (stop_ == ControlStop::none && !(force <= l.force_limit)) {
+      // |F| by hypot only near or past the limit (the squared test below it is conservative).
+      const double fy = out.follower.force_y, fz = out.follower.force_z;
+      const double clearly_below = 0.999 * l.force_limit;
+      const bool below = fy * fy + fz * fz < clearly_below * clearly_below;
+      const double force = below ? 0.0 : std::hypot(fy, fz);
+      if (stop_ == ControlStop::none && !below && !(force <= l.force_limit)) {
         std::snprintf(stop_message_, sizeof(stop_message_),
                       "soft limit limits.force_limit = %.6g N reached (|F| = %.4g N)", l.force_limit, force);
         halt(ControlStop::force_limit, out);

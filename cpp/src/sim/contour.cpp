@@ -172,7 +172,7 @@ bool Contour::closest_within(const Eigen::Vector2d& p, double max_distance, Cont
   return true;
 }
 
-void Contour::touch_candidate(const Candidate& candidate, const Eigen::Vector2d& p, ContourQuery* minima,
+inline void Contour::touch_candidate(const Candidate& candidate, const Eigen::Vector2d& p, ContourQuery* minima,
                               std::size_t& found, bool& inside) const noexcept {
   const std::int64_t s = candidate.segment;
   const std::int64_t last = static_cast<std::int64_t>(segment_count()) - 1;

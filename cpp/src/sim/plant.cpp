@@ -280,42 +280,62 @@ void Plant::step(const Eigen::Vector3d& joint_rate_command, PlantFrame& frame, P
   // the LED pose only where it is used (every substep for raw frames, at the substeps where a
   // slot ends in fast mode); the contact written in place; the force sensor's filter every
   // substep and its ADC sampled at the last one (the only sample a frame carries).
+  //
+  // In batches of substeps, in three passes: the drives and kinematics of every substep of the
+  // batch, then their contact queries, then the force filter and the PSD. The passes are the
+  // same calls in the same order for each part as one substep at a time (the drives never read
+  // the contact force with the kinematic gap), but the contact queries of a batch no longer wait
+  // for each other's force filter and the processor overlaps them. With the dynamic gap the
+  // contact torque of one substep drives the next: batches of one.
   const bool dynamic = options_.pan.dynamic_gap || options_.tilt.dynamic_gap;
   const double rate = options_.physics_rate;
+  constexpr int kBatch = 16;
+  const int batch = dynamic ? 1 : kBatch;
+  std::array<Eigen::Vector2d, kBatch> centres, velocities, forces;
+  std::array<PanTiltArm::Trig, kBatch> trigs;
   Eigen::Vector2d joints(pan_.joint_angle(), tilt_.joint_angle());
   PanTiltArm::Trig trig = joints == trig_joints_ ? joint_trig_ : PanTiltArm::trig(joints);
-  for (int substep = 0; substep < substeps_; ++substep) {
-    // Contact torques of the last substep push the joints (dynamic gap option): tau = J^T F.
-    const Eigen::Vector2d torque =
-        dynamic ? Eigen::Vector2d(arm_.jacobian(joints).transpose() * last_contact_.force) : Eigen::Vector2d::Zero();
-    linear_x_.step(linear_rate, dt);
-    pan_.step(joint_rate_command[1], dt, torque[0]);
-    tilt_.step(joint_rate_command[2], dt, torque[1]);
-    const Eigen::Vector2d moved(pan_.joint_angle(), tilt_.joint_angle());
-    turn(trig.ct, trig.st, moved[0], moved[0] - joints[0]);
-    turn(trig.cp, trig.sp, moved[1], moved[1] - joints[1]);
-    joints = moved;
-    const Eigen::Vector2d centre = arm_.forward_from(trig);
-    const Eigen::Vector2d velocity = (centre - previous_centre_) * rate;
-    previous_centre_ = centre;
-    contact_.evaluate_cached(centre, velocity, touch_cache_, last_contact_);
-    // The sensor axes' columns (PanTiltArm::sensor_axes_from): (ct, 0) and (-sp st, cp).
-    force_sensor_.filter_with_axes(last_contact_.force, Eigen::Vector2d(trig.ct, 0.0),
-                                   Eigen::Vector2d(-trig.sp * trig.st, trig.cp), dt);
-
-    const std::int64_t first = raw_sample_;
-    raw_sample_ += raw_per_substep_;
-    if (options_.fast_psd) {
-      if (next_slot_end_ <= raw_sample_) {
-        const LedPose led = led_pose(centre, trig);
-        for (; next_slot_end_ <= raw_sample_; next_slot_end_ += chain_.samples_per_slot) {
-          fast_psd_slot(next_slot_++, led, frame);
+  for (int start = 0; start < substeps_; start += batch) {
+    const int count = std::min(batch, substeps_ - start);
+    for (int k = 0; k < count; ++k) {
+      // Contact torques of the last substep push the joints (dynamic gap option): tau = J^T F.
+      const Eigen::Vector2d torque =
+          dynamic ? Eigen::Vector2d(arm_.jacobian(joints).transpose() * last_contact_.force) : Eigen::Vector2d::Zero();
+      linear_x_.step(linear_rate, dt);
+      pan_.step(joint_rate_command[1], dt, torque[0]);
+      tilt_.step(joint_rate_command[2], dt, torque[1]);
+      const Eigen::Vector2d moved(pan_.joint_angle(), tilt_.joint_angle());
+      turn(trig.ct, trig.st, moved[0], moved[0] - joints[0]);
+      turn(trig.cp, trig.sp, moved[1], moved[1] - joints[1]);
+      joints = moved;
+      trigs[k] = trig;
+      centres[k] = arm_.forward_from(trig);
+      velocities[k] = (centres[k] - previous_centre_) * rate;
+      previous_centre_ = centres[k];
+    }
+    for (int k = 0; k < count; ++k) {
+      contact_.evaluate_cached(centres[k], velocities[k], touch_cache_, last_contact_);
+      forces[k] = last_contact_.force;
+    }
+    for (int k = 0; k < count; ++k) {
+      const PanTiltArm::Trig& t = trigs[k];
+      // The sensor axes' columns (PanTiltArm::sensor_axes_from): (ct, 0) and (-sp st, cp).
+      force_sensor_.filter_with_axes(forces[k], Eigen::Vector2d(t.ct, 0.0), Eigen::Vector2d(-t.sp * t.st, t.cp), dt);
+      const int substep = start + k;
+      const std::int64_t first = raw_sample_;
+      raw_sample_ += raw_per_substep_;
+      if (options_.fast_psd) {
+        if (next_slot_end_ <= raw_sample_) {
+          const LedPose led = led_pose(centres[k], t);
+          for (; next_slot_end_ <= raw_sample_; next_slot_end_ += chain_.samples_per_slot) {
+            fast_psd_slot(next_slot_++, led, frame);
+          }
         }
+      } else {
+        const LedPose led = led_pose(centres[k], t);
+        camera_.generate(&led, (led_enable_mask_ & 1u) ? 1 : 0, first, static_cast<std::size_t>(raw_per_substep_),
+                         frame.psd_raw.data() + 4 * static_cast<std::size_t>(substep * raw_per_substep_));
       }
-    } else {
-      const LedPose led = led_pose(centre, trig);
-      camera_.generate(&led, (led_enable_mask_ & 1u) ? 1 : 0, first, static_cast<std::size_t>(raw_per_substep_),
-                       frame.psd_raw.data() + 4 * static_cast<std::size_t>(substep * raw_per_substep_));
     }
   }
   force_sensor_.sample(last_force_counts_);
