@@ -40,11 +40,15 @@ bool joint_rates_from_jacobian(const Eigen::Matrix2d& j, const Eigen::Vector2d& 
   // Singular values of a 2x2 matrix in closed form: s1*s2 = |det|, s1^2 + s2^2 = |J|_F^2.
   const double det = j(0, 0) * j(1, 1) - j(0, 1) * j(1, 0);
   const double frobenius2 = j.squaredNorm();
-  const double root = std::sqrt(std::max(0.0, frobenius2 * frobenius2 - 4.0 * det * det));
-  const double s_max = std::sqrt(0.5 * (frobenius2 + root));
-  if (!(s_max > 0.0)) return false;
-  const double s_min = std::abs(det) / s_max;
-  if (!(s_min >= min_conditioning * s_max)) return false;
+  // s_max^2 <= |J|_F^2, so |det| >= c |J|_F^2 already gives s_min >= c s_max: well conditioned
+  // (tested with twice that, for rounding) without the square roots; otherwise the exact test.
+  if (!(std::abs(det) >= 2.0 * min_conditioning * frobenius2 && frobenius2 > 0.0)) {
+    const double root = std::sqrt(std::max(0.0, frobenius2 * frobenius2 - 4.0 * det * det));
+    const double s_max = std::sqrt(0.5 * (frobenius2 + root));
+    if (!(s_max > 0.0)) return false;
+    const double s_min = std::abs(det) / s_max;
+    if (!(s_min >= min_conditioning * s_max)) return false;
+  }
   Eigen::Matrix2d inverse;
   inverse << j(1, 1), -j(0, 1), -j(1, 0), j(0, 0);
   joint_rates = inverse * tool_centre_velocity / det;

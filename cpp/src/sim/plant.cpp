@@ -285,14 +285,16 @@ void Plant::step(const Eigen::Vector3d& joint_rate_command, PlantFrame& frame, P
   // batch, then their contact queries, then the force filter and the PSD. The passes are the
   // same calls in the same order for each part as one substep at a time (the drives never read
   // the contact force with the kinematic gap), but the contact queries of a batch no longer wait
-  // for each other's force filter and the processor overlaps them. With the dynamic gap the
-  // contact torque of one substep drives the next: batches of one.
+  // for each other's force filter and the processor overlaps them, and the camera makes the
+  // raw frames of a batch in one call. With the dynamic gap the contact torque of one substep
+  // drives the next: batches of one.
   const bool dynamic = options_.pan.dynamic_gap || options_.tilt.dynamic_gap;
   const double rate = options_.physics_rate;
   constexpr int kBatch = 16;
   const int batch = dynamic ? 1 : kBatch;
   std::array<Eigen::Vector2d, kBatch> centres, velocities, forces;
   std::array<PanTiltArm::Trig, kBatch> trigs;
+  std::array<LedPose, kBatch> leds;
   Eigen::Vector2d joints(pan_.joint_angle(), tilt_.joint_angle());
   PanTiltArm::Trig trig = joints == trig_joints_ ? joint_trig_ : PanTiltArm::trig(joints);
   for (int start = 0; start < substeps_; start += batch) {
@@ -317,12 +319,11 @@ void Plant::step(const Eigen::Vector3d& joint_rate_command, PlantFrame& frame, P
       contact_.evaluate_cached(centres[k], velocities[k], touch_cache_, last_contact_);
       forces[k] = last_contact_.force;
     }
+    const std::int64_t batch_first = raw_sample_;
     for (int k = 0; k < count; ++k) {
       const PanTiltArm::Trig& t = trigs[k];
       // The sensor axes' columns (PanTiltArm::sensor_axes_from): (ct, 0) and (-sp st, cp).
       force_sensor_.filter_with_axes(forces[k], Eigen::Vector2d(t.ct, 0.0), Eigen::Vector2d(-t.sp * t.st, t.cp), dt);
-      const int substep = start + k;
-      const std::int64_t first = raw_sample_;
       raw_sample_ += raw_per_substep_;
       if (options_.fast_psd) {
         if (next_slot_end_ <= raw_sample_) {
@@ -332,10 +333,13 @@ void Plant::step(const Eigen::Vector3d& joint_rate_command, PlantFrame& frame, P
           }
         }
       } else {
-        const LedPose led = led_pose(centres[k], t);
-        camera_.generate(&led, (led_enable_mask_ & 1u) ? 1 : 0, first, static_cast<std::size_t>(raw_per_substep_),
-                         frame.psd_raw.data() + 4 * static_cast<std::size_t>(substep * raw_per_substep_));
+        leds[k] = led_pose(centres[k], t);
       }
+    }
+    if (!options_.fast_psd) {  // the batch's raw frames, the LED at each substep's pose over its samples
+      camera_.generate_stretches(leds.data(), (led_enable_mask_ & 1u) ? 1 : 0, static_cast<std::size_t>(count),
+                                 static_cast<std::size_t>(raw_per_substep_), batch_first,
+                                 frame.psd_raw.data() + 4 * static_cast<std::size_t>(start * raw_per_substep_));
     }
   }
   force_sensor_.sample(last_force_counts_);

@@ -197,6 +197,10 @@ PsdCamera::PsdCamera(const PsdCameraOptions& options) : options_(validated(optio
   // per window, ...): its validation names the same fields (samples_per_slot, settle_samples).
   const PsdChain chain_check(chain_options());
   (void)chain_check;
+  const double flicker_omega = (options_.ambient_flicker_shape == AmbientFlickerShape::rectified ? kPi : 2.0 * kPi) *
+                               options_.ambient_flicker_frequency;  // of the sine inside the shape
+  flicker_step_cos_ = std::cos(flicker_omega / options_.sample_rate);
+  flicker_step_sin_ = std::sin(flicker_omega / options_.sample_rate);
 }
 
 PsdChainOptions PsdCamera::chain_options() const {
@@ -317,12 +321,16 @@ PsdSpot PsdCamera::spot_currents(const LedPose& led) const noexcept {
 
 bool PsdCamera::generate(const LedPose* leds, std::size_t led_count, std::int64_t first_sample, std::size_t samples,
                          std::int16_t* out_frames) const noexcept {
+  return generate_stretches(leds, led_count, 1, samples, first_sample, out_frames);
+}
+
+bool PsdCamera::generate_stretches(const LedPose* leds, std::size_t led_count, std::size_t poses,
+                                   std::size_t samples_per_pose, std::int64_t first_sample,
+                                   std::int16_t* out_frames) const noexcept {
   const std::size_t slots = static_cast<std::size_t>(options_.led_count);
   if (first_sample < 0 || (led_count != slots && led_count != 0) || (led_count > 0 && leds == nullptr)) return false;
-  std::array<std::array<double, 4>, kMaxLeds> lit;  // only the first led_count are set and read (no 2 KB clear per call)
-  for (std::size_t k = 0; k < led_count; ++k) {
+  for (std::size_t k = 0; k < led_count * poses; ++k) {
     if (!leds[k].position.allFinite() || !leds[k].axis.allFinite()) return false;
-    lit[k] = spot_currents(leds[k]).currents;
   }
   const double fs = options_.sample_rate;
   const double shot_variance_per_ampere = options_.shot_noise ? kElementaryCharge * fs : 0.0;
@@ -333,10 +341,10 @@ bool PsdCamera::generate(const LedPose* leds, std::size_t led_count, std::int64_
   const bool rectified = options_.ambient_flicker_shape == AmbientFlickerShape::rectified;
   const double flicker_omega =
       (rectified ? kPi : 2.0 * kPi) * options_.ambient_flicker_frequency;  // of the sine inside the shape
-  const double step_cos = std::cos(flicker_omega / fs), step_sin = std::sin(flicker_omega / fs);
+  const double step_cos = flicker_step_cos_, step_sin = flicker_step_sin_;
   // The flicker's sine runs by rotation from exact anchors at every multiple of 16 samples,
   // so a sample's value depends on its index only (any split of the range gives the same).
-  constexpr std::int64_t kAnchor = 16;  // short: the plant calls with ~10 samples at a time
+  constexpr std::int64_t kAnchor = 16;  // short: generate() may be called with ~10 samples at a time
   double flicker_sin = 0.0, flicker_cos = 1.0;
   auto anchor = [&](std::int64_t n) {
     const double angle = flicker_omega * (options_.start_time + static_cast<double>(n) / fs) + options_.ambient_flicker_phase;
@@ -360,44 +368,50 @@ bool PsdCamera::generate(const LedPose* leds, std::size_t led_count, std::int64_
   std::int64_t position = first_sample % per_slot;
   std::size_t slot = static_cast<std::size_t>((first_sample / per_slot) % static_cast<std::int64_t>(slots));
   const std::uint8_t* pattern = lit_pattern_.data();
-  // In chunks: a scalar pass for what runs sample by sample (flicker rotation, slot position),
-  // writing each sample's four channel means, then one pass over the chunk's channel values
-  // (noise hash, ADC) that the compiler can vectorise.
-  constexpr std::size_t kChunk = 64;
-  double means[4 * kChunk];
-  for (std::size_t begin = 0; begin < samples; begin += kChunk) {
-    const std::size_t count = std::min(kChunk, samples - begin);
-    for (std::size_t i = 0; i < count; ++i) {
-      const std::int64_t n = first_sample + static_cast<std::int64_t>(begin + i);
-      if (flicker && n % kAnchor == 0) anchor(n);
-      // The chain's own definition of the modulation (psd.hpp), tabulated per slot position.
-      const bool on = led_count > 0 && pattern[position] != 0;
-      double ambient = ambient_mean;
-      if (flicker) {
-        const double shape = rectified ? 0.5 * kPi * std::abs(flicker_sin) - 1.0 : flicker_sin;
-        ambient = ambient_mean * (1.0 + depth * shape);
-        rotate();
+  std::array<std::array<double, 4>, kMaxLeds> lit;  // only the first led_count are set and read (no 2 KB clear per call)
+  for (std::size_t stretch = 0; stretch < poses; ++stretch) {
+    for (std::size_t k = 0; k < led_count; ++k) lit[k] = spot_currents(leds[stretch * led_count + k]).currents;
+    const std::int64_t stretch_first = first_sample + static_cast<std::int64_t>(stretch * samples_per_pose);
+    // In chunks: a scalar pass for what runs sample by sample (flicker rotation, slot position),
+    // writing each sample's four channel means, then one pass over the chunk's channel values
+    // (noise hash, ADC) that the compiler can vectorise.
+    constexpr std::size_t kChunk = 64;
+    double means[4 * kChunk];
+    for (std::size_t begin = 0; begin < samples_per_pose; begin += kChunk) {
+      const std::size_t count = std::min(kChunk, samples_per_pose - begin);
+      for (std::size_t i = 0; i < count; ++i) {
+        const std::int64_t n = stretch_first + static_cast<std::int64_t>(begin + i);
+        if (flicker && n % kAnchor == 0) anchor(n);
+        // The chain's own definition of the modulation (psd.hpp), tabulated per slot position.
+        const bool on = led_count > 0 && pattern[position] != 0;
+        double ambient = ambient_mean;
+        if (flicker) {
+          const double shape = rectified ? 0.5 * kPi * std::abs(flicker_sin) - 1.0 : flicker_sin;
+          ambient = ambient_mean * (1.0 + depth * shape);
+          rotate();
+        }
+        const double* lit_currents = lit[slot].data();
+        for (std::size_t c = 0; c < 4; ++c) {
+          means[4 * i + c] = background[c] + ambient * ambient_split_[c] + (on ? lit_currents[c] : 0.0);
+        }
+        if (++position == per_slot) {
+          position = 0;
+          if (++slot == slots) slot = 0;
+        }
       }
-      const double* lit_currents = lit[slot].data();
-      for (std::size_t c = 0; c < 4; ++c) {
-        means[4 * i + c] = background[c] + ambient * ambient_split_[c] + (on ? lit_currents[c] : 0.0);
+      // Channel value j of the chunk is sample stretch_first + begin + j / 4, channel j % 4: its
+      // noise counter is key + 4 (stretch_first + begin) + j.
+      const std::uint64_t counter =
+          key + 4ULL * static_cast<std::uint64_t>(stretch_first + static_cast<std::int64_t>(begin));
+      std::int16_t* frames = out_frames + 4 * (stretch * samples_per_pose + begin);
+      for (std::size_t j = 0; j < 4 * count; ++j) {
+        const double mean = means[j];
+        const double sigma = std::sqrt(shot_variance_per_ampere * std::max(mean, 0.0) + amplifier_variance);
+        const double current = mean + sigma * normal_from_hash(splitmix64(counter + j));
+        double code = std::nearbyint(current * counts_per_ampere_);
+        code = std::min(std::max(code, code_min_), code_max_);
+        frames[j] = static_cast<std::int16_t>(code);
       }
-      if (++position == per_slot) {
-        position = 0;
-        if (++slot == slots) slot = 0;
-      }
-    }
-    // Channel value j of the chunk is sample begin + j / 4, channel j % 4: its noise counter is
-    // key + 4 (first_sample + begin) + j.
-    const std::uint64_t counter = key + 4ULL * static_cast<std::uint64_t>(first_sample + static_cast<std::int64_t>(begin));
-    std::int16_t* frames = out_frames + 4 * begin;
-    for (std::size_t j = 0; j < 4 * count; ++j) {
-      const double mean = means[j];
-      const double sigma = std::sqrt(shot_variance_per_ampere * std::max(mean, 0.0) + amplifier_variance);
-      const double current = mean + sigma * normal_from_hash(splitmix64(counter + j));
-      double code = std::nearbyint(current * counts_per_ampere_);
-      code = std::min(std::max(code, code_min_), code_max_);
-      frames[j] = static_cast<std::int16_t>(code);
     }
   }
   return true;

@@ -180,6 +180,14 @@ class PsdCamera {
   bool generate(const LedPose* leds, std::size_t led_count, std::int64_t first_sample, std::size_t samples,
                 std::int16_t* out_frames) const noexcept;
 
+  //! Raw frames for `poses` consecutive stretches of samples_per_pose samples each, from
+  //! first_sample, the LEDs held at leds[p * led_count .. (p + 1) * led_count) over stretch p
+  //! (the plant: one stretch per physics substep). The same frames, bit for bit, as one
+  //! generate() call per stretch, at the cost of one (the ambient flicker's set-up once).
+  //! Returns false (writing nothing) on what generate() refuses.
+  bool generate_stretches(const LedPose* leds, std::size_t led_count, std::size_t poses, std::size_t samples_per_pose,
+                          std::int64_t first_sample, std::int16_t* out_frames) const noexcept;
+
   //! Same with every LED off (dark current, ambient light and noise only): dark frames.
   bool generate_dark(std::int64_t first_sample, std::size_t samples, std::int16_t* out_frames) const noexcept;
 
@@ -220,6 +228,7 @@ class PsdCamera {
   friend class PsdNoiseModel;
   std::array<double, 4> ambient_split_{};  // ambient electrode currents per ampere of ambient
   std::vector<std::uint8_t> lit_pattern_;  // LED on (1) / off (0) at each position of a slot
+  double flicker_step_cos_ = 1.0, flicker_step_sin_ = 0.0;  // the flicker sine's turn per sample
 };
 
 //! The noise prediction of PsdCamera::expected_position_noise with the chain's estimator
