@@ -369,49 +369,51 @@ bool PsdCamera::generate_stretches(const LedPose* leds, std::size_t led_count, s
   std::size_t slot = static_cast<std::size_t>((first_sample / per_slot) % static_cast<std::int64_t>(slots));
   const std::uint8_t* pattern = lit_pattern_.data();
   std::array<std::array<double, 4>, kMaxLeds> lit;  // only the first led_count are set and read (no 2 KB clear per call)
-  for (std::size_t stretch = 0; stretch < poses; ++stretch) {
-    for (std::size_t k = 0; k < led_count; ++k) lit[k] = spot_currents(leds[stretch * led_count + k]).currents;
-    const std::int64_t stretch_first = first_sample + static_cast<std::int64_t>(stretch * samples_per_pose);
-    // In chunks: a scalar pass for what runs sample by sample (flicker rotation, slot position),
-    // writing each sample's four channel means, then one pass over the chunk's channel values
-    // (noise hash, ADC) that the compiler can vectorise.
-    constexpr std::size_t kChunk = 64;
-    double means[4 * kChunk];
-    for (std::size_t begin = 0; begin < samples_per_pose; begin += kChunk) {
-      const std::size_t count = std::min(kChunk, samples_per_pose - begin);
-      for (std::size_t i = 0; i < count; ++i) {
-        const std::int64_t n = stretch_first + static_cast<std::int64_t>(begin + i);
-        if (flicker && n % kAnchor == 0) anchor(n);
-        // The chain's own definition of the modulation (psd.hpp), tabulated per slot position.
-        const bool on = led_count > 0 && pattern[position] != 0;
-        double ambient = ambient_mean;
-        if (flicker) {
-          const double shape = rectified ? 0.5 * kPi * std::abs(flicker_sin) - 1.0 : flicker_sin;
-          ambient = ambient_mean * (1.0 + depth * shape);
-          rotate();
-        }
-        const double* lit_currents = lit[slot].data();
-        for (std::size_t c = 0; c < 4; ++c) {
-          means[4 * i + c] = background[c] + ambient * ambient_split_[c] + (on ? lit_currents[c] : 0.0);
-        }
-        if (++position == per_slot) {
-          position = 0;
-          if (++slot == slots) slot = 0;
-        }
+  const std::size_t samples = poses * samples_per_pose;
+  std::size_t stretch = 0, stretch_end = 0;  // the stretch of the current sample, and where it ends
+  // In chunks: a scalar pass for what runs sample by sample (the stretch's LED currents, flicker
+  // rotation, slot position), writing each sample's four channel means, then one pass over the
+  // chunk's channel values (noise hash, ADC) that the compiler can vectorise.
+  constexpr std::size_t kChunk = 64;
+  double means[4 * kChunk];
+  for (std::size_t begin = 0; begin < samples; begin += kChunk) {
+    const std::size_t count = std::min(kChunk, samples - begin);
+    for (std::size_t i = 0; i < count; ++i) {
+      if (begin + i == stretch_end) {  // a new stretch: its LED poses' currents
+        stretch = (begin + i) / (samples_per_pose > 0 ? samples_per_pose : 1);
+        stretch_end = (stretch + 1) * samples_per_pose;
+        for (std::size_t k = 0; k < led_count; ++k) lit[k] = spot_currents(leds[stretch * led_count + k]).currents;
       }
-      // Channel value j of the chunk is sample stretch_first + begin + j / 4, channel j % 4: its
-      // noise counter is key + 4 (stretch_first + begin) + j.
-      const std::uint64_t counter =
-          key + 4ULL * static_cast<std::uint64_t>(stretch_first + static_cast<std::int64_t>(begin));
-      std::int16_t* frames = out_frames + 4 * (stretch * samples_per_pose + begin);
-      for (std::size_t j = 0; j < 4 * count; ++j) {
-        const double mean = means[j];
-        const double sigma = std::sqrt(shot_variance_per_ampere * std::max(mean, 0.0) + amplifier_variance);
-        const double current = mean + sigma * normal_from_hash(splitmix64(counter + j));
-        double code = std::nearbyint(current * counts_per_ampere_);
-        code = std::min(std::max(code, code_min_), code_max_);
-        frames[j] = static_cast<std::int16_t>(code);
+      const std::int64_t n = first_sample + static_cast<std::int64_t>(begin + i);
+      if (flicker && n % kAnchor == 0) anchor(n);
+      // The chain's own definition of the modulation (psd.hpp), tabulated per slot position.
+      const bool on = led_count > 0 && pattern[position] != 0;
+      double ambient = ambient_mean;
+      if (flicker) {
+        const double shape = rectified ? 0.5 * kPi * std::abs(flicker_sin) - 1.0 : flicker_sin;
+        ambient = ambient_mean * (1.0 + depth * shape);
+        rotate();
       }
+      const double* lit_currents = lit[slot].data();
+      for (std::size_t c = 0; c < 4; ++c) {
+        means[4 * i + c] = background[c] + ambient * ambient_split_[c] + (on ? lit_currents[c] : 0.0);
+      }
+      if (++position == per_slot) {
+        position = 0;
+        if (++slot == slots) slot = 0;
+      }
+    }
+    // Channel value j of the chunk is sample first_sample + begin + j / 4, channel j % 4: its
+    // noise counter is key + 4 (first_sample + begin) + j.
+    const std::uint64_t counter = key + 4ULL * static_cast<std::uint64_t>(first_sample + static_cast<std::int64_t>(begin));
+    std::int16_t* frames = out_frames + 4 * begin;
+    for (std::size_t j = 0; j < 4 * count; ++j) {
+      const double mean = means[j];
+      const double sigma = std::sqrt(shot_variance_per_ampere * std::max(mean, 0.0) + amplifier_variance);
+      const double current = mean + sigma * normal_from_hash(splitmix64(counter + j));
+      double code = std::nearbyint(current * counts_per_ampere_);
+      code = std::min(std::max(code, code_min_), code_max_);
+      frames[j] = static_cast<std::int16_t>(code);
     }
   }
   return true;
