@@ -97,7 +97,7 @@ class Drive {
   double joint_angle_ = 0.0;
   double joint_rate_ = 0.0;
   double inverse_gear_ratio_ = 1.0;             // 1 / N
-  double rate_dt_ = -1.0, inverse_dt_ = 1.0;    // 1 / dt of the last step (kinematic gap)
+  double rate_dt_ = NAN, inverse_dt_ = 1.0;  // 1 / dt of the last valid step (kinematic gap; NaN: none)
   bool plain_ = false;  // kinematic gap and velocity_time_constant = 0: step()'s inline case
   void step_general(double joint_rate_command, double dt, double external_torque) noexcept;
 };

@@ -18,6 +18,7 @@
 //! sensor_to_robot(F_s, a) = R(a) F_s (or A^-T F_s) returns it to robot axes.
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <random>
 
@@ -91,7 +92,7 @@ class ForceSensor {
   double lsb_ = 1.0;
   std::int64_t code_min_ = 0, code_max_ = 0;
   Eigen::Vector2d filtered_{0.0, 0.0};
-  double alpha_dt_ = -1.0, alpha_ = 1.0;  // the filter gain of the last dt (one expm1 per new dt)
+  double alpha_dt_ = NAN, alpha_ = 1.0;  // the filter gain of the last valid dt (one expm1 per new dt; NaN: none)
   void filter_general(const Eigen::Vector2d& force_robot, const Eigen::Vector2d& axis_u,
                       const Eigen::Vector2d& axis_v, double dt) noexcept;
   std::mt19937_64 rng_;
