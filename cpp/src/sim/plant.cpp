@@ -292,28 +292,42 @@ void Plant::step(const Eigen::Vector3d& joint_rate_command, PlantFrame& frame, P
   const double rate = options_.physics_rate;
   constexpr int kBatch = 16;
   const int batch = dynamic ? 1 : kBatch;
-  std::array<Eigen::Vector2d, kBatch> centres, velocities, forces;
+  std::array<Eigen::Vector2d, kBatch> centres, velocities, forces, axes_u, axes_v;
   std::array<PanTiltArm::Trig, kBatch> trigs;
   std::array<LedPose, kBatch> leds;
   Eigen::Vector2d joints(pan_.joint_angle(), tilt_.joint_angle());
   PanTiltArm::Trig trig = joints == trig_joints_ ? joint_trig_ : PanTiltArm::trig(joints);
+  // Pass 1 keeps its running state in scalars (registers): a struct written field by field and
+  // read whole a moment later stalls on store forwarding.
+  double ct = trig.ct, st = trig.st, cp = trig.cp, sp = trig.sp;
+  double pan_angle = joints[0], tilt_angle = joints[1];
+  Eigen::Vector2d previous = previous_centre_;
   for (int start = 0; start < substeps_; start += batch) {
     const int count = std::min(batch, substeps_ - start);
     for (int k = 0; k < count; ++k) {
       // Contact torques of the last substep push the joints (dynamic gap option): tau = J^T F.
       const Eigen::Vector2d torque =
-          dynamic ? Eigen::Vector2d(arm_.jacobian(joints).transpose() * last_contact_.force) : Eigen::Vector2d::Zero();
+          dynamic ? Eigen::Vector2d(arm_.jacobian(Eigen::Vector2d(pan_angle, tilt_angle)).transpose() * last_contact_.force)
+                  : Eigen::Vector2d::Zero();
       linear_x_.step(linear_rate, dt);
       pan_.step(joint_rate_command[1], dt, torque[0]);
       tilt_.step(joint_rate_command[2], dt, torque[1]);
-      const Eigen::Vector2d moved(pan_.joint_angle(), tilt_.joint_angle());
-      turn(trig.ct, trig.st, moved[0], moved[0] - joints[0]);
-      turn(trig.cp, trig.sp, moved[1], moved[1] - joints[1]);
-      joints = moved;
-      trigs[k] = trig;
-      centres[k] = arm_.forward_from(trig);
-      velocities[k] = (centres[k] - previous_centre_) * rate;
-      previous_centre_ = centres[k];
+      const double pan_moved = pan_.joint_angle(), tilt_moved = tilt_.joint_angle();
+      turn(ct, st, pan_moved, pan_moved - pan_angle);
+      turn(cp, sp, tilt_moved, tilt_moved - tilt_angle);
+      pan_angle = pan_moved;
+      tilt_angle = tilt_moved;
+      const PanTiltArm::Trig moved{ct, st, cp, sp};
+      trigs[k] = moved;
+      // The sensor axes' columns (PanTiltArm::sensor_axes_from): (ct, 0) and (-sp st, cp); made
+      // here, long before the filter reads them (built just before, each pair of 8-byte stores
+      // read as one 16-byte load stalled the filter on store forwarding).
+      axes_u[k] = Eigen::Vector2d(ct, 0.0);
+      axes_v[k] = Eigen::Vector2d(-sp * st, cp);
+      const Eigen::Vector2d centre = arm_.forward_from(moved);
+      centres[k] = centre;
+      velocities[k] = (centre - previous) * rate;
+      previous = centre;
     }
     for (int k = 0; k < count; ++k) {
       contact_.evaluate_cached(centres[k], velocities[k], touch_cache_, last_contact_);
@@ -322,8 +336,7 @@ void Plant::step(const Eigen::Vector3d& joint_rate_command, PlantFrame& frame, P
     const std::int64_t batch_first = raw_sample_;
     for (int k = 0; k < count; ++k) {
       const PanTiltArm::Trig& t = trigs[k];
-      // The sensor axes' columns (PanTiltArm::sensor_axes_from): (ct, 0) and (-sp st, cp).
-      force_sensor_.filter_with_axes(forces[k], Eigen::Vector2d(t.ct, 0.0), Eigen::Vector2d(-t.sp * t.st, t.cp), dt);
+      force_sensor_.filter_with_axes(forces[k], axes_u[k], axes_v[k], dt);
       raw_sample_ += raw_per_substep_;
       if (options_.fast_psd) {
         if (next_slot_end_ <= raw_sample_) {
@@ -342,6 +355,9 @@ void Plant::step(const Eigen::Vector3d& joint_rate_command, PlantFrame& frame, P
                                  frame.psd_raw.data() + 4 * static_cast<std::size_t>(start * raw_per_substep_));
     }
   }
+  joints = Eigen::Vector2d(pan_angle, tilt_angle);
+  trig = PanTiltArm::Trig{ct, st, cp, sp};
+  previous_centre_ = previous;
   force_sensor_.sample(last_force_counts_);
   ++tick_;
   time_ = static_cast<double>(tick_) / options_.control_rate;
