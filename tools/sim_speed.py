@@ -1,0 +1,63 @@
+"""Issue 18's simulator speed goals, for comparing two builds: the loops `psdtrace bench
+simulation` and `psdtrace bench plant` time (the paper's sinusoid closed loop with the fast and
+the full PSD, interleaved; the plant alone replaying that run's commands with raw frames), each
+run from a new loop, best of N by CPU time. Uses only what every build has (`_core.ClosedLoop`,
+`_core.Plant.replay`), so it runs with an older build's Python too:
+
+    .venv/bin/python tools/sim_speed.py [N]            # default 5
+    /other/checkout/.venv/bin/python tools/sim_speed.py [N]
+
+Run the two builds alternately in the same minute (this VM's CPU speed drifts by up to 1.6x).
+Prints {"fast": x, "full": x, "plant": x}: real-time factors (goals: 2000, 200, 300).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+
+import numpy as np
+
+from psdtrace import _core, config
+from psdtrace.simulate import simulate
+
+
+def _config(fast: bool):
+    return config.from_dict({"run": {"psd_mode": "fast" if fast else "full"}, "contour": {"builtin": "sinusoid"},
+                             "robot": {"preset": "paper"}})
+
+
+def _run(cfg) -> tuple[float, float]:
+    loop = _core.ClosedLoop(cfg.plant, cfg.contour(), cfg.follower, cfg.loop)
+    cpu = time.process_time()
+    while not loop.finished:
+        loop.advance(5000)
+    return loop.time, time.process_time() - cpu
+
+
+def main(repetitions: int) -> dict:
+    configs = {"full": _config(False), "fast": _config(True)}
+    best = {mode: float("inf") for mode in configs}
+    simulated = 0.0
+    for _ in range(repetitions):
+        for mode, cfg in configs.items():
+            simulated, cpu = _run(cfg)
+            best[mode] = min(best[mode], cpu)
+    full = configs["full"]
+    commands = np.ascontiguousarray(simulate(configs["fast"])["follower"]["joint_rate_command"])
+    start = np.asarray(_core.ClosedLoop(full.plant, full.contour(), full.follower, full.loop).start_position)
+    plant_best = float("inf")
+    for _ in range(repetitions):
+        plant = _core.Plant(full.plant, full.contour())
+        plant.reset_at(start)
+        cpu = time.process_time()
+        out = plant.replay(commands)
+        plant_best = min(plant_best, time.process_time() - cpu)
+        del out
+    return {"fast": round(simulated / best["fast"]), "full": round(simulated / best["full"]),
+            "plant": round(len(commands) / full.plant.control_rate / plant_best)}
+
+
+if __name__ == "__main__":
+    print(json.dumps(main(int(sys.argv[1]) if len(sys.argv) > 1 else 5)))
