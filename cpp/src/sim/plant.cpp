@@ -248,7 +248,8 @@ Eigen::Vector2d Plant::force_in_robot_axes(const std::array<std::int32_t, 2>& co
 void Plant::fast_psd_slot(std::int64_t slot, const LedPose& led, PlantFrame& frame) {
   // What the chain would report for this slot: its expected amplitudes and their noise.
   std::array<double, 4> mean{}, sigma{};
-  const bool lit = (led_enable_mask_ >> static_cast<unsigned>(slot % chain_.led_count)) & 1u;
+  const std::int64_t led_index = slot % chain_.led_count;  // one division
+  const bool lit = (led_enable_mask_ >> static_cast<unsigned>(led_index)) & 1u;
   if (lit) {
     noise_model_.amplitude_statistics(camera_.spot_currents(led).currents, mean, sigma);
   } else {
@@ -257,7 +258,7 @@ void Plant::fast_psd_slot(std::int64_t slot, const LedPose& led, PlantFrame& fra
   for (std::size_t c = 0; c < 4; ++c) {
     frame.psd_amplitude.push_back(mean[c] + sigma[c] * normal_(fast_rng_));
   }
-  frame.psd_led.push_back(static_cast<std::int32_t>(slot % chain_.led_count));
+  frame.psd_led.push_back(static_cast<std::int32_t>(led_index));
   frame.psd_time.push_back(slot_time(chain_, slot));
 }
 
