@@ -31,16 +31,24 @@ Eigen::Vector2d tool_centre_from_led(const Arm& arm, const Eigen::Vector2d& join
 bool joint_rates_from_velocity(const Arm& arm, const Eigen::Vector2d& joints,
                                const Eigen::Vector2d& tool_centre_velocity, Eigen::Vector2d& joint_rates,
                                double min_conditioning) noexcept {
-  const Eigen::Matrix2d j = arm.jacobian(joints);
+  return joint_rates_from_jacobian(arm.jacobian(joints), tool_centre_velocity, joint_rates, min_conditioning);
+}
+
+bool joint_rates_from_jacobian(const Eigen::Matrix2d& j, const Eigen::Vector2d& tool_centre_velocity,
+                               Eigen::Vector2d& joint_rates, double min_conditioning) noexcept {
   if (!j.allFinite() || !tool_centre_velocity.allFinite()) return false;
   // Singular values of a 2x2 matrix in closed form: s1*s2 = |det|, s1^2 + s2^2 = |J|_F^2.
   const double det = j(0, 0) * j(1, 1) - j(0, 1) * j(1, 0);
   const double frobenius2 = j.squaredNorm();
-  const double root = std::sqrt(std::max(0.0, frobenius2 * frobenius2 - 4.0 * det * det));
-  const double s_max = std::sqrt(0.5 * (frobenius2 + root));
-  if (!(s_max > 0.0)) return false;
-  const double s_min = std::abs(det) / s_max;
-  if (!(s_min >= min_conditioning * s_max)) return false;
+  // s_max^2 <= |J|_F^2, so |det| >= c |J|_F^2 already gives s_min >= c s_max: well conditioned
+  // (tested with twice that, for rounding) without the square roots; otherwise the exact test.
+  if (!(std::abs(det) >= 2.0 * min_conditioning * frobenius2 && frobenius2 > 0.0)) {
+    const double root = std::sqrt(std::max(0.0, frobenius2 * frobenius2 - 4.0 * det * det));
+    const double s_max = std::sqrt(0.5 * (frobenius2 + root));
+    if (!(s_max > 0.0)) return false;
+    const double s_min = std::abs(det) / s_max;
+    if (!(s_min >= min_conditioning * s_max)) return false;
+  }
   Eigen::Matrix2d inverse;
   inverse << j(1, 1), -j(0, 1), -j(1, 0), j(0, 0);
   joint_rates = inverse * tool_centre_velocity / det;

@@ -205,6 +205,7 @@ void Plant::reset(const Eigen::Vector2d& joints, const Eigen::Vector2d& gap_posi
   next_slot_ = 0;
   next_slot_end_ = chain_.samples_per_slot;
   previous_centre_ = arm_.forward(joints);
+  trig_joints_ = Eigen::Vector2d(NAN, NAN);
   touch_cache_ = TouchCache();
   contact_.evaluate_cached(previous_centre_, Eigen::Vector2d::Zero(), touch_cache_, last_contact_);
 }
@@ -247,7 +248,8 @@ Eigen::Vector2d Plant::force_in_robot_axes(const std::array<std::int32_t, 2>& co
 void Plant::fast_psd_slot(std::int64_t slot, const LedPose& led, PlantFrame& frame) {
   // What the chain would report for this slot: its expected amplitudes and their noise.
   std::array<double, 4> mean{}, sigma{};
-  const bool lit = (led_enable_mask_ >> static_cast<unsigned>(slot % chain_.led_count)) & 1u;
+  const std::int64_t led_index = slot % chain_.led_count;  // one division
+  const bool lit = (led_enable_mask_ >> static_cast<unsigned>(led_index)) & 1u;
   if (lit) {
     noise_model_.amplitude_statistics(camera_.spot_currents(led).currents, mean, sigma);
   } else {
@@ -256,7 +258,7 @@ void Plant::fast_psd_slot(std::int64_t slot, const LedPose& led, PlantFrame& fra
   for (std::size_t c = 0; c < 4; ++c) {
     frame.psd_amplitude.push_back(mean[c] + sigma[c] * normal_(fast_rng_));
   }
-  frame.psd_led.push_back(static_cast<std::int32_t>(slot % chain_.led_count));
+  frame.psd_led.push_back(static_cast<std::int32_t>(led_index));
   frame.psd_time.push_back(slot_time(chain_, slot));
 }
 
@@ -279,44 +281,84 @@ void Plant::step(const Eigen::Vector3d& joint_rate_command, PlantFrame& frame, P
   // the LED pose only where it is used (every substep for raw frames, at the substeps where a
   // slot ends in fast mode); the contact written in place; the force sensor's filter every
   // substep and its ADC sampled at the last one (the only sample a frame carries).
+  //
+  // In batches of substeps, in three passes: the drives and kinematics of every substep of the
+  // batch, then their contact queries, then the force filter and the PSD. The passes are the
+  // same calls in the same order for each part as one substep at a time (the drives never read
+  // the contact force with the kinematic gap), but the contact queries of a batch no longer wait
+  // for each other's force filter and the processor overlaps them, and the camera makes the
+  // raw frames of a batch in one call. With the dynamic gap the contact torque of one substep
+  // drives the next: batches of one.
   const bool dynamic = options_.pan.dynamic_gap || options_.tilt.dynamic_gap;
   const double rate = options_.physics_rate;
+  constexpr int kBatch = 16;
+  const int batch = dynamic ? 1 : kBatch;
+  std::array<Eigen::Vector2d, kBatch> centres, velocities, forces, axes_u, axes_v;
+  std::array<PanTiltArm::Trig, kBatch> trigs;
+  std::array<LedPose, kBatch> leds;
   Eigen::Vector2d joints(pan_.joint_angle(), tilt_.joint_angle());
-  PanTiltArm::Trig trig = PanTiltArm::trig(joints);
-  for (int substep = 0; substep < substeps_; ++substep) {
-    // Contact torques of the last substep push the joints (dynamic gap option): tau = J^T F.
-    const Eigen::Vector2d torque =
-        dynamic ? Eigen::Vector2d(arm_.jacobian(joints).transpose() * last_contact_.force) : Eigen::Vector2d::Zero();
-    linear_x_.step(linear_rate, dt);
-    pan_.step(joint_rate_command[1], dt, torque[0]);
-    tilt_.step(joint_rate_command[2], dt, torque[1]);
-    const Eigen::Vector2d moved(pan_.joint_angle(), tilt_.joint_angle());
-    turn(trig.ct, trig.st, moved[0], moved[0] - joints[0]);
-    turn(trig.cp, trig.sp, moved[1], moved[1] - joints[1]);
-    joints = moved;
-    const Eigen::Vector2d centre = arm_.forward_from(trig);
-    const Eigen::Vector2d velocity = (centre - previous_centre_) * rate;
-    previous_centre_ = centre;
-    contact_.evaluate_cached(centre, velocity, touch_cache_, last_contact_);
-    // The sensor axes' columns (PanTiltArm::sensor_axes_from): (ct, 0) and (-sp st, cp).
-    force_sensor_.filter_with_axes(last_contact_.force, Eigen::Vector2d(trig.ct, 0.0),
-                                   Eigen::Vector2d(-trig.sp * trig.st, trig.cp), dt);
-
-    const std::int64_t first = raw_sample_;
-    raw_sample_ += raw_per_substep_;
-    if (options_.fast_psd) {
-      if (next_slot_end_ <= raw_sample_) {
-        const LedPose led = led_pose(centre, trig);
-        for (; next_slot_end_ <= raw_sample_; next_slot_end_ += chain_.samples_per_slot) {
-          fast_psd_slot(next_slot_++, led, frame);
+  PanTiltArm::Trig trig = joints == trig_joints_ ? joint_trig_ : PanTiltArm::trig(joints);
+  // Pass 1 keeps its running state in scalars (registers): a struct written field by field and
+  // read whole a moment later stalls on store forwarding.
+  double ct = trig.ct, st = trig.st, cp = trig.cp, sp = trig.sp;
+  double pan_angle = joints[0], tilt_angle = joints[1];
+  Eigen::Vector2d previous = previous_centre_;
+  for (int start = 0; start < substeps_; start += batch) {
+    const int count = std::min(batch, substeps_ - start);
+    for (int k = 0; k < count; ++k) {
+      // Contact torques of the last substep push the joints (dynamic gap option): tau = J^T F.
+      const Eigen::Vector2d torque =
+          dynamic ? Eigen::Vector2d(arm_.jacobian(Eigen::Vector2d(pan_angle, tilt_angle)).transpose() * last_contact_.force)
+                  : Eigen::Vector2d::Zero();
+      linear_x_.step(linear_rate, dt);
+      pan_.step(joint_rate_command[1], dt, torque[0]);
+      tilt_.step(joint_rate_command[2], dt, torque[1]);
+      const double pan_moved = pan_.joint_angle(), tilt_moved = tilt_.joint_angle();
+      turn(ct, st, pan_moved, pan_moved - pan_angle);
+      turn(cp, sp, tilt_moved, tilt_moved - tilt_angle);
+      pan_angle = pan_moved;
+      tilt_angle = tilt_moved;
+      const PanTiltArm::Trig moved{ct, st, cp, sp};
+      trigs[k] = moved;
+      // The sensor axes' columns (PanTiltArm::sensor_axes_from): (ct, 0) and (-sp st, cp); made
+      // here, long before the filter reads them (built just before, each pair of 8-byte stores
+      // read as one 16-byte load stalled the filter on store forwarding).
+      axes_u[k] = Eigen::Vector2d(ct, 0.0);
+      axes_v[k] = Eigen::Vector2d(-sp * st, cp);
+      const Eigen::Vector2d centre = arm_.forward_from(moved);
+      centres[k] = centre;
+      velocities[k] = (centre - previous) * rate;
+      previous = centre;
+    }
+    for (int k = 0; k < count; ++k) {
+      contact_.evaluate_cached(centres[k], velocities[k], touch_cache_, last_contact_);
+      forces[k] = last_contact_.force;
+    }
+    const std::int64_t batch_first = raw_sample_;
+    for (int k = 0; k < count; ++k) {
+      const PanTiltArm::Trig& t = trigs[k];
+      force_sensor_.filter_with_axes(forces[k], axes_u[k], axes_v[k], dt);
+      raw_sample_ += raw_per_substep_;
+      if (options_.fast_psd) {
+        if (next_slot_end_ <= raw_sample_) {
+          const LedPose led = led_pose(centres[k], t);
+          for (; next_slot_end_ <= raw_sample_; next_slot_end_ += chain_.samples_per_slot) {
+            fast_psd_slot(next_slot_++, led, frame);
+          }
         }
+      } else {
+        leds[k] = led_pose(centres[k], t);
       }
-    } else {
-      const LedPose led = led_pose(centre, trig);
-      camera_.generate(&led, (led_enable_mask_ & 1u) ? 1 : 0, first, static_cast<std::size_t>(raw_per_substep_),
-                       frame.psd_raw.data() + 4 * static_cast<std::size_t>(substep * raw_per_substep_));
+    }
+    if (!options_.fast_psd) {  // the batch's raw frames, the LED at each substep's pose over its samples
+      camera_.generate_stretches(leds.data(), (led_enable_mask_ & 1u) ? 1 : 0, static_cast<std::size_t>(count),
+                                 static_cast<std::size_t>(raw_per_substep_), batch_first,
+                                 frame.psd_raw.data() + 4 * static_cast<std::size_t>(start * raw_per_substep_));
     }
   }
+  joints = Eigen::Vector2d(pan_angle, tilt_angle);
+  trig = PanTiltArm::Trig{ct, st, cp, sp};
+  previous_centre_ = previous;
   force_sensor_.sample(last_force_counts_);
   ++tick_;
   time_ = static_cast<double>(tick_) / options_.control_rate;
@@ -337,8 +379,10 @@ void Plant::step(const Eigen::Vector3d& joint_rate_command, PlantFrame& frame, P
   truth.tool_angle = PanTiltArm::tool_angle_from(trig);
   truth.led_position = led_pose(previous_centre_, trig).position;
   truth.linear_x = linear_x_.joint_angle() * options_.linear_x_lead / kTwoPi;
-  truth.plane_error = truth.linear_x + options_.arm.link_length * std::cos(joints[1]) * std::cos(joints[0]) -
-                      options_.arm.plane_x;
+  // libm's cos/sin of the final joints: the plane error's, and the next tick's start.
+  joint_trig_ = PanTiltArm::trig(joints);
+  trig_joints_ = joints;
+  truth.plane_error = truth.linear_x + options_.arm.link_length * joint_trig_.cp * joint_trig_.ct - options_.arm.plane_x;
 }
 
 PlantReplay Plant::replay(const Eigen::Ref<const RowMatrixXd>& joint_rate_commands) {
