@@ -113,6 +113,10 @@ def test_bad_options_name_the_field(paper_run):
         fusion.fuse(recording, options={"bin_duration": -1.0}, config=cfg)
     with pytest.raises(ValueError, match="fusion.no_such_key"):
         fusion.fuse(recording, options={"no_such_key": 1.0}, config=cfg)
+    with pytest.raises(ValueError, match="walk_adapt_max"):
+        fusion.fuse(recording, options={"walk_adapt_max": 0.5}, config=cfg)
+    with pytest.raises(ValueError, match="walk_adapt_margin"):
+        fusion.fuse(recording, options={"walk_adapt_margin": float("nan")}, config=cfg)
     bare = type(recording)(groups=recording.groups, attrs=recording.attrs,
                            texts={k: v for k, v in recording.texts.items() if k != "config"})
     with pytest.raises(ValueError, match="config"):
