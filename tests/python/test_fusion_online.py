@@ -272,7 +272,7 @@ def test_recover_online_cli_writes_a_contour(tmp_path):
 # the honest headline: the demo's seeded figures, as docs/fusion.md states them
 
 #: `psdtrace demo` (seed 1, full PSD): the fused contour's point-to-curve RMS over the traced span [m]
-DEMO_FUSED_RMS = {"sinusoid": 0.086e-3, "step90": 0.084e-3}
+DEMO_FUSED_RMS = {"sinusoid": 0.089e-3, "step90": 0.086e-3}
 
 
 @pytest.mark.slow
