@@ -40,7 +40,7 @@ import sys
 from dataclasses import dataclass, field
 from typing import Any, Dict, Optional, Tuple
 
-from psdtrace import _core
+from psdtrace import _core, errors
 from psdtrace._options import build, field_names
 from psdtrace.errors import InputError
 from psdtrace.units import check_contour_scale
@@ -110,7 +110,7 @@ DEPRECATED_CONTOUR_KEYS = {"tip_radius": "tool_radius"}
 
 def deprecated(message: str) -> None:
     """One line on stderr for an old spelling that is still read (removed in the next release)."""
-    print(f"psdtrace: deprecated: {message}", file=sys.stderr)
+    errors.deprecated(message)
 
 
 def _rename(table: Dict[str, Any], old: str, new: str, written: Dict[str, str], source: str, warn: bool,

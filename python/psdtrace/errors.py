@@ -3,6 +3,8 @@ line and an exit status; anything else is a bug and raises."""
 
 from __future__ import annotations
 
+import sys
+
 
 class PsdtraceError(Exception):
     """Base of psdtrace's own errors: a message for the user, one line."""
@@ -17,4 +19,18 @@ class InputError(PsdtraceError, ValueError):
     file and, where it has them, the section, key or line. Also a ValueError."""
 
 
-__all__ = ["InputError", "PsdtraceError", "UsageError"]
+_SAID: set = set()
+
+
+def deprecated(message: str, once: bool = False) -> None:
+    """One line on stderr for an old spelling that still works (removed in the next release):
+    ``psdtrace: deprecated: <message>``; ``once``: only the first time this message is said in
+    the process (an old name read per tick). The bindings' ``deprecated_once`` prints the same."""
+    if once:
+        if message in _SAID:
+            return
+        _SAID.add(message)
+    print(f"psdtrace: deprecated: {message}", file=sys.stderr)
+
+
+__all__ = ["InputError", "PsdtraceError", "UsageError", "deprecated"]

@@ -9,10 +9,11 @@ layout is documented in the README.
 from __future__ import annotations
 
 import os
-import sys
 from typing import Any, Dict, Mapping
 
 import numpy as np
+
+from psdtrace.errors import deprecated
 
 FORMAT = "psdtrace-recording"
 #: 2: the tool centre is named ``tool_centre`` everywhere (``telemetry/encoder_tool_centre``,
@@ -37,7 +38,7 @@ class Group(dict):
         new = _OLD_NAMES.get(self.name, {}).get(key) if isinstance(key, str) else None
         if new is None or not super().__contains__(new):
             return None
-        _deprecated_once(f"recording dataset {self.name}/{key} is now {self.name}/{new}")
+        deprecated(f"recording dataset {self.name}/{key} is now {self.name}/{new}", once=True)
         return new
 
     def __missing__(self, key):
@@ -51,15 +52,6 @@ class Group(dict):
             return super().get(key)
         new = self._new_name(key)
         return self[new] if new is not None else default
-
-
-_SAID: set = set()
-
-
-def _deprecated_once(message: str) -> None:
-    if message not in _SAID:
-        _SAID.add(message)
-        print(f"psdtrace: deprecated: {message}", file=sys.stderr)
 
 
 class Recording:

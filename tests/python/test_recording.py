@@ -2,7 +2,7 @@ import h5py
 import numpy as np
 import pytest
 
-from psdtrace import recording
+from psdtrace import errors, recording
 
 
 def test_round_trip_is_exact_and_readable_by_plain_h5py(tmp_path):
@@ -59,7 +59,7 @@ def test_a_format_1_recording_reads_under_the_new_names_and_the_old_ones_still_a
     np.testing.assert_array_equal(loaded["truth"]["tool_centre"], groups["truth"]["tip"])
     np.testing.assert_array_equal(loaded["telemetry"]["encoder_tool_centre"], groups["telemetry"]["encoder_tip"])
     assert capfd.readouterr().err == ""  # reading an old file is not a deprecation
-    recording._SAID.clear()
+    errors._SAID.clear()
     np.testing.assert_array_equal(loaded["truth"]["tip"], groups["truth"]["tip"])  # old name: deprecated
     np.testing.assert_array_equal(loaded["truth"].get("tip"), groups["truth"]["tip"])
     err = capfd.readouterr().err.strip().splitlines()
