@@ -3,17 +3,14 @@
 
 #include <pybind11/pybind11.h>
 
-#include <set>
 #include <string>
 
 namespace psdtrace::bindings {
 
-//! "psdtrace: deprecated: <message>" on sys.stderr, once per message per process (the GIL is
-//! held by every binding that calls it). The same line as psdtrace.config.deprecated.
+//! "psdtrace: deprecated: <message>" on stderr, once per message per process: the Python
+//! package's own `psdtrace.errors.deprecated(message, once=True)` (one place prints it).
 inline void deprecated_once(const std::string& message) {
-  static std::set<std::string> said;
-  if (!said.insert(message).second) return;
-  pybind11::module_::import("sys").attr("stderr").attr("write")("psdtrace: deprecated: " + message + "\n");
+  pybind11::module_::import("psdtrace.errors").attr("deprecated")(message, pybind11::arg("once") = true);
 }
 
 //! A read-write attribute `old_name` standing for `member` (its new name), saying `message` once.

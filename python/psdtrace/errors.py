@@ -25,7 +25,7 @@ _SAID: set = set()
 def deprecated(message: str, once: bool = False) -> None:
     """One line on stderr for an old spelling that still works (removed in the next release):
     ``psdtrace: deprecated: <message>``; ``once``: only the first time this message is said in
-    the process (an old name read per tick). The bindings' ``deprecated_once`` prints the same."""
+    the process (an old name read per tick; the bindings' ``deprecated_once`` calls this)."""
     if once:
         if message in _SAID:
             return
