@@ -20,6 +20,22 @@ psdtrace::PanTiltArm paper_arm() {
   return psdtrace::PanTiltArm(o);
 }
 
+//! Following ticks 1 ms apart with the tool centre at `centre` and the measured `force` [N].
+void ticks_along(const std::vector<Eigen::Vector2d>& centre, const std::vector<Eigen::Vector2d>& force,
+                 psdtrace::RecoveryTicks& ticks, RowMatrixX2d& centres) {
+  const Eigen::Index n = static_cast<Eigen::Index>(centre.size());
+  ticks.time.resize(n);
+  ticks.encoder_joints = RowMatrixX2d::Zero(n, 2);
+  ticks.force.resize(n, 2);
+  ticks.following.assign(static_cast<std::size_t>(n), 1);
+  centres.resize(n, 2);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    ticks.time[i] = 1e-3 * static_cast<double>(i);
+    centres.row(i) = centre[static_cast<std::size_t>(i)].transpose();
+    ticks.force.row(i) = force[static_cast<std::size_t>(i)].transpose();
+  }
+}
+
 }  // namespace
 
 TEST(RecoveryPaths, EncoderCentresAreForwardKinematics) {
@@ -163,20 +179,14 @@ TEST(RecoveryPaths, OverAConvexCornerThePathNormalReplacesTheFrictionLeanedForce
     normal.emplace_back(std::cos(a), std::sin(a));
   }
   for (double z = 0.0; z > -0.02; z -= step) centre.emplace_back(-r, z), normal.emplace_back(-1.0, 0.0);
-  const Eigen::Index n = static_cast<Eigen::Index>(centre.size());
-  psdtrace::RecoveryTicks ticks;
-  ticks.time.resize(n);
-  ticks.encoder_joints = RowMatrixX2d::Zero(n, 2);
-  ticks.force.resize(n, 2);
-  ticks.following.assign(static_cast<std::size_t>(n), 1);
-  RowMatrixX2d centres(n, 2);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const Eigen::Vector2d nrm = normal[static_cast<std::size_t>(i)];
+  std::vector<Eigen::Vector2d> force;
+  for (const Eigen::Vector2d& nrm : normal) {
     const Eigen::Vector2d motion(-nrm.y(), nrm.x());  // -y on the floor, round the corner, -z down the face
-    ticks.time[i] = 1e-3 * static_cast<double>(i);
-    centres.row(i) = centre[static_cast<std::size_t>(i)].transpose();
-    ticks.force.row(i) = (1.5 * (nrm - mu * motion)).transpose();
+    force.emplace_back(1.5 * (nrm - mu * motion));
   }
+  psdtrace::RecoveryTicks ticks;
+  RowMatrixX2d centres;
+  ticks_along(centre, force, ticks, centres);
   psdtrace::RecoveryOptions options;
   options.tool_radius = r;
   options.resample_spacing = 0.0005;
@@ -217,16 +227,8 @@ TEST(RecoveryPaths, AtAConcaveCornerTheMeasuredForceIsKept) {
   for (double z = r; z < 0.02; z += step) centre.emplace_back(r, z), force.emplace_back(1.5, -0.2);
   const Eigen::Index n = static_cast<Eigen::Index>(centre.size());
   psdtrace::RecoveryTicks ticks;
-  ticks.time.resize(n);
-  ticks.encoder_joints = RowMatrixX2d::Zero(n, 2);
-  ticks.force.resize(n, 2);
-  ticks.following.assign(static_cast<std::size_t>(n), 1);
-  RowMatrixX2d centres(n, 2);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    ticks.time[i] = 1e-3 * static_cast<double>(i);
-    centres.row(i) = centre[static_cast<std::size_t>(i)].transpose();
-    ticks.force.row(i) = force[static_cast<std::size_t>(i)].transpose();
-  }
+  RowMatrixX2d centres;
+  ticks_along(centre, force, ticks, centres);
   psdtrace::RecoveryOptions options;
   options.tool_radius = r;
   options.tangent_span = 0.001;

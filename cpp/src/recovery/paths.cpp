@@ -20,6 +20,20 @@ constexpr double kRollingRatio = 0.5;
 // of an arc of the tool's radius) is a kink: a concave corner, no path normal there.
 constexpr double kKinkFactor = 2.0;
 
+//! The ticks within `span` of arc length of tick j, [first, last], for j visited in increasing
+//! order (both ends only move forward: O(total) over a pass).
+struct SpanWindow {
+  const std::vector<double>& station;
+  double span;
+  std::size_t first = 0, last = 0;
+  void advance(std::size_t j) {
+    const double s = station[j];
+    while (first < j && station[first] < s - span) ++first;
+    if (last < j) last = j;
+    while (last + 1 < station.size() && station[last + 1] <= s + span) ++last;
+  }
+};
+
 void check_rows(const char* field, Eigen::Index rows, Eigen::Index expected) {
   if (rows != expected) {
     throw InvalidArgument(std::string(field) + " must have " + std::to_string(expected) + " rows (got " +
@@ -218,13 +232,11 @@ RecoveredPath contact_path(const RecoveryTicks& ticks, const Eigen::Ref<const Ro
   // Rolling over a convex corner (or a curve sharper than the tool): the contact point moves
   // less than half as far as the centre; there friction's lean moves the measured-force point off
   // the surface by ~ radius x lean, so the path normal is used whatever the lean.
-  std::size_t first = 0, last = 0;
+  SpanWindow roll_window{station, options.tangent_span};
   auto rolling = [&](Eigen::Index j) {
     if (tangents.empty()) return false;
-    const double s = station[static_cast<std::size_t>(j)];
-    while (first < static_cast<std::size_t>(j) && station[first] < s - options.tangent_span) ++first;
-    if (last < static_cast<std::size_t>(j)) last = static_cast<std::size_t>(j);
-    while (last + 1 < static_cast<std::size_t>(k) && station[last + 1] <= s + options.tangent_span) ++last;
+    roll_window.advance(static_cast<std::size_t>(j));
+    const std::size_t first = roll_window.first, last = roll_window.last;
     if (tangents[first].isZero() || tangents[last].isZero()) return false;
     const double centre_move = (tool_centre.row(picked[last]) - tool_centre.row(picked[first])).norm();
     if (!(centre_move >= options.tangent_span)) return false;
@@ -239,14 +251,11 @@ RecoveredPath contact_path(const RecoveryTicks& ticks, const Eigen::Ref<const Ro
       rolls_before[static_cast<std::size_t>(j) + 1] = rolls_before[static_cast<std::size_t>(j)] + (rolling(j) ? 1 : 0);
     }
   }
-  std::size_t near_first = 0, near_last = 0;
+  SpanWindow near_window{station, options.tangent_span};
   auto near_rolling = [&](Eigen::Index j) {
     if (rolls_before.empty()) return false;
-    const double s = station[static_cast<std::size_t>(j)];
-    while (near_first < static_cast<std::size_t>(j) && station[near_first] < s - options.tangent_span) ++near_first;
-    if (near_last < static_cast<std::size_t>(j)) near_last = static_cast<std::size_t>(j);
-    while (near_last + 1 < static_cast<std::size_t>(k) && station[near_last + 1] <= s + options.tangent_span) ++near_last;
-    return rolls_before[near_last + 1] - rolls_before[near_first] > 0;
+    near_window.advance(static_cast<std::size_t>(j));
+    return rolls_before[near_window.last + 1] - rolls_before[near_window.first] > 0;
   };
   for (Eigen::Index j = 0; j < k; ++j) {
     const Eigen::Index i = picked[static_cast<std::size_t>(j)];
