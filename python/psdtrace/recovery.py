@@ -113,8 +113,11 @@ def following_mask(states) -> np.ndarray:
     stopped), from the recording's ``follower/state``."""
     states = np.asarray(states).astype(np.int64)
     members = list(_core.FollowerState.__members__.values())
-    following = {int(m): bool(_core.follower_is_following(m)) for m in members}
-    return np.array([following.get(int(s), False) for s in states], dtype=bool)
+    table = np.zeros(max(int(m) for m in members) + 1, dtype=bool)  # state -> following
+    for member in members:
+        table[int(member)] = bool(_core.follower_is_following(member))
+    known = (states >= 0) & (states < len(table))
+    return known & table[np.where(known, states, 0)]
 
 
 def _ticks(recording):

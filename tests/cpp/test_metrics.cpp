@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include "psdtrace/error.hpp"
 #include "psdtrace/metrics.hpp"
@@ -97,6 +98,72 @@ TEST(Metrics, DiscreteFrechetMatchesTheFullTable) {
     EXPECT_NEAR(psdtrace::discrete_frechet_distance(a, b), brute_frechet(a, b), 1e-15);
     EXPECT_NEAR(psdtrace::discrete_frechet_distance(b, a), brute_frechet(a, b), 1e-15);
   }
+}
+
+// The table of squared distances, whole (the reference for the banded search).
+double table_frechet(const RowMatrixX2d& a, const RowMatrixX2d& b) {
+  const Eigen::Index n = a.rows(), m = b.rows();
+  std::vector<double> previous(static_cast<std::size_t>(m)), current(static_cast<std::size_t>(m));
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < m; ++j) {
+      const double dy = a(i, 0) - b(j, 0), dz = a(i, 1) - b(j, 1);
+      const double squared = dy * dy + dz * dz;
+      const auto k = static_cast<std::size_t>(j);
+      double reach = squared;
+      if (i > 0 && j > 0) reach = std::min({previous[k], previous[k - 1], current[k - 1]});
+      else if (i > 0) reach = previous[k];
+      else if (j > 0) reach = current[k - 1];
+      current[k] = std::max(squared, reach);
+    }
+    std::swap(previous, current);
+  }
+  return std::sqrt(previous[static_cast<std::size_t>(m - 1)]);
+}
+
+TEST(Metrics, DiscreteFrechetOfCloseAndOfFarCurvesIsTheWholeTablesValue) {
+  // Close curves take the band of the table within a bound, far ones the whole table: both must
+  // give the table's value (the same squared distances, the same min and max; to the last bits a
+  // native build's fused multiply-adds may change). Kinds: a
+  // noisy copy of a curve (noise from 0.1 to 100 mm: bands narrow to the whole table), the copy
+  // run backwards, a copy that runs back and forth along the curve, a copy with outliers, two
+  // identical curves, one point against many.
+  std::mt19937_64 rng(17);
+  std::uniform_int_distribution<int> count(1, 600);
+  int checked = 0;
+  for (int trial = 0; trial < 120; ++trial) {
+    const int n = trial % 10 == 0 ? 1 : count(rng), m = count(rng);
+    const int kind = trial % 5;
+    std::normal_distribution<double> noise(0.0, 1e-4 * std::pow(10.0, (trial / 5) % 4));
+    RowMatrixX2d a(n, 2), b(m, 2);
+    for (int j = 0; j < m; ++j) {
+      const double s = m > 1 ? static_cast<double>(j) / (m - 1) : 0.0;
+      b.row(j) << 0.26 * s, 0.01 * std::sin(25.0 * s);
+    }
+    for (int i = 0; i < n; ++i) {
+      double s = n > 1 ? static_cast<double>(i) / (n - 1) : 0.5;
+      if (kind == 1) s = 1.0 - s;
+      if (kind == 2) s = 0.5 + 0.5 * std::sin(9.0 * s - 1.5707963267948966);
+      a.row(i) << 0.26 * s, 0.01 * std::sin(25.0 * s);
+      if (kind != 3) a.row(i) += Eigen::RowVector2d(noise(rng), noise(rng));
+      if (kind == 4 && i % 97 == 5) a(i, 1) += 0.02;  // an outlier
+    }
+    if (kind == 3 && n == m) a = b;
+    const double expected = table_frechet(a, b);
+    EXPECT_DOUBLE_EQ(psdtrace::discrete_frechet_distance(a, b), expected) << "trial " << trial << " n " << n << " m " << m;
+    EXPECT_DOUBLE_EQ(psdtrace::discrete_frechet_distance(b, a), expected) << "trial " << trial;
+    checked += static_cast<double>(n) * m > 4096.0;
+  }
+  EXPECT_GT(checked, 80);  // most trials are large enough for the band
+  // A long noisy path against a short curve (a PSD path against its truth), and an exact copy.
+  RowMatrixX2d truth(300, 2), path(20000, 2);
+  std::normal_distribution<double> noise(0.0, 5e-4);
+  for (int j = 0; j < 300; ++j) truth.row(j) << 0.26 * j / 299.0, 0.01 * std::sin(25.0 * j / 299.0);
+  for (int i = 0; i < 20000; ++i) {
+    const double s = i / 19999.0;
+    path.row(i) << 0.26 * s + noise(rng), 0.01 * std::sin(25.0 * s) + noise(rng);
+  }
+  EXPECT_DOUBLE_EQ(psdtrace::discrete_frechet_distance(path, truth), table_frechet(path, truth));
+  EXPECT_EQ(psdtrace::discrete_frechet_distance(truth, truth), 0.0);
 }
 
 TEST(Metrics, CornersAndOvershootOfAStep) {

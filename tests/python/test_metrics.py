@@ -118,6 +118,22 @@ def test_discrete_frechet_matches_numpy_table(seed):
     assert metrics.discrete_frechet_distance(b, a) == pytest.approx(expected, rel=1e-14, abs=1e-16)
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_discrete_frechet_of_a_noisy_path_along_its_curve_matches_numpy_table(seed):
+    # a long noisy path against the curve it follows (a recovered contour against its truth):
+    # the C++ search takes the table's band near its diagonal; the value must be the table's (to
+    # the last bits a native build's fused multiply-adds may change)
+    rng = np.random.default_rng(200 + seed)
+    s = np.linspace(0.0, 1.0, 1500)
+    path = np.column_stack([0.26 * s, 0.01 * np.sin(25 * s)]) + rng.normal(0, 10.0 ** -(seed + 2), (1500, 2))
+    t = np.linspace(0.0, 1.0, 80)
+    truth = np.column_stack([0.26 * t, 0.01 * np.sin(25 * t)])
+    expected = numpy_frechet(path, truth)
+    assert metrics.discrete_frechet_distance(path, truth) == pytest.approx(expected, rel=1e-14)
+    backwards = numpy_frechet(truth, path[::-1])  # far apart: the whole table
+    assert metrics.discrete_frechet_distance(truth, path[::-1]) == pytest.approx(backwards, rel=1e-14)
+
+
 def test_frechet_after_resampling_and_its_bounds():
     rng = np.random.default_rng(12)
     truth = wavy(np.linspace(-0.1, 0.1, 301))

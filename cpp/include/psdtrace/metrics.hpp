@@ -45,7 +45,10 @@ double hausdorff_distance(const Eigen::Ref<const RowMatrixX2d>& a,
                           const Eigen::Ref<const RowMatrixX2d>& b, double densify = 0.0);
 
 //! Discrete Fréchet distance between the vertex sequences of `a` and `b` as given (no
-//! resampling): O(n m) time, O(min(n, m)) memory. Throws when n m > 4e9.
+//! resampling). Exact; O(n m) time at worst, O(min(n, m)) memory. Close curves (a recovered
+//! contour against its truth) cost only the band of the table whose cells are within about
+//! the distance (between a lower bound and a coupling's, tried upward), curves far apart the
+//! whole table (anti-diagonal wavefront). Throws when n m > 4e9.
 double discrete_frechet_distance(const Eigen::Ref<const RowMatrixX2d>& a,
                                  const Eigen::Ref<const RowMatrixX2d>& b);
 

@@ -19,6 +19,8 @@ using detail::kPi;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kMaxFrechetCells = 4.0e9;
+constexpr double kFrechetBandMinCells = 4096.0;  // smaller tables: the table is as fast
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // max over the vertices of `points` (and, with densify, points along its segments) of the
 // distance to `curve`.
@@ -78,25 +80,23 @@ double hausdorff_distance(const Eigen::Ref<const RowMatrixX2d>& a,
   return std::max(oriented_hausdorff(a, curve_b, densify), oriented_hausdorff(b, curve_a, densify));
 }
 
-double discrete_frechet_distance(const Eigen::Ref<const RowMatrixX2d>& a,
-                                 const Eigen::Ref<const RowMatrixX2d>& b) {
-  if (a.rows() < 1) throw InvalidArgument("a must have at least 1 point (got 0)");
-  if (b.rows() < 1) throw InvalidArgument("b must have at least 1 point (got 0)");
-  if (!a.allFinite()) throw InvalidArgument("a must be finite (found NaN or inf)");
-  if (!b.allFinite()) throw InvalidArgument("b must be finite (found NaN or inf)");
-  if (static_cast<double>(a.rows()) * static_cast<double>(b.rows()) > kMaxFrechetCells) {
-    throw InvalidArgument("a and b are too long for the discrete Fréchet distance (" +
-                          std::to_string(a.rows()) + " x " + std::to_string(b.rows()) +
-                          " > 4e9 cells)");
-  }
-  // Anti-diagonal wavefront: the cells (i, j) with i + j = k depend only on diagonals k - 1
-  // and k - 2, so each diagonal is one vectorisable loop. Rows run over the longer sequence
-  // (read in place, row-major), the diagonals are indexed by the reversed column r = m-1-j of
-  // the shorter one (copied reversed): along a diagonal i = k - m + 1 + r increases with r.
-  // Memory: three diagonals and the reversed copy, O(min(n, m)); squared distances throughout.
-  const bool a_longer = a.rows() >= b.rows();
-  const auto& rows = a_longer ? a : b;
-  const auto& columns = a_longer ? b : a;
+namespace {
+
+using Points = Eigen::Ref<const RowMatrixX2d>;
+
+// Squared distance of rows(i) and columns(j): the one formula the table and the band use, so
+// both compare the same numbers (the distance is one of them, found exactly).
+inline double squared_norm(double dy, double dz) noexcept { return dy * dy + dz * dz; }
+inline double cell(const Points& rows, const Points& columns, Eigen::Index i, Eigen::Index j) noexcept {
+  return squared_norm(rows(i, 0) - columns(j, 0), rows(i, 1) - columns(j, 1));
+}
+
+// The whole table by anti-diagonals, O(n m): the cells (i, j) with i + j = k depend only on
+// diagonals k - 1 and k - 2, so each diagonal is one vectorisable loop. Rows run over the longer
+// sequence (read in place, row-major), the diagonals are indexed by the reversed column
+// r = m-1-j of the shorter one (copied reversed): along a diagonal i = k - m + 1 + r increases
+// with r. Memory: three diagonals and the reversed copy, O(m). Returns the squared distance.
+double squared_frechet_table(const Points& rows, const Points& columns) {
   const Eigen::Index n = rows.rows(), m = columns.rows();
   const Eigen::VectorXd column_y = columns.col(0).reverse(), column_z = columns.col(1).reverse();
   const Eigen::Index row_stride = rows.outerStride();
@@ -106,10 +106,7 @@ double discrete_frechet_distance(const Eigen::Ref<const RowMatrixX2d>& a,
   double* current = storage.data();
   double* previous = current + (m + 1);
   double* before = previous + (m + 1);
-  {
-    const double dy = rows(0, 0) - columns(0, 0), dz = rows(0, 1) - columns(0, 1);
-    current[m - 1] = dy * dy + dz * dz;  // k = 0: cell (0, 0)
-  }
+  current[m - 1] = cell(rows, columns, 0, 0);  // k = 0: cell (0, 0)
   for (Eigen::Index k = 1; k <= n + m - 2; ++k) {
     std::swap(before, previous);  // before <- k - 2, previous <- k - 1
     std::swap(previous, current);
@@ -125,15 +122,159 @@ double discrete_frechet_distance(const Eigen::Ref<const RowMatrixX2d>& a,
     const double* diagonal = before + 1;    // (i - 1, j - 1)  at before[r + 1]
     double* out = current;
     for (Eigen::Index r = first; r <= last; ++r) {
-      const double dy = ry[r * row_stride] - cy[r], dz = ry[r * row_stride + 1] - cz[r];
-      const double squared = dy * dy + dz * dz;
+      const double squared = squared_norm(ry[r * row_stride] - cy[r], ry[r * row_stride + 1] - cz[r]);
       const double reach = std::min(std::min(up[r], left[r]), diagonal[r]);
       out[r] = std::max(squared, reach);
     }
     // Keep the cell just below this diagonal's range at +inf for the next two diagonals.
     if (first >= 1) out[first - 1] = inf;
   }
-  return std::sqrt(current[0]);  // cell (n - 1, m - 1): r = 0
+  return current[0];  // cell (n - 1, m - 1): r = 0
+}
+
+// A bound from one coupling: from (0, 0) to (n-1, m-1), each step to the nearest of the next
+// cells (diagonal on a tie). Its largest cell is >= the distance (the distance is the least over
+// all couplings). O(n + m).
+double squared_greedy_coupling(const Points& rows, const Points& columns) noexcept {
+  const Eigen::Index n = rows.rows(), m = columns.rows();
+  Eigen::Index i = 0, j = 0;
+  double worst = cell(rows, columns, 0, 0);
+  while (i < n - 1 || j < m - 1) {
+    const double diagonal = (i < n - 1 && j < m - 1) ? cell(rows, columns, i + 1, j + 1) : kInf;
+    const double down = i < n - 1 ? cell(rows, columns, i + 1, j) : kInf;
+    const double right = j < m - 1 ? cell(rows, columns, i, j + 1) : kInf;
+    double next = diagonal;
+    if (down < next && down <= right) {
+      next = down;
+      ++i;
+    } else if (right < next) {
+      next = right;
+      ++j;
+    } else {
+      ++i;
+      ++j;
+    }
+    worst = std::max(worst, next);
+  }
+  return worst;
+}
+
+// The table's recurrence over the cells that can matter when the distance is <= sqrt(bound2):
+// a cell farther apart than that is +inf (no coupling through it is within the bound), and each
+// row is computed only from the first cell the last row reached to the last one a finite cell
+// can reach — the free space's reachable band, one row at a time. Exact: every coupling within
+// the bound lies in the band and is evaluated as the table evaluates it. Returns the squared
+// distance when it is <= bound2, +inf when it is larger (a row unreached), NaN once the cells
+// evaluated exceed `budget` (then the whole table is cheaper); the cells evaluated are taken off
+// `budget`. Rows and columns as in the table; `band` holds 2 (m + 1) doubles.
+double squared_frechet_within(const Points& rows, const Points& columns, double bound2, double& budget,
+                              std::vector<double>& band) {
+  const Eigen::Index n = rows.rows(), m = columns.rows();
+  band.assign(2 * static_cast<std::size_t>(m + 1), kInf);
+  double* previous = band.data() + 1;  // index -1 is a +inf sentinel (j = -1)
+  double* current = previous + (m + 1);
+  // Row 0: (0, 0) and the horizontal run from it.
+  Eigen::Index first = 0, last = -1;
+  for (Eigen::Index j = 0; j < m; ++j) {
+    const double squared = cell(rows, columns, 0, j);
+    if (squared > bound2) break;
+    current[j] = j == 0 ? squared : std::max(squared, current[j - 1]);
+    last = j;
+  }
+  budget -= static_cast<double>(last + 2);
+  if (last < 0) return kInf;
+  // previous's finite cells are [previous_first, previous_last]; `current` is +inf outside
+  // [first, last] and `previous` outside [first_before, last_before] (cleared before reuse).
+  Eigen::Index first_before = 0, last_before = -1;
+  for (Eigen::Index i = 1; i < n; ++i) {
+    std::swap(previous, current);
+    std::fill(current + first_before, current + last_before + 1, kInf);  // row i - 2's cells
+    first_before = first;
+    last_before = last;
+    const Eigen::Index previous_first = first, previous_last = last;
+    first = -1;
+    Eigen::Index j = previous_first;
+    // The cell to the left carried in a register (read back from memory it would wait on its
+    // own store); a cell beyond the bound is +inf before the recurrence, off its critical path.
+    double left = kInf;  // (i, previous_first - 1)
+    for (; j < m; ++j) {
+      // (i - 1, j), (i - 1, j - 1), (i, j - 1); beyond the last row's reach only the run along this row.
+      const double above = std::min(previous[j], previous[j - 1]);
+      if (j > previous_last + 1 && !(left < kInf)) break;
+      const double squared = cell(rows, columns, i, j);
+      const double within = squared > bound2 ? kInf : squared;
+      left = std::max(within, std::min(above, left));  // +inf where no neighbour is reached
+      current[j] = left;
+      if (left < kInf) {
+        if (first < 0) first = j;
+        last = j;
+      }
+    }
+    budget -= static_cast<double>(j - previous_first + 1);
+    if (first < 0) return kInf;  // no cell of row i within the bound is reachable
+    if (budget < 0.0) return kNaN;
+  }
+  return last == m - 1 ? current[m - 1] : kInf;
+}
+
+}  // namespace
+
+double discrete_frechet_distance(const Eigen::Ref<const RowMatrixX2d>& a,
+                                 const Eigen::Ref<const RowMatrixX2d>& b) {
+  if (a.rows() < 1) throw InvalidArgument("a must have at least 1 point (got 0)");
+  if (b.rows() < 1) throw InvalidArgument("b must have at least 1 point (got 0)");
+  if (!a.allFinite()) throw InvalidArgument("a must be finite (found NaN or inf)");
+  if (!b.allFinite()) throw InvalidArgument("b must be finite (found NaN or inf)");
+  if (static_cast<double>(a.rows()) * static_cast<double>(b.rows()) > kMaxFrechetCells) {
+    throw InvalidArgument("a and b are too long for the discrete Fréchet distance (" +
+                          std::to_string(a.rows()) + " x " + std::to_string(b.rows()) +
+                          " > 4e9 cells)");
+  }
+  const bool a_longer = a.rows() >= b.rows();
+  const Points& rows = a_longer ? a : b;
+  const Points& columns = a_longer ? b : a;
+  const double table_cells = static_cast<double>(rows.rows()) * static_cast<double>(columns.rows());
+  // Close curves (a recovered contour against its truth) couple only near the diagonal of the
+  // table: the band within a bound is a small part of it. The distance lies between a lower
+  // bound (the end cells; the nearest column of each of 64 sampled rows: every row is coupled to
+  // some column) and the greedy coupling's. Bounds from the lower one up by x1.5 until one holds
+  // (a failed try costs little: its band dies at the first row out of reach) — while the sampled
+  // rows say the cells within the bound are few enough for the band to beat the table (a band
+  // cell costs ~4 table cells: the recurrence along a row is sequential) and the tries have cost
+  // less than a tenth of the table's cells; else the whole table (curves far apart).
+  if (table_cells > kFrechetBandMinCells) {
+    const Eigen::Index n = rows.rows(), m = columns.rows();
+    const double greedy2 = squared_greedy_coupling(rows, columns);
+    double lower2 = std::max(cell(rows, columns, 0, 0), cell(rows, columns, n - 1, m - 1));
+    constexpr Eigen::Index kSampledRows = 64;
+    constexpr std::size_t kSampledCells = 4096;
+    const Eigen::Index stride = std::max<Eigen::Index>(1, kSampledRows * m / static_cast<Eigen::Index>(kSampledCells));
+    std::vector<double> sampled;  // squared distances of a subset of the sampled rows' cells, sorted
+    sampled.reserve(kSampledCells + static_cast<std::size_t>(kSampledRows));
+    for (Eigen::Index k = 0; k < kSampledRows; ++k) {
+      const Eigen::Index i = k * (n - 1) / (kSampledRows - 1);
+      double nearest = kInf;
+      for (Eigen::Index j = 0; j < m; ++j) nearest = std::min(nearest, cell(rows, columns, i, j));
+      lower2 = std::max(lower2, nearest);
+      for (Eigen::Index j = k % stride; j < m; j += stride) sampled.push_back(cell(rows, columns, i, j));
+    }
+    if (!(greedy2 > lower2)) return std::sqrt(greedy2);  // the bounds meet
+    std::sort(sampled.begin(), sampled.end());
+    const auto share_within = [&](double bound2) {
+      return static_cast<double>(std::upper_bound(sampled.begin(), sampled.end(), bound2) - sampled.begin()) /
+             static_cast<double>(sampled.size());
+    };
+    double budget = 0.2 * table_cells;
+    std::vector<double> band;
+    for (double bound2 = lower2 > 0.0 ? lower2 : 1e-4 * greedy2;; bound2 = std::min(1.5625 * bound2, greedy2)) {
+      if (share_within(bound2) > 0.2) break;  // a band as costly as the table: the table
+      const double squared = squared_frechet_within(rows, columns, bound2, budget, band);
+      if (std::isnan(squared)) break;  // over budget: the table
+      if (squared < kInf) return std::sqrt(squared);
+      if (bound2 >= greedy2) break;  // cannot happen (the greedy coupling is within it); the table
+    }
+  }
+  return std::sqrt(squared_frechet_table(rows, columns));
 }
 
 double frechet_distance(const Eigen::Ref<const RowMatrixX2d>& a,

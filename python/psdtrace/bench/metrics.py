@@ -3,8 +3,13 @@
 - closest points: 10^5 recovered points against a 10^4-segment truth; the baseline is shapely's
   ``STRtree`` of the truth's segments (``query_nearest`` with the exact point-to-segment
   distance, vectorised over all points: the best an indexed Python library does), on all points.
-- discrete Fréchet: 2000 x 2000 points; NumPy baseline is the anti-diagonal recurrence
-  vectorised over each diagonal (the fastest plain-NumPy form).
+- discrete Fréchet: 2000 x 2000 points of two random walks (far apart: the whole table); NumPy
+  baseline is the anti-diagonal recurrence vectorised over each diagonal (the fastest
+  plain-NumPy form).
+- discrete Fréchet of close curves (``discrete_frechet_close``): a 5 x 10^4-point noisy path
+  against the 1300-point curve it follows (a recovered contour against its truth at the metric's
+  0.2 mm); the C++ search evaluates only the band of the table near its diagonal, the NumPy
+  baseline the whole table as above.
 
 Both sides run the same inputs the same number of times (best of ``repeats``).
 """
@@ -79,7 +84,30 @@ def run(quick: bool) -> dict:
     reference = _numpy_frechet(a, b)
     frechet_agree = bool(abs(reference - metrics.discrete_frechet_distance(a, b)) <= 1e-15)
 
+    # A recovered contour against its truth: a long noisy path along a curve, the truth sampled
+    # at 0.2 mm as the metric resamples it. The C++ search evaluates the band of the table near
+    # its diagonal; the NumPy baseline is the whole table by anti-diagonals.
+    path_count, truth_count = (5_000, 300) if quick else (50_000, 1_300)
+    s = np.linspace(0.0, 1.0, path_count)
+    path = np.column_stack([0.26 * s, 0.01 * np.sin(25 * s)]) + rng.normal(0, 5e-4, (path_count, 2))
+    t = np.linspace(0.0, 1.0, truth_count)
+    curve = np.column_stack([0.26 * t, 0.01 * np.sin(25 * t)])
+    cpp_close = _best_time(lambda: metrics.discrete_frechet_distance(path, curve), repeats)
+    numpy_close = _best_time(lambda: _numpy_frechet(path, curve), repeats)
+    close_reference = _numpy_frechet(path, curve)
+    close_agree = bool(abs(close_reference - metrics.discrete_frechet_distance(path, curve)) <= 1e-15)
+
     return {
+        "discrete_frechet_close": {
+            "n": path_count,
+            "m": truth_count,
+            "repeats": repeats,
+            "cpp_seconds": cpp_close,
+            "cpp_ns_per_table_cell": cpp_close / (path_count * truth_count) * 1e9,
+            "numpy_table_seconds": numpy_close,
+            "speedup": numpy_close / cpp_close,
+            "agree": close_agree,
+        },
         "closest_points": {
             "points": points_count,
             "segments": segments,
