@@ -75,6 +75,7 @@ class Sweep:
     axes: List[tuple]  # [(key, [values])] in file order: grid first, then random
     seeds: List[int]
     linked: Dict[str, tuple] = field(default_factory=dict)  # key -> (from key, scale, offset)
+    inputs: tuple = ()  # the files the sweep was read from (its file, the base config, a contour file)
 
     @property
     def keys(self) -> List[str]:
@@ -210,16 +211,17 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
     if "base" not in data:
         raise SweepError(f"{source}: base is missing (a config path or a [base] table)")
     base = data["base"]
+    base_path = None
     if isinstance(base, str):
-        path = base if os.path.isabs(base) else os.path.join(base_dir, base)
-        if not os.path.exists(path):
-            raise SweepError(f"{source}: base: no such config file {path}")
+        base_path = base if os.path.isabs(base) else os.path.join(base_dir, base)
+        if not os.path.exists(base_path):
+            raise SweepError(f"{source}: base: no such config file {base_path}")
         try:
-            with open(path, "rb") as handle:
+            with open(base_path, "rb") as handle:
                 base_data = tomllib.load(handle)
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
-            raise SweepError(f"{source}: base: {path} is not valid TOML ({error})") from None
-        config_dir = os.path.dirname(os.path.abspath(path))
+            raise SweepError(f"{source}: base: {base_path} is not valid TOML ({error})") from None
+        config_dir = os.path.dirname(os.path.abspath(base_path))
     elif isinstance(base, dict):
         base_data, config_dir = copy.deepcopy(base), base_dir
     else:
@@ -293,7 +295,11 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
             numbers.append(float(value))
         linked[key] = (spec["from"], numbers[0], numbers[1])
 
-    sweep = Sweep(source=source, base=base_data, base_dir=config_dir, axes=axes, seeds=seeds, linked=linked)
+    inputs = [source] + ([base_path] if base_path else [])
+    if isinstance(contour, dict) and isinstance(contour.get("file"), str):
+        inputs.append(contour["file"])
+    sweep = Sweep(source=source, base=base_data, base_dir=config_dir, axes=axes, seeds=seeds, linked=linked,
+                  inputs=tuple(inputs))
     # Every value must make a valid config: check each axis value once (others at the base).
     try:
         config_module.from_dict(apply_values(base_data, {}, seeds[0]), source=f"{source}: base", base_dir=config_dir)
@@ -303,9 +309,9 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
         for value in values:
             try:
                 config_module.from_dict(apply_values(base_data, {key: value}, seeds[0], linked),
-                                        source=f"{source}: base", base_dir=config_dir)
+                                        source=f"{source}: {key} = {value!r}", base_dir=config_dir)
             except ValueError as error:
-                raise SweepError(f"{source}: {key} = {value!r}: {error}") from None
+                raise SweepError(str(error)) from None
     return sweep
 
 
@@ -426,40 +432,26 @@ def schema(sweep: Sweep, method_names: Sequence[str]):
                                        "psdtrace.sweep_source": os.path.basename(sweep.source)})
 
 
-def _fsync_dir(directory: str) -> None:
-    try:
-        fd = os.open(directory, os.O_RDONLY)
-    except OSError:  # pragma: no cover - platforms without directory fds
-        return
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-def write_table_atomic(table, path: str) -> None:
-    """Write a Parquet table: temp file in the target directory, fsync, rename."""
+def write_table_atomic(table, path: str, inputs: Iterable[Any] = ()) -> None:
+    """Write a Parquet table through psdtrace's one safe writer (temporary file, fsync, rename;
+    never onto one of ``inputs``, a directory or a device)."""
     import pyarrow.parquet as pq
 
-    directory = os.path.dirname(os.path.abspath(path))
-    os.makedirs(directory, exist_ok=True)
-    temporary = os.path.join(directory, f".{os.path.basename(path)}.{os.getpid()}.partial")
-    try:
-        pq.write_table(table, temporary)
-        with open(temporary, "rb") as handle:
-            os.fsync(handle.fileno())
-        os.replace(temporary, path)
-    finally:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-    _fsync_dir(directory)
+    from psdtrace.safe_write import atomic_output
+
+    with atomic_output(path, inputs=inputs, what="results table") as handle:
+        pq.write_table(table, handle)
 
 
 class ResultStore:
     """Rows of one sweep's output: the finished table plus the parts of an unfinished sweep."""
 
     def __init__(self, output: str, sweep: Sweep, method_names: Sequence[str]):
+        from psdtrace.safe_write import check_output
+
         self.output = os.fspath(output)
+        self.inputs = sweep.inputs
+        check_output(self.output, inputs=self.inputs, what="results table")  # one line, before any run
         self.parts = self.output + ".parts"
         self.schema = schema(sweep, method_names)
         self.fingerprint = sweep.fingerprint()
@@ -511,7 +503,7 @@ class ResultStore:
             return
         os.makedirs(self.parts, exist_ok=True)
         table = pa.Table.from_pylist(self._pending, schema=self.schema)
-        write_table_atomic(table, os.path.join(self.parts, f"part-{self._next_part:06d}.parquet"))
+        write_table_atomic(table, os.path.join(self.parts, f"part-{self._next_part:06d}.parquet"), self.inputs)
         self._next_part += 1
         self._pending = []
 
@@ -521,7 +513,7 @@ class ResultStore:
 
         self.flush()
         rows = [self.rows[run_id] for run_id in order if run_id in self.rows]
-        write_table_atomic(pa.Table.from_pylist(rows, schema=self.schema), self.output)
+        write_table_atomic(pa.Table.from_pylist(rows, schema=self.schema), self.output, self.inputs)
         if os.path.isdir(self.parts):
             for name in os.listdir(self.parts):
                 os.unlink(os.path.join(self.parts, name))

@@ -9,6 +9,8 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
+from psdtrace.safe_write import check_output, save_figure
+
 #: metric columns are metres; they are drawn in mm
 _MM = 1e3
 
@@ -70,6 +72,7 @@ def plot_file(path: str, x: str, y: str, hue: Optional[str] = None, output: str 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    check_output(output, inputs=(path,), what="figure")  # before the work
     table = read(path)
     bands = band_table(table, x, y, hue, path)
     if not bands:
@@ -94,17 +97,9 @@ def plot_file(path: str, x: str, y: str, hue: Optional[str] = None, output: str 
     if hue is not None:
         axis.legend(fontsize=8)
     figure.tight_layout()
-    directory = os.path.dirname(os.path.abspath(output))
-    os.makedirs(directory, exist_ok=True)
-    temporary = os.path.join(directory, f".{os.path.basename(output)}.{os.getpid()}.partial.png")
     try:
-        figure.savefig(temporary, dpi=120)
-        with open(temporary, "rb") as handle:
-            os.fsync(handle.fileno())
-        os.replace(temporary, output)
+        save_figure(figure, output, inputs=(path,), dpi=120)
     finally:
         plt.close(figure)
-        if os.path.exists(temporary):
-            os.unlink(temporary)
     points = sum(int(band["count"].sum()) for band in bands.values())
     return {"rows": table.num_rows, "points": points, "skipped": table.num_rows - points}

@@ -296,6 +296,17 @@ def test_output_of_another_sweep_is_refused(tmp_path):
         sweep_module.ResultStore(output, other, sweep_module.methods())
 
 
+def test_an_output_onto_an_input_is_refused_before_any_run(tmp_path, capsys):
+    # the sweep file, its base config and a directory are never overwritten by the results
+    path = write_sweep(tmp_path, EIGHT)
+    before = {name: (tmp_path / name).read_bytes() for name in ("sweep.toml", "base.toml")}
+    for output in (path, str(tmp_path / "base.toml"), str(tmp_path)):
+        assert main(["sweep", path, "--output", output, "--workers", "1"]) == 2
+        error = capsys.readouterr().err
+        assert error.count("\n") == 1 and ("is the input" in error or "is a directory" in error), error
+    assert {name: (tmp_path / name).read_bytes() for name in before} == before
+
+
 # ---------------------------------------------------------------------------------------------
 # sweep-plot
 
@@ -342,6 +353,13 @@ def test_sweep_plot_cli(tmp_path, capsys):
     assert len(err.splitlines()) == 1 and "'nope'" in err
     assert main(["sweep-plot", str(tmp_path / "missing.parquet"), "--x", "x", "--y", "fused_rms",
                  "--output", str(figure)]) == 2
+    # the figure never replaces the results it is drawn from
+    results = (tmp_path / "t.parquet").read_bytes()
+    capsys.readouterr()
+    assert main(["sweep-plot", path, "--x", "x", "--y", "fused_rms", "--output", path]) == 2
+    assert "is the input" in capsys.readouterr().err
+    assert (tmp_path / "t.parquet").read_bytes() == results
+
 
 
 @pytest.mark.slow
