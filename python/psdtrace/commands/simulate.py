@@ -31,7 +31,8 @@ def run(args: argparse.Namespace) -> int:
     from psdtrace import safe_write
     from psdtrace.commands._live import open_live
 
-    safe_write.check_output(args.output, (args.config,), "recording")
+    inputs = (args.config, getattr(args, "robot", None))  # --robot is an input too: never written over
+    safe_write.check_output(args.output, inputs, "recording")
     cfg = config_module.load(args.config)
     live = open_live(args, contour=cfg.contour_points)
     bar = Progress(f"simulate {os.path.basename(args.config)}")
@@ -46,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
         bar.close()
         if live is not None:
             live.close()
-    recording.save(args.output, result, inputs=(args.config,))
+    recording.save(args.output, result, inputs=inputs)
     attrs = result.attrs
     truth, follower = result["truth"], result["follower"]
     following = following_mask(follower["state"])

@@ -1,0 +1,65 @@
+"""Bad inputs and outputs of the CLI found by the command-line audit: each is one line on stderr,
+exit status 2, and the inputs are left byte-for-byte as they were."""
+
+from __future__ import annotations
+
+import hashlib
+
+import pytest
+
+from psdtrace.cli import main
+
+SHORT_RUN = """
+[run]
+seed = 3
+psd_mode = "fast"
+calibrate = false
+start_y = 0.02
+end_y = 0.0
+max_duration = 2.0
+
+[robot]
+preset = "paper"
+
+[contour]
+builtin = "sinusoid"
+"""
+
+
+def digest(path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def one_line_error(capsys, argv, *needles) -> str:
+    """``psdtrace argv`` exits 2 with exactly one line on stderr holding every needle."""
+    code = main([str(a) for a in argv])
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert code == 2, err
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    for needle in needles:
+        assert needle in lines[0], lines[0]
+    return lines[0]
+
+
+@pytest.fixture
+def short_config(tmp_path):
+    path = tmp_path / "short.toml"
+    path.write_text(SHORT_RUN)
+    return path
+
+
+@pytest.fixture
+def robot_toml(tmp_path, short_config, capsys):
+    path = tmp_path / "robot.toml"
+    assert main(["config", "--hardware", "--from", str(short_config)]) == 0
+    path.write_text(capsys.readouterr().out)
+    return path
+
+
+def test_simulate_never_writes_the_recording_over_its_robot_description(capsys, short_config, robot_toml):
+    before = digest(robot_toml)
+    one_line_error(capsys, ["simulate", short_config, "--robot", robot_toml, "--output", robot_toml],
+                   str(robot_toml), "input")
+    assert digest(robot_toml) == before
