@@ -302,7 +302,9 @@ def robot_from_dict(data: Dict[str, Any], source: str = "<dict>", text: str = ""
     _apply(source, "run", _core.RunOptions, options.run, run, field_names(_core.RunOptions) + list(RUN_EXTRA_KEYS))
     if end_y is not None:
         _apply(source, "run", _core.FollowerOptions, options.follower, {"end_y": end_y})
-    options.follower.control_period = 1.0 / options.run.control_rate
+    rate = options.run.control_rate
+    if rate > 0 and math.isfinite(1.0 / rate):  # else _validate names [run] control_rate
+        options.follower.control_period = 1.0 / rate
     _validate(source, options, serial)
     psd = data.get("psd", {})
     fixed = float(options.psd.min_intensity) if isinstance(psd, dict) and "min_intensity" in psd else None
@@ -320,7 +322,19 @@ def _validate(source: str, options, serial) -> None:
         if "." in head:
             section, _, key = head.rpartition(".")
             _fail(source, f"[{section}] {key} {rest}")
+        if head in GEOMETRY_KEYS[options.arm.name]:  # the arm's own check names the bare key
+            _fail(source, f"[robot] {message}")
         _fail(source, message)
+    # the PSD chain's and the follower's own checks (their C++ constructors), named by section
+    for section, build_checked, section_options in (("psd", _core.PsdChain, options.psd),
+                                                    ("follower", _core.ForceFollower, options.follower)):
+        try:
+            build_checked(section_options)
+        except ValueError as error:
+            key = str(error).partition(" ")[0]
+            if section == "follower" and key == "end_y":
+                section = "run"
+            _fail(source, f"[{section}] {error}")
     checks = (("baud_rate", serial.baud_rate >= 1), ("hello_timeout", serial.hello_timeout > 0),
               ("telemetry_timeout", serial.telemetry_timeout > 0), ("watchdog_periods", serial.watchdog_periods >= 1))
     for key, ok in checks:

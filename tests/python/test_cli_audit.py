@@ -63,3 +63,32 @@ def test_simulate_never_writes_the_recording_over_its_robot_description(capsys, 
     one_line_error(capsys, ["simulate", short_config, "--robot", robot_toml, "--output", robot_toml],
                    str(robot_toml), "input")
     assert digest(robot_toml) == before
+
+
+def edited(text: str, section: str, key: str, value: str) -> str:
+    """``text`` (a TOML) with ``key`` of ``[section]`` set to ``value``."""
+    import re
+
+    head = text.index(f"[{section}]\n")
+    match = re.compile(rf"^{key} = .*$", re.M).search(text, head)
+    assert match is not None
+    return text[:match.start()] + f"{key} = {value}" + text[match.end():]
+
+
+@pytest.mark.parametrize("section, key, value", [
+    ("psd", "sample_rate", "0.0"),
+    ("psd", "samples_per_slot", "0"),
+    ("psd", "modulation_frequency", "60000.0"),
+    ("follower", "travel_direction", "0"),
+    ("follower", "force_setpoint", "-1.5"),
+    ("follower", "zeroing_duration", "-0.1"),
+    ("run", "control_rate", "0.0"),
+    ("robot", "link_length", "-0.35"),
+])
+def test_a_bad_robot_description_value_names_file_section_and_key(capsys, tmp_path, robot_toml, section, key, value):
+    bad = tmp_path / "bad_robot.toml"
+    bad.write_text(edited(robot_toml.read_text(), section, key, value))
+    one_line_error(capsys, ["config", "--check", bad], f"{bad}: [{section}] {key} must")
+    # and where a run reads it, before any port is opened
+    one_line_error(capsys, ["run", bad, "--port", tmp_path / "no-such-port", "--output", tmp_path / "run.h5"],
+                   f"[{section}] {key} must")
