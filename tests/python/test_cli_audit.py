@@ -92,3 +92,9 @@ def test_a_bad_robot_description_value_names_file_section_and_key(capsys, tmp_pa
     # and where a run reads it, before any port is opened
     one_line_error(capsys, ["run", bad, "--port", tmp_path / "no-such-port", "--output", tmp_path / "run.h5"],
                    f"[{section}] {key} must")
+
+
+@pytest.mark.parametrize("limit", ["inf", "nan", "-1", "0"])
+def test_emulate_refuses_a_force_limit_that_is_not_a_finite_positive_force(capsys, tmp_path, short_config, limit):
+    one_line_error(capsys, ["emulate", short_config, "--port", tmp_path / "no-such-port", f"--force-limit={limit}"],
+                   "--force-limit must be > 0 N")

@@ -11,6 +11,8 @@ on the wire, in the order linear_x, pan, tilt.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from psdtrace import _core
@@ -87,8 +89,8 @@ class SimulatedPlant(Plant):
         sensor = self.config.plant.force_sensor
         lsb = _core.ForceSensor(sensor).lsb  # [N per count]
         limit = 0.9 * sensor.full_scale if newtons is None else float(newtons)
-        if not limit > 0:
-            raise ValueError(f"--force-limit must be > 0 N (got {limit:g})")
+        if not (limit > 0 and math.isfinite(limit)):
+            raise ValueError(f"--force-limit must be > 0 N and finite (got {limit:g})")
         return int(limit / lsb)
 
     def step(self, joint_rate_commands) -> p.Telemetry:
