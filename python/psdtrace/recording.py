@@ -119,10 +119,13 @@ def load(path: str | os.PathLike) -> Recording:
     path = os.fspath(path)
     if not os.path.exists(path):
         raise FileNotFoundError(f"{path}: no such recording")
+    if os.path.isdir(path):
+        raise ValueError(f"{path}: is a directory, not a recording")
     try:
         handle = h5py.File(path, "r")
     except OSError as error:
-        raise ValueError(f"{path}: not an HDF5 recording ({error})") from None
+        detail = " ".join(str(error).split())  # HDF5's messages hold newlines: one line
+        raise ValueError(f"{path}: not an HDF5 recording ({detail})") from None
     with handle:
         if handle.attrs.get("format") != FORMAT:
             raise ValueError(f"{path}: not a psdtrace recording (format attribute missing)")

@@ -98,3 +98,16 @@ def test_a_bad_robot_description_value_names_file_section_and_key(capsys, tmp_pa
 def test_emulate_refuses_a_force_limit_that_is_not_a_finite_positive_force(capsys, tmp_path, short_config, limit):
     one_line_error(capsys, ["emulate", short_config, "--port", tmp_path / "no-such-port", f"--force-limit={limit}"],
                    "--force-limit must be > 0 N")
+
+
+@pytest.mark.parametrize("argv", [
+    ["recover", "{dir}", "--method", "encoder", "--output", "{tmp}/out.csv"],
+    ["plot", "{dir}", "--output", "{tmp}/fig.png"],
+    ["export", "{dir}", "--output", "{tmp}/run.mcap"],
+    ["metrics", "{tmp}/c.csv", "--truth", "{tmp}/c.csv", "--traced-from", "{dir}"],
+])
+def test_a_directory_given_as_a_recording_is_one_line(capsys, tmp_path, argv):
+    (tmp_path / "run.h5").mkdir()
+    (tmp_path / "c.csv").write_text("y,z\n0.0,0.0\n0.001,0.0\n0.002,0.0\n")
+    argv = [a.format(dir=tmp_path / "run.h5", tmp=tmp_path) for a in argv]
+    one_line_error(capsys, argv, str(tmp_path / "run.h5"))
