@@ -461,15 +461,19 @@ def read_points_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, np
     """Calibration points of a CSV with header ``u,v,y,z`` (metres), an optional ``weight``
     column; returns ``(uv, yz, weights or None)``."""
     from psdtrace.contour_io import read_named_columns
+    from psdtrace.errors import InputError
 
     path = os.fspath(path)
     values, names = read_named_columns(path, ("u", "v", "y", "z"), ("weight",), what="points file")
     if not np.all(np.isfinite(values)):
         bad = int(np.argwhere(~np.all(np.isfinite(values), axis=1))[0, 0])
-        from psdtrace.errors import InputError
-
         raise InputError(f"{path}: values must be finite (data row {bad + 1} is not)")
+    if len(values) == 0:
+        raise InputError(f"{path}: no calibration points (a header and no data row)")
     weights = values[:, 4].copy() if len(names) == 5 else None
+    if weights is not None and np.any(weights < 0):
+        bad = int(np.argmax(weights < 0))
+        raise InputError(f"{path}: column weight must be >= 0 (data row {bad + 1} has {weights[bad]:g})")
     return np.ascontiguousarray(values[:, 0:2]), np.ascontiguousarray(values[:, 2:4]), weights
 
 

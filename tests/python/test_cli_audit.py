@@ -111,3 +111,22 @@ def test_a_directory_given_as_a_recording_is_one_line(capsys, tmp_path, argv):
     (tmp_path / "c.csv").write_text("y,z\n0.0,0.0\n0.001,0.0\n0.002,0.0\n")
     argv = [a.format(dir=tmp_path / "run.h5", tmp=tmp_path) for a in argv]
     one_line_error(capsys, argv, str(tmp_path / "run.h5"))
+
+
+def points_csv(path, rows, weight=None):
+    header = "u,v,y,z" + (",weight" if weight is not None else "")
+    lines = [header]
+    for index in range(rows):
+        y, z = -0.05 + 0.1 * ((index * 7) % rows) / rows, -0.03 + 0.06 * ((index * 3) % rows) / rows
+        values = [0.3 * y, 0.3 * z, y, z] + ([weight if index == rows - 2 else 1.0] if weight is not None else [])
+        lines.append(",".join(f"{v:.9g}" for v in values))
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.mark.parametrize("rows, weight, needle", [(0, None, "no calibration points"),
+                                                   (40, -1.0, "weight must be >= 0 (data row 39")])
+def test_calibrate_names_the_points_file_of_a_bad_point(capsys, tmp_path, rows, weight, needle):
+    points = points_csv(tmp_path / "points.csv", rows, weight)
+    one_line_error(capsys, ["calibrate", points, "--output", tmp_path / "cal.json"], f"{points}: ", needle)
+    assert not (tmp_path / "cal.json").exists()
