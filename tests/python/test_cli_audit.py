@@ -130,3 +130,12 @@ def test_calibrate_names_the_points_file_of_a_bad_point(capsys, tmp_path, rows, 
     points = points_csv(tmp_path / "points.csv", rows, weight)
     one_line_error(capsys, ["calibrate", points, "--output", tmp_path / "cal.json"], f"{points}: ", needle)
     assert not (tmp_path / "cal.json").exists()
+
+
+@pytest.mark.parametrize("procedure", [[], ["--procedure", "arm"]])
+@pytest.mark.parametrize("option", [["--holdout-fraction", "0.5"], ["--seed", "4"]])
+def test_calibrate_refuses_the_points_fit_options_with_a_procedure(capsys, tmp_path, short_config, procedure, option):
+    # the simulated procedures hold out their own points: the option would be silently ignored
+    one_line_error(capsys, ["calibrate", "--simulate", short_config, *procedure, *option,
+                            "--output", tmp_path / "cal.json"], option[0], "POINTS.csv")
+    assert not (tmp_path / "cal.json").exists()

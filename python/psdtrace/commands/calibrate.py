@@ -44,6 +44,12 @@ def run(args: argparse.Namespace) -> int:
     ``psdtrace calibrate --simulate CONFIG.toml --output cal.json``: the simulated procedure."""
     from psdtrace import calibration, safe_write
 
+    if args.port is not None or args.simulate is not None:
+        procedure = "arm" if args.port is not None or args.procedure == "arm" else "board"
+        for name in ("holdout_fraction", "seed"):  # the procedures hold out points of their own
+            if getattr(args, name) is not None:
+                raise ValueError(f"--{name.replace('_', '-')} is an option of the fit to POINTS.csv; the {procedure} "
+                                 "procedure holds out points of its own")
     if args.port is not None:
         return _run_device(args)
     if (args.points is None) == (args.simulate is None):
