@@ -139,3 +139,10 @@ def test_calibrate_refuses_the_points_fit_options_with_a_procedure(capsys, tmp_p
     one_line_error(capsys, ["calibrate", "--simulate", short_config, *procedure, *option,
                             "--output", tmp_path / "cal.json"], option[0], "POINTS.csv")
     assert not (tmp_path / "cal.json").exists()
+
+
+@pytest.mark.parametrize("rate", ["nan", "0", "-5", "inf", "fast"])
+def test_a_bad_live_rate_is_refused_before_the_run(capsys, tmp_path, short_config, rate):
+    one_line_error(capsys, ["simulate", short_config, "--output", tmp_path / "run.h5", f"--live-rate={rate}"],
+                   "--live-rate")
+    assert not (tmp_path / "run.h5").exists()

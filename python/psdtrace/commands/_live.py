@@ -16,8 +16,21 @@ def add_live_arguments(parser) -> None:
                             "for Foxglove or Lichtblick: ws://HOST:PORT")
     group.add_argument("--live-host", default="127.0.0.1", metavar="HOST",
                        help="address the live view listens on (default %(default)s: this machine only)")
-    group.add_argument("--live-rate", type=float, default=50.0, metavar="HZ",
+    group.add_argument("--live-rate", type=_rate, default=50.0, metavar="HZ",
                        help="messages per second per channel at most (default %(default)s)")
+
+
+def _rate(text: str) -> float:
+    """``--live-rate``: a finite number of messages per second > 0 (checked with or without --live)."""
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"--live-rate must be a finite number > 0 of messages per second (got {text!r})")
+    return value
 
 
 def open_live(args: argparse.Namespace, contour=None, calibration=None):
