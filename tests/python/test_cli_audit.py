@@ -146,3 +146,17 @@ def test_a_bad_live_rate_is_refused_before_the_run(capsys, tmp_path, short_confi
     one_line_error(capsys, ["simulate", short_config, "--output", tmp_path / "run.h5", f"--live-rate={rate}"],
                    "--live-rate")
     assert not (tmp_path / "run.h5").exists()
+
+
+def test_metrics_applies_or_refuses_the_drawing_options_of_a_csv_or_recording_truth(capsys, tmp_path, short_config):
+    import numpy as np
+
+    truth = tmp_path / "truth.csv"
+    y = np.linspace(0.02, -0.02, 41)
+    truth.write_text("y,z\n" + "".join(f"{a:.9g},{0.002 * np.sin(200 * a):.9g}\n" for a in y))
+    one_line_error(capsys, ["metrics", truth, "--truth", truth, "--layer", "CONTOUR"], str(truth), "--layer")
+    run = tmp_path / "run.h5"
+    assert main(["simulate", str(short_config), "--output", str(run)]) in (0, 3)
+    capsys.readouterr()
+    for option in (["--layer", "CONTOUR"], ["--flip"]):
+        one_line_error(capsys, ["metrics", truth, "--truth", run, *option], str(run), option[0], "not a recording")

@@ -40,9 +40,15 @@ def run(args: argparse.Namespace) -> int:
     from psdtrace.metrics_report import metrics_of_files, metrics_table, stretches_text
 
     from psdtrace.commands._cad_options import read_contour
-    from psdtrace.contour_io import is_cad
+    from psdtrace.metrics_report import _is_recording
 
-    truth_points = read_contour(args.truth, args) if is_cad(args.truth) else None  # --layer, --chord, --flip
+    if _is_recording(args.truth):  # its contour, traced span and tool radius (read_truth)
+        if args.layer or args.flip:
+            which = "--layer applies only to a DXF drawing" if args.layer else "--flip applies to a contour CSV or DXF"
+            raise ValueError(f"--truth {args.truth}: {which}, not a recording")
+        truth_points = None
+    else:  # a CSV or a DXF: --flip, and --layer, --chord, --join-tolerance of a drawing
+        truth_points = read_contour(args.truth, args)
     values = metrics_of_files(args.contour, args.truth, traced_from=args.traced_from, corner_angle=args.corner_angle,
                               probe_radius=args.probe_radius, material_side=args.material_side or "below",
                               whole_truth=args.whole_truth, truth_points=truth_points)
