@@ -160,3 +160,12 @@ def test_metrics_applies_or_refuses_the_drawing_options_of_a_csv_or_recording_tr
     capsys.readouterr()
     for option in (["--layer", "CONTOUR"], ["--flip"]):
         one_line_error(capsys, ["metrics", truth, "--truth", run, *option], str(run), option[0], "not a recording")
+
+
+@pytest.mark.parametrize("option", [["--cutter-radius", "3"], ["--cutter-radius", "3mm", "--passes", "2", "--step", "10"]])
+def test_toolpath_refuses_a_bare_number_of_metres_meant_as_millimetres(capsys, tmp_path, option):
+    contour = tmp_path / "part.csv"
+    contour.write_text("y,z\n0.02,0.0\n0.0,0.0\n-0.02,0.0\n")
+    before = digest(contour)
+    one_line_error(capsys, ["toolpath", contour, *option, "--output", tmp_path / "path.gcode"], "did you mean")
+    assert not (tmp_path / "path.gcode").exists() and digest(contour) == before

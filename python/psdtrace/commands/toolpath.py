@@ -13,8 +13,11 @@ def register(commands) -> None:
 
     parser = commands.add_parser("toolpath", help="G-code of the cutter path along a contour (offset by its radius)")
     parser.add_argument("contour", metavar="CONTOUR", help="contour (CSV y,z in metres, or a DXF drawing)")
-    parser.add_argument("--cutter-radius", required=True, type=length("--cutter-radius"), metavar="R",
-                        help="cutter radius (3mm, 0.003; a bare number is metres)")
+    from psdtrace.units import LIMITS
+
+    parser.add_argument("--cutter-radius", required=True, type=length("--cutter-radius", maximum=LIMITS["tool_radius"]),
+                        metavar="R",
+                        help="cutter radius (3mm, 0.003; a bare number is metres; at most 50 mm)")
     parser.add_argument("--side", choices=toolpath.SIDES, default="free",
                         help="free: the cutter in free space beside the contour (deburring, default); material: inside")
     parser.add_argument("--material-side", choices=toolpath.MATERIAL_SIDES, default="below",
@@ -28,7 +31,7 @@ def register(commands) -> None:
                         help="z of the rapid moves (default: 10 mm above the path's highest point)")
     parser.add_argument("--passes", type=int, default=1, metavar="N",
                         help="passes, the last at the cutter radius, each earlier one --step farther out (default 1)")
-    parser.add_argument("--step", type=length("--step", positive=False), default=0.0, metavar="S",
+    parser.add_argument("--step", type=length("--step", positive=False, maximum=LIMITS["tool_radius"]), default=0.0, metavar="S",
                         help="distance between passes (with --passes > 1)")
     parser.add_argument("--path-chord", type=length("--path-chord"), default=toolpath.DEFAULT_CHORD, metavar="LENGTH",
                         help=f"chord error of the rounded corners (default {toolpath.DEFAULT_CHORD * 1e3:g}mm)")
