@@ -169,3 +169,14 @@ def test_toolpath_refuses_a_bare_number_of_metres_meant_as_millimetres(capsys, t
     before = digest(contour)
     one_line_error(capsys, ["toolpath", contour, *option, "--output", tmp_path / "path.gcode"], "did you mean")
     assert not (tmp_path / "path.gcode").exists() and digest(contour) == before
+
+
+@pytest.mark.parametrize("argv", [["export", "{c}", "--output", "{tmp}/part.dxf"],
+                                  ["export", "{c}", "--output", "{tmp}/part.svg"],
+                                  ["toolpath", "{c}", "--cutter-radius", "1mm", "--output", "{tmp}/part.gcode"]])
+def test_a_csv_contour_in_millimetres_is_refused_as_compare_and_metrics_do(capsys, tmp_path, argv):
+    contour = tmp_path / "part_mm.csv"
+    contour.write_text("y,z\n0,0\n100,0\n200,5\n")  # millimetres in a file read as metres
+    argv = [a.format(c=contour, tmp=tmp_path) for a in argv]
+    one_line_error(capsys, argv, str(contour), "millimetres")
+    assert not any(p.name.startswith("part.") for p in tmp_path.iterdir())

@@ -49,7 +49,8 @@ def add_cad_arguments(parser, what: str = "the drawing") -> None:
 
 def read_contour(path: str, args: argparse.Namespace):
     """The contour at ``path`` (CSV, or a DXF with the CAD options of ``args``); a drawing
-    without units is read as mm with a one-line warning on stderr."""
+    without units is read as mm with a one-line warning on stderr; a CSV spanning more than
+    ``units.LIMITS["contour_span"]`` (millimetres taken for metres) is refused."""
     from psdtrace.cad import CadUnitsWarning
     from psdtrace.contour_io import is_cad
     from psdtrace.contour_io import read_contour as read
@@ -65,4 +66,8 @@ def read_contour(path: str, args: argparse.Namespace):
         points = read(path, **options)
     for warning in caught:
         print(f"psdtrace: warning: {warning.message}", file=sys.stderr)
+    if not is_cad(path):  # a CSV is in metres: one written in millimetres is refused, as compare/metrics do
+        from psdtrace.units import check_contour_scale
+
+        check_contour_scale(points, where=path)
     return points
