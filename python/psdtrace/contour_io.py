@@ -71,6 +71,8 @@ def read_contour_csv(path: str | os.PathLike) -> np.ndarray:
         raise InputError(f"{os.fspath(path)}: a contour needs at least 2 points (got {len(points)})")
     if not np.all(np.isfinite(points)):
         raise InputError(f"{os.fspath(path)}: contour coordinates must be finite")
+    if not np.any(points != points[0]):
+        raise InputError(f"{os.fspath(path)}: a contour needs a positive length (all {len(points)} points coincide)")
     return points
 
 

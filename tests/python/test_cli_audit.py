@@ -180,3 +180,16 @@ def test_a_csv_contour_in_millimetres_is_refused_as_compare_and_metrics_do(capsy
     argv = [a.format(c=contour, tmp=tmp_path) for a in argv]
     one_line_error(capsys, argv, str(contour), "millimetres")
     assert not any(p.name.startswith("part.") for p in tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("argv", [["metrics", "{c}", "--truth", "{ok}"], ["compare", "{ok}", "--target", "{c}"],
+                                  ["export", "{c}", "--output", "{tmp}/out.dxf"],
+                                  ["toolpath", "{c}", "--cutter-radius", "1mm", "--output", "{tmp}/out.gcode"]])
+def test_a_contour_whose_points_all_coincide_is_named(capsys, tmp_path, argv):
+    point = tmp_path / "point.csv"
+    point.write_text("y,z\n0.01,0.002\n0.01,0.002\n0.01,0.002\n")
+    good = tmp_path / "good.csv"
+    good.write_text("y,z\n0.02,0.0\n0.0,0.001\n-0.02,0.0\n")
+    argv = [a.format(c=point, ok=good, tmp=tmp_path) for a in argv]
+    one_line_error(capsys, argv, f"{point}: ", "coincide")
+    assert not any(p.name.startswith("out.") for p in tmp_path.iterdir())
