@@ -275,6 +275,21 @@ def markdown(values: dict, intervals: list[dict], sources: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def check_outputs(directory: str | os.PathLike, inputs=()) -> str:
+    """Refuse (one-line ValueError) a report ``directory`` that is a file, or any of its report
+    files (:data:`FILES`) that the safe writer would refuse (a directory, a device, one of
+    ``inputs``), before anything is written; returns the directory as a string."""
+    from psdtrace import safe_write
+
+    directory = os.fspath(directory)
+    if os.path.exists(directory) and not os.path.isdir(directory):
+        raise ValueError(f"{directory}: exists and is not a directory")
+    if os.path.isdir(directory):
+        for name in FILES:
+            safe_write.check_output(os.path.join(directory, name), inputs, "report file")
+    return directory
+
+
 def write_report(directory: str | os.PathLike, recovered, target, result: Optional[dict] = None,
                  exaggeration: Optional[float] = None, sources: Optional[dict] = None, inputs=(),
                  **options) -> dict:
@@ -294,9 +309,7 @@ def write_report(directory: str | os.PathLike, recovered, target, result: Option
         exaggeration = auto_exaggeration(result)
     if not (isinstance(exaggeration, (int, float)) and math.isfinite(exaggeration) and exaggeration > 0):
         raise ValueError(f"exaggeration must be a number > 0 (got {exaggeration!r})")
-    directory = os.fspath(directory)
-    if os.path.exists(directory) and not os.path.isdir(directory):
-        raise ValueError(f"{directory}: exists and is not a directory")
+    directory = check_outputs(directory, inputs)
     os.makedirs(directory, exist_ok=True)
     sources = dict(sources or {})
     intervals = intervals_with_points(result)
@@ -324,5 +337,5 @@ def write_report(directory: str | os.PathLike, recovered, target, result: Option
     return document
 
 
-__all__ = ["CLASSES", "FILES", "auto_exaggeration", "classify", "figure", "intervals_with_points", "summary",
+__all__ = ["CLASSES", "FILES", "auto_exaggeration", "check_outputs", "classify", "figure", "intervals_with_points", "summary",
            "write_report"]

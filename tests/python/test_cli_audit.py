@@ -193,3 +193,14 @@ def test_a_contour_whose_points_all_coincide_is_named(capsys, tmp_path, argv):
     argv = [a.format(c=point, ok=good, tmp=tmp_path) for a in argv]
     one_line_error(capsys, argv, f"{point}: ", "coincide")
     assert not any(p.name.startswith("out.") for p in tmp_path.iterdir())
+
+
+def test_compare_report_refuses_before_writing_any_of_its_files(capsys, tmp_path):
+    contour = tmp_path / "c.csv"
+    contour.write_text("y,z\n0.02,0.0\n0.0,0.001\n-0.02,0.0\n")
+    report = tmp_path / "report"
+    (report / "report.json").mkdir(parents=True)  # the last file written cannot be
+    one_line_error(capsys, ["compare", contour, "--target", contour, "--report", report, "--plot", tmp_path / "fig.png"],
+                   "report.json", "is a directory")
+    assert sorted(p.name for p in report.iterdir()) == ["report.json"]
+    assert not (tmp_path / "fig.png").exists()

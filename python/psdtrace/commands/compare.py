@@ -62,6 +62,10 @@ def run(args: argparse.Namespace) -> int:
         from psdtrace import safe_write
 
         safe_write.check_output(args.plot, (args.contour, args.target), "figure")
+    if args.report:  # every report file, before the figure or any report file is written
+        from psdtrace import report
+
+        report.check_outputs(args.report, (args.contour, args.target))
     if args.exaggerate is not None and not (math.isfinite(args.exaggerate) and args.exaggerate > 0):
         raise ValueError(f"--exaggerate must be a number > 0 (got {args.exaggerate:g})")
     options = options_of(args)
