@@ -68,16 +68,24 @@ def run_experiments(output: str, seed: Optional[int] = None, fast: bool = False,
     from psdtrace import recording as recording_module
     from psdtrace.simulate import simulate
 
-    os.makedirs(output, exist_ok=True)
+    from psdtrace._options import build
+
+    output = os.fspath(output)
+    if os.path.exists(output) and not os.path.isdir(output):
+        raise ValueError(f"{output}: exists and is not a directory (the demo writes its files into a directory)")
     started = time.perf_counter()
     configs = {}
     for key, filename, _, _ in EXPERIMENTS:
         cfg = config_module.load(example_config(filename))
         if seed is not None:  # else the example config's own [run] seed
-            cfg.plant.seed = seed
+            try:
+                build(type(cfg.plant), {"seed": seed}, base=cfg.plant)
+            except ValueError as error:  # "seed must be a whole number >= 0 ..."
+                raise ValueError(f"--{error}") from None
         if fast:
             cfg.plant.fast_psd = True
         configs[key] = cfg
+    os.makedirs(output, exist_ok=True)
 
     log(f"[demo 1/{len(EXPERIMENTS) + 2}] calibrating the PSD camera (board of LEDs, one lit at a time)")
     calibration, points = calibration_procedure.board(configs[EXPERIMENTS[0][0]].plant, cycles=BOARD_CYCLES)

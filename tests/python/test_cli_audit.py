@@ -204,3 +204,12 @@ def test_compare_report_refuses_before_writing_any_of_its_files(capsys, tmp_path
                    "report.json", "is a directory")
     assert sorted(p.name for p in report.iterdir()) == ["report.json"]
     assert not (tmp_path / "fig.png").exists()
+
+
+def test_demo_refuses_a_negative_seed_and_a_file_as_its_output_directory(capsys, tmp_path):
+    one_line_error(capsys, ["demo", "--fast", "--seed", "-1", "--output", tmp_path / "out"], "--seed must be", ">= 0")
+    assert not (tmp_path / "out").exists()
+    existing = tmp_path / "notes.txt"
+    existing.write_text("keep me\n")
+    one_line_error(capsys, ["demo", "--fast", "--output", existing], str(existing), "not a directory")
+    assert existing.read_text() == "keep me\n"
