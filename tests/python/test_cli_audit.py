@@ -213,3 +213,10 @@ def test_demo_refuses_a_negative_seed_and_a_file_as_its_output_directory(capsys,
     existing.write_text("keep me\n")
     one_line_error(capsys, ["demo", "--fast", "--output", existing], str(existing), "not a directory")
     assert existing.read_text() == "keep me\n"
+
+
+@pytest.mark.parametrize("methods", [",", "", " , "])
+def test_plot_refuses_an_empty_method_list(capsys, tmp_path, methods):
+    # checked before the recording is read: no recording is needed to show it
+    one_line_error(capsys, ["plot", tmp_path / "run.h5", "--methods", methods, "--output", tmp_path / "fig.png"],
+                   "--methods: no method given")

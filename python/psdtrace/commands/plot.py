@@ -31,7 +31,9 @@ def run(args: argparse.Namespace) -> int:
     for target in (args.output, plotting.suffixed(args.output, "timeline"), plotting.suffixed(args.output, "calibration")):
         safe_write.check_output(target, inputs, "figure")
     zoom = plotting.parse_zoom(args.zoom) if args.zoom else None
-    methods = [m.strip() for m in args.methods.split(",") if m.strip()] if args.methods else None
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()] if args.methods is not None else None
+    if methods == []:
+        raise ValueError(f"--methods: no method given (got {args.methods!r}; e.g. encoder,psd,fused)")
     run_recording = recording_module.load(args.recording)
     calibration = recovery.calibration_of(run_recording, args.calibration) if args.calibration else None
     truth = None
