@@ -220,3 +220,14 @@ def test_plot_refuses_an_empty_method_list(capsys, tmp_path, methods):
     # checked before the recording is read: no recording is needed to show it
     one_line_error(capsys, ["plot", tmp_path / "run.h5", "--methods", methods, "--output", tmp_path / "fig.png"],
                    "--methods: no method given")
+
+
+@pytest.mark.parametrize("output, option", [("out.dxf", ["--every", "5"]), ("out.svg", ["--calibration", "{c}"]),
+                                            ("out.csv", ["--dxf-version", "R12"]), ("out.mcap", ["--flip"]),
+                                            ("out.mcap", ["--layer", "CONTOUR"])])
+def test_export_refuses_an_option_of_another_format(capsys, tmp_path, output, option):
+    contour = tmp_path / "c.csv"
+    contour.write_text("y,z\n0.02,0.0\n0.0,0.001\n-0.02,0.0\n")
+    option = [a.format(c=contour) for a in option]
+    one_line_error(capsys, ["export", contour, "--output", tmp_path / output, *option], option[0], "applies to")
+    assert not (tmp_path / output).exists()

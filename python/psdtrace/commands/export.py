@@ -35,6 +35,14 @@ def run(args: argparse.Namespace) -> int:
     if fmt not in CONTOUR_FORMATS + RECORDING_FORMATS:
         raise ValueError(f"--format: give one of {', '.join(CONTOUR_FORMATS + RECORDING_FORMATS)} "
                          f"(the extension of {args.output} does not say)")
+    # an option of another format would be silently ignored: refused instead
+    given = {"--layer": bool(args.layer), "--flip": args.flip, "--every": args.every != 1,
+             "--calibration": bool(args.calibration), "--dxf-version": args.dxf_version != "R2000"}
+    applies = {"--layer": CONTOUR_FORMATS, "--flip": CONTOUR_FORMATS, "--every": RECORDING_FORMATS,
+               "--calibration": RECORDING_FORMATS, "--dxf-version": ("dxf",)}
+    for option, formats in applies.items():
+        if given[option] and fmt not in formats:
+            raise ValueError(f"{option} applies to --format {' or '.join(formats)}, not {fmt}")
     if fmt in RECORDING_FORMATS:
         return _mcap(args)
     from psdtrace.commands._cad_options import read_contour
