@@ -231,3 +231,12 @@ def test_export_refuses_an_option_of_another_format(capsys, tmp_path, output, op
     option = [a.format(c=contour) for a in option]
     one_line_error(capsys, ["export", contour, "--output", tmp_path / output, *option], option[0], "applies to")
     assert not (tmp_path / output).exists()
+
+
+@pytest.mark.parametrize("argv", [["--check", "{c}", "--hardware"], ["--check", "{c}", "--full"],
+                                  ["--check", "{c}", "--preset", "typical"], ["--hardware", "--full"],
+                                  ["--hardware", "--from", "{c}", "--preset", "typical"]])
+def test_config_refuses_an_option_its_output_would_ignore(capsys, short_config, argv):
+    argv = [a.format(c=short_config) for a in argv]
+    one_line_error(capsys, ["config", *argv], "does not apply")
+    assert capsys.readouterr().out == ""

@@ -11,7 +11,7 @@ import sys
 
 def register(commands) -> None:
     cfg = commands.add_parser("config", help="print a config to start from, every value (--full), or check a file")
-    cfg.add_argument("--preset", default="paper", choices=["paper", "typical"], help="robot preset (default: %(default)s)")
+    cfg.add_argument("--preset", choices=["paper", "typical"], help="robot preset (default: paper)")
     cfg.add_argument("--full", action="store_true",
                      help="print every key with its value pinned (then changing `preset =` alone changes nothing)")
     cfg.add_argument("--check", metavar="CONFIG.toml",
@@ -26,6 +26,19 @@ def register(commands) -> None:
 def run(args: argparse.Namespace) -> int:
     from psdtrace import config, robot_description
 
+    # an option the chosen output does not use would be silently ignored: refused instead
+    others = {"--preset": args.preset is not None, "--full": args.full, "--hardware": args.hardware,
+              "--from": args.from_config is not None}
+    unused = ([name for name, given in others.items() if given] if args.check else
+              ["--full"] if args.full and (args.hardware or args.from_config) else
+              ["--preset"] if args.preset is not None and args.from_config else [])
+    if unused:
+        what = ("--check FILE checks the file as it is" if args.check else
+                "a robot description always lists every key" if unused == ["--full"] else
+                "--from SIM.toml gives the robot its preset")
+        raise ValueError(f"{unused[0]} does not apply here: {what}")
+    if args.preset is None:
+        args.preset = "paper"
     if args.check:
         if robot_description.check_file(args.check) == "robot description":
             print(f"{args.check}: ok (robot description)")
