@@ -139,6 +139,8 @@ def from_dict(document: Mapping[str, Any], where: str = "calibration") -> Calibr
     version = document.get("version")
     if not isinstance(version, int) or isinstance(version, bool) or not 1 <= version <= VERSION:
         raise ValueError(f"{where}: version must be an integer in [1, {VERSION}] (got {version!r})")
+    if document.get("units", "m") != "m":  # the map gives metres; a file in other units would be misread
+        raise ValueError(f"{where}: units must be 'm' (got {document.get('units')!r})")
     if list(document.get("terms", [])) != TERMS:
         raise ValueError(f"{where}: terms must be {TERMS} (got {document.get('terms')!r})")
     normalization = _core.CubicNormalization()

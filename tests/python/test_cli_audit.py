@@ -240,3 +240,21 @@ def test_config_refuses_an_option_its_output_would_ignore(capsys, short_config, 
     argv = [a.format(c=short_config) for a in argv]
     one_line_error(capsys, ["config", *argv], "does not apply")
     assert capsys.readouterr().out == ""
+
+
+def test_a_calibration_map_in_other_units_is_refused(capsys, tmp_path, short_config):
+    import json
+
+    points = points_csv(tmp_path / "points.csv", 40)
+    cal = tmp_path / "cal.json"
+    assert main(["calibrate", str(points), "--output", str(cal)]) == 0
+    capsys.readouterr()
+    document = json.loads(cal.read_text())
+    document["units"] = "mm"
+    cal.write_text(json.dumps(document))
+    from psdtrace import calibration
+
+    with pytest.raises(ValueError, match="units must be 'm'"):
+        calibration.load(cal)
+    one_line_error(capsys, ["run", short_config, "--port", tmp_path / "no-such-port", "--output", tmp_path / "run.h5",
+                            "--calibration", cal], str(cal), "units must be 'm'")
