@@ -282,7 +282,8 @@ def export_mcap(recording, path: str | os.PathLike, every: int = 1, methods=None
                 calibration=None, inputs=()) -> Dict[str, int]:
     """Write ``recording`` (a Recording or an HDF5 path) as MCAP at ``path`` (atomically);
     ``every``: keep every ``every``-th tick and PSD sample. Returns the ticks and PSD samples
-    logged and the number of recovered paths in the scene."""
+    logged, the number of recovered paths in the scene and ``truth``: whether the true contour was
+    logged (a simulated run's; a hardware run has none)."""
     import foxglove
 
     from psdtrace import recording as recording_module
@@ -296,8 +297,10 @@ def export_mcap(recording, path: str | os.PathLike, every: int = 1, methods=None
     safe_write.check_output(path, inputs, "MCAP file")  # before the work: a bad output costs nothing
     if isinstance(recording, (str, os.PathLike)):
         recording = recording_module.load(recording)
-    for group in ("telemetry", "follower", "psd", "contour"):
-        recording[group]  # a missing group: one KeyError line naming it
+    for group in ("telemetry", "follower", "psd"):  # "contour" (the truth): only a simulated run has it
+        if group not in recording.groups:
+            raise ValueError(f"{recording.source}: the recording has no group "
+                             f"{group!r} (groups: {', '.join(recording.groups)})")
     times = np.asarray(recording["telemetry"]["time"], dtype=float)
     if len(times) == 0:
         raise ValueError("the recording has no ticks")
@@ -312,15 +315,16 @@ def export_mcap(recording, path: str | os.PathLike, every: int = 1, methods=None
         writer = foxglove.open_mcap(temporary, allow_overwrite=True, context=context)
         try:
             channels = Channels(context)
-            truth_contour = np.asarray(recording["contour"]["points"], dtype=float)
-            channels.log_lines(float(times[0]), {"contour/true": truth_contour})
+            truth = "contour" in recording.groups  # a hardware run has no true contour
+            if truth:
+                channels.log_lines(float(times[0]), {"contour/true": np.asarray(recording["contour"]["points"], dtype=float)})
             ticks = channels.log_ticks(recording.groups, every)
             samples = channels.log_psd(recording["psd"], led, every)
             channels.log_lines(float(times[-1]), {f"path/{name}": points for name, points in paths.items()})
             writer.write_metadata("psdtrace", {key: str(value) for key, value in recording.attrs.items()})
         finally:
             writer.close()
-    return {"ticks": ticks, "psd_samples": samples, "paths": len(paths)}
+    return {"ticks": ticks, "psd_samples": samples, "paths": len(paths), "truth": truth}
 
 
 # ---------------------------------------------------------------------------------------------

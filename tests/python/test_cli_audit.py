@@ -258,3 +258,22 @@ def test_a_calibration_map_in_other_units_is_refused(capsys, tmp_path, short_con
         calibration.load(cal)
     one_line_error(capsys, ["run", short_config, "--port", tmp_path / "no-such-port", "--output", tmp_path / "run.h5",
                             "--calibration", cal], str(cal), "units must be 'm'")
+
+
+def test_export_mcap_of_a_run_without_a_true_contour(capsys, tmp_path, short_config):
+    # a hardware run (psdtrace run, convert) records no true contour: its MCAP has none, no traceback
+    from psdtrace import recording
+
+    run = tmp_path / "run.h5"
+    assert main(["simulate", str(short_config), "--output", str(run)]) in (0, 3)
+    loaded = recording.load(run)
+    del loaded.groups["contour"]
+    hardware = tmp_path / "hardware.h5"
+    recording.save(hardware, loaded)
+    capsys.readouterr()
+    assert main(["export", str(hardware), "--output", str(tmp_path / "hardware.mcap")]) == 0
+    assert "no true contour" in capsys.readouterr().out
+    assert (tmp_path / "hardware.mcap").stat().st_size > 0
+    del loaded.groups["psd"]
+    recording.save(hardware, loaded)
+    one_line_error(capsys, ["export", hardware, "--output", tmp_path / "other.mcap"], str(hardware), "no group 'psd'")

@@ -74,6 +74,7 @@ def _mcap(args: argparse.Namespace) -> int:
         calibration = calibration_module.load(args.calibration)
     counts = viewer.export_mcap(run, args.output, every=args.every, calibration=calibration,
                                 inputs=(args.input, args.calibration))
+    truth = " and the true contour" if counts.get("truth", True) else " (a hardware run: no true contour)"
     print(f"{args.input}: {counts['ticks']} ticks, {counts['psd_samples']} PSD samples, {counts['paths']} recovered "
-          f"path(s) and the true contour -> {args.output} (MCAP, Foxglove schemas)")
+          f"path(s){truth} -> {args.output} (MCAP, Foxglove schemas)")
     return 0
