@@ -282,6 +282,8 @@ def check_outputs(directory: str | os.PathLike, inputs=()) -> str:
     from psdtrace import safe_write
 
     directory = os.fspath(directory)
+    if not directory:
+        raise ValueError("the report directory path is empty")
     if os.path.exists(directory) and not os.path.isdir(directory):
         raise ValueError(f"{directory}: exists and is not a directory")
     if os.path.isdir(directory):

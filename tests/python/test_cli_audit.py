@@ -277,3 +277,11 @@ def test_export_mcap_of_a_run_without_a_true_contour(capsys, tmp_path, short_con
     del loaded.groups["psd"]
     recording.save(hardware, loaded)
     one_line_error(capsys, ["export", hardware, "--output", tmp_path / "other.mcap"], str(hardware), "no group 'psd'")
+
+
+@pytest.mark.parametrize("option, needle", [("--report", "report directory path is empty"),
+                                            ("--plot", "figure path is empty")])
+def test_compare_refuses_an_empty_output_path(capsys, tmp_path, option, needle):
+    contour = tmp_path / "c.csv"
+    contour.write_text("y,z\n0.02,0.0\n0.0,0.001\n-0.02,0.0\n")
+    one_line_error(capsys, ["compare", contour, "--target", contour, option, ""], needle)

@@ -58,11 +58,11 @@ def run(args: argparse.Namespace) -> int:
 
     from psdtrace.commands._cad_options import read_contour
 
-    if args.plot:
+    if args.plot is not None:
         from psdtrace import safe_write
 
         safe_write.check_output(args.plot, (args.contour, args.target), "figure")
-    if args.report:  # every report file, before the figure or any report file is written
+    if args.report is not None:  # every report file, before the figure or any report file is written
         from psdtrace import report
 
         report.check_outputs(args.report, (args.contour, args.target))
@@ -72,9 +72,9 @@ def run(args: argparse.Namespace) -> int:
     target_points = read_contour(args.target, args)  # CSV or a DXF drawing (--layer, --chord, --flip)
     recovered, target, result, summary = compare_files(args.contour, args.target, target_points=target_points,
                                                        **options)
-    if args.plot:
+    if args.plot is not None:
         plot_comparison(recovered, target, result, args.plot, title=f"{args.contour} against {args.target}")
-    if args.report:
+    if args.report is not None:
         from psdtrace import report
 
         report.write_report(args.report, recovered, target, result, exaggeration=args.exaggerate,
@@ -84,8 +84,8 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(metrics.json_ready(summary), indent=2))
     else:
         print(compare_text(summary))
-        if args.plot:
+        if args.plot is not None:
             print(f"figure written to {args.plot}")
-        if args.report:
+        if args.report is not None:
             print(f"report written to {args.report} (deviation.png, intervals.csv, report.json, report.md)")
     return 0
