@@ -70,6 +70,9 @@ def read_truth(path: str):
 
     if _is_recording(path):
         run = recording_module.load(path)
+        if "contour" not in run:  # psdtrace run / convert: the device knows no true contour
+            raise ValueError(f"{path}: the recording has no true contour (a hardware run); give the truth as a "
+                             "contour CSV or a DXF drawing")
         truth = np.ascontiguousarray(run["contour"]["points"], dtype=np.float64)
         radius = run.attrs.get("tool_radius")
         return truth, recovery.traced_points(run), (None if radius is None else float(radius))

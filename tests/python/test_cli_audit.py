@@ -285,3 +285,18 @@ def test_compare_refuses_an_empty_output_path(capsys, tmp_path, option, needle):
     contour = tmp_path / "c.csv"
     contour.write_text("y,z\n0.02,0.0\n0.0,0.001\n-0.02,0.0\n")
     one_line_error(capsys, ["compare", contour, "--target", contour, option, ""], needle)
+
+
+def test_metrics_with_a_hardware_recording_as_the_truth_is_one_line(capsys, tmp_path, short_config):
+    from psdtrace import recording
+
+    run = tmp_path / "run.h5"
+    assert main(["simulate", str(short_config), "--output", str(run)]) in (0, 3)
+    loaded = recording.load(run)
+    del loaded.groups["contour"]  # as psdtrace run records it
+    hardware = tmp_path / "hardware.h5"
+    recording.save(hardware, loaded)
+    contour = tmp_path / "c.csv"
+    contour.write_text("y,z\n0.02,0.0\n0.0,0.001\n-0.02,0.0\n")
+    capsys.readouterr()
+    one_line_error(capsys, ["metrics", contour, "--truth", hardware], str(hardware), "no true contour")
