@@ -13,7 +13,7 @@ from typing import Any, Dict, Mapping
 
 import numpy as np
 
-from psdtrace.errors import deprecated
+from psdtrace.errors import InputError, deprecated
 
 FORMAT = "psdtrace-recording"
 #: 2: the tool centre is named ``tool_centre`` everywhere (``telemetry/encoder_tool_centre``,
@@ -24,6 +24,15 @@ FORMAT_VERSION = 2
 RENAMED = {1: {"telemetry": {"encoder_tip": "encoder_tool_centre"}, "truth": {"tip": "tool_centre"}}}
 _OLD_NAMES = {group: {old: new for renames in RENAMED.values() for old, new in renames.get(group, {}).items()}
               for group in {group for renames in RENAMED.values() for group in renames}}
+
+
+class MissingGroupError(InputError, KeyError):
+    """A recording without a group a command needs (a hardware run has no ``truth`` or
+    ``contour``): a KeyError for code that looks groups up, and a ValueError (one line, exit
+    status 2) on the command line."""
+
+    def __str__(self) -> str:  # KeyError's own would quote the message
+        return str(self.args[0]) if self.args else ""
 
 
 class Group(dict):
@@ -69,7 +78,9 @@ class Recording:
         try:
             arrays = self.groups[group]
         except KeyError:
-            raise KeyError(f"the recording has no group {group!r} (groups: {', '.join(self.groups)})") from None
+            where = "" if self.source == "the recording" else f"{self.source}: "
+            raise MissingGroupError(f"{where}the recording has no group {group!r} "
+                                    f"(groups: {', '.join(self.groups)})") from None
         if not isinstance(arrays, Group):  # a group set after construction
             arrays = self.groups[group] = Group(group, arrays)
         return arrays

@@ -300,3 +300,20 @@ def test_metrics_with_a_hardware_recording_as_the_truth_is_one_line(capsys, tmp_
     contour.write_text("y,z\n0.02,0.0\n0.0,0.001\n-0.02,0.0\n")
     capsys.readouterr()
     one_line_error(capsys, ["metrics", contour, "--truth", hardware], str(hardware), "no true contour")
+
+
+@pytest.mark.parametrize("missing", ["telemetry", "follower"])
+def test_a_recording_without_a_group_it_needs_is_one_line_naming_the_file(capsys, tmp_path, short_config, missing):
+    from psdtrace import recording
+
+    run = tmp_path / "run.h5"
+    assert main(["simulate", str(short_config), "--output", str(run)]) in (0, 3)
+    loaded = recording.load(run)
+    del loaded.groups[missing]
+    damaged = tmp_path / "damaged.h5"
+    recording.save(damaged, loaded)
+    capsys.readouterr()
+    one_line_error(capsys, ["recover", damaged, "--method", "encoder", "--output", tmp_path / "out.csv"],
+                   f"{damaged}: the recording has no group {missing!r}")
+    with pytest.raises(KeyError):  # code that looks a group up still sees a KeyError
+        recording.load(damaged)[missing]
