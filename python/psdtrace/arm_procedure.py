@@ -34,6 +34,7 @@ if TYPE_CHECKING:
     from psdtrace.hardware.preflight import PreflightController, PreflightResult
 
 JOINTS = ("pan", "tilt")
+MAX_GRID = 100  #: largest number of fitted points along y or z of the arm procedure's grid
 
 
 @dataclass
@@ -54,6 +55,8 @@ class ArmProcedureOptions:
         ny, nz = (int(x) for x in self.grid)
         if ny < 3 or nz < 3:
             raise ValueError(f"--grid must be at least 3,3 (got {ny},{nz})")
+        if ny > MAX_GRID or nz > MAX_GRID:  # 100 x 100 points already take hours on a device
+            raise ValueError(f"--grid must be at most {MAX_GRID},{MAX_GRID} (got {ny},{nz})")
         self.grid = (ny, nz)
         for name in ("settle", "approach_distance", "approach_rate", "move_rate", "move_gain", "move_tolerance",
                      "point_timeout"):
