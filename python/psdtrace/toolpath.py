@@ -30,6 +30,7 @@ from psdtrace._validate import as_rows
 #: exactly, except a node where two rounded stretches meet (a groove narrower than the cutter),
 #: which the chords put inside by at most this
 DEFAULT_CHORD = 5.0e-7
+MAX_PASSES = 100  #: most passes of one tool path (each one is a full offset of the contour)
 #: default feed [m/s] (600 mm/min)
 DEFAULT_FEED = 0.01
 #: a contour point farther than this from the cutter's envelope is reported unreachable [m]:
@@ -125,8 +126,8 @@ def compute(contour, cutter_radius: float, side: str = "free", material_side: st
         raise ValueError(f"side must be one of {', '.join(SIDES)} (got {side!r})")
     if material_side not in MATERIAL_SIDES:
         raise ValueError(f"material_side must be one of {', '.join(MATERIAL_SIDES)} (got {material_side!r})")
-    if not (isinstance(passes, int) and passes >= 1):
-        raise ValueError(f"passes must be an integer >= 1 (got {passes!r})")
+    if not (isinstance(passes, int) and 1 <= passes <= MAX_PASSES):
+        raise ValueError(f"passes must be an integer in [1, {MAX_PASSES}] (got {passes!r})")
     if passes > 1 and not step > 0:
         raise ValueError("step must be > 0 with more than one pass")
     if chord >= cutter_radius:
@@ -240,5 +241,5 @@ def write_gcode(path, toolpath: Toolpath, feed: float = DEFAULT_FEED, safe_heigh
     safe_write.write_text(path, gcode(toolpath, feed, safe_height, title), inputs=inputs, what="G-code")
 
 
-__all__ = ["DEFAULT_CHORD", "DEFAULT_FEED", "DEFAULT_REACH_TOLERANCE", "MATERIAL_SIDES", "SIDES", "Toolpath", "ToolpathPass", "compute",
+__all__ = ["DEFAULT_CHORD", "DEFAULT_FEED", "DEFAULT_REACH_TOLERANCE", "MATERIAL_SIDES", "MAX_PASSES", "SIDES", "Toolpath", "ToolpathPass", "compute",
            "default_safe_height", "gcode", "write_gcode"]

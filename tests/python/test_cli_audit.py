@@ -317,3 +317,21 @@ def test_a_recording_without_a_group_it_needs_is_one_line_naming_the_file(capsys
                    f"{damaged}: the recording has no group {missing!r}")
     with pytest.raises(KeyError):  # code that looks a group up still sees a KeyError
         recording.load(damaged)[missing]
+
+
+def test_calibrate_refuses_an_arm_grid_too_large_to_plan(capsys, tmp_path, robot_toml):
+    # a million by a million points was planned before the port was opened: the command hung
+    one_line_error(capsys, ["calibrate", "--port", tmp_path / "no-such-port", robot_toml, "--grid", "1000000,1000000",
+                            "--field", "-10mm:10mm,-10mm:10mm", "--output", tmp_path / "cal.json"],
+                   "--grid must be at most")
+
+
+def test_toolpath_refuses_more_passes_than_it_plans(capsys, tmp_path):
+    from psdtrace import toolpath
+
+    contour = tmp_path / "part.csv"
+    contour.write_text("y,z\n0.02,0.0\n0.0,0.001\n-0.02,0.0\n")
+    one_line_error(capsys, ["toolpath", contour, "--cutter-radius", "1mm", "--passes", "100000", "--step", "1mm",
+                            "--output", tmp_path / "path.gcode"], "--passes must be in [1, 100]")
+    with pytest.raises(ValueError, match="passes must be an integer in"):
+        toolpath.compute([[0.02, 0.0], [0.0, 0.001], [-0.02, 0.0]], 0.001, passes=101, step=0.001)

@@ -46,8 +46,8 @@ def run(args: argparse.Namespace) -> int:
     from psdtrace import toolpath
     from psdtrace.commands._cad_options import read_contour
 
-    if args.passes < 1:
-        raise ValueError(f"--passes must be >= 1 (got {args.passes})")
+    if not 1 <= args.passes <= toolpath.MAX_PASSES:
+        raise ValueError(f"--passes must be in [1, {toolpath.MAX_PASSES}] (got {args.passes})")
     if args.passes > 1 and not args.step > 0:
         raise ValueError("--step must be > 0 with --passes > 1")
     contour = read_contour(args.contour, args)
