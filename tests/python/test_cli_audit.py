@@ -335,3 +335,21 @@ def test_toolpath_refuses_more_passes_than_it_plans(capsys, tmp_path):
                             "--output", tmp_path / "path.gcode"], "--passes must be in [1, 100]")
     with pytest.raises(ValueError, match="passes must be an integer in"):
         toolpath.compute([[0.02, 0.0], [0.0, 0.001], [-0.02, 0.0]], 0.001, passes=101, step=0.001)
+
+
+@pytest.mark.parametrize("argv", [["plot", "{run}", "--truth", "", "--output", "{tmp}/fig.png"],
+                                  ["plot", "{run}", "--calibration", "", "--output", "{tmp}/fig.png"],
+                                  ["convert", "{tmp}/run.psdlog", "--config", "", "--output", "{tmp}/out.h5"],
+                                  ["convert", "{tmp}/run.psdlog", "--config", "{cfg}", "--calibration", "",
+                                   "--output", "{tmp}/out.h5"],
+                                  ["run", "{cfg}", "--port", "{tmp}/no-such-port", "--calibration", "",
+                                   "--output", "{tmp}/out.h5"]])
+def test_an_empty_input_path_is_not_taken_for_the_default(capsys, tmp_path, short_config, argv):
+    # "" was read as "not given": the recording's own calibration, the saved config, no truth
+    run = tmp_path / "run.h5"
+    assert main(["simulate", str(short_config), "--output", str(run)]) in (0, 3)
+    (tmp_path / "run.psdlog").write_bytes(b"\x89PSDLOG\n")
+    capsys.readouterr()
+    argv = [a.format(run=run, tmp=tmp_path, cfg=short_config) for a in argv]
+    one_line_error(capsys, argv, "error: : no such")  # the empty path named
+    assert not (tmp_path / "fig.png").exists() and not (tmp_path / "out.h5").exists()

@@ -27,7 +27,7 @@ def run(args: argparse.Namespace) -> int:
 
     inputs = (args.log, args.log + ".json", log_paths(args.log, args.log)["sent"], args.config, args.calibration)
     safe_write.check_output(args.output, inputs, "recording")
-    cfg = host_description(args.config) if args.config else None
+    cfg = host_description(args.config) if args.config is not None else None
     recording = replay(args.log, cfg, calibration=load_calibration(args.calibration),
                        backwards="first" if args.first_session else "refuse")
     recording_module.save(args.output, recording, inputs=inputs)

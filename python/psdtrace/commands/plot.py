@@ -35,9 +35,9 @@ def run(args: argparse.Namespace) -> int:
     if methods == []:
         raise ValueError(f"--methods: no method given (got {args.methods!r}; e.g. encoder,psd,fused)")
     run_recording = recording_module.load(args.recording)
-    calibration = recovery.calibration_of(run_recording, args.calibration) if args.calibration else None
+    calibration = recovery.calibration_of(run_recording, args.calibration) if args.calibration is not None else None
     truth = None
-    if args.truth:
+    if args.truth is not None:
         from psdtrace.contour_io import read_contour_csv
 
         truth = read_contour_csv(args.truth)

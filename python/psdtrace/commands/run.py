@@ -34,7 +34,7 @@ def register(commands) -> None:
 
 def load_calibration(path):
     """The calibration map of ``--calibration``, or None."""
-    if not path:
+    if path is None:
         return None
     from psdtrace import calibration as calibration_module
 
