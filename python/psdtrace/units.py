@@ -77,7 +77,7 @@ def check_contour_scale(points, where: str = "contour", limit: float = LIMITS["c
     span = float(np.max(np.ptp(array[:, :2], axis=0)))
     if span > limit:
         raise ValueError(f"{where}: the contour spans {span:g} m (more than {limit:g} m); psdtrace reads metres — "
-                         f"it looks like millimetres: divide by 1000 (or set the contour's scale, e.g. 0.001)")
+                         f"it looks like millimetres: divide by 1000 (a DXF drawing carries its units)")
 
 
 #: metres per second per speed unit (feeds: ``600mm/min``)

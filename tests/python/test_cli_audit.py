@@ -353,3 +353,12 @@ def test_an_empty_input_path_is_not_taken_for_the_default(capsys, tmp_path, shor
     argv = [a.format(run=run, tmp=tmp_path, cfg=short_config) for a in argv]
     one_line_error(capsys, argv, "error: : no such")  # the empty path named
     assert not (tmp_path / "fig.png").exists() and not (tmp_path / "out.h5").exists()
+
+
+def test_the_millimetres_hint_names_no_setting_that_does_not_exist(capsys, tmp_path):
+    contour = tmp_path / "part_mm.csv"
+    contour.write_text("y,z\n0,0\n100,0\n200,5\n")
+    config = tmp_path / "run.toml"
+    config.write_text(f'[contour]\nfile = "{contour}"\n')
+    line = one_line_error(capsys, ["config", "--check", config], "[contour] file", "divide by 1000")
+    assert "scale" not in line.split("spans")[1]  # there is no [contour] scale key
