@@ -362,3 +362,7 @@ def test_the_millimetres_hint_names_no_setting_that_does_not_exist(capsys, tmp_p
     config.write_text(f'[contour]\nfile = "{contour}"\n')
     line = one_line_error(capsys, ["config", "--check", config], "[contour] file", "divide by 1000")
     assert "scale" not in line.split("spans")[1]  # there is no [contour] scale key
+
+
+def test_emulate_with_an_empty_port_is_refused_not_served_on_a_pty(capsys, short_config):
+    one_line_error(capsys, ["emulate", short_config, "--port", ""], "serial port")

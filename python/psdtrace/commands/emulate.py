@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
         # a short GIL switch interval)
         with realtime_scheduling(60) if args.realtime else contextlib.nullcontext(False), \
                 steady_host_loop() if args.realtime else contextlib.nullcontext(False):
-            if args.port:
+            if args.port is not None:  # "" is a (missing) port, not the pty
                 emulator.serve_port(plant, args.port, options, out=sys.stderr)
             else:
                 emulator.serve_pty(plant, options)
