@@ -366,3 +366,11 @@ def test_the_millimetres_hint_names_no_setting_that_does_not_exist(capsys, tmp_p
 
 def test_emulate_with_an_empty_port_is_refused_not_served_on_a_pty(capsys, short_config):
     one_line_error(capsys, ["emulate", short_config, "--port", ""], "serial port")
+
+
+def test_compare_refuses_exaggerate_without_a_report(capsys, tmp_path):
+    contour = tmp_path / "c.csv"
+    contour.write_text("y,z\n0.02,0.0\n0.0,0.001\n-0.02,0.0\n")
+    one_line_error(capsys, ["compare", contour, "--target", contour, "--exaggerate", "20",
+                            "--plot", tmp_path / "fig.png"], "--exaggerate", "--report")
+    assert not (tmp_path / "fig.png").exists()

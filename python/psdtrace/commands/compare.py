@@ -68,6 +68,8 @@ def run(args: argparse.Namespace) -> int:
         report.check_outputs(args.report, (args.contour, args.target))
     if args.exaggerate is not None and not (math.isfinite(args.exaggerate) and args.exaggerate > 0):
         raise ValueError(f"--exaggerate must be a number > 0 (got {args.exaggerate:g})")
+    if args.exaggerate is not None and args.report is None:  # the --plot figure draws the deviation as it is
+        raise ValueError("--exaggerate applies to the --report figure; give --report DIR")
     options = options_of(args)
     target_points = read_contour(args.target, args)  # CSV or a DXF drawing (--layer, --chord, --flip)
     recovered, target, result, summary = compare_files(args.contour, args.target, target_points=target_points,
