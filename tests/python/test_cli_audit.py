@@ -374,3 +374,11 @@ def test_compare_refuses_exaggerate_without_a_report(capsys, tmp_path):
     one_line_error(capsys, ["compare", contour, "--target", contour, "--exaggerate", "20",
                             "--plot", tmp_path / "fig.png"], "--exaggerate", "--report")
     assert not (tmp_path / "fig.png").exists()
+
+
+def test_toolpath_refuses_a_step_without_passes(capsys, tmp_path):
+    contour = tmp_path / "part.csv"
+    contour.write_text("y,z\n0.02,0.0\n0.0,0.001\n-0.02,0.0\n")
+    one_line_error(capsys, ["toolpath", contour, "--cutter-radius", "1mm", "--step", "0.5mm",
+                            "--output", tmp_path / "path.gcode"], "--step", "--passes")
+    assert not (tmp_path / "path.gcode").exists()

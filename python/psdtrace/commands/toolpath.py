@@ -50,6 +50,8 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--passes must be in [1, {toolpath.MAX_PASSES}] (got {args.passes})")
     if args.passes > 1 and not args.step > 0:
         raise ValueError("--step must be > 0 with --passes > 1")
+    if args.passes == 1 and args.step > 0:  # one pass has no step: it would be silently ignored
+        raise ValueError("--step is the distance between passes: give --passes N > 1 with it")
     contour = read_contour(args.contour, args)
     try:
         path = toolpath.compute(contour, args.cutter_radius, side=args.side, material_side=args.material_side,
