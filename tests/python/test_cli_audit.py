@@ -382,3 +382,10 @@ def test_toolpath_refuses_a_step_without_passes(capsys, tmp_path):
     one_line_error(capsys, ["toolpath", contour, "--cutter-radius", "1mm", "--step", "0.5mm",
                             "--output", tmp_path / "path.gcode"], "--step", "--passes")
     assert not (tmp_path / "path.gcode").exists()
+
+
+def test_recover_refuses_a_calibration_the_encoder_path_would_ignore(capsys, tmp_path):
+    cal = tmp_path / "cal.json"
+    cal.write_text("{}")
+    one_line_error(capsys, ["recover", tmp_path / "run.h5", "--method", "encoder", "--calibration", cal,
+                            "--output", tmp_path / "out.csv"], "--calibration applies to")

@@ -23,6 +23,9 @@ def run(args: argparse.Namespace) -> int:
 
     if args.method not in recovery.METHODS:
         raise ValueError(f"--method must be one of {', '.join(recovery.METHODS)} (got {args.method!r})")
+    if args.calibration is not None and args.method not in recovery.NEEDS_CALIBRATION:
+        raise ValueError(f"--calibration applies to --method {', '.join(sorted(recovery.NEEDS_CALIBRATION))}; "
+                         f"the {args.method} path uses no PSD")
     from psdtrace import safe_write
 
     inputs = (args.recording, args.calibration)
