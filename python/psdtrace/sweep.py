@@ -45,6 +45,9 @@ import tomllib
 
 #: top-level keys of a sweep file
 SWEEP_KEYS = ("base", "seeds", "random_seed", "grid", "random", "linked")
+#: the most runs one sweep may have (a larger study is several sweeps): the runs, their tasks
+#: and their rows are held in memory
+MAX_RUNS = 1_000_000
 #: columns every row has besides the axes and the metrics
 FIXED_COLUMNS = ("seed", "end_reason", "error", "simulated_seconds", "wall_seconds", "run_id")
 
@@ -166,6 +169,8 @@ def _seeds(value, where: str) -> List[int]:
     if isinstance(value, int):
         if value < 1:
             raise SweepError(f"{where}: seeds must be >= 1 (got {value})")
+        if value > MAX_RUNS:
+            raise SweepError(f"{where}: seeds must be <= {MAX_RUNS} (the most runs of one sweep; got {value})")
         return list(range(1, value + 1))
     if isinstance(value, list) and value and all(isinstance(s, int) and not isinstance(s, bool) and s >= 0
                                                   for s in value):
@@ -190,6 +195,8 @@ def _random_axis(spec, rng: np.random.Generator, where: str) -> list:
             raise SweepError(f"{where}: {name} must be a finite number (got {value!r})")
     if isinstance(count, bool) or not isinstance(count, int) or count < 1:
         raise SweepError(f"{where}: count must be an integer >= 1 (got {count!r})")
+    if count > MAX_RUNS:
+        raise SweepError(f"{where}: count must be <= {MAX_RUNS} (the most runs of one sweep; got {count})")
     if not isinstance(log, bool):
         raise SweepError(f"{where}: log must be true or false (got {log!r})")
     if not lo < hi:
@@ -216,6 +223,8 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
         base_path = base if os.path.isabs(base) else os.path.join(base_dir, base)
         if not os.path.exists(base_path):
             raise SweepError(f"{source}: base: no such config file {base_path}")
+        if not os.path.isfile(base_path):
+            raise SweepError(f"{source}: base: {base_path} is not a config file (a directory or a device)")
         try:
             with open(base_path, "rb") as handle:
                 base_data = tomllib.load(handle)
@@ -238,12 +247,19 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
 
     allowed = config_keys()
 
+    addressed: Dict[str, str] = {}  # config address -> the key as written that sets it
+
     def check_key(key: str, where: str) -> None:
         if key == "run.seed":
             raise SweepError(f"{source}: {where} {key!r}: the seed is set by seeds, not an axis")
         if key not in allowed:
             raise SweepError(f"{source}: {where} unknown key {key!r} (not a simulation config key; "
                              f"see `psdtrace config`)")
+        address = _config_address(key)
+        if address in addressed and addressed[address] != key:  # an old and a new spelling of one key
+            raise SweepError(f"{source}: {where} {key!r} sets the same config key as {addressed[address]!r}; "
+                             f"give it once")
+        addressed.setdefault(address, key)
 
     axes: List[tuple] = []
     grid = data.get("grid", {})
@@ -270,6 +286,11 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
             raise SweepError(f"{source}: [random] {key!r} is also in [grid]")
         axes.append((key, _random_axis(spec, rng, f"{source}: [random] {key!r}")))
 
+    total = len(seeds) * math.prod(len(values) for _, values in axes)
+    if total > MAX_RUNS:
+        raise SweepError(f"{source}: {total} runs ({' x '.join(str(len(v)) for _, v in axes) or '1'} values x "
+                         f"{len(seeds)} seeds); one sweep has at most {MAX_RUNS}: split it")
+
     linked: Dict[str, tuple] = {}
     links = data.get("linked", {})
     if not isinstance(links, dict):
@@ -287,6 +308,10 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
             raise SweepError(f"{where}: from = {spec['from']!r} is not an axis of [grid] or [random]")
         if key in axis_keys:
             raise SweepError(f"{where} is an axis itself")
+        source_values = dict(axes)[spec["from"]]
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in source_values):
+            raise SweepError(f"{where}: from = {spec['from']!r} is not a numeric axis (scale * value + offset "
+                             f"needs numbers)")
         numbers = []
         for name, default in (("scale", 1.0), ("offset", 0.0)):
             value = spec.get(name, default)
@@ -298,6 +323,9 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
     inputs = [source] + ([base_path] if base_path else [])
     if isinstance(contour, dict) and isinstance(contour.get("file"), str):
         inputs.append(contour["file"])
+    for key, values in axes:  # contour files named by an axis are inputs too (never an output)
+        if _config_address(key) == "contour.file":
+            inputs += [v if os.path.isabs(v) else os.path.join(config_dir, v) for v in values if isinstance(v, str)]
     sweep = Sweep(source=source, base=base_data, base_dir=config_dir, axes=axes, seeds=seeds, linked=linked,
                   inputs=tuple(inputs))
     # Every value must make a valid config: check each axis value once (others at the base).
@@ -453,6 +481,9 @@ class ResultStore:
         self.inputs = sweep.inputs
         check_output(self.output, inputs=self.inputs, what="results table")  # one line, before any run
         self.parts = self.output + ".parts"
+        if os.path.lexists(self.parts) and not os.path.isdir(self.parts):
+            raise ValueError(f"{self.parts} is not a directory: the sweep keeps its finished rows there until "
+                             f"the table is written; remove it or choose another --output")
         self.schema = schema(sweep, method_names)
         self.fingerprint = sweep.fingerprint()
         self._pending: List[dict] = []
@@ -531,6 +562,13 @@ def _row(run: Run, result: dict) -> dict:
     return row
 
 
+def check_keep_directory(directory: Optional[str]) -> None:
+    """``--keep-recordings DIR`` on this machine: refused in one line (before any run) when DIR
+    exists and is not a directory (every run would fail to save its recording)."""
+    if directory is not None and os.path.exists(directory) and not os.path.isdir(directory):
+        raise ValueError(f"--keep-recordings {directory}: exists and is not a directory")
+
+
 def keep_path(directory: Optional[str], index: int, run: Run) -> Optional[str]:
     if directory is None:
         return None
@@ -544,9 +582,25 @@ class LocalCluster:
     def __init__(self, workers: int):
         from distributed import LocalCluster as DaskLocalCluster
 
-        self.cluster = DaskLocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                        host="127.0.0.1", dashboard_address=None, silence_logs=40,
-                                        worker_dashboard_address=None)
+        import signal
+        import threading
+
+        # The workers ignore SIGINT: Ctrl-C reaches the whole process group, and only this process
+        # should answer it (it writes the finished rows and closes the cluster); a worker process
+        # started while SIGINT is ignored keeps ignoring it.
+        main_thread = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None
+        try:
+            # the scheduler's HTTP server (no dashboard: bokeh is not started) on a free port of
+            # 127.0.0.1 rather than 8787, which another cluster may hold (Dask then warns on stderr)
+            self.cluster = DaskLocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                            host="127.0.0.1", dashboard_address=None, silence_logs=40,
+                                            worker_dashboard_address=None,
+                                            scheduler_kwargs={"dashboard": False,
+                                                              "dashboard_address": "127.0.0.1:0"})
+        finally:
+            if main_thread:
+                signal.signal(signal.SIGINT, previous)
 
     def close(self) -> None:
         self.cluster.close()
@@ -564,6 +618,9 @@ def client_for(workers: Optional[int] = None, scheduler: Optional[str] = None):
             return Client(scheduler, timeout="20s"), None
         except (OSError, TimeoutError) as error:
             raise ValueError(f"--scheduler {scheduler}: cannot connect ({_one_line(error)})") from None
+        except (ValueError, TypeError) as error:  # a malformed address
+            raise ValueError(f"--scheduler {scheduler!r}: not a scheduler address like tcp://host:8786 "
+                             f"({_one_line(error)})") from None
     cluster = LocalCluster(workers or 1)
     return Client(cluster.cluster), cluster
 
@@ -595,27 +652,31 @@ def execute(sweep: Sweep, output: str, client, keep_recordings: Optional[str] = 
         )
         by_key = {future.key: run for future, (_, run) in zip(futures, todo)}
         last_flush = time.perf_counter()
-        for future in as_completed(futures):
-            run = by_key[future.key]
-            try:
-                result = future.result()
-            except Exception as error:  # noqa: BLE001 - a lost worker or the like: an error row
-                result = {column: math.nan for column in metric_columns(names)}
-                result.update(end_reason="", error=_one_line(error), simulated_seconds=math.nan,
-                              wall_seconds=math.nan, run_id=run.run_id)
-            future.release()
-            row = _row(run, result)
-            store.add(row)
-            done += 1
-            errors += bool(row["error"])
-            if math.isfinite(row["wall_seconds"]):
-                task_seconds += row["wall_seconds"]
-            now = time.perf_counter()
-            if now - last_flush >= flush_seconds:
-                store.flush()
-                last_flush = now
-            if progress is not None:
-                progress(done, len(todo), now - started)
+        try:
+            for future in as_completed(futures):
+                run = by_key[future.key]
+                try:
+                    result = future.result()
+                except Exception as error:  # noqa: BLE001 - a lost worker or the like: an error row
+                    result = {column: math.nan for column in metric_columns(names)}
+                    result.update(end_reason="", error=_one_line(error), simulated_seconds=math.nan,
+                                  wall_seconds=math.nan, run_id=run.run_id)
+                future.release()
+                row = _row(run, result)
+                store.add(row)
+                done += 1
+                errors += bool(row["error"])
+                if math.isfinite(row["wall_seconds"]):
+                    task_seconds += row["wall_seconds"]
+                now = time.perf_counter()
+                if now - last_flush >= flush_seconds:
+                    store.flush()
+                    last_flush = now
+                if progress is not None:
+                    progress(done, len(todo), now - started)
+        except BaseException:  # Ctrl-C or a lost scheduler: the finished rows are kept for the restart
+            store.flush()
+            raise
     store.finish(order)
     return {"runs": len(runs), "skipped": skipped, "done": done, "errors": errors,
             "wall_seconds": time.perf_counter() - started, "task_seconds": task_seconds}
@@ -627,5 +688,5 @@ def run_serially(sweep: Sweep) -> List[dict]:
 
 
 __all__ = ["FIXED_COLUMNS", "LocalCluster", "ResultStore", "Run", "Sweep", "SweepError", "apply_values", "client_for",
-           "config_keys", "execute", "load", "metric_columns", "methods", "parse", "run_one", "run_serially",
+           "check_keep_directory", "config_keys", "execute", "load", "metric_columns", "methods", "parse", "run_one", "run_serially",
            "write_table_atomic"]

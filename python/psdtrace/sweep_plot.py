@@ -28,8 +28,9 @@ def read(path: str):
 
 
 def _column(table, name: str, path: str, what: str, choices: List[str]):
-    if name not in table.column_names:
-        raise ValueError(f"{path}: {what} {name!r} is not a column; choose from {', '.join(choices)}")
+    if name not in choices:
+        kind = "is not a column" if name not in table.column_names else f"is not a column {what} takes"
+        raise ValueError(f"{path}: {what} {name!r} {kind}; choose from {', '.join(choices)}")
     return table.column(name).to_pylist()
 
 
@@ -40,9 +41,10 @@ def band_table(table, x: str, y: str, hue: Optional[str] = None, path: str = "<r
 
     metadata_free = [n for n in table.column_names if n not in sweep_module.FIXED_COLUMNS]
     metrics = [n for n in metadata_free if any(n.startswith(m + "_") for m in sweep_module.methods())]
-    axes = [n for n in metadata_free if n not in metrics] + ["seed"]
+    axes = [n for n in metadata_free if n not in metrics] + ["seed"] * ("seed" in table.column_names)
     xs = _column(table, x, path, "--x", axes)
-    ys = _column(table, y, path, "--y", metrics + ["simulated_seconds", "wall_seconds"])
+    ys = _column(table, y, path, "--y", metrics + [n for n in ("simulated_seconds", "wall_seconds")
+                                                    if n in table.column_names])
     hues = _column(table, hue, path, "--hue", axes) if hue else [None] * len(xs)
     errors = table.column("error").to_pylist() if "error" in table.column_names else [""] * len(xs)
     groups: Dict = {}
@@ -81,15 +83,20 @@ def plot_file(path: str, x: str, y: str, hue: Optional[str] = None, output: str 
     scale, unit = (_MM, "mm") if metric else (1.0, "s")
     figure, axis = plt.subplots(figsize=(7.5, 4.8))
     numeric_x = all(isinstance(v, (int, float)) for band in bands.values() for v in band["x"])
+    # a non-numeric axis: one position per value over every line, so each value keeps its place
+    # when a line lacks a value (its runs failed)
+    categories = sorted({v for band in bands.values() for v in band["x"]}, key=str)
+    position = {v: k for k, v in enumerate(categories)}
     for hv in sorted(bands, key=lambda v: (v is None, v)):
         band = bands[hv]
-        xs = np.asarray(band["x"], dtype=float) if numeric_x else np.arange(len(band["x"]))
+        xs = (np.asarray(band["x"], dtype=float) if numeric_x
+              else np.array([position[v] for v in band["x"]], dtype=float))
         label = None if hue is None else f"{hue} = {hv:.4g}" if isinstance(hv, float) else f"{hue} = {hv}"
         line, = axis.plot(xs, band["median"] * scale, marker="o", label=label)
         axis.fill_between(xs, band["p05"] * scale, band["p95"] * scale, color=line.get_color(), alpha=0.2,
                           linewidth=0)
-        if not numeric_x:
-            axis.set_xticks(xs, [str(v) for v in band["x"]])
+    if not numeric_x:
+        axis.set_xticks(np.arange(len(categories)), [str(v) for v in categories])
     axis.set_xlabel(x)
     axis.set_ylabel(f"{y} [{unit}]")
     axis.set_title(f"{y}: median and 5-95 % band over seeds")

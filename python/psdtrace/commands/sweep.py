@@ -49,6 +49,8 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--workers must be >= 1 (got {args.workers})")
     spec = sweep_module.load(args.sweep)
     runs = spec.runs()
+    if args.scheduler is None:  # DIR is on the workers' file system: here, when they run here
+        sweep_module.check_keep_directory(args.keep_recordings)
     store = sweep_module.ResultStore(args.output, spec, sweep_module.methods())  # checks the output early
     skipped = sum(run.run_id in store.rows for run in runs)
     del store
