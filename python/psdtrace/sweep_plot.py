@@ -75,6 +75,13 @@ def plot_file(path: str, x: str, y: str, hue: Optional[str] = None, output: str 
     import matplotlib.pyplot as plt
 
     check_output(output, inputs=(path,), what="figure")  # before the work
+    from matplotlib.figure import Figure
+
+    kind = os.path.splitext(os.fspath(output))[1].lstrip(".").lower() or "png"  # as save_figure reads it
+    formats = Figure().canvas.get_supported_filetypes()
+    if kind not in formats:
+        raise ValueError(f"{output}: --output format {kind!r} is not one matplotlib writes; use one of "
+                         f"{', '.join(sorted(formats))}")
     table = read(path)
     bands = band_table(table, x, y, hue, path)
     if not bands:

@@ -286,3 +286,16 @@ def test_sweep_plot_a_non_numeric_axis_keeps_each_value_in_its_place(tmp_path, m
     assert main(["sweep-plot", path, "--x", "flag", "--y", "wall_seconds", "--hue", "run.psd_mode",
                  "--output", str(tmp_path / "g.png")]) == 0
     assert drawn["lines"] == {f"run.psd_mode = {v}": [0.0, 1.0] for v in "abc"}
+
+
+def test_sweep_plot_an_unknown_figure_format_is_refused_naming_the_output(tmp_path, capsys):
+    # was: "psdtrace: error: Format 'xyz' is not supported ..." without the path, after the drawing
+    path = str(tmp_path / "t.parquet")
+    _table(path)
+    output = str(tmp_path / "fig.xyz")
+    _one_line_exit_2(capsys, ["sweep-plot", path, "--x", "run.psd_mode", "--y", "fused_rms", "--output", output],
+                     output, "--output", "'xyz'", "png")
+    assert not os.path.exists(output)
+    assert main(["sweep-plot", path, "--x", "run.psd_mode", "--y", "fused_rms", "--output",
+                 str(tmp_path / "fig.svg")]) == 0
+    assert (tmp_path / "fig.svg").read_text().lstrip().startswith("<?xml")
