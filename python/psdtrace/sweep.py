@@ -248,6 +248,7 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
     allowed = config_keys()
 
     addressed: Dict[str, str] = {}  # config address -> the key as written that sets it
+    old_spellings: List[str] = []  # deprecation lines, said once the whole file is good
 
     def check_key(key: str, where: str) -> None:
         if key == "run.seed":
@@ -256,6 +257,8 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
             raise SweepError(f"{source}: {where} unknown key {key!r} (not a simulation config key; "
                              f"see `psdtrace config`)")
         address = _config_address(key)
+        if address != key:
+            old_spellings.append(f"{source}: {where} {key!r} is now {address!r}; rename it")
         if address in addressed and addressed[address] != key:  # an old and a new spelling of one key
             raise SweepError(f"{source}: {where} {key!r} sets the same config key as {addressed[address]!r}; "
                              f"give it once")
@@ -330,16 +333,25 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
                   inputs=tuple(inputs))
     # Every value must make a valid config: check each axis value once (others at the base).
     try:
-        config_module.from_dict(apply_values(base_data, {}, seeds[0]), source=f"{source}: base", base_dir=config_dir)
+        config_module.from_dict(apply_values(base_data, {}, seeds[0]), source=f"{source}: base", base_dir=config_dir,
+                                warn_deprecated=False)
     except ValueError as error:
         raise SweepError(str(error)) from None
     for key, values in axes:
         for value in values:
             try:
                 config_module.from_dict(apply_values(base_data, {key: value}, seeds[0], linked),
-                                        source=f"{source}: {key} = {value!r}", base_dir=config_dir)
+                                        source=f"{source}: {key} = {value!r}", base_dir=config_dir,
+                                        warn_deprecated=False)  # said once, for the base
             except ValueError as error:
                 raise SweepError(str(error)) from None
+    # A good file: its old spellings, one line each (the base's as the config says them), never
+    # again per axis value or per run.
+    from psdtrace.errors import deprecated
+
+    for line in old_spellings:
+        deprecated(line)
+    config_module.from_dict(apply_values(base_data, {}, seeds[0]), source=f"{source}: base", base_dir=config_dir)
     return sweep
 
 
@@ -387,7 +399,8 @@ def run_one(config_data: Dict[str, Any], base_dir: str, keep_path: Optional[str]
     row: Dict[str, Any] = {column: math.nan for column in metric_columns(names)}
     row.update(end_reason="", error="", simulated_seconds=math.nan)
     try:
-        cfg = config_module.from_dict(config_data, source="sweep run", base_dir=base_dir)
+        # an old spelling in the base was said once when the sweep was read, not again per run
+        cfg = config_module.from_dict(config_data, source="sweep run", base_dir=base_dir, warn_deprecated=False)
         run = simulate(cfg)
         row["end_reason"] = str(run.attrs.get("end_reason", ""))
         row["simulated_seconds"] = float(run.attrs.get("simulated_seconds", math.nan))

@@ -299,3 +299,23 @@ def test_sweep_plot_an_unknown_figure_format_is_refused_naming_the_output(tmp_pa
     assert main(["sweep-plot", path, "--x", "run.psd_mode", "--y", "fused_rms", "--output",
                  str(tmp_path / "fig.svg")]) == 0
     assert (tmp_path / "fig.svg").read_text().lstrip().startswith("<?xml")
+
+
+def test_an_old_spelling_is_one_deprecation_line_and_none_for_a_bad_file(tmp_path, capsys):
+    # was: the base's [psd] said again for every axis value (and by every run on the workers), the
+    # sweep's own old axis key not at all
+    body = (
+        'seeds = 2\n[base.run]\npsd_mode = "fast"\nmax_duration = 0.05\n[base.psd]\ncurrent_noise_density = 1.2e-11\n'
+        '[grid]\n"contour.tip_radius" = [0.005, 0.006, 0.007]\n')
+    path = write_sweep(tmp_path, body)
+    sweep = sweep_module.load(path)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"psdtrace: deprecated: {path}: [grid] 'contour.tip_radius' is now 'contour.tool_radius'; rename it",
+                   f"psdtrace: deprecated: {path}: base: [psd] is now [camera]; rename it"]
+    result = sweep_module.run_one(sweep.config_data(sweep.runs()[0]), sweep.base_dir)
+    assert result["simulated_seconds"] == pytest.approx(0.05, abs=1e-3)
+    assert capsys.readouterr().err == ""  # a run says nothing more
+    # a bad file is its one error line, no deprecation before it
+    bad = write_sweep(tmp_path, body.replace("0.007", "-0.007"), "bad.toml")
+    _one_line_exit_2(capsys, ["sweep", bad, "--output", str(tmp_path / "r.parquet"), "--workers", "1"], bad,
+                     "contour.tip_radius = -0.007")
