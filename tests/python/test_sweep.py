@@ -49,7 +49,7 @@ base = "base.toml"
 seeds = [1, 2]
 [grid]
 "robot.pan.deadband_plus" = [0.02, 0.06]
-"psd.current_noise_density" = [1.2e-11, 2.4e-11]
+"camera.current_noise_density" = [1.2e-11, 2.4e-11]
 [linked]
 "robot.pan.deadband_minus" = { from = "robot.pan.deadband_plus", scale = -1.0 }
 """
@@ -77,7 +77,7 @@ def test_runs_are_every_combination_times_seeds(tmp_path):
     runs = sweep.runs()
     assert len(runs) == 8
     assert len({run.run_id for run in runs}) == 8
-    combos = {(dict(run.values)["robot.pan.deadband_plus"], dict(run.values)["psd.current_noise_density"], run.seed)
+    combos = {(dict(run.values)["robot.pan.deadband_plus"], dict(run.values)["camera.current_noise_density"], run.seed)
               for run in runs}
     assert len(combos) == 8
     data = sweep.config_data(runs[-1])
@@ -93,14 +93,14 @@ seeds = 3
 random_seed = 7
 [random]
 "follower.travel_speed" = { min = 0.004, max = 0.016, count = 4 }
-"psd.current_noise_density" = { min = 1e-12, max = 1e-10, count = 5, log = true }
+"camera.current_noise_density" = { min = 1e-12, max = 1e-10, count = 5, log = true }
 """
     a = sweep_module.load(write_sweep(tmp_path, body))
     b = sweep_module.load(write_sweep(tmp_path, body, "again.toml"))
     assert a.seeds == [1, 2, 3]
     assert a.axes == b.axes
     speeds = dict(a.axes)["follower.travel_speed"]
-    noise = dict(a.axes)["psd.current_noise_density"]
+    noise = dict(a.axes)["camera.current_noise_density"]
     assert len(speeds) == 4 and all(0.004 <= v < 0.016 for v in speeds)
     assert len(noise) == 5 and all(1e-12 <= v < 1e-10 for v in noise)
     assert len(a.runs()) == 4 * 5 * 3
@@ -123,7 +123,7 @@ def test_base_table(tmp_path):
     ('base = "base.toml"\n[random]\n"robot.pan.deadband_plus" = { min = 0.1, max = 0.0, count = 2 }\n',
      ["robot.pan.deadband_plus", "min must be < max"]),
     ('base = "base.toml"\n[random]\n"robot.pan.deadband_plus" = { min = 0.0, max = 0.1, count = 0 }\n', ["count"]),
-    ('base = "base.toml"\n[random]\n"psd.current_noise_density" = { min = 0.0, max = 1.0, count = 2, log = true }\n',
+    ('base = "base.toml"\n[random]\n"camera.current_noise_density" = { min = 0.0, max = 1.0, count = 2, log = true }\n',
      ["log"]),
     ('base = "base.toml"\nseeds = 0\n', ["seeds"]),
     ('base = "base.toml"\nseeds = [1, 1]\n', ["seeds"]),
@@ -188,7 +188,7 @@ def test_two_worker_cluster_equals_runs_one_by_one(tmp_path):
     assert summary["done"] == 8 and summary["errors"] == 0
     table = pq.read_table(tmp_path / "r.parquet")
     assert table.num_rows == 8
-    expected = ["robot.pan.deadband_plus", "psd.current_noise_density", "seed"] + sweep_module.metric_columns() + [
+    expected = ["robot.pan.deadband_plus", "camera.current_noise_density", "seed"] + sweep_module.metric_columns() + [
         "end_reason", "error", "simulated_seconds", "wall_seconds", "run_id"]
     assert table.column_names == expected
     rows = table.to_pylist()
