@@ -43,6 +43,8 @@ import numpy as np
 
 import tomllib
 
+from psdtrace.errors import PsdtraceError
+
 #: top-level keys of a sweep file
 SWEEP_KEYS = ("base", "seeds", "random_seed", "grid", "random", "linked")
 #: the most runs one sweep may have (a larger study is several sweeps): the runs, their tasks
@@ -54,6 +56,11 @@ FIXED_COLUMNS = ("seed", "end_reason", "error", "simulated_seconds", "wall_secon
 
 class SweepError(ValueError):
     """A bad sweep file: the message names the file and the key."""
+
+
+class SweepIncomplete(PsdtraceError):
+    """Runs not done because the cluster was lost (not because they failed): their rows are not
+    written, so the sweep started again with the same output runs them."""
 
 
 @dataclass(frozen=True)
@@ -665,12 +672,17 @@ def execute(sweep: Sweep, output: str, client, keep_recordings: Optional[str] = 
         )
         by_key = {future.key: run for future, (_, run) in zip(futures, todo)}
         last_flush = time.perf_counter()
+        lost: List[str] = []  # runs the cluster lost (scheduler gone, cancelled): no row, run again
         try:
             for future in as_completed(futures):
                 run = by_key[future.key]
                 try:
                     result = future.result()
-                except Exception as error:  # noqa: BLE001 - a lost worker or the like: an error row
+                except Exception as error:  # noqa: BLE001 - the run never returned its row
+                    if not _run_failed(error):
+                        lost.append(_one_line(error))
+                        future.release()
+                        continue
                     result = {column: math.nan for column in metric_columns(names)}
                     result.update(end_reason="", error=_one_line(error), simulated_seconds=math.nan,
                                   wall_seconds=math.nan, run_id=run.run_id)
@@ -690,9 +702,25 @@ def execute(sweep: Sweep, output: str, client, keep_recordings: Optional[str] = 
         except BaseException:  # Ctrl-C or a lost scheduler: the finished rows are kept for the restart
             store.flush()
             raise
+        if lost:
+            store.flush()
+            raise SweepIncomplete(f"{len(lost)} of {len(todo)} runs were not done: the Dask cluster lost them "
+                                  f"({lost[0]}); {done} finished rows are kept in {store.parts}: start the "
+                                  f"sweep again with the same --output to run the rest")
     store.finish(order)
     return {"runs": len(runs), "skipped": skipped, "done": done, "errors": errors,
             "wall_seconds": time.perf_counter() - started, "task_seconds": task_seconds}
+
+
+def _run_failed(error: BaseException) -> bool:
+    """Whether a future's exception is the run's own failure (a row): a worker that died running it
+    again and again (``KilledWorker``: the run crashes its process). A cancelled future or a lost
+    connection to the scheduler is the cluster's failure: the run is not done."""
+    try:
+        from distributed import KilledWorker
+    except ImportError:  # pragma: no cover
+        return True
+    return isinstance(error, KilledWorker)
 
 
 def run_serially(sweep: Sweep) -> List[dict]:
@@ -700,6 +728,6 @@ def run_serially(sweep: Sweep) -> List[dict]:
     return [_row(run, _task(sweep.config_data(run), sweep.base_dir, None, run.run_id)) for run in sweep.runs()]
 
 
-__all__ = ["FIXED_COLUMNS", "LocalCluster", "ResultStore", "Run", "Sweep", "SweepError", "apply_values", "client_for",
+__all__ = ["FIXED_COLUMNS", "LocalCluster", "ResultStore", "Run", "Sweep", "SweepError", "SweepIncomplete", "apply_values", "client_for",
            "check_keep_directory", "config_keys", "execute", "load", "metric_columns", "methods", "parse", "run_one", "run_serially",
            "write_table_atomic"]

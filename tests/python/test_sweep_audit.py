@@ -319,3 +319,45 @@ def test_an_old_spelling_is_one_deprecation_line_and_none_for_a_bad_file(tmp_pat
     bad = write_sweep(tmp_path, body.replace("0.007", "-0.007"), "bad.toml")
     _one_line_exit_2(capsys, ["sweep", bad, "--output", str(tmp_path / "r.parquet"), "--workers", "1"], bad,
                      "contour.tip_radius = -0.007")
+
+
+def test_runs_the_cluster_lost_are_not_rows_and_a_restart_runs_them(tmp_path, capsys):
+    # was: the scheduler gone mid-sweep made every unfinished run a row "FutureCancelledError: ...",
+    # the table was written complete (exit 0), and a restart skipped them all
+    from distributed import Client, LocalCluster
+
+    path = write_sweep(tmp_path, 'base = "base.toml"\nseeds = 6\n')
+    sweep = sweep_module.load(path)
+    output = str(tmp_path / "r.parquet")
+
+    class Capturing:  # the client, keeping the futures of the sweep's map
+        def __init__(self, client):
+            self.client, self.futures = client, []
+
+        def map(self, *args, **kwargs):
+            self.futures = self.client.map(*args, **kwargs)
+            return self.futures
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        capturing = Capturing(client)
+
+        def lose_the_rest(done, todo, elapsed):
+            if done == 1:  # as a lost scheduler does: every future not yet collected is cancelled
+                client.cancel(capturing.futures)
+
+        with pytest.raises(sweep_module.SweepIncomplete, match=r"runs were not done: the Dask cluster lost them") \
+                as caught:
+            sweep_module.execute(sweep, output, capturing, progress=lose_the_rest, flush_seconds=1e9)
+    assert "\n" not in str(caught.value) and "--output" in str(caught.value)
+    assert not os.path.exists(output)  # not written as if the sweep were complete
+    parts = output + ".parts"
+    rows = [row for name in sorted(os.listdir(parts)) for row in pq.read_table(os.path.join(parts, name)).to_pylist()]
+    assert 1 <= len(rows) < 6 and not any("Cancelled" in row["error"] for row in rows)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        summary = sweep_module.execute(sweep, output, client)
+    assert summary["skipped"] == len(rows) and summary["done"] == 6 - len(rows)
+    table = pq.read_table(output).to_pylist()
+    assert [row["run_id"] for row in table] == [run.run_id for run in sweep.runs()]
+    assert not any("Cancelled" in row["error"] for row in table)
