@@ -648,7 +648,8 @@ def client_for(workers: Optional[int] = None, scheduler: Optional[str] = None):
 def execute(sweep: Sweep, output: str, client, keep_recordings: Optional[str] = None,
             progress: Optional[Callable[[int, int, float], None]] = None, flush_seconds: float = 1.0) -> dict:
     """Run every run of ``sweep`` not already in ``output`` on the Dask ``client``; write rows as
-    runs finish; returns ``{"runs", "skipped", "done", "errors", "wall_seconds", "task_seconds"}``."""
+    runs finish; returns ``{"runs", "skipped", "done", "errors", "dropped", "wall_seconds",
+    "task_seconds"}`` (``dropped``: rows in ``output`` of runs no longer in the sweep, not written)."""
     from distributed import as_completed
 
     names = methods()
@@ -672,6 +673,8 @@ def execute(sweep: Sweep, output: str, client, keep_recordings: Optional[str] = 
         )
         by_key = {future.key: run for future, (_, run) in zip(futures, todo)}
         last_flush = time.perf_counter()
+        if progress is not None:  # the bar before the first run is done (which may take minutes)
+            progress(0, len(todo), time.perf_counter() - started)
         lost: List[str] = []  # runs the cluster lost (scheduler gone, cancelled): no row, run again
         try:
             for future in as_completed(futures):
@@ -707,8 +710,10 @@ def execute(sweep: Sweep, output: str, client, keep_recordings: Optional[str] = 
             raise SweepIncomplete(f"{len(lost)} of {len(todo)} runs were not done: the Dask cluster lost them "
                                   f"({lost[0]}); {done} finished rows are kept in {store.parts}: start the "
                                   f"sweep again with the same --output to run the rest")
+    # rows of runs that are no longer in the sweep (a value or a seed taken out) are not written
+    dropped = len(set(store.rows) - set(order))
     store.finish(order)
-    return {"runs": len(runs), "skipped": skipped, "done": done, "errors": errors,
+    return {"runs": len(runs), "skipped": skipped, "done": done, "errors": errors, "dropped": dropped,
             "wall_seconds": time.perf_counter() - started, "task_seconds": task_seconds}
 
 

@@ -89,7 +89,9 @@ def plot_file(path: str, x: str, y: str, hue: Optional[str] = None, output: str 
     metric = y not in ("simulated_seconds", "wall_seconds")
     scale, unit = (_MM, "mm") if metric else (1.0, "s")
     figure, axis = plt.subplots(figsize=(7.5, 4.8))
-    numeric_x = all(isinstance(v, (int, float)) for band in bands.values() for v in band["x"])
+    # a boolean axis is drawn as its two values (False, True), not as numbers 0..1
+    numeric_x = all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                    for band in bands.values() for v in band["x"])
     # a non-numeric axis: one position per value over every line, so each value keeps its place
     # when a line lacks a value (its runs failed)
     categories = sorted({v for band in bands.values() for v in band["x"]}, key=str)

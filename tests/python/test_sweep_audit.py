@@ -180,7 +180,7 @@ def test_an_interrupted_sweep_keeps_every_finished_row(tmp_path):
             Client(cluster) as client:
         with pytest.raises(KeyboardInterrupt):
             sweep_module.execute(sweep, output, client, progress=interrupt_after_two, flush_seconds=1e9)
-    assert reported == [1, 2]
+    assert reported == [0, 1, 2]
     parts = output + ".parts"
     rows = [row for name in sorted(os.listdir(parts)) for row in pq.read_table(os.path.join(parts, name)).to_pylist()]
     assert len(rows) == 2 and {row["run_id"] for row in rows} <= {run.run_id for run in sweep.runs()}
@@ -282,10 +282,15 @@ def test_sweep_plot_a_non_numeric_axis_keeps_each_value_in_its_place(tmp_path, m
     # was: hue 0.5 drawn at 0, 1 (under "a" and "b") and the ticks of the last line only
     assert drawn["lines"] == {"camera.gain = 0.25": [0.0, 1.0, 2.0], "camera.gain = 0.5": [1.0, 2.0]}
     assert drawn["ticks"] == ([0.0, 1.0, 2.0], ["a", "b", "c"])
-    # a boolean axis is drawn as numbers 0/1 against a string hue
+    # a boolean axis is drawn as its two values (was: numbers, ticks 0.0, 0.2, ... 1.0) against a string hue
     assert main(["sweep-plot", path, "--x", "flag", "--y", "wall_seconds", "--hue", "run.psd_mode",
                  "--output", str(tmp_path / "g.png")]) == 0
     assert drawn["lines"] == {f"run.psd_mode = {v}": [0.0, 1.0] for v in "abc"}
+    assert drawn["ticks"] == ([0.0, 1.0], ["False", "True"])
+    # a numeric axis at its values, a numeric hue labelled by its value
+    assert main(["sweep-plot", path, "--x", "camera.gain", "--y", "fused_rms", "--hue", "seed",
+                 "--output", str(tmp_path / "h.png")]) == 0
+    assert drawn["lines"] == {f"seed = {k}": [0.25, 0.5] for k in range(1, 6)}
 
 
 def test_sweep_plot_an_unknown_figure_format_is_refused_naming_the_output(tmp_path, capsys):
@@ -361,3 +366,32 @@ def test_runs_the_cluster_lost_are_not_rows_and_a_restart_runs_them(tmp_path, ca
     table = pq.read_table(output).to_pylist()
     assert [row["run_id"] for row in table] == [run.run_id for run in sweep.runs()]
     assert not any("Cancelled" in row["error"] for row in table)
+
+
+def test_the_bar_shows_before_the_first_run_and_rows_taken_out_of_the_sweep_are_said(tmp_path, capsys):
+    import io
+
+    from distributed import Client, LocalCluster
+
+    from psdtrace.commands.sweep import _Bar
+
+    output = str(tmp_path / "r.parquet")
+    calls = []
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        three = sweep_module.load(write_sweep(tmp_path, 'base = "base.toml"\nseeds = 3\n'))
+        summary = sweep_module.execute(three, output, client, progress=lambda *a: calls.append(a[:2]))
+        # was: nothing on the bar until the first run was done (a full-PSD run takes minutes)
+        assert calls == [(0, 3), (1, 3), (2, 3), (3, 3)] and summary["dropped"] == 0
+        two = sweep_module.load(write_sweep(tmp_path, 'base = "base.toml"\nseeds = 2\n', "two.toml"))
+        summary = sweep_module.execute(two, output, client)
+    # was: the seed-3 row left out of the table without a word
+    assert summary["dropped"] == 1 and summary["done"] == 0 and summary["skipped"] == 2
+    assert pq.read_table(output).num_rows == 2
+    stream = io.StringIO()
+    bar = _Bar(5, 1, stream)
+    bar(0, 4, 0.5)
+    bar(1, 4, 2.0)
+    first, second = stream.getvalue().split("\r")[1:]
+    assert "1/5 runs" in first and "no run done yet" in first
+    assert "2/5 runs" in second and "about    6.0 s left" in second and len(second) >= len(first)

@@ -27,14 +27,17 @@ class _Bar:
 
     def __init__(self, total_runs: int, skipped: int, stream=None):
         self.total, self.skipped, self.stream = total_runs, skipped, stream or sys.stderr
+        self._width = 0
 
     def __call__(self, done: int, todo: int, elapsed: float) -> None:
         width = 30
         fraction = done / max(todo, 1)
         filled = int(round(width * fraction))
-        eta = elapsed / done * (todo - done) if done else float("nan")
-        self.stream.write(f"\rsweep [{'#' * filled}{'.' * (width - filled)}] {done + self.skipped}/{self.total} runs, "
-                          f"{elapsed:6.1f} s, about {eta:6.1f} s left ")
+        left = f"about {elapsed / done * (todo - done):6.1f} s left" if done else "time left: ? (no run done yet)"
+        line = (f"sweep [{'#' * filled}{'.' * (width - filled)}] {done + self.skipped}/{self.total} runs, "
+                f"{elapsed:6.1f} s, {left} ")
+        self.stream.write("\r" + line.ljust(self._width))  # over the whole previous line
+        self._width = len(line)
         self.stream.flush()
 
     def close(self) -> None:
@@ -68,5 +71,8 @@ def run(args: argparse.Namespace) -> int:
     if summary["done"]:
         print(f"{summary['done']} runs in {summary['wall_seconds']:.1f} s "
               f"({summary['done'] / summary['wall_seconds']:.2f} runs/s), {summary['errors']} with errors")
+    if summary.get("dropped"):
+        print(f"{summary['dropped']} rows of runs no longer in {args.sweep} (a value or a seed taken out) "
+              f"are not in {args.output} any more")
     print(f"wrote {args.output} ({summary['runs']} rows)")
     return 0
