@@ -395,3 +395,25 @@ def test_the_bar_shows_before_the_first_run_and_rows_taken_out_of_the_sweep_are_
     first, second = stream.getvalue().split("\r")[1:]
     assert "1/5 runs" in first and "no run done yet" in first
     assert "2/5 runs" in second and "about    6.0 s left" in second and len(second) >= len(first)
+
+
+@pytest.mark.slow
+def test_a_scheduler_without_workers_is_said_and_the_runs_wait_for_one(tmp_path, capsys):
+    # was: the bar at 0 forever, nothing said
+    import threading
+
+    from distributed import LocalCluster
+
+    path = write_sweep(tmp_path, 'base = "base.toml"\nseeds = 2\n')
+    output = str(tmp_path / "r.parquet")
+    with LocalCluster(n_workers=0, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster:
+        timer = threading.Timer(3.0, lambda: cluster.scale(1))  # a worker joins later
+        timer.start()
+        try:
+            assert main(["sweep", path, "--output", output, "--scheduler", cluster.scheduler_address]) == 0
+        finally:
+            timer.cancel()
+    err = capsys.readouterr().err
+    assert f"the scheduler {cluster.scheduler_address} has no workers yet" in err
+    assert pq.read_table(output).num_rows == 2
