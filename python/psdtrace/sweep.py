@@ -619,8 +619,8 @@ class LocalCluster:
                                             scheduler_kwargs={"dashboard": False,
                                                               "dashboard_address": "127.0.0.1:0"})
         finally:
-            if main_thread:
-                signal.signal(signal.SIGINT, previous)
+            if main_thread:  # (None: a handler not set from Python; the default then)
+                signal.signal(signal.SIGINT, signal.SIG_DFL if previous is None else previous)
 
     def close(self) -> None:
         self.cluster.close()

@@ -60,11 +60,11 @@ def run(args: argparse.Namespace) -> int:
     print(f"{args.sweep}: {len(runs)} runs ({len(spec.axes)} axes x {len(spec.seeds)} seeds); "
           f"{skipped} already in {args.output}", flush=True)
     client, cluster = sweep_module.client_for(workers=args.workers or os.cpu_count() or 1, scheduler=args.scheduler)
-    if args.scheduler is not None and not client.scheduler_info().get("workers"):
-        print(f"psdtrace: note: the scheduler {args.scheduler} has no workers yet; the runs wait for them "
-              f"(`dask worker {args.scheduler}`)", file=sys.stderr, flush=True)
     bar = _Bar(len(runs), skipped)
     try:
+        if args.scheduler is not None and not client.scheduler_info().get("workers"):
+            print(f"psdtrace: note: the scheduler {args.scheduler} has no workers yet; the runs wait for them "
+                  f"(`dask worker {args.scheduler}`)", file=sys.stderr, flush=True)
         summary = sweep_module.execute(spec, args.output, client, keep_recordings=args.keep_recordings, progress=bar)
     finally:
         bar.close()
