@@ -283,7 +283,8 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
             if not _scalar(value):
                 raise SweepError(f"{source}: [grid] {key!r}: every value must be a finite number, a string or "
                                  f"a boolean (got {value!r})")
-        if len({json.dumps(v) for v in values}) != len(values):
+        # 1 and 1.0 are one value of a number key (bool stays apart from the numbers)
+        if len({(type(v) is bool, v) for v in values}) != len(values):
             raise SweepError(f"{source}: [grid] {key!r} has repeated values")
         axes.append((key, list(values)))
     rng = np.random.default_rng(random_seed)

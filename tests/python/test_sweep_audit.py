@@ -80,6 +80,8 @@ def _one_line_exit_2(capsys, argv, *words):
     ('base = "base.toml"\n[grid]\n"psd.current_noise_density" = [1.2e-11]\n'
      '[random]\n"camera.current_noise_density" = { min = 1e-12, max = 1e-11, count = 2 }\n',
      ["camera.current_noise_density", "same config key"]),
+    # was: accepted, two runs of one config under two run ids
+    ('base = "base.toml"\n[grid]\n"run.max_duration" = [0.05, 1, 1.0]\n', ["run.max_duration", "repeated"]),
 ])
 def test_more_bad_sweep_files_one_line_exit_2(tmp_path, capsys, body, words):
     path = write_sweep(tmp_path, body)
