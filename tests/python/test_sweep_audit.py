@@ -419,3 +419,40 @@ def test_a_scheduler_without_workers_is_said_and_the_runs_wait_for_one(tmp_path,
     err = capsys.readouterr().err
     assert f"the scheduler {cluster.scheduler_address} has no workers yet" in err
     assert pq.read_table(output).num_rows == 2
+
+
+@pytest.mark.slow
+def test_contour_files_of_the_base_resolve_from_another_directory_on_worker_processes(tmp_path, monkeypatch):
+    # the base config in cfg/ names a CSV next to it, a [base] table in study/ names the example
+    # DXF relative to the sweep file; the sweep runs from elsewhere on a worker process started there
+    import shutil
+
+    examples = os.path.join(os.path.dirname(__file__), "..", "..", "examples")
+    (tmp_path / "cfg").mkdir()
+    (tmp_path / "study").mkdir()
+    (tmp_path / "elsewhere").mkdir()
+    shutil.copy(os.path.join(examples, "part_pocket.csv"), tmp_path / "cfg" / "pocket.csv")
+    shutil.copy(os.path.join(examples, "deburring_part.dxf"), tmp_path / "study" / "part.dxf")
+    (tmp_path / "cfg" / "base.toml").write_text(BASE.replace('"part.csv"', '"pocket.csv"'))
+    (tmp_path / "study" / "path.toml").write_text('base = "../cfg/base.toml"\nseeds = [1, 2]\n')
+    (tmp_path / "study" / "table.toml").write_text(
+        'seeds = [3]\n[base.run]\npsd_mode = "fast"\nmax_duration = 0.05\n[base.robot]\npreset = "typical"\n'
+        '[base.contour]\nfile = "part.dxf"\nlayer = "AS_MACHINED"\nchord = "0.01mm"\n')
+    monkeypatch.chdir(tmp_path / "elsewhere")
+    cluster = sweep_module.LocalCluster(1)  # its worker process starts in "elsewhere"
+    try:
+        from distributed import Client
+
+        with Client(cluster.cluster) as client:
+            assert list(client.run(os.getcwd).values()) == [str(tmp_path / "elsewhere")]
+            for name, runs in (("path.toml", 2), ("table.toml", 1)):
+                sweep = sweep_module.load(os.path.join("..", "study", name))
+                summary = sweep_module.execute(sweep, f"{name}.parquet", client)
+                rows = pq.read_table(f"{name}.parquet").to_pylist()
+                assert summary["done"] == runs and len(rows) == runs
+                for row in rows:  # simulated (no contact in 50 ms), so the contour file was read there
+                    assert row["end_reason"] == "max_duration reached", row["error"]
+                    assert row["simulated_seconds"] == pytest.approx(0.05, abs=1e-3)
+                    assert "contour" not in row["error"] and "no such" not in row["error"]
+    finally:
+        cluster.close()
