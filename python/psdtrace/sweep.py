@@ -43,14 +43,24 @@ import numpy as np
 
 import tomllib
 
+from psdtrace.errors import PsdtraceError
+
 #: top-level keys of a sweep file
 SWEEP_KEYS = ("base", "seeds", "random_seed", "grid", "random", "linked")
+#: the most runs one sweep may have (a larger study is several sweeps): the runs, their tasks
+#: and their rows are held in memory
+MAX_RUNS = 1_000_000
 #: columns every row has besides the axes and the metrics
 FIXED_COLUMNS = ("seed", "end_reason", "error", "simulated_seconds", "wall_seconds", "run_id")
 
 
 class SweepError(ValueError):
     """A bad sweep file: the message names the file and the key."""
+
+
+class SweepIncomplete(PsdtraceError):
+    """Runs not done because the cluster was lost (not because they failed): their rows are not
+    written, so the sweep started again with the same output runs them."""
 
 
 @dataclass(frozen=True)
@@ -166,6 +176,8 @@ def _seeds(value, where: str) -> List[int]:
     if isinstance(value, int):
         if value < 1:
             raise SweepError(f"{where}: seeds must be >= 1 (got {value})")
+        if value > MAX_RUNS:
+            raise SweepError(f"{where}: seeds must be <= {MAX_RUNS} (the most runs of one sweep; got {value})")
         return list(range(1, value + 1))
     if isinstance(value, list) and value and all(isinstance(s, int) and not isinstance(s, bool) and s >= 0
                                                   for s in value):
@@ -190,6 +202,8 @@ def _random_axis(spec, rng: np.random.Generator, where: str) -> list:
             raise SweepError(f"{where}: {name} must be a finite number (got {value!r})")
     if isinstance(count, bool) or not isinstance(count, int) or count < 1:
         raise SweepError(f"{where}: count must be an integer >= 1 (got {count!r})")
+    if count > MAX_RUNS:
+        raise SweepError(f"{where}: count must be <= {MAX_RUNS} (the most runs of one sweep; got {count})")
     if not isinstance(log, bool):
         raise SweepError(f"{where}: log must be true or false (got {log!r})")
     if not lo < hi:
@@ -216,6 +230,8 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
         base_path = base if os.path.isabs(base) else os.path.join(base_dir, base)
         if not os.path.exists(base_path):
             raise SweepError(f"{source}: base: no such config file {base_path}")
+        if not os.path.isfile(base_path):
+            raise SweepError(f"{source}: base: {base_path} is not a config file (a directory or a device)")
         try:
             with open(base_path, "rb") as handle:
                 base_data = tomllib.load(handle)
@@ -238,12 +254,22 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
 
     allowed = config_keys()
 
+    addressed: Dict[str, str] = {}  # config address -> the key as written that sets it
+    old_spellings: List[str] = []  # deprecation lines, said once the whole file is good
+
     def check_key(key: str, where: str) -> None:
         if key == "run.seed":
             raise SweepError(f"{source}: {where} {key!r}: the seed is set by seeds, not an axis")
         if key not in allowed:
             raise SweepError(f"{source}: {where} unknown key {key!r} (not a simulation config key; "
                              f"see `psdtrace config`)")
+        address = _config_address(key)
+        if address != key:
+            old_spellings.append(f"{source}: {where} {key!r} is now {address!r}; rename it")
+        if address in addressed and addressed[address] != key:  # an old and a new spelling of one key
+            raise SweepError(f"{source}: {where} {key!r} sets the same config key as {addressed[address]!r}; "
+                             f"give it once")
+        addressed.setdefault(address, key)
 
     axes: List[tuple] = []
     grid = data.get("grid", {})
@@ -257,7 +283,8 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
             if not _scalar(value):
                 raise SweepError(f"{source}: [grid] {key!r}: every value must be a finite number, a string or "
                                  f"a boolean (got {value!r})")
-        if len({json.dumps(v) for v in values}) != len(values):
+        # 1 and 1.0 are one value of a number key (bool stays apart from the numbers)
+        if len({(type(v) is bool, v) for v in values}) != len(values):
             raise SweepError(f"{source}: [grid] {key!r} has repeated values")
         axes.append((key, list(values)))
     rng = np.random.default_rng(random_seed)
@@ -269,6 +296,11 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
         if key in grid:
             raise SweepError(f"{source}: [random] {key!r} is also in [grid]")
         axes.append((key, _random_axis(spec, rng, f"{source}: [random] {key!r}")))
+
+    total = len(seeds) * math.prod(len(values) for _, values in axes)
+    if total > MAX_RUNS:
+        raise SweepError(f"{source}: {total} runs ({' x '.join(str(len(v)) for _, v in axes) or '1'} values x "
+                         f"{len(seeds)} seeds); one sweep has at most {MAX_RUNS}: split it")
 
     linked: Dict[str, tuple] = {}
     links = data.get("linked", {})
@@ -287,6 +319,10 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
             raise SweepError(f"{where}: from = {spec['from']!r} is not an axis of [grid] or [random]")
         if key in axis_keys:
             raise SweepError(f"{where} is an axis itself")
+        source_values = dict(axes)[spec["from"]]
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in source_values):
+            raise SweepError(f"{where}: from = {spec['from']!r} is not a numeric axis (scale * value + offset "
+                             f"needs numbers)")
         numbers = []
         for name, default in (("scale", 1.0), ("offset", 0.0)):
             value = spec.get(name, default)
@@ -298,20 +334,32 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
     inputs = [source] + ([base_path] if base_path else [])
     if isinstance(contour, dict) and isinstance(contour.get("file"), str):
         inputs.append(contour["file"])
+    for key, values in axes:  # contour files named by an axis are inputs too (never an output)
+        if _config_address(key) == "contour.file":
+            inputs += [v if os.path.isabs(v) else os.path.join(config_dir, v) for v in values if isinstance(v, str)]
     sweep = Sweep(source=source, base=base_data, base_dir=config_dir, axes=axes, seeds=seeds, linked=linked,
                   inputs=tuple(inputs))
     # Every value must make a valid config: check each axis value once (others at the base).
     try:
-        config_module.from_dict(apply_values(base_data, {}, seeds[0]), source=f"{source}: base", base_dir=config_dir)
+        config_module.from_dict(apply_values(base_data, {}, seeds[0]), source=f"{source}: base", base_dir=config_dir,
+                                warn_deprecated=False)
     except ValueError as error:
         raise SweepError(str(error)) from None
     for key, values in axes:
         for value in values:
             try:
                 config_module.from_dict(apply_values(base_data, {key: value}, seeds[0], linked),
-                                        source=f"{source}: {key} = {value!r}", base_dir=config_dir)
+                                        source=f"{source}: {key} = {value!r}", base_dir=config_dir,
+                                        warn_deprecated=False)  # said once, for the base
             except ValueError as error:
                 raise SweepError(str(error)) from None
+    # A good file: its old spellings, one line each (the base's as the config says them), never
+    # again per axis value or per run.
+    from psdtrace.errors import deprecated
+
+    for line in old_spellings:
+        deprecated(line)
+    config_module.from_dict(apply_values(base_data, {}, seeds[0]), source=f"{source}: base", base_dir=config_dir)
     return sweep
 
 
@@ -359,7 +407,8 @@ def run_one(config_data: Dict[str, Any], base_dir: str, keep_path: Optional[str]
     row: Dict[str, Any] = {column: math.nan for column in metric_columns(names)}
     row.update(end_reason="", error="", simulated_seconds=math.nan)
     try:
-        cfg = config_module.from_dict(config_data, source="sweep run", base_dir=base_dir)
+        # an old spelling in the base was said once when the sweep was read, not again per run
+        cfg = config_module.from_dict(config_data, source="sweep run", base_dir=base_dir, warn_deprecated=False)
         run = simulate(cfg)
         row["end_reason"] = str(run.attrs.get("end_reason", ""))
         row["simulated_seconds"] = float(run.attrs.get("simulated_seconds", math.nan))
@@ -453,6 +502,9 @@ class ResultStore:
         self.inputs = sweep.inputs
         check_output(self.output, inputs=self.inputs, what="results table")  # one line, before any run
         self.parts = self.output + ".parts"
+        if os.path.lexists(self.parts) and not os.path.isdir(self.parts):
+            raise ValueError(f"{self.parts} is not a directory: the sweep keeps its finished rows there until "
+                             f"the table is written; remove it or choose another --output")
         self.schema = schema(sweep, method_names)
         self.fingerprint = sweep.fingerprint()
         self._pending: List[dict] = []
@@ -531,6 +583,13 @@ def _row(run: Run, result: dict) -> dict:
     return row
 
 
+def check_keep_directory(directory: Optional[str]) -> None:
+    """``--keep-recordings DIR`` on this machine: refused in one line (before any run) when DIR
+    exists and is not a directory (every run would fail to save its recording)."""
+    if directory is not None and os.path.exists(directory) and not os.path.isdir(directory):
+        raise ValueError(f"--keep-recordings {directory}: exists and is not a directory")
+
+
 def keep_path(directory: Optional[str], index: int, run: Run) -> Optional[str]:
     if directory is None:
         return None
@@ -544,9 +603,25 @@ class LocalCluster:
     def __init__(self, workers: int):
         from distributed import LocalCluster as DaskLocalCluster
 
-        self.cluster = DaskLocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                        host="127.0.0.1", dashboard_address=None, silence_logs=40,
-                                        worker_dashboard_address=None)
+        import signal
+        import threading
+
+        # The workers ignore SIGINT: Ctrl-C reaches the whole process group, and only this process
+        # should answer it (it writes the finished rows and closes the cluster); a worker process
+        # started while SIGINT is ignored keeps ignoring it.
+        main_thread = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None
+        try:
+            # the scheduler's HTTP server (no dashboard: bokeh is not started) on a free port of
+            # 127.0.0.1 rather than 8787, which another cluster may hold (Dask then warns on stderr)
+            self.cluster = DaskLocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                            host="127.0.0.1", dashboard_address=None, silence_logs=40,
+                                            worker_dashboard_address=None,
+                                            scheduler_kwargs={"dashboard": False,
+                                                              "dashboard_address": "127.0.0.1:0"})
+        finally:
+            if main_thread:  # (None: a handler not set from Python; the default then)
+                signal.signal(signal.SIGINT, signal.SIG_DFL if previous is None else previous)
 
     def close(self) -> None:
         self.cluster.close()
@@ -564,6 +639,9 @@ def client_for(workers: Optional[int] = None, scheduler: Optional[str] = None):
             return Client(scheduler, timeout="20s"), None
         except (OSError, TimeoutError) as error:
             raise ValueError(f"--scheduler {scheduler}: cannot connect ({_one_line(error)})") from None
+        except (ValueError, TypeError) as error:  # a malformed address
+            raise ValueError(f"--scheduler {scheduler!r}: not a scheduler address like tcp://host:8786 "
+                             f"({_one_line(error)})") from None
     cluster = LocalCluster(workers or 1)
     return Client(cluster.cluster), cluster
 
@@ -571,7 +649,8 @@ def client_for(workers: Optional[int] = None, scheduler: Optional[str] = None):
 def execute(sweep: Sweep, output: str, client, keep_recordings: Optional[str] = None,
             progress: Optional[Callable[[int, int, float], None]] = None, flush_seconds: float = 1.0) -> dict:
     """Run every run of ``sweep`` not already in ``output`` on the Dask ``client``; write rows as
-    runs finish; returns ``{"runs", "skipped", "done", "errors", "wall_seconds", "task_seconds"}``."""
+    runs finish; returns ``{"runs", "skipped", "done", "errors", "dropped", "wall_seconds",
+    "task_seconds"}`` (``dropped``: rows in ``output`` of runs no longer in the sweep, not written)."""
     from distributed import as_completed
 
     names = methods()
@@ -595,30 +674,59 @@ def execute(sweep: Sweep, output: str, client, keep_recordings: Optional[str] = 
         )
         by_key = {future.key: run for future, (_, run) in zip(futures, todo)}
         last_flush = time.perf_counter()
-        for future in as_completed(futures):
-            run = by_key[future.key]
-            try:
-                result = future.result()
-            except Exception as error:  # noqa: BLE001 - a lost worker or the like: an error row
-                result = {column: math.nan for column in metric_columns(names)}
-                result.update(end_reason="", error=_one_line(error), simulated_seconds=math.nan,
-                              wall_seconds=math.nan, run_id=run.run_id)
-            future.release()
-            row = _row(run, result)
-            store.add(row)
-            done += 1
-            errors += bool(row["error"])
-            if math.isfinite(row["wall_seconds"]):
-                task_seconds += row["wall_seconds"]
-            now = time.perf_counter()
-            if now - last_flush >= flush_seconds:
-                store.flush()
-                last_flush = now
-            if progress is not None:
-                progress(done, len(todo), now - started)
+        if progress is not None:  # the bar before the first run is done (which may take minutes)
+            progress(0, len(todo), time.perf_counter() - started)
+        lost: List[str] = []  # runs the cluster lost (scheduler gone, cancelled): no row, run again
+        try:
+            for future in as_completed(futures):
+                run = by_key[future.key]
+                try:
+                    result = future.result()
+                except Exception as error:  # noqa: BLE001 - the run never returned its row
+                    if not _run_failed(error):
+                        lost.append(_one_line(error))
+                        future.release()
+                        continue
+                    result = {column: math.nan for column in metric_columns(names)}
+                    result.update(end_reason="", error=_one_line(error), simulated_seconds=math.nan,
+                                  wall_seconds=math.nan, run_id=run.run_id)
+                future.release()
+                row = _row(run, result)
+                store.add(row)
+                done += 1
+                errors += bool(row["error"])
+                if math.isfinite(row["wall_seconds"]):
+                    task_seconds += row["wall_seconds"]
+                now = time.perf_counter()
+                if now - last_flush >= flush_seconds:
+                    store.flush()
+                    last_flush = now
+                if progress is not None:
+                    progress(done, len(todo), now - started)
+        except BaseException:  # Ctrl-C or a lost scheduler: the finished rows are kept for the restart
+            store.flush()
+            raise
+        if lost:
+            store.flush()
+            raise SweepIncomplete(f"{len(lost)} of {len(todo)} runs were not done: the Dask cluster lost them "
+                                  f"({lost[0]}); {done} finished rows are kept in {store.parts}: start the "
+                                  f"sweep again with the same --output to run the rest")
+    # rows of runs that are no longer in the sweep (a value or a seed taken out) are not written
+    dropped = len(set(store.rows) - set(order))
     store.finish(order)
-    return {"runs": len(runs), "skipped": skipped, "done": done, "errors": errors,
+    return {"runs": len(runs), "skipped": skipped, "done": done, "errors": errors, "dropped": dropped,
             "wall_seconds": time.perf_counter() - started, "task_seconds": task_seconds}
+
+
+def _run_failed(error: BaseException) -> bool:
+    """Whether a future's exception is the run's own failure (a row): a worker that died running it
+    again and again (``KilledWorker``: the run crashes its process). A cancelled future or a lost
+    connection to the scheduler is the cluster's failure: the run is not done."""
+    try:
+        from distributed import KilledWorker
+    except ImportError:  # pragma: no cover
+        return True
+    return isinstance(error, KilledWorker)
 
 
 def run_serially(sweep: Sweep) -> List[dict]:
@@ -626,6 +734,6 @@ def run_serially(sweep: Sweep) -> List[dict]:
     return [_row(run, _task(sweep.config_data(run), sweep.base_dir, None, run.run_id)) for run in sweep.runs()]
 
 
-__all__ = ["FIXED_COLUMNS", "LocalCluster", "ResultStore", "Run", "Sweep", "SweepError", "apply_values", "client_for",
-           "config_keys", "execute", "load", "metric_columns", "methods", "parse", "run_one", "run_serially",
+__all__ = ["FIXED_COLUMNS", "LocalCluster", "ResultStore", "Run", "Sweep", "SweepError", "SweepIncomplete", "apply_values", "client_for",
+           "check_keep_directory", "config_keys", "execute", "load", "metric_columns", "methods", "parse", "run_one", "run_serially",
            "write_table_atomic"]
