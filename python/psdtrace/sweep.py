@@ -86,6 +86,7 @@ class Sweep:
     seeds: List[int]
     linked: Dict[str, tuple] = field(default_factory=dict)  # key -> (from key, scale, offset)
     inputs: tuple = ()  # the files the sweep was read from (its file, the base config, a contour file)
+    sweep_dir: str = "."  # the sweep file's directory: a contour file an axis names is read from there
 
     @property
     def keys(self) -> List[str]:
@@ -102,7 +103,7 @@ class Sweep:
 
     def config_data(self, run: Run) -> Dict[str, Any]:
         """The base config's TOML data with the run's values (and linked keys) set."""
-        return apply_values(self.base, dict(run.values), run.seed, self.linked)
+        return apply_values(self.base, resolved_files(dict(run.values), self.sweep_dir), run.seed, self.linked)
 
     def fingerprint(self) -> str:
         """Identifies the sweep's inputs (base config, linked keys); the runs carry their own values."""
@@ -164,6 +165,15 @@ def apply_values(base: Dict[str, Any], values: Dict[str, Any], seed: Optional[in
             table = table.setdefault(section, {})
         table[name] = value.item() if isinstance(value, np.generic) else value
     return data
+
+
+def resolved_files(values: Dict[str, Any], sweep_dir: str) -> Dict[str, Any]:
+    """``values`` with a relative contour file of an axis made absolute from ``sweep_dir``: a file
+    is read relative to the file that names it (the base config's own contour, relative to the
+    base config, is made absolute when the base is read)."""
+    return {key: os.path.join(sweep_dir, value)
+            if _config_address(key) == "contour.file" and isinstance(value, str) and not os.path.isabs(value)
+            else value for key, value in values.items()}
 
 
 def _scalar(value) -> bool:
@@ -336,9 +346,9 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
         inputs.append(contour["file"])
     for key, values in axes:  # contour files named by an axis are inputs too (never an output)
         if _config_address(key) == "contour.file":
-            inputs += [v if os.path.isabs(v) else os.path.join(config_dir, v) for v in values if isinstance(v, str)]
+            inputs += [resolved_files({key: v}, os.path.abspath(base_dir))[key] for v in values if isinstance(v, str)]
     sweep = Sweep(source=source, base=base_data, base_dir=config_dir, axes=axes, seeds=seeds, linked=linked,
-                  inputs=tuple(inputs))
+                  inputs=tuple(inputs), sweep_dir=os.path.abspath(base_dir))
     # Every value must make a valid config: check each axis value once (others at the base).
     try:
         config_module.from_dict(apply_values(base_data, {}, seeds[0]), source=f"{source}: base", base_dir=config_dir,
@@ -348,7 +358,8 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
     for key, values in axes:
         for value in values:
             try:
-                config_module.from_dict(apply_values(base_data, {key: value}, seeds[0], linked),
+                config_module.from_dict(apply_values(base_data, resolved_files({key: value}, os.path.abspath(base_dir)),
+                                                     seeds[0], linked),
                                         source=f"{source}: {key} = {value!r}", base_dir=config_dir,
                                         warn_deprecated=False)  # said once, for the base
             except ValueError as error:

@@ -132,6 +132,27 @@ def test_an_output_onto_a_contour_file_of_an_axis_is_refused(tmp_path):
     assert (tmp_path / "other.csv").read_bytes() == before
 
 
+def test_a_contour_file_of_an_axis_is_read_relative_to_the_sweep_file(tmp_path):
+    # the sweep file names it, so it is read from the sweep file's directory (as the base
+    # config's own contour file is read from the base config's), wherever the base config is
+    (tmp_path / "configs").mkdir()
+    (tmp_path / "study" / "parts").mkdir(parents=True)
+    (tmp_path / "configs" / "base.toml").write_text(BASE)
+    (tmp_path / "configs" / "part.csv").write_text(PART)
+    (tmp_path / "study" / "parts" / "a.csv").write_text(PART)
+    path = tmp_path / "study" / "sweep.toml"
+    path.write_text('base = "../configs/base.toml"\n[grid]\n"contour.file" = ["parts/a.csv"]\n')
+    sweep = sweep_module.load(str(path))  # checks each axis value's config: the file is found
+    (run,) = sweep.runs()
+    assert sweep.config_data(run)["contour"]["file"] == str(tmp_path / "study" / "parts" / "a.csv")
+    assert dict(run.values) == {"contour.file": "parts/a.csv"}  # the table keeps the value as written
+    assert str(tmp_path / "study" / "parts" / "a.csv") in sweep.inputs
+    (tmp_path / "configs" / "parts").mkdir()  # a file of that name beside the base config is not read
+    (tmp_path / "study" / "parts" / "a.csv").unlink()
+    with pytest.raises(ValueError, match="a.csv"):
+        sweep_module.load(str(path))
+
+
 # ---------------------------------------------------------------------------------------------
 # Outputs and the cluster address
 
