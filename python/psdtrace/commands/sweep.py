@@ -27,14 +27,17 @@ class _Bar:
 
     def __init__(self, total_runs: int, skipped: int, stream=None):
         self.total, self.skipped, self.stream = total_runs, skipped, stream or sys.stderr
+        self._width = 0
 
     def __call__(self, done: int, todo: int, elapsed: float) -> None:
         width = 30
         fraction = done / max(todo, 1)
         filled = int(round(width * fraction))
-        eta = elapsed / done * (todo - done) if done else float("nan")
-        self.stream.write(f"\rsweep [{'#' * filled}{'.' * (width - filled)}] {done + self.skipped}/{self.total} runs, "
-                          f"{elapsed:6.1f} s, about {eta:6.1f} s left ")
+        left = f"about {elapsed / done * (todo - done):6.1f} s left" if done else "time left: ? (no run done yet)"
+        line = (f"sweep [{'#' * filled}{'.' * (width - filled)}] {done + self.skipped}/{self.total} runs, "
+                f"{elapsed:6.1f} s, {left} ")
+        self.stream.write("\r" + line.ljust(self._width))  # over the whole previous line
+        self._width = len(line)
         self.stream.flush()
 
     def close(self) -> None:
@@ -49,6 +52,8 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--workers must be >= 1 (got {args.workers})")
     spec = sweep_module.load(args.sweep)
     runs = spec.runs()
+    if args.scheduler is None:  # DIR is on the workers' file system: here, when they run here
+        sweep_module.check_keep_directory(args.keep_recordings)
     store = sweep_module.ResultStore(args.output, spec, sweep_module.methods())  # checks the output early
     skipped = sum(run.run_id in store.rows for run in runs)
     del store
@@ -57,6 +62,9 @@ def run(args: argparse.Namespace) -> int:
     client, cluster = sweep_module.client_for(workers=args.workers or os.cpu_count() or 1, scheduler=args.scheduler)
     bar = _Bar(len(runs), skipped)
     try:
+        if args.scheduler is not None and not client.scheduler_info().get("workers"):
+            print(f"psdtrace: note: the scheduler {args.scheduler} has no workers yet; the runs wait for them "
+                  f"(`dask worker {args.scheduler}`)", file=sys.stderr, flush=True)
         summary = sweep_module.execute(spec, args.output, client, keep_recordings=args.keep_recordings, progress=bar)
     finally:
         bar.close()
@@ -66,5 +74,8 @@ def run(args: argparse.Namespace) -> int:
     if summary["done"]:
         print(f"{summary['done']} runs in {summary['wall_seconds']:.1f} s "
               f"({summary['done'] / summary['wall_seconds']:.2f} runs/s), {summary['errors']} with errors")
+    if summary.get("dropped"):
+        print(f"{summary['dropped']} rows of runs no longer in {args.sweep} (a value or a seed taken out) "
+              f"are not in {args.output} any more")
     print(f"wrote {args.output} ({summary['runs']} rows)")
     return 0
