@@ -139,6 +139,8 @@ def from_dict(document: Mapping[str, Any], where: str = "calibration") -> Calibr
     version = document.get("version")
     if not isinstance(version, int) or isinstance(version, bool) or not 1 <= version <= VERSION:
         raise ValueError(f"{where}: version must be an integer in [1, {VERSION}] (got {version!r})")
+    if document.get("units", "m") != "m":  # the map gives metres; a file in other units would be misread
+        raise ValueError(f"{where}: units must be 'm' (got {document.get('units')!r})")
     if list(document.get("terms", [])) != TERMS:
         raise ValueError(f"{where}: terms must be {TERMS} (got {document.get('terms')!r})")
     normalization = _core.CubicNormalization()
@@ -461,15 +463,19 @@ def read_points_csv(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, np
     """Calibration points of a CSV with header ``u,v,y,z`` (metres), an optional ``weight``
     column; returns ``(uv, yz, weights or None)``."""
     from psdtrace.contour_io import read_named_columns
+    from psdtrace.errors import InputError
 
     path = os.fspath(path)
     values, names = read_named_columns(path, ("u", "v", "y", "z"), ("weight",), what="points file")
     if not np.all(np.isfinite(values)):
         bad = int(np.argwhere(~np.all(np.isfinite(values), axis=1))[0, 0])
-        from psdtrace.errors import InputError
-
         raise InputError(f"{path}: values must be finite (data row {bad + 1} is not)")
+    if len(values) == 0:
+        raise InputError(f"{path}: no calibration points (a header and no data row)")
     weights = values[:, 4].copy() if len(names) == 5 else None
+    if weights is not None and np.any(weights < 0):
+        bad = int(np.argmax(weights < 0))
+        raise InputError(f"{path}: column weight must be >= 0 (data row {bad + 1} has {weights[bad]:g})")
     return np.ascontiguousarray(values[:, 0:2]), np.ascontiguousarray(values[:, 2:4]), weights
 
 

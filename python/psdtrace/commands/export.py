@@ -35,6 +35,14 @@ def run(args: argparse.Namespace) -> int:
     if fmt not in CONTOUR_FORMATS + RECORDING_FORMATS:
         raise ValueError(f"--format: give one of {', '.join(CONTOUR_FORMATS + RECORDING_FORMATS)} "
                          f"(the extension of {args.output} does not say)")
+    # an option of another format would be silently ignored: refused instead
+    given = {"--layer": bool(args.layer), "--flip": args.flip, "--every": args.every != 1,
+             "--calibration": bool(args.calibration), "--dxf-version": args.dxf_version != "R2000"}
+    applies = {"--layer": CONTOUR_FORMATS, "--flip": CONTOUR_FORMATS, "--every": RECORDING_FORMATS,
+               "--calibration": RECORDING_FORMATS, "--dxf-version": ("dxf",)}
+    for option, formats in applies.items():
+        if given[option] and fmt not in formats:
+            raise ValueError(f"{option} applies to --format {' or '.join(formats)}, not {fmt}")
     if fmt in RECORDING_FORMATS:
         return _mcap(args)
     from psdtrace.commands._cad_options import read_contour
@@ -66,6 +74,7 @@ def _mcap(args: argparse.Namespace) -> int:
         calibration = calibration_module.load(args.calibration)
     counts = viewer.export_mcap(run, args.output, every=args.every, calibration=calibration,
                                 inputs=(args.input, args.calibration))
+    truth = " and the true contour" if counts.get("truth", True) else " (a hardware run: no true contour)"
     print(f"{args.input}: {counts['ticks']} ticks, {counts['psd_samples']} PSD samples, {counts['paths']} recovered "
-          f"path(s) and the true contour -> {args.output} (MCAP, Foxglove schemas)")
+          f"path(s){truth} -> {args.output} (MCAP, Foxglove schemas)")
     return 0
