@@ -8,7 +8,9 @@ run from a new loop, best of N by CPU time. Uses only what every build has (`_co
     /other/checkout/.venv/bin/python tools/sim_speed.py [N]
 
 Run the two builds alternately in the same minute (this VM's CPU speed drifts by up to 1.6x).
-Prints {"fast": x, "full": x, "plant": x}: real-time factors (goals: 2000, 200, 300).
+Prints {"fast": x, "full": x, "plant": x}: real-time factors (goals: 2000, 200, 300), and
+"physics_us_per_tick": the CPU time of the plant's physics alone per control tick (the fast-PSD
+plant with no PSD slot ending; 2000x leaves 0.5 us per tick for everything).
 """
 
 from __future__ import annotations
@@ -47,16 +49,24 @@ def main(repetitions: int) -> dict:
     full = configs["full"]
     commands = np.ascontiguousarray(simulate(configs["fast"])["follower"]["joint_rate_command"])
     start = np.asarray(_core.ClosedLoop(full.plant, full.contour(), full.follower, full.loop).start_position)
-    plant_best = float("inf")
+    # The plant's physics alone: the fast-PSD plant with the camera's slots made 1 s long, so
+    # (almost) none ends: the ten substeps per tick (drives, kinematics, contact, force filter).
+    physics = _config(True).plant
+    physics.camera.samples_per_slot = int(physics.camera.sample_rate)
+    plants = {"plant": full.plant, "physics": physics}
+    plant_best = {name: float("inf") for name in plants}
     for _ in range(repetitions):
-        plant = _core.Plant(full.plant, full.contour())
-        plant.reset_at(start)
-        cpu = time.process_time()
-        out = plant.replay(commands)
-        plant_best = min(plant_best, time.process_time() - cpu)
-        del out
+        for name, options in plants.items():
+            plant = _core.Plant(options, full.contour())
+            plant.reset_at(start)
+            cpu = time.process_time()
+            out = plant.replay(commands)
+            plant_best[name] = min(plant_best[name], time.process_time() - cpu)
+            del out
+    ticks = len(commands)
     return {"fast": round(simulated / best["fast"]), "full": round(simulated / best["full"]),
-            "plant": round(len(commands) / full.plant.control_rate / plant_best)}
+            "plant": round(ticks / full.plant.control_rate / plant_best["plant"]),
+            "physics_us_per_tick": round(plant_best["physics"] / ticks * 1e6, 3)}
 
 
 if __name__ == "__main__":
