@@ -237,11 +237,11 @@ double discrete_frechet_distance(const Eigen::Ref<const RowMatrixX2d>& a,
   // Close curves (a recovered contour against its truth) couple only near the diagonal of the
   // table: the band within a bound is a small part of it. The distance lies between a lower
   // bound (the end cells; the nearest column of each of 64 sampled rows: every row is coupled to
-  // some column) and the greedy coupling's. Bounds from the lower one up by x1.5 until one holds
-  // (a failed try costs little: its band dies at the first row out of reach) — while the sampled
-  // rows say the cells within the bound are few enough for the band to beat the table (a band
-  // cell costs ~4 table cells: the recurrence along a row is sequential) and the tries have cost
-  // less than a tenth of the table's cells; else the whole table (curves far apart).
+  // some column) and the greedy coupling's. Bounds from the lower one up by x1.25 until one
+  // holds (a failed try costs little: its band dies at the first row out of reach) — while the
+  // sampled rows say at most a fifth of the cells are within the bound (a band cell costs ~4
+  // table cells: the recurrence along a row is sequential) and the tries have cost less than a
+  // fifth of the table's cells; else the whole table (curves far apart).
   if (table_cells > kFrechetBandMinCells) {
     const Eigen::Index n = rows.rows(), m = columns.rows();
     const double greedy2 = squared_greedy_coupling(rows, columns);
