@@ -344,11 +344,12 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
     inputs = [source] + ([base_path] if base_path else [])
     if isinstance(contour, dict) and isinstance(contour.get("file"), str):
         inputs.append(contour["file"])
+    sweep_dir = os.path.abspath(base_dir)
     for key, values in axes:  # contour files named by an axis are inputs too (never an output)
         if _config_address(key) == "contour.file":
-            inputs += [resolved_files({key: v}, os.path.abspath(base_dir))[key] for v in values if isinstance(v, str)]
+            inputs += [resolved_files({key: v}, sweep_dir)[key] for v in values if isinstance(v, str)]
     sweep = Sweep(source=source, base=base_data, base_dir=config_dir, axes=axes, seeds=seeds, linked=linked,
-                  inputs=tuple(inputs), sweep_dir=os.path.abspath(base_dir))
+                  inputs=tuple(inputs), sweep_dir=sweep_dir)
     # Every value must make a valid config: check each axis value once (others at the base).
     try:
         config_module.from_dict(apply_values(base_data, {}, seeds[0]), source=f"{source}: base", base_dir=config_dir,
@@ -358,8 +359,7 @@ def parse(data: Dict[str, Any], source: str = "<sweep>", base_dir: str = ".") ->
     for key, values in axes:
         for value in values:
             try:
-                config_module.from_dict(apply_values(base_data, resolved_files({key: value}, os.path.abspath(base_dir)),
-                                                     seeds[0], linked),
+                config_module.from_dict(apply_values(base_data, resolved_files({key: value}, sweep_dir), seeds[0], linked),
                                         source=f"{source}: {key} = {value!r}", base_dir=config_dir,
                                         warn_deprecated=False)  # said once, for the base
             except ValueError as error:
